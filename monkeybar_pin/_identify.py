@@ -1,0 +1,232 @@
+"""Structural checks of a URDF tree: grip and actuated joints, plane, masses, hands."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import pinocchio
+from numpy.typing import NDArray
+
+from monkeybar_pin._urdf import UrdfTree
+from monkeybar_pin.errors import (
+    InertiaError,
+    InvalidParameter,
+    JointNotFound,
+    ModelStructureError,
+)
+
+_SUPPORTED = ("revolute", "fixed")
+_AXIS_TOL = 1e-9
+
+
+def _check_types(tree: UrdfTree) -> None:
+    for j in tree.joints.values():
+        if j.type not in _SUPPORTED:
+            hint = " (use revolute with wide limits)" if j.type == "continuous" else ""
+            raise ModelStructureError(
+                f"joint {j.name!r} has type {j.type!r}; only revolute and fixed joints "
+                f"are supported{hint}"
+            )
+
+
+def identify_joints(
+    tree: UrdfTree, grip_joint: str | None, actuated: Sequence[str] | None
+) -> tuple[str, tuple[str, ...]]:
+    """Find the passive grip joint and the actuated joints.
+
+    Without overrides a revolute joint is actuated if its ``<limit effort>`` is > 0
+    and passive if it is 0.
+
+    Returns:
+        ``(grip_joint, actuated_joints)``, actuated in file order.
+
+    Raises:
+        ModelStructureError: Unsupported joint type, no actuated joint, no passive
+            joint or more than one, a grip joint not on the root link, or an
+            actuated joint not carried by the grip joint.
+        JointNotFound: An override names an unknown joint.
+    """
+    _check_types(tree)
+    names = tuple(tree.joints)
+    revolute = [j.name for j in tree.joints.values() if j.type == "revolute"]
+    for name in [*(actuated or ()), *([grip_joint] if grip_joint else [])]:
+        if name not in names:
+            raise JointNotFound(name, names)
+        if name not in revolute:
+            raise ModelStructureError(f"joint {name!r} is fixed; it cannot grip or be actuated")
+    if actuated is None:
+        act = [n for n in revolute if (tree.joints[n].effort or 0.0) > 0.0 and n != grip_joint]
+    else:
+        act = list(actuated)
+    if not act:
+        raise ModelStructureError(
+            "no actuated joint: give the shoulder joint <limit effort> > 0 (its torque "
+            "limit [N m]), or pass actuated=(...)"
+        )
+    passive = [n for n in revolute if n not in act]
+    if not passive:
+        raise ModelStructureError(
+            'no passive grip joint: the joint on the bar must have <limit effort="0">'
+        )
+    if len(passive) > 1:
+        raise ModelStructureError(
+            f"more than one passive joint {passive}: only the grip joint may have "
+            "effort 0; give the others an effort > 0 or pass actuated=(...)"
+        )
+    grip = passive[0]
+    if grip_joint is not None and grip_joint != grip:
+        raise ModelStructureError(
+            f"grip joint {grip_joint!r} is actuated; the passive joint is {grip!r}"
+        )
+    if tree.joints[grip].parent != tree.root:
+        raise ModelStructureError(
+            f"passive joint {grip!r} must attach to the root link {tree.root!r} (the bar), "
+            f"not to {tree.joints[grip].parent!r}"
+        )
+    carried = set(tree.subtree_links(tree.joints[grip].child))
+    for name in act:
+        if tree.joints[name].parent not in carried:
+            raise ModelStructureError(
+                f"actuated joint {name!r} is not carried by the grip joint {grip!r}"
+            )
+    return grip, tuple(act)
+
+
+def plane_of_motion(tree: UrdfTree, grip: str) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """World normal of the plane of motion and world position of the grip joint.
+
+    Raises:
+        ModelStructureError: Joint axes not all parallel (either sign), or a
+            grip axis that is not horizontal (the plane must contain the vertical).
+    """
+    poses = tree.link_poses()
+
+    def world_axis(name: str) -> NDArray[np.float64]:
+        j = tree.joints[name]
+        return (poses[j.parent] @ j.origin)[:3, :3] @ j.axis
+
+    normal = world_axis(grip)
+    if abs(normal[2]) > _AXIS_TOL:
+        raise ModelStructureError(
+            f"grip joint {grip!r} axis {np.round(normal, 6).tolist()} (world) is not "
+            "horizontal: the plane of motion must contain the vertical (gravity)"
+        )
+    for j in tree.joints.values():
+        axis = world_axis(j.name)
+        if j.type == "revolute" and np.linalg.norm(np.cross(axis, normal)) > _AXIS_TOL:
+            raise ModelStructureError(
+                f"joint {j.name!r} axis {np.round(axis, 6).tolist()} is not parallel to the "
+                f"grip axis {np.round(normal, 6).tolist()} (world): the motion is not planar"
+            )
+    grip_j = tree.joints[grip]
+    return normal, (poses[grip_j.parent] @ grip_j.origin)[:3, 3]
+
+
+def torque_limits_of(
+    tree: UrdfTree,
+    actuated: Sequence[str],
+    overrides: Mapping[str, float] | Sequence[float] | None,
+) -> NDArray[np.float64]:
+    """Torque limit [N m] per actuated joint: override, else URDF effort, else ``inf``.
+
+    Raises:
+        InvalidParameter: Wrong number of limits, or a non-positive limit.
+        JointNotFound: An override keyed by a joint that is not actuated.
+    """
+    limits = {n: (tree.joints[n].effort or np.inf) for n in actuated}
+    if isinstance(overrides, Mapping):
+        for name, value in overrides.items():
+            if name not in limits:
+                raise JointNotFound(name, actuated)
+            limits[name] = float(value)
+    elif overrides is not None:
+        values = [float(v) for v in overrides]
+        if len(values) != len(actuated):
+            raise InvalidParameter(
+                f"torque_limits has {len(values)} values for {len(actuated)} actuated "
+                f"joints {list(actuated)}"
+            )
+        limits = dict(zip(actuated, values, strict=True))
+    out = np.array([limits[n] for n in actuated], dtype=float)
+    if np.any(out <= 0.0):
+        raise InvalidParameter(f"torque limits must be > 0 N m, got {out.tolist()}")
+    return out
+
+
+def check_moving_mass(tree: UrdfTree, grip: str, model: pinocchio.Model) -> None:
+    """Check that every moving body, and the robot as a whole, has something to move.
+
+    Raises:
+        InertiaError: No mass on any moving link, a moving body with neither mass
+            nor inertia, or a singular mass matrix at dead hang.
+    """
+    moving = tree.subtree_links(tree.joints[grip].child)
+    if not any(tree.links[n].mass > 0.0 for n in moving):
+        raise InertiaError(
+            f"the moving links {moving} carry no mass at all; give the hands or the "
+            "shoulder a positive mass"
+        )
+    for j in tree.joints.values():
+        if j.type == "fixed":
+            continue
+        body = tree.subtree_links(j.child, cross_moving=False)
+        if all(tree.links[n].mass == 0.0 and not np.any(tree.links[n].inertia) for n in body):
+            raise InertiaError(
+                f"the body moved by joint {j.name!r} (links {body}) has no mass and no "
+                "inertia; give one of its links a mass or an inertia"
+            )
+    mass_matrix = pinocchio.crba(model, model.createData(), pinocchio.neutral(model))
+    if np.linalg.eigvalsh(0.5 * (mass_matrix + mass_matrix.T))[0] <= 1e-12:
+        raise InertiaError(
+            "the mass matrix at dead hang is singular: some joint moves no mass or "
+            "inertia about its axis"
+        )
+
+
+def default_grip_frame(tree: UrdfTree, grip: str) -> str:
+    """The grip joint's child link, or a fixed ``*hand*`` child sitting on the grip axis."""
+    child = tree.joints[grip].child
+    for j in tree.child_joints(child):
+        at_joint = np.linalg.norm(j.origin[:3, 3]) < 1e-9
+        if j.type == "fixed" and at_joint and "hand" in j.child.lower():
+            return j.child
+    return child
+
+
+def default_free_hand(tree: UrdfTree, grip: str, plane: Any) -> str:
+    """The leaf link farthest (in the plane) from the grip joint at dead hang.
+
+    Raises:
+        ModelStructureError: Several leaves are equally far.
+    """
+    poses = tree.link_poses()
+    leaves = [n for n in tree.subtree_links(tree.joints[grip].child) if not tree.child_joints(n)]
+    dist = {n: float(np.linalg.norm(plane.to_plane(poses[n][:3, 3]))) for n in leaves}
+    best = max(dist.values())
+    farthest = [n for n in leaves if dist[n] > best - 1e-9]
+    if len(farthest) != 1:
+        raise ModelStructureError(
+            f"cannot tell the free hand: leaf links {farthest} are equally far from the "
+            "grip; pass free_hand_frame=..."
+        )
+    return farthest[0]
+
+
+def chain_to(tree: UrdfTree, grip: str, tip: str) -> tuple[str, ...]:
+    """Moving joints from the grip joint to the link ``tip``, grip first.
+
+    Raises:
+        ModelStructureError: ``tip`` is not carried by the grip joint.
+    """
+    by_child = {j.child: j for j in tree.joints.values()}
+    path, link = [], tip
+    while link != tree.joints[grip].child:
+        if link not in by_child or link == tree.root:
+            raise ModelStructureError(f"frame {tip!r} is not moved by the grip joint {grip!r}")
+        joint = by_child[link]
+        if joint.type != "fixed":
+            path.append(joint.name)
+        link = joint.parent
+    return (grip, *reversed(path))

@@ -1,0 +1,255 @@
+"""Minimal URDF reader used to validate a robot before Pinocchio builds it.
+
+Only what the brachiator checks need is read: the kinematic tree (joint types,
+origins, axes, limits) and each link's inertial block. Geometry is ignored.
+"""
+
+from __future__ import annotations
+
+import os
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from monkeybar_pin.errors import InertiaError, MalformedURDF, URDFNotFound
+
+
+@dataclass(frozen=True)
+class JointInfo:
+    """One URDF ``<joint>``.
+
+    Attributes:
+        name: Joint name.
+        type: URDF joint type ("revolute", "fixed", ...).
+        parent: Parent link name.
+        child: Child link name.
+        origin: Pose of the joint frame in the parent link frame (4x4).
+        axis: Joint axis in the joint frame (unit 3-vector).
+        effort: ``<limit effort>`` [N m], or None without a ``<limit>``.
+    """
+
+    name: str
+    type: str
+    parent: str
+    child: str
+    origin: NDArray[np.float64]
+    axis: NDArray[np.float64]
+    effort: float | None
+
+
+@dataclass(frozen=True)
+class LinkInfo:
+    """One URDF ``<link>``'s inertial data.
+
+    Attributes:
+        name: Link name.
+        mass: Mass [kg] (0 without ``<inertial>``).
+        inertia: Rotational inertia about the COM, in the inertial frame [kg m^2].
+    """
+
+    name: str
+    mass: float
+    inertia: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class UrdfTree:
+    """The kinematic tree of a URDF.
+
+    Attributes:
+        name: Robot name.
+        links: Links by name, in file order.
+        joints: Joints by name, in file order.
+        root: Name of the root link (the one that is no joint's child).
+    """
+
+    name: str
+    links: dict[str, LinkInfo]
+    joints: dict[str, JointInfo]
+    root: str
+
+    def child_joints(self, link: str) -> list[JointInfo]:
+        """Joints whose parent is ``link``, in file order."""
+        return [j for j in self.joints.values() if j.parent == link]
+
+    def subtree_links(self, link: str, *, cross_moving: bool = True) -> list[str]:
+        """``link`` and its descendants (stopping at non-fixed joints if asked)."""
+        out, stack = [], [link]
+        while stack:
+            name = stack.pop()
+            out.append(name)
+            for j in self.child_joints(name):
+                if cross_moving or j.type == "fixed":
+                    stack.append(j.child)
+        return out
+
+    def link_poses(self) -> dict[str, NDArray[np.float64]]:
+        """World pose (4x4) of every link frame with all joint angles zero."""
+        poses = {self.root: np.eye(4)}
+        stack = [self.root]
+        while stack:
+            name = stack.pop()
+            for j in self.child_joints(name):
+                poses[j.child] = poses[name] @ j.origin
+                stack.append(j.child)
+        return poses
+
+
+def _floats(text: str | None, n: int, what: str) -> NDArray[np.float64]:
+    if text is None:
+        return np.zeros(n)
+    try:
+        values = np.array([float(v) for v in text.split()], dtype=float)
+    except ValueError as err:
+        raise MalformedURDF(f"{what}: cannot read numbers from {text!r}") from err
+    if values.shape != (n,):
+        raise MalformedURDF(f"{what}: expected {n} numbers, got {text!r}")
+    return values
+
+
+def rpy_matrix(rpy: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Rotation matrix of URDF roll-pitch-yaw angles [rad]: R = Rz(y) Ry(p) Rx(r)."""
+    (cr, cp, cy), (sr, sp, sy) = np.cos(rpy), np.sin(rpy)
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+def _origin(elem: ET.Element | None, what: str) -> NDArray[np.float64]:
+    pose = np.eye(4)
+    if elem is not None:
+        pose[:3, :3] = rpy_matrix(_floats(elem.get("rpy"), 3, f"{what} rpy"))
+        pose[:3, 3] = _floats(elem.get("xyz"), 3, f"{what} xyz")
+    return pose
+
+
+def _attr(elem: ET.Element | None, key: str, what: str) -> float:
+    if elem is None or elem.get(key) is None:
+        raise MalformedURDF(f"{what}: missing attribute {key!r}")
+    try:
+        return float(elem.get(key))  # type: ignore[arg-type]
+    except ValueError as err:
+        raise MalformedURDF(f"{what}: {key}={elem.get(key)!r} is not a number") from err
+
+
+def _link(elem: ET.Element) -> LinkInfo:
+    name = elem.get("name", "")
+    inertial = elem.find("inertial")
+    if inertial is None:
+        return LinkInfo(name, 0.0, np.zeros((3, 3)))
+    mass = _attr(inertial.find("mass"), "value", f"link {name!r} <mass>")
+    ine = inertial.find("inertia")
+    keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+    xx, xy, xz, yy, yz, zz = (float(ine.get(k, 0.0)) if ine is not None else 0.0 for k in keys)
+    inertia = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
+    return LinkInfo(name, mass, inertia)
+
+
+def _joint(elem: ET.Element) -> JointInfo:
+    name = elem.get("name", "")
+    parent, child = elem.find("parent"), elem.find("child")
+    if parent is None or child is None or not parent.get("link") or not child.get("link"):
+        raise MalformedURDF(f"joint {name!r} needs <parent link=...> and <child link=...>")
+    axis_elem = elem.find("axis")
+    axis_text = "1 0 0" if axis_elem is None else axis_elem.get("xyz", "1 0 0")
+    axis = _floats(axis_text, 3, f"joint {name!r} axis")
+    if np.linalg.norm(axis) == 0.0:
+        raise MalformedURDF(f"joint {name!r} has a zero axis")
+    limit = elem.find("limit")
+    if limit is None and elem.get("type") in ("revolute", "prismatic"):
+        raise MalformedURDF(f"joint {name!r} is {elem.get('type')} but has no <limit>")
+    effort = None if limit is None else float(limit.get("effort", 0.0))
+    return JointInfo(
+        name=name,
+        type=elem.get("type", ""),
+        parent=parent.get("link", ""),
+        child=child.get("link", ""),
+        origin=_origin(elem.find("origin"), f"joint {name!r} origin"),
+        axis=axis / np.linalg.norm(axis),
+        effort=effort,
+    )
+
+
+def read_source(source: str | os.PathLike[str]) -> str:
+    """URDF text of ``source``: the text itself (starts with ``<``) or a file's content.
+
+    Raises:
+        URDFNotFound: ``source`` is not URDF text and no such file exists.
+    """
+    if isinstance(source, str) and source.lstrip().startswith("<"):
+        return source.lstrip()
+    path = Path(source)
+    if not path.is_file():
+        raise URDFNotFound(str(path))
+    return path.read_text(encoding="utf-8")
+
+
+def parse_urdf(text: str) -> UrdfTree:
+    """Parse URDF text into a :class:`UrdfTree`.
+
+    Raises:
+        MalformedURDF: Not well-formed XML, no ``<robot>`` root, unnamed or
+            duplicate links, joints referring to unknown links, not one root.
+    """
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError as err:
+        raise MalformedURDF(f"URDF is not well-formed XML: {err}") from err
+    if root.tag != "robot":
+        raise MalformedURDF(f"URDF root element is <{root.tag}>, expected <robot>")
+    links = [_link(e) for e in root.findall("link")]
+    joints = [_joint(e) for e in root.findall("joint")]
+    names = [lk.name for lk in links]
+    if not names or "" in names or len(set(names)) != len(names):
+        raise MalformedURDF("URDF links must exist and have unique, non-empty names")
+    for j in joints:
+        for end in (j.parent, j.child):
+            if end not in names:
+                raise MalformedURDF(f"joint {j.name!r} refers to unknown link {end!r}")
+    roots = sorted(set(names) - {j.child for j in joints})
+    if len(roots) != 1:
+        raise MalformedURDF(f"URDF must have exactly one root link, found {roots}")
+    return UrdfTree(
+        name=root.get("name", "robot"),
+        links={lk.name: lk for lk in links},
+        joints={j.name: j for j in joints},
+        root=roots[0],
+    )
+
+
+def check_inertias(tree: UrdfTree, *, tol: float = 1e-12) -> None:
+    """Check each link's mass and rotational inertia.
+
+    A link's inertia may be exactly zero (a point mass, or a massless frame);
+    otherwise it must be symmetric positive definite and satisfy the triangle
+    inequalities of its principal moments.
+
+    Raises:
+        InertiaError: A negative mass, or a non-physical inertia.
+    """
+    for lk in tree.links.values():
+        if lk.mass < 0.0:
+            raise InertiaError(
+                f"link {lk.name!r} has a negative mass ({lk.mass} kg); masses must be >= 0"
+            )
+        if not np.any(lk.inertia):
+            continue
+        eig = np.linalg.eigvalsh(lk.inertia)
+        if eig[0] <= tol:
+            raise InertiaError(
+                f"link {lk.name!r} inertia is not positive definite (principal moments "
+                f"{np.round(eig, 9).tolist()} kg m^2); give positive moments, or all "
+                "zeros for a point mass"
+            )
+        if eig[2] > eig[0] + eig[1] + tol:
+            raise InertiaError(
+                f"link {lk.name!r} inertia violates the triangle inequality (principal "
+                f"moments {np.round(eig, 9).tolist()} kg m^2)"
+            )

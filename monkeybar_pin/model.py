@@ -1,0 +1,314 @@
+"""The robot model: a URDF turned into a validated, fixed-base planar brachiator.
+
+:func:`load_robot` reads a URDF (path or text), checks that it describes a planar
+two-hand swinging robot (one passive grip joint on the root link, actuated joints
+elsewhere, all axes parallel and horizontal, physical inertias), builds the numeric
+Pinocchio model and identifies the hands. See ``docs/conventions.md``.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio
+from numpy.typing import ArrayLike, NDArray
+
+from monkeybar_pin._identify import (
+    chain_to,
+    check_moving_mass,
+    default_free_hand,
+    default_grip_frame,
+    identify_joints,
+    plane_of_motion,
+    torque_limits_of,
+)
+from monkeybar_pin._urdf import UrdfTree, check_inertias, parse_urdf, read_source
+from monkeybar_pin.errors import FrameNotFound, MalformedURDF, URDFNotFound
+
+_EZ = np.array([0.0, 0.0, 1.0])
+
+
+@dataclass(frozen=True)
+class Plane:
+    """The vertical plane of motion.
+
+    Attributes:
+        normal: Unit vector of the joint axes in world (sign of the grip joint axis).
+        horizontal: Unit vector ``cross(e_z, normal)``: the direction toward which
+            a positive grip angle swings the hanging hand.
+        vertical: ``(0, 0, 1)``; gravity is ``-vertical``.
+        origin: World position of the grip joint [m]; plane coordinates are
+            measured from it.
+    """
+
+    normal: NDArray[np.float64]
+    horizontal: NDArray[np.float64]
+    vertical: NDArray[np.float64]
+    origin: NDArray[np.float64]
+
+    @classmethod
+    def from_normal(cls, normal: ArrayLike, origin: ArrayLike = (0.0, 0.0, 0.0)) -> Plane:
+        """The plane with horizontal joint axis ``normal`` through ``origin`` [m]."""
+        n = np.asarray(normal, dtype=float)
+        n = n / np.linalg.norm(n)
+        return cls(n, np.cross(_EZ, n) + 0.0, _EZ.copy(), np.asarray(origin, dtype=float))
+
+    def to_world(self, xz: ArrayLike) -> NDArray[np.float64]:
+        """Plane coordinates ``(x, z)`` [m] -> 3D world point [m]."""
+        x, z = np.asarray(xz, dtype=float)
+        return self.origin + x * self.horizontal + z * self.vertical
+
+    def to_plane(self, p: ArrayLike) -> NDArray[np.float64]:
+        """3D world point [m] -> plane coordinates ``(x, z)`` [m] (drops the normal part)."""
+        d = np.asarray(p, dtype=float) - self.origin
+        return np.array([d @ self.horizontal, d @ self.vertical])
+
+
+@dataclass(frozen=True, eq=False)
+class Robot:
+    """A validated planar brachiator with its numeric Pinocchio model.
+
+    Attributes:
+        urdf: The URDF text the robot was built from.
+        name: Robot name (the URDF ``<robot name>``).
+        model: Numeric fixed-base Pinocchio model (root link welded to the world).
+        plane: Plane of motion.
+        grip_joint: The passive joint attached to the root link (the bar).
+        actuated_joints: Actuated joint names, in Pinocchio's velocity order.
+        torque_limits: Torque limit per actuated joint [N m].
+        actuation: ``nv x nu`` selection matrix ``S``, with ``tau = S u``.
+        grip_frame: Frame of the hand holding the bar.
+        free_hand_frame: Frame of the swinging hand (tip of the chain).
+        shoulder_frame: Frame at the shoulder (first actuated joint), if any.
+        chain_joints: Moving joints from the grip to the free hand.
+        load_options: The keyword overrides given to :func:`load_robot` (reused
+            by :func:`monkeybar_pin.editing.edit_robot`).
+    """
+
+    urdf: str
+    name: str
+    model: pinocchio.Model
+    plane: Plane
+    grip_joint: str
+    actuated_joints: tuple[str, ...]
+    torque_limits: NDArray[np.float64]
+    actuation: NDArray[np.float64]
+    grip_frame: str
+    free_hand_frame: str
+    shoulder_frame: str | None
+    chain_joints: tuple[str, ...]
+    load_options: Mapping[str, Any] = field(default_factory=dict, repr=False)
+
+    @property
+    def nq(self) -> int:
+        """Configuration dimension."""
+        return int(self.model.nq)
+
+    @property
+    def nv(self) -> int:
+        """Velocity dimension."""
+        return int(self.model.nv)
+
+    @property
+    def nu(self) -> int:
+        """Number of actuated joints (control dimension)."""
+        return len(self.actuated_joints)
+
+    @property
+    def frame_names(self) -> tuple[str, ...]:
+        """Names of all BODY frames, i.e. the URDF link names."""
+        return tuple(f.name for f in self.model.frames if f.type == pinocchio.FrameType.BODY)
+
+    def data(self) -> pinocchio.Data:
+        """A new Pinocchio data object for :attr:`model`."""
+        return self.model.createData()
+
+    def frame_id(self, name: str) -> int:
+        """Pinocchio index of the BODY frame ``name``.
+
+        Raises:
+            FrameNotFound: No such frame.
+        """
+        if name not in self.frame_names:
+            raise FrameNotFound(name, self.frame_names)
+        return int(self.model.getFrameId(name, pinocchio.FrameType.BODY))
+
+    def frame_positions(self, q: ArrayLike | None = None) -> dict[str, NDArray[np.float64]]:
+        """World position [m] of every BODY frame at ``q`` [rad] (default: dead hang)."""
+        q = np.zeros(self.nq) if q is None else np.asarray(q, dtype=float)
+        data = self.data()
+        pinocchio.framesForwardKinematics(self.model, data, q)
+        return {n: data.oMf[self.frame_id(n)].translation.copy() for n in self.frame_names}
+
+    @functools.cached_property
+    def _chain_points(self) -> list[NDArray[np.float64]]:
+        """Plane points [m] at dead hang: grip frame, each chain joint, free hand."""
+        pos = self.frame_positions()
+        data = self.data()
+        pinocchio.forwardKinematics(self.model, data, np.zeros(self.nq))
+        joints = [data.oMi[self.model.getJointId(j)].translation for j in self.chain_joints[1:]]
+        pts = [pos[self.grip_frame], *joints, pos[self.free_hand_frame]]
+        return [self.plane.to_plane(p) for p in pts]
+
+    @property
+    def link_lengths(self) -> dict[str, float]:
+        """In-plane length [m] of each moving chain link (joint to next joint or hand).
+
+        Keyed by the child link of each chain joint (e.g. ``arm1``, ``arm2``).
+        """
+        pts = self._chain_points
+        children = [self._tree.joints[j].child for j in self.chain_joints]
+        segments = zip(children, pts, pts[1:], strict=False)
+        return {c: float(np.linalg.norm(b - a)) for c, a, b in segments}
+
+    @property
+    def reach(self) -> float:
+        """Largest distance [m] from the grip frame to the free-hand frame (arms straight)."""
+        return float(sum(self.link_lengths.values()))
+
+    @functools.cached_property
+    def _tree(self) -> UrdfTree:
+        return parse_urdf(self.urdf)
+
+    @property
+    def masses(self) -> dict[str, float]:
+        """Mass [kg] of every URDF link, as written in the URDF."""
+        return {name: lk.mass for name, lk in self._tree.links.items()}
+
+    @property
+    def body_masses(self) -> dict[str, float]:
+        """Mass [kg] of each moving Pinocchio body (fixed links merged), by joint name."""
+        return {
+            self.model.names[i]: float(self.model.inertias[i].mass)
+            for i in range(1, self.model.njoints)
+        }
+
+    @functools.cached_property
+    def symbolic(self) -> Any:
+        """Symbolic (CasADi) dynamics of the fixed-base model (built once, cached)."""
+        from monkeybar_pin.dynamics import symbolic_dynamics
+
+        return symbolic_dynamics(self, free_root=False)
+
+    @functools.cached_property
+    def symbolic_free(self) -> Any:
+        """Symbolic (CasADi) dynamics with a free planar root (flight phase)."""
+        from monkeybar_pin.dynamics import symbolic_dynamics
+
+        return symbolic_dynamics(self, free_root=True)
+
+
+def robots_dir() -> Path:
+    """Directory holding the bundled URDFs (installed copy first, then source checkout).
+
+    Raises:
+        URDFNotFound: Neither location exists.
+    """
+    here = Path(__file__).resolve().parent
+    for candidate in (here / "robots", here.parent / "robots"):
+        if (candidate / "brachiator.urdf").is_file():
+            return candidate
+    raise URDFNotFound(str(here / "robots" / "brachiator.urdf"))
+
+
+def nominal_robot() -> Robot:
+    """The nominal symmetric brachiator (``robots/brachiator.urdf``): 2 x 1 m arms."""
+    return load_robot(robots_dir() / "brachiator.urdf")
+
+
+def _build_model(text: str) -> pinocchio.Model:
+    try:
+        return pinocchio.buildModelFromXML(text)
+    except (ValueError, RuntimeError) as err:
+        raise MalformedURDF(f"Pinocchio cannot build the URDF: {err}") from err
+
+
+def load_robot(
+    source: str | os.PathLike[str],
+    *,
+    grip_frame: str | None = None,
+    free_hand_frame: str | None = None,
+    grip_joint: str | None = None,
+    actuated: Sequence[str] | None = None,
+    torque_limits: Mapping[str, float] | Sequence[float] | None = None,
+) -> Robot:
+    """Load and validate a planar brachiator from a URDF.
+
+    Args:
+        source: Path to a URDF file, or the URDF text (a string starting with ``<``).
+        grip_frame: Frame of the hand on the bar; default: the grip joint's child
+            link, or a fixed child link named ``*hand*`` sitting on the grip axis.
+        free_hand_frame: Frame of the swinging hand; default: the leaf link farthest
+            from the grip joint at dead hang.
+        grip_joint: Name of the passive grip joint; default: the one revolute joint
+            that is not actuated.
+        actuated: Actuated joint names, overriding the URDF rule (``effort > 0``);
+            for third-party URDFs whose efforts are all 0.
+        torque_limits: Torque limits [N m] of the actuated joints (by name, or in
+            the order of ``actuated``); default: the URDF efforts (``inf`` if 0).
+
+    Returns:
+        The validated robot.
+
+    Raises:
+        URDFNotFound: ``source`` is neither URDF text nor an existing file.
+        MalformedURDF: The XML or the URDF is malformed.
+        ModelStructureError: Not a planar brachiator (see :class:`ModelStructureError`).
+        InertiaError: Non-physical masses or inertias, or nothing to move.
+        JointNotFound: An override names an unknown joint.
+        FrameNotFound: ``grip_frame`` or ``free_hand_frame`` is unknown.
+    """
+    options = {
+        k: v
+        for k, v in dict(
+            grip_frame=grip_frame,
+            free_hand_frame=free_hand_frame,
+            grip_joint=grip_joint,
+            actuated=None if actuated is None else tuple(actuated),
+            torque_limits=torque_limits,
+        ).items()
+        if v is not None
+    }
+    text = read_source(source)
+    tree = parse_urdf(text)
+    check_inertias(tree)
+    grip, act = identify_joints(tree, grip_joint, actuated)
+    plane = Plane.from_normal(*plane_of_motion(tree, grip))
+    model = _build_model(text)
+    check_moving_mass(tree, grip, model)
+    act = tuple(sorted(act, key=lambda n: model.joints[model.getJointId(n)].idx_v))
+    limits = torque_limits_of(tree, act, torque_limits)
+    actuation = np.zeros((model.nv, len(act)))
+    for k, name in enumerate(act):
+        actuation[model.joints[model.getJointId(name)].idx_v, k] = 1.0
+    links = tuple(tree.links)
+    for frame in (grip_frame, free_hand_frame):
+        if frame is not None and frame not in links:
+            raise FrameNotFound(frame, links)
+    grip_frame = grip_frame or default_grip_frame(tree, grip)
+    free_hand_frame = free_hand_frame or default_free_hand(tree, grip, plane)
+    chain = chain_to(tree, grip, free_hand_frame)
+    shoulders = [n for n in links if "shoulder" in n.lower() and n != grip_frame]
+    on_chain = [tree.joints[j].child for j in chain if j in act]
+    shoulder = shoulders[0] if shoulders else (on_chain[0] if on_chain else None)
+    return Robot(
+        urdf=text,
+        name=tree.name,
+        model=model,
+        plane=plane,
+        grip_joint=grip,
+        actuated_joints=act,
+        torque_limits=limits,
+        actuation=actuation,
+        grip_frame=grip_frame,
+        free_hand_frame=free_hand_frame,
+        shoulder_frame=shoulder,
+        chain_joints=chain,
+        load_options=options,
+    )
