@@ -1,0 +1,134 @@
+"""Run the compiled ``mbp_bridge`` executable and read back its CasADi functions.
+
+The executable (built from ``bridge/`` at install time) instantiates Pinocchio's
+algorithms on ``casadi::SX`` and writes each result as a serialized
+``casadi.Function``. This module finds it, runs it on a URDF file, and caches the
+output on disk keyed by the URDF content, so a robot is generated once per machine.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from collections.abc import Sequence
+from functools import lru_cache
+from pathlib import Path
+
+import casadi as ca
+
+from monkeybar_pin.errors import BridgeError
+
+_EXE = "mbp_bridge"
+_ENV_EXE = "MONKEYBAR_BRIDGE"
+_ENV_CACHE = "MONKEYBAR_CACHE_DIR"
+
+
+def bridge_executable() -> Path:
+    """Locate the installed ``mbp_bridge`` executable.
+
+    Looks at ``$MONKEYBAR_BRIDGE``, then ``monkeybar_pin/_bin/`` beside this file
+    (regular install), then ``monkeybar_pin/_bin/`` in every ``sys.path`` entry
+    (editable install, where the compiled parts live in site-packages).
+
+    Returns:
+        Path of the executable.
+
+    Raises:
+        BridgeError: If it is not found.
+    """
+    override = os.environ.get(_ENV_EXE)
+    if override:
+        path = Path(override)
+        if path.is_file():
+            return path
+        raise BridgeError(f"${_ENV_EXE} points to {override!r}, which is not a file")
+    candidates = [Path(__file__).parent / "_bin" / _EXE]
+    candidates += [Path(p) / "monkeybar_pin" / "_bin" / _EXE for p in sys.path if p]
+    for path in candidates:
+        if path.is_file() and os.access(path, os.X_OK):
+            return path
+    raise BridgeError(
+        "the compiled bridge 'mbp_bridge' is not installed; reinstall the package "
+        "with `pip install -e .` (it builds the bridge with CMake), see docs/bridge.md"
+    )
+
+
+@lru_cache(maxsize=1)
+def _bridge_fingerprint() -> str:
+    """Hash of the bridge executable, so a rebuilt bridge invalidates the cache."""
+    return hashlib.sha256(bridge_executable().read_bytes()).hexdigest()[:16]
+
+
+def cache_dir() -> Path:
+    """Directory holding generated functions (``$MONKEYBAR_CACHE_DIR`` overrides)."""
+    env = os.environ.get(_ENV_CACHE)
+    if env:
+        return Path(env)
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "monkeybar_pin" / "bridge"
+
+
+def _run(urdf_text: str, frames: Sequence[str], planar_root: Sequence[float] | None,
+         out: Path) -> None:
+    with tempfile.TemporaryDirectory(prefix="mbp-urdf-") as tmp:
+        urdf_path = Path(tmp) / "robot.urdf"
+        urdf_path.write_text(urdf_text)
+        cmd = [str(bridge_executable()), "--urdf", str(urdf_path), "--out", str(out),
+               "--frames", ",".join(frames)]
+        if planar_root is not None:
+            cmd += ["--planar-root", ",".join(repr(float(x)) for x in planar_root)]
+        proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    if proc.returncode != 0:
+        raise BridgeError(
+            f"mbp_bridge failed (exit {proc.returncode}): {proc.stderr.strip()}"
+        )
+
+
+def generate(urdf_text: str, frames: Sequence[str],
+             planar_root: Sequence[float] | None = None) -> dict[str, ca.Function]:
+    """Symbolic dynamics of a URDF as CasADi functions, cached by content.
+
+    Args:
+        urdf_text: The URDF document.
+        frames: Frame names to get position, velocity and Jacobian functions for.
+        planar_root: ``None`` to weld the URDF root link to the world, or nine
+            numbers (horizontal, vertical, normal unit vectors in the world) for a
+            free planar root: translation along the first two, rotation about the third.
+
+    Returns:
+        Mapping from function name (``M``, ``b``, ``g``, ``ddq``, ``p_<frame>``,
+        ``pdot_<frame>``, ``J_<frame>``) to the deserialized ``casadi.Function``.
+
+    Raises:
+        BridgeError: If the bridge is missing or fails on this URDF.
+    """
+    key_src = "\n".join([_bridge_fingerprint(), urdf_text, ",".join(frames),
+                         repr(None if planar_root is None else tuple(map(float, planar_root)))])
+    key = hashlib.sha256(key_src.encode()).hexdigest()[:32]
+    return _load_or_generate(key, urdf_text, tuple(frames),
+                             None if planar_root is None else tuple(planar_root))
+
+
+@lru_cache(maxsize=64)
+def _load_or_generate(key: str, urdf_text: str, frames: tuple[str, ...],
+                      planar_root: tuple[float, ...] | None) -> dict[str, ca.Function]:
+    target = cache_dir() / key
+    if not (target / "manifest.txt").is_file():
+        target.parent.mkdir(parents=True, exist_ok=True)
+        staging = Path(tempfile.mkdtemp(prefix=f".{key}-", dir=target.parent))
+        try:
+            _run(urdf_text, frames, planar_root, staging)
+            try:
+                staging.rename(target)
+            except OSError:  # another process won the race: use its copy
+                pass
+        finally:
+            shutil.rmtree(staging, ignore_errors=True)
+    names = [line.strip() for line in (target / "manifest.txt").read_text().splitlines()
+             if line.strip() and not line.startswith("#")]
+    return {name: ca.Function.deserialize((target / f"{name}.casadi").read_text())
+            for name in names}

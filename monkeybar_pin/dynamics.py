@@ -1,0 +1,131 @@
+"""Symbolic rigid-body dynamics of a robot, from its URDF through Pinocchio.
+
+Nothing here is derived by hand: the functions are Pinocchio's own algorithms
+(CRBA, nonLinearEffects, computeGeneralizedGravity, ABA, frame kinematics)
+instantiated on ``casadi::SX`` by the compiled bridge (see docs/bridge.md) and
+returned as named ``casadi.Function`` objects.
+
+Two variants exist for every robot:
+
+* fixed: the URDF root link (the bar) welded to the world, ``q = [theta1, theta2, ...]``;
+* free planar root: the grip joint and bar link removed, and the first arm given a
+  planar joint (translation along the plane's horizontal and vertical axes, then
+  rotation about its normal), ``q = [x, z, theta1, theta2, ...]``. Impact maps use it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import casadi as ca
+import numpy as np
+
+from monkeybar_pin import _bridge
+from monkeybar_pin.errors import FrameNotFound
+
+if TYPE_CHECKING:
+    from monkeybar_pin.model import Robot
+
+
+@dataclass(frozen=True)
+class FrameFunctions:
+    """Symbolic kinematics of one frame, all in world coordinates.
+
+    Attributes:
+        p: ``p(q) -> p``, frame origin position [m], 3x1.
+        pdot: ``pdot(q, v) -> pdot``, frame origin linear velocity [m/s], 3x1.
+        J: ``J(q) -> J``, linear Jacobian (world-aligned) [m/rad], 3 x nv.
+    """
+
+    p: ca.Function
+    pdot: ca.Function
+    J: ca.Function
+
+
+@dataclass(frozen=True)
+class SymbolicDynamics:
+    """Equations of motion ``M(q) a + b(q, v) = tau`` as CasADi functions.
+
+    Attributes:
+        nq: Configuration size.
+        nv: Velocity size (equal to nq: all joints are revolute or prismatic).
+        M: ``M(q) -> M``, joint-space mass matrix [kg m^2], symmetric.
+        b: ``b(q, v) -> b``, Coriolis, centrifugal and gravity torques [N m].
+        g: ``g(q) -> g``, gravity torques [N m].
+        ddq: ``ddq(q, v, tau) -> ddq``, forward dynamics (ABA) [rad/s^2].
+        frames: Kinematics of every frame by name.
+        free_root: Whether the robot has the free planar root.
+    """
+
+    nq: int
+    nv: int
+    M: ca.Function
+    b: ca.Function
+    g: ca.Function
+    ddq: ca.Function
+    frames: Mapping[str, FrameFunctions]
+    free_root: bool
+
+    def frame(self, name: str) -> FrameFunctions:
+        """Kinematics of the frame ``name``.
+
+        Raises:
+            FrameNotFound: If the robot has no such frame.
+        """
+        try:
+            return self.frames[name]
+        except KeyError:
+            raise FrameNotFound(name, sorted(self.frames)) from None
+
+
+def planar_root_axes(robot: Robot) -> np.ndarray:
+    """The nine numbers describing the free planar root of ``robot``.
+
+    Returns:
+        ``[horizontal, vertical, normal]`` of the robot's plane of motion, stacked.
+    """
+    plane = robot.plane
+    return np.concatenate([plane.horizontal, plane.vertical, plane.normal])
+
+
+def symbolic_dynamics(robot: Robot, *, free_root: bool = False) -> SymbolicDynamics:
+    """Generate (or load from cache) the symbolic dynamics of ``robot``.
+
+    Args:
+        robot: The robot, as loaded by :func:`monkeybar_pin.load_robot`.
+        free_root: Give the robot a free planar root instead of the welded bar.
+
+    Returns:
+        The symbolic dynamics.
+
+    Raises:
+        BridgeError: If the compiled bridge is missing or fails.
+    """
+    urdf = robot.urdf
+    frames = [name for name in robot.frame_names]
+    root = None
+    if free_root:
+        from monkeybar_pin.editing import without_grip
+
+        urdf = without_grip(robot.urdf, robot.grip_joint)
+        root_link = robot.model.frames[robot.model.getFrameId(robot.grip_joint)]
+        parent_link = robot.model.frames[root_link.parentFrame].name
+        frames = [name for name in frames if name != parent_link]
+        root = planar_root_axes(robot)
+    funcs = _bridge.generate(urdf, frames, root)
+    nq = funcs["M"].size1_in(0)
+    return SymbolicDynamics(
+        nq=nq,
+        nv=funcs["M"].size1_out(0),
+        M=funcs["M"],
+        b=funcs["b"],
+        g=funcs["g"],
+        ddq=funcs["ddq"],
+        frames={
+            name: FrameFunctions(funcs[f"p_{name}"], funcs[f"pdot_{name}"], funcs[f"J_{name}"])
+            for name in frames
+        },
+        free_root=free_root,
+    )

@@ -1,0 +1,151 @@
+"""One exception hierarchy for every error monkeybar_pin raises on purpose.
+
+Each class carries the data a caller needs to act on it, and its message says
+what to do next. Catch :class:`MonkeybarError` to handle all of them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import Any
+
+
+class MonkeybarError(Exception):
+    """Base class of all monkeybar_pin errors."""
+
+
+class InvalidParameter(MonkeybarError, ValueError):
+    """A problem parameter is out of its valid range or of the wrong type."""
+
+
+# --- robot description -----------------------------------------------------
+
+
+class RobotDescriptionError(MonkeybarError):
+    """The robot description (URDF) cannot be used as a brachiator."""
+
+
+class URDFNotFound(RobotDescriptionError, FileNotFoundError):
+    """The URDF file does not exist."""
+
+    def __init__(self, path: str) -> None:
+        self.path = path
+        super().__init__(
+            f"URDF file not found: {path!r}. Pass an existing path, or the URDF "
+            "text itself (a string starting with '<')."
+        )
+
+
+class MalformedURDF(RobotDescriptionError):
+    """The URDF is not well-formed XML or is not a valid URDF."""
+
+
+class ModelStructureError(RobotDescriptionError):
+    """The kinematic structure is not that of a planar brachiator.
+
+    Raised for: no actuated joint, joint axes that do not share one plane of
+    motion, no passive grip joint or more than one, unsupported joint types.
+    """
+
+
+class InertiaError(RobotDescriptionError):
+    """A link's inertial parameters are not physical.
+
+    Raised for: a negative mass, a moving body with no mass at all, or a
+    rotational inertia that is not positive definite.
+    """
+
+
+class NameNotFound(MonkeybarError, KeyError):
+    """A link, joint or frame name is not in the robot.
+
+    Attributes:
+        kind: "link", "joint" or "frame".
+        name: The name that was asked for.
+        available: The names that exist.
+    """
+
+    def __init__(self, kind: str, name: str, available: Iterable[str]) -> None:
+        self.kind = kind
+        self.name = name
+        self.available = tuple(available)
+        super().__init__(
+            f"unknown {kind} {name!r}; available {kind}s: {', '.join(self.available)}"
+        )
+
+    def __str__(self) -> str:  # KeyError would repr() the message
+        return str(self.args[0])
+
+
+class LinkNotFound(NameNotFound):
+    """A link name is not in the robot."""
+
+    def __init__(self, name: str, available: Iterable[str]) -> None:
+        super().__init__("link", name, available)
+
+
+class JointNotFound(NameNotFound):
+    """A joint name is not in the robot."""
+
+    def __init__(self, name: str, available: Iterable[str]) -> None:
+        super().__init__("joint", name, available)
+
+
+class FrameNotFound(NameNotFound):
+    """A frame name is not in the robot."""
+
+    def __init__(self, name: str, available: Iterable[str]) -> None:
+        super().__init__("frame", name, available)
+
+
+# --- symbolic bridge ------------------------------------------------------
+
+
+class BridgeError(MonkeybarError):
+    """The compiled Pinocchio->CasADi bridge is missing or failed."""
+
+
+# --- planning ---------------------------------------------------------------
+
+
+class UnreachableBar(MonkeybarError):
+    """A target bar is farther from the gripping hand than the robot can reach.
+
+    Attributes:
+        index: Index of the step (phase) whose target bar is out of reach.
+        distance: Distance from the gripping hand to the target bar [m].
+        reach: Largest hand-to-hand distance of the robot [m].
+    """
+
+    def __init__(self, index: int, distance: float, reach: float) -> None:
+        self.index = index
+        self.distance = distance
+        self.reach = reach
+        super().__init__(
+            f"bar of step {index} is {distance:.4f} m from the gripping hand but the "
+            f"robot reaches at most {reach:.4f} m; move the bar closer or lengthen the arms"
+        )
+
+
+class PlanningFailed(MonkeybarError):
+    """IPOPT did not return a solution; nothing is returned as success.
+
+    Attributes:
+        status: IPOPT's return status string.
+        stats: The solver statistics dictionary.
+        best_iterate: The last iterate (decision vector) IPOPT reached.
+    """
+
+    def __init__(self, status: str, stats: dict[str, Any], best_iterate: Any) -> None:
+        self.status = status
+        self.stats = stats
+        self.best_iterate = best_iterate
+        super().__init__(
+            f"IPOPT failed with status {status!r} after {stats.get('iter_count', '?')} "
+            "iterations; try another initial guess, more iterations (max_iter) or "
+            "looser bounds. The last iterate is in .best_iterate."
+        )
+
+
+class ScenarioError(MonkeybarError):
+    """A scenario file has unknown keys, wrong types or impossible values."""
