@@ -1,0 +1,275 @@
+"""The robot rooted at its other hand, and the coordinate map between the two rootings.
+
+At a catch the free hand grips the next bar and the other hand lets go. The next
+phase uses the model rooted at the new grip hand: :func:`reroot` derives it from the
+same URDF by reversing the kinematic chain (through yourdfpy), so there is one robot
+description and nothing is derived by hand. :class:`RootSwap` is the affine map
+``q_B = E q_A + e0``, ``v_B = E v_A`` between the coordinates of the two rootings,
+identified numerically from the two Pinocchio models. See ``docs/conventions.md``.
+"""
+
+from __future__ import annotations
+
+import copy
+import functools
+from dataclasses import dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+import pinocchio
+import yourdfpy
+from numpy.typing import ArrayLike, NDArray
+
+from monkeybar_pin._urdf import parse_urdf
+from monkeybar_pin.editing import _load
+from monkeybar_pin.errors import ModelStructureError
+from monkeybar_pin.model import Robot, load_robot
+
+_TOL = 1e-9
+_CASADI = (ca.SX, ca.MX, ca.DM)
+
+
+def _wrap(angle: ArrayLike) -> NDArray[np.float64]:
+    """Angles [rad] wrapped to ``(-pi, pi]``."""
+    return np.pi - np.mod(np.pi - np.asarray(angle, dtype=float), 2.0 * np.pi)
+
+
+def _reroot_text(text: str, grip_joint: str, grip_frame: str, free_hand: str) -> tuple[str, str]:
+    """URDF text rooted at ``free_hand``, and the name of the new free-hand frame."""
+    tree = parse_urdf(text)
+    urdf = _load(text)
+    old_joints = {j.name: j for j in urdf.robot.joints}
+    old_links = {lk.name: lk for lk in urdf.robot.links}
+    poses = tree.link_poses()
+    grip = tree.joints[grip_joint]
+
+    def world_axis(name: str) -> NDArray[np.float64]:
+        j = tree.joints[name]
+        return (poses[j.parent] @ j.origin)[:3, :3] @ j.axis
+
+    normal = world_axis(grip_joint)
+    flip = np.eye(4)
+    flip[:3, :3] = 2.0 * np.outer(normal, normal) - np.eye(3)  # half turn about the normal
+    by_child = {j.child: j for j in tree.joints.values()}
+    path, link = [], free_hand
+    while link != grip.child:
+        path.append(by_child[link])
+        link = by_child[link].parent
+    keep = tree.subtree_links(grip.child)
+    # New link frame = old frame @ corr: the child of a reversed revolute joint sits on its axis.
+    corr = {name: np.eye(4) for name in keep}
+    for j in path:
+        if j.type == "revolute":
+            corr[j.parent] = j.origin
+    shift = np.eye(4)
+    shift[:3, 3] = -(flip @ poses[free_hand])[:3, 3]
+    zero = {n: shift @ flip @ poses[n] @ corr[n] for n in keep}  # new dead hang, world
+    zero[tree.root] = np.eye(4)
+
+    def joint(old: str, parent: str, child: str, axis_world: NDArray[np.float64]) -> Any:
+        new = copy.deepcopy(old_joints[old])
+        new.parent, new.child = parent, child
+        new.origin = np.linalg.inv(zero[parent]) @ zero[child]
+        if new.type != "fixed":
+            new.axis = zero[child][:3, :3].T @ flip[:3, :3] @ axis_world
+        return new
+
+    reversed_names = {j.name for j in path}
+    joints = [joint(grip_joint, tree.root, free_hand, normal)]
+    for j in path:
+        new = joint(j.name, j.child, j.parent, world_axis(j.name))
+        if new.limit is not None and new.limit.lower is not None and new.limit.upper is not None:
+            new.limit.lower, new.limit.upper = -new.limit.upper, -new.limit.lower
+        joints.append(new)
+    for j in tree.joints.values():
+        if j.name not in reversed_names and j.name != grip_joint and j.child in keep:
+            joints.append(joint(j.name, j.parent, j.child, world_axis(j.name)))
+    links = [old_links[tree.root]]
+    for name in keep:
+        lk = copy.deepcopy(old_links[name])
+        inv = np.linalg.inv(corr[name])
+        for part in [lk.inertial, *lk.visuals, *lk.collisions]:
+            if part is not None:
+                part.origin = inv @ (np.eye(4) if part.origin is None else part.origin)
+        links.append(lk)
+    new_free = grip_frame
+    if not np.allclose(corr[grip_frame], np.eye(4), atol=_TOL):  # old grip point left its link
+        new_free = f"{grip_frame}_grip_point"
+        links.append(yourdfpy.Link(name=new_free))
+        marker = yourdfpy.Joint(name=f"{new_free}_fixed", type="fixed", parent=grip_frame,
+                                child=new_free, origin=np.linalg.inv(corr[grip_frame]))
+        joints.append(marker)
+    robot = yourdfpy.Robot(name=urdf.robot.name, links=links, joints=joints,
+                           materials=urdf.robot.materials)
+    out = yourdfpy.URDF(robot=robot, build_scene_graph=False, load_meshes=False)
+    return out.write_xml_string().decode("utf-8"), new_free
+
+
+@functools.lru_cache(maxsize=64)
+def _reroot_cached(
+    text: str, grip_joint: str, grip_frame: str, free_hand: str,
+    limits: tuple[tuple[str, float], ...],
+) -> Robot:
+    new_text, new_free = _reroot_text(text, grip_joint, grip_frame, free_hand)
+    return load_robot(new_text, grip_joint=grip_joint, grip_frame=free_hand,
+                      free_hand_frame=new_free, actuated=tuple(n for n, _ in limits),
+                      torque_limits=dict(limits))
+
+
+def reroot(robot: Robot) -> Robot:
+    """The same robot rooted at its other hand (the one that catches the next bar).
+
+    The chain from the grip joint to ``robot.free_hand_frame`` is reversed: joint
+    origins are inverted, the child of each reversed revolute joint gets a frame on
+    that joint's axis (its inertial, visuals and collisions are re-expressed in it),
+    and the URDF root link (the bar) and the grip joint move to the old free hand.
+    Link and joint names are kept. Conventions are kept: dead hang is ``q = 0``, the
+    same plane normal, and each joint axis keeps its world direction (so a reversed
+    relative angle changes sign). The new grip frame is the old free hand and the new
+    free hand is the old grip frame (or ``<grip_frame>_grip_point``, a massless marker
+    at the old grip point, if the old grip frame is a link whose frame had to move).
+    Actuated joints keep their torque limits. Cached by URDF text.
+
+    Args:
+        robot: The robot gripping with its ``grip_frame``.
+
+    Returns:
+        The robot gripping with ``robot.free_hand_frame``; the new bar link sits at
+        the world origin.
+
+    Raises:
+        ModelStructureError: The rerooted URDF is not a valid brachiator.
+    """
+    limits = tuple(zip(robot.actuated_joints, map(float, robot.torque_limits), strict=True))
+    return _reroot_cached(robot.urdf, robot.grip_joint, robot.grip_frame,
+                          robot.free_hand_frame, limits)
+
+
+def _chain_points(robot: Robot, q: ArrayLike) -> NDArray[np.float64]:
+    """Plane points [m] relative to the grip: grip frame, each chain joint, free hand."""
+    data = robot.data()
+    pinocchio.framesForwardKinematics(robot.model, data, np.asarray(q, dtype=float))
+    joints = [data.oMi[robot.model.getJointId(j)].translation for j in robot.chain_joints[1:]]
+    hands = [data.oMf[robot.frame_id(f)].translation for f in (robot.grip_frame,
+                                                              robot.free_hand_frame)]
+    return np.array([robot.plane.to_plane(p) for p in [hands[0], *joints, hands[1]]])
+
+
+def _segment_angles(robot: Robot, q: ArrayLike) -> NDArray[np.float64]:
+    """Angle [rad] of each chain segment from the downward vertical (toward horizontal)."""
+    d = np.diff(_chain_points(robot, q), axis=0)
+    if np.any(np.linalg.norm(d, axis=1) < _TOL):
+        raise ModelStructureError(f"robot {robot.name!r} has a zero-length chain segment")
+    return np.arctan2(d[:, 0], -d[:, 1])
+
+
+def _affine_angles(robot: Robot) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``(P, c)`` with segment angles ``= P q + c`` (mod 2 pi)."""
+    if len(robot.chain_joints) != robot.nq:
+        raise ModelStructureError(
+            f"robot {robot.name!r} has joints off the grip-to-hand chain; a root swap "
+            "needs a single serial chain"
+        )
+    c = _segment_angles(robot, np.zeros(robot.nq))
+    P = np.column_stack([_wrap(_segment_angles(robot, e) - c) for e in np.eye(robot.nq)])
+    return P, c
+
+
+@dataclass(frozen=True)
+class RootSwap:
+    """Affine map from the coordinates of robot A to those of robot B at a catch.
+
+    ``q_B = E q_A + e0`` and ``v_B = E v_A``, where B grips with A's free hand.
+    Planar revolute chains have link orientations affine in ``q``, so the map is
+    exact; :meth:`between` identifies it from the two Pinocchio models.
+
+    Attributes:
+        E: ``nq x nq`` integer-valued matrix.
+        e0: Offset [rad], wrapped to ``(-pi, pi]``.
+        source: Robot A (gripping before the catch).
+        target: Robot B (gripping after the catch).
+    """
+
+    E: NDArray[np.float64]
+    e0: NDArray[np.float64]
+    source: Robot = field(repr=False)
+    target: Robot = field(repr=False)
+
+    @classmethod
+    def between(cls, source: Robot, target: Robot, *, seed: int = 0) -> RootSwap:
+        """Identify the swap from ``source`` to ``target`` (e.g. ``reroot(source)``).
+
+        Each chain segment's angle is affine in ``q`` in both models; B's chain is A's
+        reversed, so B's segment angles equal A's plus pi. The fit is checked at
+        random configurations: all chain points (hands and joints) must coincide.
+
+        Raises:
+            ModelStructureError: The chains do not match or the map is not affine.
+        """
+        Pa, ca_ = _affine_angles(source)
+        Pb, cb = _affine_angles(target)
+        if Pa.shape != Pb.shape or abs(np.linalg.det(Pb)) < _TOL:
+            raise ModelStructureError(
+                f"robots {source.name!r} and {target.name!r} do not share one serial chain"
+            )
+        E = np.linalg.solve(Pb, Pa[::-1])
+        if np.abs(E - np.round(E)).max() > 1e-7:
+            raise ModelStructureError(f"root swap matrix is not integer-valued: {E}")
+        swap = cls(np.round(E) + 0.0, _wrap(np.linalg.solve(Pb, _wrap(ca_[::-1] + np.pi - cb))),
+                   source, target)
+        rng = np.random.default_rng(seed)
+        for q in rng.uniform(-np.pi, np.pi, (5, source.nq)):
+            before = _chain_points(source, q)
+            after = _chain_points(target, swap.apply(q, np.zeros(source.nv))[0])
+            err = np.abs(after[::-1] + before[-1] - before).max()
+            if err > 1e-8:
+                raise ModelStructureError(
+                    f"{target.name!r} is not {source.name!r} rooted at its free hand "
+                    f"(hands and joints differ by {err:.3g} m after the swap); build the "
+                    "target with monkeybar_pin.reroot"
+                )
+        return swap
+
+    @classmethod
+    def of(cls, source: Robot) -> RootSwap:
+        """The swap from ``source`` to ``reroot(source)``."""
+        return cls.between(source, reroot(source))
+
+    def apply(self, q: Any, v: Any) -> tuple[Any, Any]:
+        """Map a state of A to B: ``(E q + e0, E v)``.
+
+        Args:
+            q: Joint angles of A [rad] (numpy, or casadi SX/MX/DM).
+            v: Joint velocities of A [rad/s] (same kind).
+
+        Returns:
+            ``(q_B, v_B)``, numpy arrays or casadi expressions like the inputs.
+        """
+        if isinstance(q, _CASADI) or isinstance(v, _CASADI):
+            E = ca.DM(self.E)
+            return ca.mtimes(E, q) + ca.DM(self.e0), ca.mtimes(E, v)
+        return self.E @ np.asarray(q, dtype=float) + self.e0, self.E @ np.asarray(v, dtype=float)
+
+    def world_offset(self, q: Any) -> Any:
+        """Position of the new grip hand relative to the old grip point, in the plane.
+
+        So bar ``k+1`` is at bar ``k`` plus this offset (plane coordinates).
+
+        Args:
+            q: Joint angles of A [rad] at the catch (numpy, or casadi).
+
+        Returns:
+            ``(x, z)`` offset [m]: numpy array, or a 2x1 casadi expression.
+        """
+        plane, hand = self.source.plane, self.source.free_hand_frame
+        if isinstance(q, _CASADI):
+            p = self.source.symbolic.frame(hand).p(q) - ca.DM(plane.origin)
+            return ca.vertcat(ca.dot(ca.DM(plane.horizontal), p), ca.dot(ca.DM(plane.vertical), p))
+        return plane.to_plane(self.source.frame_positions(q)[hand])
+
+    def inverse(self) -> RootSwap:
+        """The swap from B back to A (``q_A = E^{-1} (q_B - e0)``)."""
+        Ei = np.round(np.linalg.inv(self.E)) + 0.0
+        return RootSwap(Ei, _wrap(-Ei @ self.e0), self.target, self.source)
+
