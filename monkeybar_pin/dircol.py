@@ -1,0 +1,229 @@
+"""One brachiation phase transcribed by direct collocation (DIRCOL).
+
+A phase is the robot hanging from one bar (the root of its model) and swinging
+its free hand to a target bar. :func:`add_phase` writes the phase's variables,
+defects, boundary conditions, limits and cost into an :class:`~monkeybar_pin.nlp.NLP`
+and returns a :class:`PhaseBlock` through which other phases or edges can link
+to its start and end states. The phase graph planner stitches many blocks; a
+single phase is built by :func:`build_phase`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from monkeybar_pin.errors import InvalidParameter, UnreachableBar
+from monkeybar_pin.model import Robot
+from monkeybar_pin.nlp import NLP
+from monkeybar_pin.problem import Transcription
+from monkeybar_pin.transcription import Scheme, get_scheme
+
+_REACH_MARGIN = 1e-6
+
+
+def _vec2(name: str, value: ArrayLike) -> tuple[float, float]:
+    arr = np.asarray(value, dtype=float).ravel()
+    if arr.shape != (2,) or not np.all(np.isfinite(arr)):
+        raise InvalidParameter(f"{name} must be two finite numbers (x, z) [m], got {value!r}")
+    return (float(arr[0]), float(arr[1]))
+
+
+@dataclass(frozen=True, eq=False)
+class PhaseSpec:
+    """One swing: the robot holds a bar at the origin of its model and reaches a target.
+
+    Attributes:
+        robot: The robot rooted at the gripping hand.
+        target: Target bar relative to the gripping bar, plane coordinates (x, z) [m].
+        knots: Number of knots N (N - 1 intervals); >= 3.
+        start: Fixed start state ``(q0, v0)`` [rad, rad/s], or ``None`` when an edge
+            of the phase graph supplies it.
+        end_at_rest: Constrain the final velocity to zero (rest catch).
+        other_bars: Bars the moving hand must keep clear of, relative to the
+            gripping bar (x, z) [m].
+        index: Step index, used in error messages.
+    """
+
+    robot: Robot
+    target: tuple[float, float]
+    knots: int = 20
+    start: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+    end_at_rest: bool = True
+    other_bars: tuple[tuple[float, float], ...] = ()
+    index: int = 0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "target", _vec2("target", self.target))
+        object.__setattr__(self, "other_bars",
+                           tuple(_vec2("other bar", b) for b in self.other_bars))
+        if isinstance(self.knots, bool) or not isinstance(self.knots, int) or self.knots < 3:
+            raise InvalidParameter(
+                f"knots must be an integer >= 3 (knots, not intervals), got {self.knots!r}")
+        if self.start is not None:
+            q0, v0 = (np.asarray(s, dtype=float).ravel() for s in self.start)
+            if q0.shape != (self.robot.nq,) or v0.shape != (self.robot.nv,):
+                raise InvalidParameter(
+                    f"start must be (q0, v0) of sizes ({self.robot.nq}, {self.robot.nv})")
+            object.__setattr__(self, "start", (q0, v0))
+        distance = math.hypot(*self.target)
+        lengths = list(self.robot.link_lengths.values())
+        reach = self.robot.reach
+        inner = max(0.0, 2 * max(lengths) - sum(lengths)) if lengths else 0.0
+        if distance > reach - _REACH_MARGIN:
+            raise UnreachableBar(self.index, distance, reach)
+        if distance < inner + _REACH_MARGIN:
+            raise UnreachableBar(self.index, distance, reach)
+
+
+@dataclass
+class PhaseBlock:
+    """The symbols of one phase inside an NLP.
+
+    Attributes:
+        spec: The phase.
+        scheme: Its collocation scheme.
+        prefix: Name prefix of its variable blocks (``"<prefix>/x"`` etc.).
+        X: States, N x (nq + nv).
+        U: Torques at knots, N x nu.
+        Um: Midpoint torques, (N - 1) x nu (Hermite-Simpson) or ``None``.
+        H: Time steps, (N - 1) x 1 [s] (expressions of one duration in shared mode).
+        A: Accelerations at knots, N x nv (expressions or implicit-form variables).
+        Am: Midpoint accelerations (Hermite-Simpson) or ``None``.
+        Xm: Midpoint states (Hermite-Simpson) or ``None``.
+    """
+
+    spec: PhaseSpec
+    scheme: Scheme
+    prefix: str
+    X: ca.SX
+    U: ca.SX
+    Um: ca.SX | None
+    H: ca.SX
+    A: ca.SX
+    Am: ca.SX | None = None
+    Xm: ca.SX | None = None
+    effort: ca.SX = field(default_factory=lambda: ca.SX(0))
+
+    @property
+    def start_state(self) -> ca.SX:
+        """First knot state (row)."""
+        return self.X[0, :]
+
+    @property
+    def end_state(self) -> ca.SX:
+        """Last knot state (row)."""
+        return self.X[-1, :]
+
+
+def hand_in_plane(robot: Robot, q: ca.SX) -> ca.SX:
+    """Free-hand position in plane coordinates relative to the gripping bar [m]."""
+    p = robot.symbolic.frame(robot.free_hand_frame).p(q) - ca.DM(robot.plane.origin)
+    return ca.vertcat(ca.dot(ca.DM(robot.plane.horizontal), p),
+                      ca.dot(ca.DM(robot.plane.vertical), p))
+
+
+def add_phase(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> PhaseBlock:
+    """Write one phase into ``nlp``.
+
+    Args:
+        nlp: The NLP under construction.
+        spec: The phase.
+        tr: Transcription options.
+        prefix: Unique name prefix of this phase's blocks.
+
+    Returns:
+        The phase's symbols.
+    """
+    robot = spec.robot
+    sym = robot.symbolic
+    scheme = get_scheme(tr.scheme)
+    nq, nv, nu = robot.nq, robot.nv, robot.nu
+    n = spec.knots
+    S = ca.DM(robot.actuation)
+    dt = tr.dt_goal
+    limits = np.asarray(robot.torque_limits, dtype=float)
+
+    lbx = np.full((n, nq + nv), -np.inf)
+    ubx = np.full((n, nq + nv), np.inf)
+    if tr.joint_limits:
+        lbx[:, :nq] = robot.model.lowerPositionLimit
+        ubx[:, :nq] = robot.model.upperPositionLimit
+    guess_x = np.zeros((n, nq + nv))
+    if spec.start is not None:
+        x0 = np.concatenate(spec.start)
+        lbx[0] = ubx[0] = guess_x[0] = x0
+    if spec.end_at_rest:
+        lbx[-1, nq:] = ubx[-1, nq:] = 0.0
+    X = nlp.variable(f"{prefix}/x", n, nq + nv, lbx, ubx, guess_x)
+    U = nlp.variable(f"{prefix}/u", n, nu, -limits, limits)
+    Um = (nlp.variable(f"{prefix}/um", n - 1, nu, -limits, limits)
+          if scheme.uses_midpoint else None)
+    if tr.time_mode == "per_interval":
+        H = nlp.variable(f"{prefix}/h", n - 1, 1, dt / 2, 2 * dt, dt)
+    else:
+        T = nlp.variable(f"{prefix}/T", 1, 1, (n - 1) * dt / 2, (n - 1) * 2 * dt, (n - 1) * dt)
+        H = ca.repmat(T / (n - 1), n - 1, 1)
+
+    def accel(name: str, rows: int, Xs: ca.SX, Us: ca.SX) -> ca.SX:
+        if tr.dynamics == "explicit":
+            return ca.vertcat(*[sym.ddq(Xs[k, :nq].T, Xs[k, nq:].T, S @ Us[k, :].T).T
+                                for k in range(rows)])
+        A = nlp.variable(f"{prefix}/{name}", rows, nv)
+        res = ca.vertcat(*[(sym.M(Xs[k, :nq].T) @ A[k, :].T + sym.b(Xs[k, :nq].T, Xs[k, nq:].T)
+                            - S @ Us[k, :].T).T for k in range(rows)])
+        nlp.constrain(f"{prefix}/{name}_dynamics", res)
+        return A
+
+    A = accel("a", n, X, U)
+    F = ca.horzcat(X[:, nq:], A)
+    Xm = Am = None
+    if scheme.uses_midpoint:
+        Xm = ca.vertcat(*[scheme.midpoint_state(X[k, :], X[k + 1, :], F[k, :], F[k + 1, :],
+                                                H[k]) for k in range(n - 1)])
+        Am = accel("am", n - 1, Xm, Um)
+        Fm = ca.horzcat(Xm[:, nq:], Am)
+    defects = ca.vertcat(*[scheme.defect(X[k, :], X[k + 1, :], F[k, :], F[k + 1, :],
+                                         Fm[k, :] if Xm is not None else None, H[k])
+                           for k in range(n - 1)])
+    nlp.constrain(f"{prefix}/defect", defects)
+
+    hand_end = hand_in_plane(robot, X[-1, :nq].T)
+    nlp.constrain(f"{prefix}/catch", hand_end - ca.DM(spec.target))
+
+    if spec.other_bars and tr.clearance > 0:
+        points = [X[k, :nq].T for k in range(1, n - 1)]
+        if Xm is not None:
+            points += [Xm[k, :nq].T for k in range(n - 1)]
+        gaps = []
+        for q in points:
+            hand = hand_in_plane(robot, q)
+            gaps += [ca.sumsqr(hand - ca.DM(bar)) for bar in spec.other_bars]
+        nlp.constrain(f"{prefix}/clearance", ca.vertcat(*gaps), tr.clearance**2, np.inf)
+
+    usq = ca.sum2(U * U)
+    umsq = ca.sum2(Um * Um) if Um is not None else None
+    effort = ca.SX(0)
+    for k in range(n - 1):
+        effort += scheme.quadrature(usq[k], usq[k + 1], umsq[k] if umsq is not None else None,
+                                    H[k])
+    w = tr.weights
+    if tr.objective == "min_time":
+        nlp.minimize(ca.sum1(H) + w.tau * effort)
+    else:
+        drift = 0.5 * w.dt * ca.sumsqr(H - dt)
+        if tr.objective == "effort":
+            nlp.minimize(effort + drift)
+        else:
+            # The torque term is the scheme's quadrature of tau^2 divided by dt_goal:
+            # the paper's sum over knots for smooth torques, but it also sees the
+            # Hermite-Simpson midpoint torques, which a knot-only sum leaves free.
+            running = 0.5 * (w.q * ca.sumsqr(X[:-1, :nq]) + w.v * ca.sumsqr(X[:-1, nq:])
+                             + w.tau * effort / dt)
+            terminal = 0.5 * (w.qf * ca.sumsqr(X[-1, :nq]) + w.vf * ca.sumsqr(X[-1, nq:]))
+            nlp.minimize(running + drift + terminal)
+    return PhaseBlock(spec, scheme, prefix, X, U, Um, H, A, Am, Xm, effort)

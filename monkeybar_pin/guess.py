@@ -1,0 +1,101 @@
+"""Initial guesses for DIRCOL phases: noise (the paper), straight line, warm start."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from monkeybar_pin.dircol import PhaseBlock
+from monkeybar_pin.errors import InvalidParameter
+from monkeybar_pin.model import Robot
+from monkeybar_pin.nlp import NLP
+
+GUESS_KINDS = ("noise", "linear")
+
+
+def goal_configuration(robot: Robot, target: ArrayLike, *, iterations: int = 50,
+                       ) -> NDArray[np.float64]:
+    """A configuration putting the free hand at ``target`` (plane coords, rel. to grip) [rad].
+
+    Damped Gauss-Newton on the symbolic hand position from a few starts; of the
+    solutions found, the one with the lowest shoulder (the natural hanging pose).
+    """
+    frame = robot.symbolic.frame(robot.free_hand_frame)
+    rows = np.vstack([robot.plane.horizontal, robot.plane.vertical])
+    target = np.asarray(target, dtype=float)
+    shoulder = robot.symbolic.frame(robot.shoulder_frame) if robot.shoulder_frame else None
+    best, best_height = None, np.inf
+    for seed in ([0.5, 1.0], [-0.5, -1.0], [1.0, -1.0], [-1.0, 1.0]):
+        q = np.resize(np.asarray(seed, dtype=float), robot.nq)
+        for _ in range(iterations):
+            err = rows @ (np.array(frame.p(q)).ravel() - robot.plane.origin) - target
+            J = rows @ np.array(frame.J(q))
+            q = q - np.linalg.lstsq(J.T @ J + 1e-9 * np.eye(robot.nq), J.T @ err, rcond=None)[0]
+        err = rows @ (np.array(frame.p(q)).ravel() - robot.plane.origin) - target
+        if np.linalg.norm(err) > 1e-8:
+            continue
+        q = (q + np.pi) % (2 * np.pi) - np.pi
+        height = float(np.array(shoulder.p(q)).ravel() @ robot.plane.vertical) if shoulder else 0.0
+        if height < best_height:
+            best, best_height = q, height
+    if best is None:
+        raise InvalidParameter(f"no configuration reaches target {tuple(target)}")
+    return best
+
+
+def seed_guess(nlp: NLP, block: PhaseBlock, kind: str = "noise", seed: int = 0,
+               noise: float = 0.1) -> None:
+    """Set the initial guess of ``block``'s variables in ``nlp``.
+
+    Args:
+        nlp: The NLP holding the block.
+        block: The phase.
+        kind: ``"noise"``: zeros plus seeded Gaussian noise (the paper);
+            ``"linear"``: straight-line interpolation of the angles from the start to
+            a goal configuration, constant velocity.
+        seed: Random seed of the noise.
+        noise: Standard deviation of the noise (rad, rad/s, N m).
+    """
+    spec, robot = block.spec, block.spec.robot
+    n, nq, nv, nu = spec.knots, robot.nq, robot.nv, robot.nu
+    rng = np.random.default_rng(seed)
+    q0 = spec.start[0] if spec.start is not None else np.zeros(nq)
+    if kind == "noise":
+        x = rng.normal(0.0, noise, (n, nq + nv))
+        u = rng.normal(0.0, noise, (n, nu))
+    elif kind == "linear":
+        qg = goal_configuration(robot, spec.target)
+        s = np.linspace(0.0, 1.0, n)[:, None]
+        duration = (n - 1) * 0.05
+        x = np.hstack([q0 + s * (qg - q0), np.repeat(((qg - q0) / duration)[None], n, 0)])
+        u = np.zeros((n, nu))
+    else:
+        raise InvalidParameter(f"unknown guess kind {kind!r}; choose one of {GUESS_KINDS}")
+    if spec.start is not None:
+        x[0] = np.concatenate(spec.start)
+    nlp.set_guess(f"{block.prefix}/x", x)
+    nlp.set_guess(f"{block.prefix}/u", u)
+    if block.Um is not None:
+        nlp.set_guess(f"{block.prefix}/um", rng.normal(0.0, noise, (n - 1, nu))
+                      if kind == "noise" else np.zeros((n - 1, nu)))
+
+
+def warm_guess(nlp: NLP, block: PhaseBlock, x: ArrayLike, u: ArrayLike,
+               um: ArrayLike | None = None, h: ArrayLike | None = None) -> None:
+    """Use a given trajectory (knot states, torques, midpoint torques, steps) as guess."""
+    spec = block.spec
+    x = np.asarray(x, dtype=float)
+    if x.shape != (spec.knots, spec.robot.nq + spec.robot.nv):
+        raise InvalidParameter(f"warm-start states must be {spec.knots} x "
+                               f"{spec.robot.nq + spec.robot.nv}, got {x.shape}")
+    nlp.set_guess(f"{block.prefix}/x", x)
+    nlp.set_guess(f"{block.prefix}/u", u)
+    if block.Um is not None and um is not None:
+        nlp.set_guess(f"{block.prefix}/um", um)
+    if h is not None:
+        h = np.asarray(h, dtype=float).ravel()
+        names = [b.name for b in nlp.variables]
+        if f"{block.prefix}/h" in names:
+            nlp.set_guess(f"{block.prefix}/h", h)
+        else:
+            nlp.set_guess(f"{block.prefix}/T", h.sum())

@@ -1,0 +1,131 @@
+"""Plan one phase: build the DIRCOL NLP, seed it, solve it with IPOPT, verify it."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import casadi as ca
+import numpy as np
+from numpy.typing import NDArray
+
+from monkeybar_pin.dircol import PhaseBlock, PhaseSpec, add_phase
+from monkeybar_pin.guess import seed_guess, warm_guess
+from monkeybar_pin.nlp import NLP
+from monkeybar_pin.problem import SolverOptions, Transcription
+from monkeybar_pin.solve import SolveReport, solve_nlp
+from monkeybar_pin.verify import VerificationReport, verify_phase
+
+
+@dataclass(frozen=True, eq=False)
+class PhaseResult:
+    """A solved phase.
+
+    Attributes:
+        spec: The phase.
+        scheme: Collocation scheme name.
+        time: Knot times from the phase start, N [s].
+        q: Knot angles, N x nq [rad].
+        v: Knot velocities, N x nv [rad/s].
+        a: Knot accelerations, N x nv [rad/s^2].
+        tau: Knot torques, N x nu [N m].
+        tau_mid: Midpoint torques, (N - 1) x nu [N m], or ``None`` (trapezoidal).
+        h: Interval durations, N - 1 [s].
+        report: IPOPT report.
+        verification: Re-integration report (``None`` if disabled).
+    """
+
+    spec: PhaseSpec
+    scheme: str
+    time: NDArray[np.float64]
+    q: NDArray[np.float64]
+    v: NDArray[np.float64]
+    a: NDArray[np.float64]
+    tau: NDArray[np.float64]
+    tau_mid: NDArray[np.float64] | None
+    h: NDArray[np.float64]
+    report: SolveReport
+    verification: VerificationReport | None
+
+    @property
+    def duration(self) -> float:
+        """Phase duration [s]."""
+        return float(self.h.sum())
+
+    @property
+    def effort(self) -> float:
+        """Integral of tau^2 dt by the scheme's quadrature [N^2 m^2 s]."""
+        sq = np.sum(self.tau**2, axis=1)
+        if self.tau_mid is not None:
+            return float(np.sum(self.h / 6 * (sq[:-1] + 4 * np.sum(self.tau_mid**2, 1) + sq[1:])))
+        return float(np.sum(self.h / 2 * (sq[:-1] + sq[1:])))
+
+
+def build_phase(spec: PhaseSpec, transcription: Transcription = Transcription(),
+                ) -> tuple[NLP, PhaseBlock]:
+    """Transcribe one phase into an inspectable NLP (no solve)."""
+    nlp = NLP()
+    return nlp, add_phase(nlp, spec, transcription, "phase0")
+
+
+def extract(nlp: NLP, block: PhaseBlock, w: NDArray[np.float64]) -> dict[str, NDArray[np.float64]]:
+    """Numeric arrays of a phase out of a solution vector ``w``."""
+    nq = block.spec.robot.nq
+    outs = [block.X, block.U, block.H, block.A]
+    if block.Um is not None:
+        outs.append(block.Um)
+    f = ca.Function("extract", [nlp.problem()["x"]], outs)
+    vals = [np.array(v) for v in f(w)]
+    X, U, H, A = vals[:4]
+    h = H.ravel()
+    return {"q": X[:, :nq], "v": X[:, nq:], "tau": U, "h": h, "a": A,
+            "tau_mid": vals[4] if block.Um is not None else None,
+            "time": np.concatenate([[0.0], np.cumsum(h)])}
+
+
+def result_from(nlp: NLP, block: PhaseBlock, w: NDArray[np.float64], report: SolveReport,
+                verify: bool = True) -> PhaseResult:
+    """Assemble (and verify) the result of one phase of a solved NLP."""
+    arr = extract(nlp, block, w)
+    ver = None
+    if verify:
+        ver = verify_phase(block.spec.robot, block.scheme.name, arr["q"], arr["v"], arr["tau"],
+                           arr["h"], block.spec.target, arr["tau_mid"])
+    return PhaseResult(block.spec, block.scheme.name, arr["time"], arr["q"], arr["v"], arr["a"],
+                       arr["tau"], arr["tau_mid"], arr["h"], report, ver)
+
+
+def solve_phase(spec: PhaseSpec, transcription: Transcription = Transcription(),
+                solver: SolverOptions = SolverOptions(), *, guess: str = "linear",
+                seed: int = 0, warm: PhaseResult | None = None) -> PhaseResult:
+    """Plan one phase with IPOPT and verify the result.
+
+    Args:
+        spec: The phase.
+        transcription: Scheme, time mode, objective, weights.
+        solver: IPOPT options.
+        guess: ``"noise"`` (zeros + seeded noise, the paper) or ``"linear"``.
+        seed: Seed of the noise.
+        warm: A previous result with the same knot count to start from.
+
+    With the minimum-time objective and no warm start, the phase is first solved
+    with the quadratic cost and the minimum-time problem is started from it.
+
+    Returns:
+        The verified phase.
+
+    Raises:
+        PlanningFailed: If IPOPT fails.
+        UnreachableBar: Raised by :class:`PhaseSpec` before any solve.
+    """
+    if transcription.objective == "min_time" and warm is None:
+        # Continuation: the quadratic cost's solution is a feasible, smooth start
+        # from which the minimum-time problem converges reliably.
+        warm = solve_phase(spec, replace(transcription, objective="quadratic"),
+                           replace(solver, verify=False), guess=guess, seed=seed)
+    nlp, block = build_phase(spec, transcription)
+    if warm is not None:
+        warm_guess(nlp, block, np.hstack([warm.q, warm.v]), warm.tau, warm.tau_mid, warm.h)
+    else:
+        seed_guess(nlp, block, guess, seed)
+    w, report = solve_nlp(nlp, solver)
+    return result_from(nlp, block, w, report, solver.verify)

@@ -1,0 +1,132 @@
+"""Frozen problem descriptions: cost weights, transcription and solver options.
+
+All are validated on construction and raise :class:`InvalidParameter` with the
+offending value, so a bad option fails before any NLP is built.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+from monkeybar_pin.errors import InvalidParameter
+
+SchemeName = Literal["hermite_simpson", "trapezoidal"]
+TimeMode = Literal["per_interval", "shared"]
+Objective = Literal["quadratic", "min_time", "effort"]
+DynamicsForm = Literal["explicit", "implicit"]
+GuessKind = Literal["noise", "linear"]
+
+
+def _nonneg(name: str, value: float) -> None:
+    if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+        raise InvalidParameter(f"{name} must be a finite number >= 0, got {value!r}")
+
+
+@dataclass(frozen=True)
+class CostWeights:
+    """Weights of the paper's quadratic cost (eq. 12) and of the alternatives.
+
+    The quadratic objective is
+    ``sum_k 1/2 (q_k^T Q_q q_k + v_k^T Q_v v_k + R_tau |tau_k|^2 + R_dt (h_k - dt_goal)^2)
+    + 1/2 x_N^T Q_f x_N``; ``min_time`` minimises the duration [s] plus
+    ``R_tau`` times the effort; ``effort`` minimises ``int tau^2 dt`` plus the dt term.
+
+    Attributes:
+        q: State weight on joint angles [1/rad^2].
+        v: State weight on joint velocities [s^2/rad^2].
+        tau: Torque weight R_tau [1/(N m)^2].
+        dt: Time-step drift weight R_dt [1/s^2].
+        qf: Terminal weight on the final angles [1/rad^2].
+        vf: Terminal weight on the final velocities [s^2/rad^2].
+    """
+
+    q: float = 1.0
+    v: float = 0.1
+    tau: float = 0.01
+    dt: float = 100.0
+    qf: float = 0.0
+    vf: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("q", "v", "tau", "dt", "qf", "vf"):
+            _nonneg(f"CostWeights.{name}", getattr(self, name))
+
+
+@dataclass(frozen=True)
+class Transcription:
+    """How a phase becomes an NLP.
+
+    Attributes:
+        scheme: ``"hermite_simpson"`` (default) or ``"trapezoidal"``.
+        time_mode: ``"per_interval"`` (a time step per interval, the paper) or
+            ``"shared"`` (one phase duration split evenly).
+        objective: ``"quadratic"`` (eq. 12), ``"min_time"`` or ``"effort"``.
+        dynamics: ``"explicit"`` (ABA, ``xdot = f(x, u)``) or ``"implicit"``
+            (accelerations as variables with ``M(q) a + b(q, v) = S tau``).
+        dt_goal: Nominal time step [s]; steps are bounded to [dt_goal/2, 2 dt_goal].
+        weights: Cost weights.
+        joint_limits: Enforce the URDF joint position limits.
+        clearance: Minimum distance between the moving hand and every bar except
+            the target [m]; 0 disables the constraint.
+    """
+
+    scheme: SchemeName = "hermite_simpson"
+    time_mode: TimeMode = "per_interval"
+    objective: Objective = "quadratic"
+    dynamics: DynamicsForm = "explicit"
+    dt_goal: float = 0.05
+    weights: CostWeights = field(default_factory=CostWeights)
+    joint_limits: bool = False
+    clearance: float = 0.0
+
+    def __post_init__(self) -> None:
+        choices = {"scheme": ("hermite_simpson", "trapezoidal"),
+                   "time_mode": ("per_interval", "shared"),
+                   "objective": ("quadratic", "min_time", "effort"),
+                   "dynamics": ("explicit", "implicit")}
+        for name, allowed in choices.items():
+            if getattr(self, name) not in allowed:
+                raise InvalidParameter(
+                    f"Transcription.{name} must be one of {allowed}, got {getattr(self, name)!r}")
+        if not (isinstance(self.dt_goal, (int, float)) and math.isfinite(self.dt_goal)
+                and self.dt_goal > 0):
+            raise InvalidParameter(f"dt_goal must be a positive time step [s], got {self.dt_goal!r}")
+        if not isinstance(self.weights, CostWeights):
+            raise InvalidParameter("Transcription.weights must be a CostWeights")
+        _nonneg("clearance", self.clearance)
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """IPOPT settings passed through ``casadi.nlpsol``.
+
+    Attributes:
+        max_iter: IPOPT iteration limit.
+        tol: IPOPT convergence tolerance.
+        print_level: IPOPT verbosity (0 silent, 5 full log).
+        ipopt: Further IPOPT options, passed through verbatim.
+        verify: Re-integrate every solution (``verify``) and store the report.
+    """
+
+    max_iter: int = 500
+    tol: float = 1e-8
+    print_level: int = 0
+    ipopt: Mapping[str, Any] = field(default_factory=dict)
+    verify: bool = True
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.max_iter, int) or self.max_iter < 1:
+            raise InvalidParameter(f"max_iter must be a positive integer, got {self.max_iter!r}")
+        if not (self.tol > 0):
+            raise InvalidParameter(f"tol must be > 0, got {self.tol!r}")
+
+    def nlpsol_options(self) -> dict[str, Any]:
+        """Options dictionary for ``casadi.nlpsol("ipopt")``."""
+        ipopt = {"max_iter": self.max_iter, "tol": self.tol, "print_level": self.print_level,
+                 "hessian_approximation": "exact", "sb": "yes", "mu_strategy": "adaptive"}
+        ipopt.update(self.ipopt)
+        return {"ipopt": ipopt, "print_time": False, "expand": True,
+                "error_on_fail": False}

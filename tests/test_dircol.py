@@ -1,0 +1,160 @@
+"""One DIRCOL phase: convergence, accuracy by re-integration, order, robustness, errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import hanging_from_two_bars
+
+from monkeybar_pin.dircol import PhaseSpec
+from monkeybar_pin.errors import InvalidParameter, PlanningFailed, UnreachableBar
+from monkeybar_pin.phase import build_phase, solve_phase
+from monkeybar_pin.problem import CostWeights, SolverOptions, Transcription
+
+CASES = {"swing_up_1.5": (1.5, 30), "swing_1.1": (1.1, 20), "swing_1.5": (1.5, 20),
+         "swing_1.8": (1.8, 20)}
+
+
+def _spec(robot, case: str) -> PhaseSpec:
+    spacing, knots = CASES[case]
+    start = ((np.zeros(2), np.zeros(2)) if case.startswith("swing_up")
+             else hanging_from_two_bars(robot, spacing))
+    return PhaseSpec(robot, (spacing, 0.0), knots, start)
+
+
+@pytest.mark.parametrize("scheme", ["hermite_simpson", "trapezoidal"])
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_phase_converges_and_verifies(robot, case: str, scheme: str) -> None:
+    """IPOPT succeeds, the hand ends on the bar at rest, torques stay within limits,
+    and re-integration on numeric Pinocchio agrees with the plan (HS: < 1e-3)."""
+    res = solve_phase(_spec(robot, case), Transcription(scheme=scheme))
+    assert res.report.success and res.report.status == "Solve_Succeeded"
+    assert res.report.max_violation < 1e-6
+    ver = res.verification
+    assert ver is not None
+    assert ver.hand_error < 1e-6
+    assert ver.torque_margin > -1e-6
+    assert np.allclose(res.v[-1], 0.0, atol=1e-9)
+    assert np.all(res.h >= 0.025 - 1e-6) and np.all(res.h <= 0.1 + 1e-6)  # IPOPT relaxes bounds by 1e-8
+    if scheme == "hermite_simpson":
+        assert ver.max_state_error < 1e-3
+    else:  # second order: visibly less accurate at the same knots
+        assert ver.max_state_error < 0.2
+
+
+@pytest.mark.parametrize("scheme,order", [("hermite_simpson", 5), ("trapezoidal", 3)])
+def test_local_error_order(robot, scheme: str, order: int) -> None:
+    """Halving the step divides the per-interval error by about 2**order
+    (observed: HS 4.7-5.0, trapezoidal 2.9-3.0)."""
+    steps, errors = [], []
+    for knots in (11, 21, 41):
+        spec = PhaseSpec(robot, (1.5, 0.0), knots, hanging_from_two_bars(robot, 1.5))
+        res = solve_phase(spec, Transcription(scheme=scheme, time_mode="shared",
+                                              dt_goal=1.6 / (knots - 1)))
+        steps.append(res.h.mean())
+        errors.append(res.verification.max_state_error)
+    slopes = np.diff(np.log(errors)) / np.diff(np.log(steps))
+    assert np.all(np.abs(slopes - order) < 0.6), slopes
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("objective", ["quadratic", "min_time"])
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_twenty_noisy_guesses_converge(robot, case: str, objective: str) -> None:
+    """Zeros + noise (the paper's guess), 20 seeds: every solve converges."""
+    spec = _spec(robot, case)
+    for seed in range(20):
+        res = solve_phase(spec, Transcription(objective=objective), guess="noise", seed=seed)
+        assert res.report.success and res.verification.hand_error < 1e-6
+
+
+def test_minimum_time_is_not_slower_than_quadratic(robot) -> None:
+    """The minimum-time objective finds a phase no longer than the quadratic one."""
+    spec = _spec(robot, "swing_1.5")
+    quad = solve_phase(spec)
+    fast = solve_phase(spec, Transcription(objective="min_time"))
+    assert fast.duration <= quad.duration + 1e-6
+
+
+def test_effort_objective_and_shared_duration(robot) -> None:
+    """Effort objective and one shared phase duration converge; shared steps are equal."""
+    res = solve_phase(_spec(robot, "swing_1.5"), Transcription(objective="effort",
+                                                               time_mode="shared"))
+    assert res.report.success
+    assert np.ptp(res.h) < 1e-12
+    assert res.effort > 0
+
+
+def test_implicit_dynamics_form(robot) -> None:
+    """M(q) a + b(q, v) = S tau as constraints gives the same plan as explicit ABA."""
+    spec = _spec(robot, "swing_1.5")
+    explicit = solve_phase(spec)
+    implicit = solve_phase(spec, Transcription(dynamics="implicit"))
+    assert implicit.report.success
+    np.testing.assert_allclose(implicit.q, explicit.q, atol=1e-5)
+
+
+def test_higher_bar(robot) -> None:
+    """A target bar 0.3 m above the gripped bar is reached (the hand constraint is p(q))."""
+    res = solve_phase(PhaseSpec(robot, (1.5, 0.3), 20, hanging_from_two_bars(robot, 1.5)))
+    assert res.report.success and res.verification.hand_error < 1e-6
+
+
+def test_bar_clearance(robot) -> None:
+    """With a bar in the way, the moving hand stays at least the clearance from it."""
+    from monkeybar_pin.dircol import hand_in_plane
+
+    obstacle = (0.75, -1.2)
+    spec = PhaseSpec(robot, (1.5, 0.0), 20, hanging_from_two_bars(robot, 1.5),
+                     other_bars=(obstacle,))
+    res = solve_phase(spec, Transcription(clearance=0.3))
+    for q in res.q:
+        hand = np.array(hand_in_plane(robot, q)).ravel()
+        assert np.linalg.norm(hand - obstacle) >= 0.3 - 1e-6
+
+
+def test_warm_start_converges_quickly(robot) -> None:
+    """Starting from a solution converges in few iterations to the same plan."""
+    spec = _spec(robot, "swing_1.5")
+    cold = solve_phase(spec)
+    warm = solve_phase(spec, warm=cold)
+    assert warm.report.iterations <= cold.report.iterations
+    np.testing.assert_allclose(warm.q, cold.q, atol=1e-6)
+
+
+def test_failure_raises_with_last_iterate(robot) -> None:
+    """A solve that does not converge raises PlanningFailed with status and iterate."""
+    nlp, _ = build_phase(_spec(robot, "swing_1.5"))
+    with pytest.raises(PlanningFailed, match="Maximum_Iterations_Exceeded") as info:
+        solve_phase(_spec(robot, "swing_1.5"), solver=SolverOptions(max_iter=1))
+    assert info.value.best_iterate.shape == (nlp.n_variables,)
+    assert info.value.stats["iter_count"] == 1
+
+
+def test_unreachable_bar_is_rejected_before_solving(robot) -> None:
+    """A bar farther than the sum of the arm lengths raises UnreachableBar."""
+    with pytest.raises(UnreachableBar, match="2.1000 m from the gripping hand.*2.0000 m") as e:
+        PhaseSpec(robot, (2.1, 0.0), 20, index=3)
+    assert (e.value.index, e.value.reach) == (3, pytest.approx(2.0))
+
+
+@pytest.mark.parametrize("knots", [2, 0, 20.5, True])
+def test_bad_knot_counts(robot, knots) -> None:
+    """Fewer than 3 knots or a non-integer count is refused."""
+    with pytest.raises(InvalidParameter, match="knots must be an integer >= 3"):
+        PhaseSpec(robot, (1.5, 0.0), knots)
+
+
+@pytest.mark.parametrize("dt", [0.0, -0.05, float("nan")])
+def test_bad_dt_goal(dt: float) -> None:
+    """A non-positive or non-finite dt_goal is refused."""
+    with pytest.raises(InvalidParameter, match="dt_goal must be a positive time step"):
+        Transcription(dt_goal=dt)
+
+
+def test_negative_weights_and_bad_names() -> None:
+    """Negative weights and unknown option names are refused with the valid choices."""
+    with pytest.raises(InvalidParameter, match="CostWeights.tau must be a finite number >= 0"):
+        CostWeights(tau=-1.0)
+    with pytest.raises(InvalidParameter, match="scheme must be one of"):
+        Transcription(scheme="euler")
