@@ -1,0 +1,174 @@
+"""Static plots of a planned traverse (matplotlib, Agg backend, headless).
+
+Every function returns the :class:`matplotlib.figure.Figure` and, given ``path``,
+also writes it as a PNG. The line data are the trajectory's knot values (no
+resampling), so tests can compare ``ax.lines`` with the trajectory directly.
+This module is the only one that imports matplotlib; the package ``__init__``
+never does.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.axes import Axes  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+from monkeybar_pin.errors import InvalidParameter  # noqa: E402
+from monkeybar_pin.trajectory import Trajectory  # noqa: E402
+
+_QUANTITIES = {"q": ("joint angle", "rad"), "v": ("joint velocity", "rad/s"),
+               "tau": ("torque", "N m")}
+
+
+def _finish(fig: Figure, path: str | os.PathLike[str] | None) -> Figure:
+    fig.tight_layout()
+    if path is not None:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=100)
+    return fig
+
+
+def _phase_lines(ax: Axes, traj: Trajectory) -> None:
+    """Dotted vertical lines at the catch times (start of every phase after the first)."""
+    for p in range(1, traj.n_phases):
+        ax.axvline(traj.time[traj.phase_slice(p).start], color="0.5", ls=":", lw=1,
+                   label="catch" if p == 1 else None)
+
+
+def _per_phase(ax: Axes, traj: Trajectory, y: np.ndarray, label: str, color: str) -> None:
+    """Plot y(t) one line per phase (no line across a catch), labelled once."""
+    for p in range(traj.n_phases):
+        s = traj.phase_slice(p)
+        ax.plot(traj.time[s], y[s], color=color, label=label if p == 0 else None)
+
+
+def plot_joint_angles(traj: Trajectory, path: str | os.PathLike[str] | None = None) -> Figure:
+    """Joint angles [rad] vs time [s], one line per joint and phase, catches marked.
+
+    Lines are ordered joint-major: ``ax.lines[j * P + p]`` is joint ``j`` in phase ``p``.
+    """
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for j in range(traj.q.shape[1]):
+        _per_phase(ax, traj, traj.q[:, j], f"q_{j}", f"C{j}")
+    _phase_lines(ax, traj)
+    ax.set(xlabel="time [s]", ylabel="joint angle (phase-local) [rad]", title="Joint angles")
+    ax.legend(loc="best")
+    ax.grid(alpha=0.3)
+    return _finish(fig, path)
+
+
+def plot_torque(traj: Trajectory, path: str | os.PathLike[str] | None = None) -> Figure:
+    """Actuated torques [N m] vs time [s] with the +-limits dashed and catches marked.
+
+    ``ax.lines[j * P + p]`` is torque ``j`` in phase ``p``; the limit lines follow.
+    """
+    fig, ax = plt.subplots(figsize=(8, 4))
+    nu = traj.tau.shape[1]
+    for j in range(nu):
+        _per_phase(ax, traj, traj.tau[:, j], f"tau_{j}", f"C{j}")
+    for j in range(nu):
+        lim = traj.torque_limits[j]
+        if np.isfinite(lim):
+            for sign in (1.0, -1.0):
+                ax.axhline(sign * lim, color=f"C{j}", ls="--", lw=1,
+                           label=f"tau_{j} limit" if sign > 0 else None)
+    _phase_lines(ax, traj)
+    ax.set(xlabel="time [s]", ylabel="torque [N m]", title="Actuated torques")
+    ax.legend(loc="best")
+    ax.grid(alpha=0.3)
+    return _finish(fig, path)
+
+
+def plot_strobe(traj: Trajectory, path: str | os.PathLike[str] | None = None,
+                every: int = 2) -> Figure:
+    """Stroboscopic side view: hand1-shoulder-hand2 every ``every`` knots, bars as circles.
+
+    Plane coordinates: x along the plane's horizontal, z up [m], anchored at
+    hand1's plane position from ``q_world``. ``ax.lines[i]`` is
+    the robot at knot ``i * every`` (then the final knot if not already drawn).
+
+    Raises:
+        InvalidParameter: ``every < 1``.
+    """
+    if every < 1:
+        raise InvalidParameter(f"every must be >= 1 knot, got {every}")
+    normal = traj.plane_normal / np.linalg.norm(traj.plane_normal)
+    horizontal = np.cross([0.0, 0.0, 1.0], normal)
+    fig, ax = plt.subplots(figsize=(8, 5))
+    knots = list(range(0, len(traj.time), every))
+    if knots[-1] != len(traj.time) - 1:
+        knots.append(len(traj.time) - 1)
+    cmap = plt.get_cmap("viridis")
+    for n, k in enumerate(knots):
+        rel = np.array([traj.frames[f][k] - traj.frames["hand1"][k]
+                        for f in ("hand1", "shoulder", "hand2")])
+        ax.plot(traj.q_world[k, 0] + rel @ horizontal, traj.q_world[k, 1] + rel[:, 2], "-o",
+                ms=3, lw=1.5,
+                color=cmap(n / max(len(knots) - 1, 1)), alpha=0.8,
+                label="robot (early -> late)" if n == 0 else None)
+    for b, (x, z) in enumerate(traj.bars):
+        ax.add_patch(plt.Circle((x, z), 0.04, color="0.2", zorder=5,
+                                label="bar" if b == 0 else None))
+    ax.set_aspect("equal")
+    ax.autoscale_view()
+    ax.set(xlabel="x (plane horizontal) [m]", ylabel="z (vertical) [m]",
+           title=f"Stroboscopic view (every {every} knots)")
+    ax.legend(loc="lower right")
+    ax.grid(alpha=0.3)
+    return _finish(fig, path)
+
+
+def plot_overlay(trajs: Mapping[str, Trajectory], path: str | os.PathLike[str] | None = None,
+                 quantity: str = "q") -> Figure:
+    """Overlay ``quantity`` ("q", "v" or "tau") of several plans, one subplot per joint.
+
+    ``fig.axes[j].lines[i]`` is plan ``i`` (in mapping order), all phases in one
+    line (a vertical jump at each catch).
+
+    Raises:
+        InvalidParameter: Unknown quantity, no plans, or plans of different widths.
+    """
+    if quantity not in _QUANTITIES:
+        raise InvalidParameter(f"quantity {quantity!r} is not one of {tuple(_QUANTITIES)}")
+    if not trajs:
+        raise InvalidParameter("plot_overlay needs at least one trajectory")
+    widths = {getattr(t, quantity).shape[1] for t in trajs.values()}
+    if len(widths) != 1:
+        raise InvalidParameter(f"trajectories have different {quantity} widths {widths}")
+    n = widths.pop()
+    name, unit = _QUANTITIES[quantity]
+    fig, axes = plt.subplots(n, 1, figsize=(8, 2.8 * n), sharex=True, squeeze=False)
+    for j, ax in enumerate(axes[:, 0]):
+        for label, traj in trajs.items():
+            ax.plot(traj.time, getattr(traj, quantity)[:, j], label=label)
+        ax.set(ylabel=f"{quantity}_{j} [{unit}]")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="best")
+    axes[0, 0].set_title(f"{name.capitalize()} of {len(trajs)} plans")
+    axes[-1, 0].set_xlabel("time [s]")
+    return _finish(fig, path)
+
+
+def save_all(traj: Trajectory, out_dir: str | os.PathLike[str]) -> list[Path]:
+    """Write joint_angles.png, torque.png and strobe.png into ``out_dir/plots``.
+
+    Returns:
+        The written paths.
+    """
+    plots = Path(out_dir) / "plots"
+    out = []
+    for name, fn in (("joint_angles", plot_joint_angles), ("torque", plot_torque),
+                     ("strobe", plot_strobe)):
+        fig = fn(traj, plots / f"{name}.png")
+        plt.close(fig)
+        out.append(plots / f"{name}.png")
+    return out

@@ -1,0 +1,348 @@
+"""The planned traverse: knot values of every phase, their interpolant, and file I/O.
+
+A :class:`Trajectory` stacks the knots of all phases in time order. Phases are
+contiguous blocks of knots; at a catch the last knot of phase ``p`` and the first
+knot of phase ``p + 1`` share one time but carry different coordinates (each phase
+uses its own rooted model). :meth:`Trajectory.sample` evaluates the collocation
+scheme's own interpolant; :meth:`Trajectory.save` / :meth:`Trajectory.load` round
+trip through a self-describing ``.npz`` (see ``docs/file_formats.md``).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+import tempfile
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from importlib import metadata
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from monkeybar_pin.errors import InvalidParameter
+
+FORMAT = "monkeybar_pin.trajectory"
+FORMAT_VERSION = 1
+SCHEMES = ("hermite_simpson", "trapezoidal")
+FRAME_NAMES = ("hand1", "hand2", "shoulder")
+_ARRAYS = ("time", "q", "v", "a", "tau", "tau_mid", "phase", "bars", "phase_bars",
+           "q_world", "torque_limits", "plane_normal")
+_JSON = ("scenario", "stats", "verification", "versions")
+_TIME_TOL = 1e-9  # [s] catch times of consecutive phases must agree to this
+
+
+def package_versions() -> dict[str, str]:
+    """Installed versions of monkeybar_pin, pinocchio (``pin``), casadi and numpy."""
+    out = {}
+    for key, dist in (("monkeybar_pin", "monkeybar-pin"), ("pinocchio", "pin"),
+                      ("casadi", "casadi"), ("numpy", "numpy")):
+        try:
+            out[key] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            out[key] = "unknown"
+    return out
+
+
+def _jsonable(name: str, value: Any) -> dict[str, Any]:
+    """``value`` as plain JSON types (numpy scalars/arrays become numbers/lists)."""
+    def default(obj: Any) -> Any:
+        if isinstance(obj, np.ndarray | np.generic):
+            return obj.tolist()
+        raise TypeError(f"{type(obj).__name__} is not JSON-serialisable")
+
+    try:
+        out = json.loads(json.dumps(dict(value), default=default))
+    except (TypeError, ValueError) as err:
+        raise InvalidParameter(f"{name} must be a JSON-serialisable dict: {err}") from err
+    return out  # type: ignore[no-any-return]
+
+
+def _atomic_write(path: str | os.PathLike[str], write: Callable[[IO[bytes]], None]) -> Path:
+    """Call ``write`` on a temp file next to ``path``, then rename it onto ``path``.
+
+    A failure inside ``write`` removes the temp file and leaves ``path`` untouched.
+    """
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp creates 0600; give the usual permissions
+        with os.fdopen(fd, "wb") as fh:
+            write(fh)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """A planned multi-phase traverse (K knots, P phases, B bars).
+
+    Attributes:
+        time: Knot times (K,) [s], nondecreasing; strictly increasing within a phase.
+        q: Joint angles (K, nq) in each phase's own rooted model [rad].
+        v: Joint velocities (K, nv) [rad/s].
+        a: Joint accelerations at the knots (K, nv) [rad/s^2].
+        tau: Actuated torques at the knots (K, nu) [N m].
+        tau_mid: Hermite-Simpson midpoint torque of the interval starting at each
+            knot (K, nu) [N m]; NaN at the last knot of a phase, all NaN for the
+            trapezoidal scheme.
+        phase: Phase index of each knot (K,), contiguous blocks 0, 1, ..., P-1.
+        scheme: ``"hermite_simpson"`` or ``"trapezoidal"``.
+        bars: Bar positions (B, 2) in plane coordinates (x, z) [m].
+        phase_bars: (P, 2) indices into ``bars``: (grip bar, target bar) per phase.
+        grip_hand: Frame name of the gripping hand per phase (P,).
+        q_world: (K, nq + 2) source-robot configuration with a free planar root,
+            ``[x, z, theta1, theta2]``: hand1 position (x, z) [m] in plane
+            coordinates, absolute angle of arm 1 and the shoulder angle [rad].
+        frames: World positions (K, 3) [m] of ``hand1``, ``hand2``, ``shoulder``.
+        torque_limits: Torque limits (nu,) [N m].
+        urdf: The source robot URDF text (rooted at hand1's bar).
+        plane_normal: Normal (3,) of the plane of motion (world).
+        scenario: The scenario that was planned (JSON-serialisable).
+        stats: Solver statistics (JSON-serialisable).
+        verification: Re-integration / constraint checks (JSON-serialisable).
+        versions: Package versions that produced the plan.
+
+    Raises:
+        InvalidParameter: Inconsistent shapes, phases, times or non-JSON dicts.
+    """
+
+    time: NDArray[np.float64]
+    q: NDArray[np.float64]
+    v: NDArray[np.float64]
+    a: NDArray[np.float64]
+    tau: NDArray[np.float64]
+    tau_mid: NDArray[np.float64]
+    phase: NDArray[np.int64]
+    scheme: str
+    bars: NDArray[np.float64]
+    phase_bars: NDArray[np.int64]
+    grip_hand: tuple[str, ...]
+    q_world: NDArray[np.float64]
+    frames: dict[str, NDArray[np.float64]]
+    torque_limits: NDArray[np.float64]
+    urdf: str
+    plane_normal: NDArray[np.float64]
+    scenario: dict[str, Any] = field(default_factory=dict)
+    stats: dict[str, Any] = field(default_factory=dict)
+    verification: dict[str, Any] = field(default_factory=dict)
+    versions: dict[str, str] = field(default_factory=package_versions)
+
+    def __post_init__(self) -> None:
+        def put(name: str, value: Any) -> None:
+            object.__setattr__(self, name, value)
+
+        for name in _ARRAYS:
+            dtype = np.int64 if name in ("phase", "phase_bars") else np.float64
+            try:
+                put(name, np.array(getattr(self, name), dtype=dtype))
+            except (TypeError, ValueError) as err:
+                raise InvalidParameter(f"{name} must be a numeric array: {err}") from err
+        put("frames", {k: np.array(v, dtype=np.float64) for k, v in dict(self.frames).items()})
+        put("grip_hand", tuple(str(h) for h in self.grip_hand))
+        for name in _JSON:
+            put(name, _jsonable(name, getattr(self, name)))
+        self._check()
+
+    def _check(self) -> None:
+        t, K = self.time, len(self.time)
+        if t.ndim != 1 or K < 2 or not np.all(np.isfinite(t)):
+            raise InvalidParameter("time must be a finite 1-D array of at least 2 knots [s]")
+        nq, nv, nu = (x.shape[1] if x.ndim == 2 else -1 for x in (self.q, self.v, self.tau))
+        shapes = {"q": (K, nq), "v": (K, nv), "a": (K, nv), "tau": (K, nu),
+                  "tau_mid": (K, nu), "phase": (K,), "q_world": (K, nq + 2),
+                  "torque_limits": (nu,), "plane_normal": (3,)}
+        got = {name: getattr(self, name).shape for name in shapes}
+        shapes |= {f"frames[{n!r}]": (K, 3) for n in self.frames}
+        got |= {f"frames[{n!r}]": p.shape for n, p in self.frames.items()}
+        for name, shape in shapes.items():
+            if got[name] != shape or -1 in shape:
+                raise InvalidParameter(f"{name} has shape {got[name]}, expected {shape} "
+                                       "(K knots, nq = nv joints, nu actuated)")
+        missing = set(FRAME_NAMES) - set(self.frames)
+        if missing:
+            raise InvalidParameter(f"frames lacks {sorted(missing)}; give (K, 3) positions [m]")
+        if self.scheme not in SCHEMES:
+            raise InvalidParameter(f"scheme {self.scheme!r} is not one of {SCHEMES}")
+        ph = self.phase
+        if ph[0] != 0 or np.any(np.diff(ph) < 0) or np.any(np.diff(ph) > 1):
+            raise InvalidParameter("phase must run 0, 1, ..., P-1 in contiguous blocks")
+        P = self.n_phases
+        if self.bars.ndim != 2 or self.bars.shape[1] != 2:
+            raise InvalidParameter(f"bars has shape {self.bars.shape}, expected (B, 2)")
+        if self.phase_bars.shape != (P, 2) or len(self.grip_hand) != P:
+            raise InvalidParameter(f"phase_bars must be ({P}, 2) and grip_hand of length {P}")
+        if np.any(self.phase_bars < 0) or np.any(self.phase_bars >= len(self.bars)):
+            raise InvalidParameter("phase_bars index a bar that is not in bars")
+        mid_expected = np.zeros(K, dtype=bool)
+        for p in range(P):
+            s = self.phase_slice(p)
+            if s.stop - s.start < 2 or np.any(np.diff(t[s]) <= 0.0):
+                raise InvalidParameter(f"phase {p} needs >= 2 knots at increasing times")
+            if p > 0 and abs(t[s.start] - t[s.start - 1]) > _TIME_TOL:
+                raise InvalidParameter(f"phase {p} must start at the catch time of phase {p - 1}")
+            mid_expected[s.start:s.stop - 1] = self.scheme == "hermite_simpson"
+        nan = np.isnan(self.tau_mid)
+        if nan[mid_expected].any() or not nan[~mid_expected].all():
+            raise InvalidParameter("tau_mid must be set on every Hermite-Simpson interval and "
+                                   "NaN at the last knot of each phase (all NaN if trapezoidal)")
+
+    @property
+    def duration(self) -> float:
+        """Total time from the first to the last knot [s]."""
+        return float(self.time[-1] - self.time[0])
+
+    @property
+    def n_phases(self) -> int:
+        """Number of phases P."""
+        return int(self.phase[-1]) + 1
+
+    def phase_slice(self, p: int) -> slice:
+        """Knot indices of phase ``p``.
+
+        Raises:
+            InvalidParameter: No such phase.
+        """
+        if not 0 <= p < self.n_phases:
+            raise InvalidParameter(f"phase {p} out of range 0..{self.n_phases - 1}")
+        return slice(int(np.searchsorted(self.phase, p, "left")),
+                     int(np.searchsorted(self.phase, p, "right")))
+
+    def _locate(self, t: float) -> tuple[int, int, float, float]:
+        """(phase, first knot of the interval, interval length h [s], t - t_k [s])."""
+        t0, t1 = self.time[0], self.time[-1]
+        if not t0 <= t <= t1:
+            raise InvalidParameter(f"t = {t} s is outside the trajectory [{t0}, {t1}] s")
+        starts = self.time[[self.phase_slice(p).start for p in range(self.n_phases)]]
+        p = int(np.searchsorted(starts, t, "right")) - 1  # a catch time -> later phase
+        s = self.phase_slice(p)
+        k = s.start + min(int(np.searchsorted(self.time[s], t, "right")) - 1, s.stop - s.start - 2)
+        h = float(self.time[k + 1] - self.time[k])
+        return p, k, h, float(t - self.time[k])
+
+    def sample(self, t: float) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                        NDArray[np.float64], int]:
+        r"""State and torque at time ``t`` [s] from the scheme's own interpolant.
+
+        Hermite-Simpson: ``q`` is the cubic Hermite with slopes ``v``, ``v`` the
+        cubic Hermite with slopes ``a``, the torque the quadratic through
+        ``tau_k``, ``tau_mid_k``, ``tau_{k+1}``. Trapezoidal: ``q = q_k + v_k s +
+        (v_{k+1} - v_k) s^2 / (2h)``, ``v`` and the torque linear. At a catch time
+        the later phase is used.
+
+        Returns:
+            ``(q [rad], v [rad/s], tau [N m], phase)``.
+
+        Raises:
+            InvalidParameter: ``t`` is outside ``[time[0], time[-1]]``.
+        """
+        p, k, h, d = self._locate(float(t))
+        s = d / h
+        q0, q1, v0, v1 = self.q[k], self.q[k + 1], self.v[k], self.v[k + 1]
+        u0, u1 = self.tau[k], self.tau[k + 1]
+        if self.scheme == "trapezoidal":
+            q = q0 + v0 * d + (v1 - v0) * d**2 / (2.0 * h)
+            return q, v0 + (v1 - v0) * s, u0 + (u1 - u0) * s, p
+        h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
+        h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
+        q = h00 * q0 + h10 * h * v0 + h01 * q1 + h11 * h * v1
+        v = h00 * v0 + h10 * h * self.a[k] + h01 * v1 + h11 * h * self.a[k + 1]
+        tau = (2 * (s - 0.5) * (s - 1) * u0 - 4 * s * (s - 1) * self.tau_mid[k]
+               + 2 * s * (s - 0.5) * u1)
+        return q, v, tau, p
+
+    def sample_world(self, t: float) -> NDArray[np.float64]:
+        """Source-robot configuration ``[x, z, theta1, theta2]`` at ``t`` [s].
+
+        Linear interpolation of :attr:`q_world` between the knots of the phase
+        containing ``t`` (the later phase at a catch), so between knots the
+        gripping hand may leave its bar by the chord error (millimetres);
+        :meth:`monkeybar_pin.viewer.TrajectoryViewer.configuration` re-anchors it.
+
+        Raises:
+            InvalidParameter: ``t`` is outside ``[time[0], time[-1]]``.
+        """
+        _, k, h, d = self._locate(float(t))
+        return self.q_world[k] + (self.q_world[k + 1] - self.q_world[k]) * (d / h)
+
+    # --- files -------------------------------------------------------------
+
+    def _payload(self) -> dict[str, NDArray[Any]]:
+        out: dict[str, NDArray[Any]] = {n: getattr(self, n) for n in _ARRAYS}
+        out |= {f"frame__{n}": p for n, p in self.frames.items()}
+        text = {"format": FORMAT, "scheme": self.scheme, "urdf": self.urdf,
+                "grip_hand": json.dumps(list(self.grip_hand))}
+        text |= {n: json.dumps(getattr(self, n)) for n in _JSON}
+        out |= {n: np.array(s) for n, s in text.items()}
+        out["format_version"] = np.array(FORMAT_VERSION)
+        return out
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write every field to a self-describing ``.npz`` at ``path``, atomically.
+
+        Returns:
+            The path written.
+        """
+        payload = self._payload()
+        return _atomic_write(path, lambda fh: np.savez(fh, **payload))  # type: ignore[arg-type]
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> Trajectory:
+        """Read a trajectory written by :meth:`save` (exact round trip).
+
+        Raises:
+            InvalidParameter: Not a trajectory file, or a newer format version.
+        """
+        with np.load(path, allow_pickle=False) as z:
+            if "format" not in z or str(z["format"]) != FORMAT:
+                raise InvalidParameter(f"{path} is not a {FORMAT} file")
+            version = int(z["format_version"])
+            if version > FORMAT_VERSION:
+                raise InvalidParameter(f"{path} has format version {version}; this "
+                                       f"monkeybar_pin reads <= {FORMAT_VERSION}: upgrade it")
+            kw: dict[str, Any] = {n: z[n] for n in _ARRAYS}
+            kw["frames"] = {k[7:]: z[k] for k in z.files if k.startswith("frame__")}
+            kw |= {n: json.loads(str(z[n])) for n in _JSON}
+            kw |= {"scheme": str(z["scheme"]), "urdf": str(z["urdf"]),
+                   "grip_hand": tuple(json.loads(str(z["grip_hand"])))}
+        return cls(**kw)
+
+    def csv_header(self) -> list[str]:
+        """CSV column names, with units."""
+        nq, nv, nu = self.q.shape[1], self.v.shape[1], self.tau.shape[1]
+        return (["time [s]", "phase", "grip_hand"] + [f"q_{i} [rad]" for i in range(nq)]
+                + [f"v_{i} [rad/s]" for i in range(nv)] + [f"tau_{i} [N m]" for i in range(nu)])
+
+    def _csv_rows(self) -> Iterator[list[str]]:
+        for k in range(len(self.time)):
+            nums = np.concatenate([self.q[k], self.v[k], self.tau[k]])
+            yield ([repr(float(self.time[k])), str(int(self.phase[k])),
+                    self.grip_hand[int(self.phase[k])]] + [repr(float(x)) for x in nums])
+
+    def to_csv(self, path: str | os.PathLike[str]) -> Path:
+        """Write one row per knot (time, phase, grip hand, q, v, tau), atomically.
+
+        Returns:
+            The path written.
+        """
+        def write(fh: IO[bytes]) -> None:
+            text = io.TextIOWrapper(fh, encoding="utf-8", newline="")
+            writer = csv.writer(text)
+            writer.writerow(self.csv_header())
+            for row in self._csv_rows():
+                writer.writerow(row)
+            text.flush()
+            text.detach()
+
+        return _atomic_write(path, write)

@@ -1,0 +1,198 @@
+"""Tests of monkeybar_pin.trajectory: validation, interpolants, file round trips."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+
+import numpy as np
+import pytest
+from synthetic_trajectory import ALPHA, BETA, DURATIONS, SPACING, make_trajectory
+
+from monkeybar_pin.errors import InvalidParameter
+from monkeybar_pin.trajectory import FORMAT_VERSION, Trajectory, package_versions
+
+
+def _cubic(t, T, q0, q1):
+    s = t / T
+    return np.asarray(q0) + (np.asarray(q1) - np.asarray(q0)) * (3 * s**2 - 2 * s**3)
+
+
+def test_shapes_phases_and_duration() -> None:
+    """Phase slices are contiguous, share the catch time, and duration sums the phases."""
+    tr = make_trajectory()
+    assert tr.n_phases == 2
+    s0, s1 = tr.phase_slice(0), tr.phase_slice(1)
+    assert (s0.start, s0.stop, s1.start, s1.stop) == (0, 11, 11, 22)
+    assert tr.time[s0.stop - 1] == tr.time[s1.start]
+    assert not np.allclose(tr.q[s0.stop - 1], tr.q[s1.start])
+    assert tr.duration == pytest.approx(sum(DURATIONS))
+    with pytest.raises(InvalidParameter, match="out of range"):
+        tr.phase_slice(2)
+
+
+def test_hermite_simpson_reproduces_cubic_exactly() -> None:
+    """HS sampling returns the cubic q(t), its derivative and the quadratic torque exactly."""
+    tr = make_trajectory("hermite_simpson")
+    for t in np.linspace(0.0, DURATIONS[0] - 1e-9, 37):
+        q, v, tau, p = tr.sample(t)
+        assert p == 0
+        np.testing.assert_allclose(q, _cubic(t, DURATIONS[0], (0, 0), (ALPHA, BETA)), atol=1e-12)
+        np.testing.assert_allclose(tau, [3.0 - 4.0 * t + 2.5 * t**2], atol=1e-12)
+        s = t / DURATIONS[0]
+        np.testing.assert_allclose(v, np.array([ALPHA, BETA]) * (6 * s - 6 * s**2) / DURATIONS[0],
+                                   atol=1e-12)
+
+
+def test_sample_at_catch_uses_later_phase_and_knots_are_hit() -> None:
+    """At the catch time sample() gives phase 1's first knot; at every knot, the knot values."""
+    tr = make_trajectory()
+    q, v, tau, p = tr.sample(DURATIONS[0])
+    assert p == 1
+    np.testing.assert_array_equal(q, tr.q[11])
+    for k in range(len(tr.time)):
+        if k == 10:  # phase 0's last knot is shadowed by the catch
+            continue
+        q, v, tau, _ = tr.sample(tr.time[k])
+        np.testing.assert_allclose(q, tr.q[k], atol=1e-13)
+        np.testing.assert_allclose(tau, tr.tau[k], atol=1e-13)
+
+
+def test_trapezoidal_interpolant() -> None:
+    """Trapezoidal: q quadratic with q' = linear v, torque linear between knots."""
+    tr = make_trajectory("trapezoidal")
+    assert np.isnan(tr.tau_mid).all()
+    k, h = 3, tr.time[4] - tr.time[3]
+    t = tr.time[k] + 0.3 * h
+    q, v, tau, _ = tr.sample(t)
+    d = 0.3 * h
+    np.testing.assert_allclose(q, tr.q[k] + tr.v[k] * d + (tr.v[k + 1] - tr.v[k]) * d**2 / (2 * h))
+    np.testing.assert_allclose(v, 0.7 * tr.v[k] + 0.3 * tr.v[k + 1])
+    np.testing.assert_allclose(tau, 0.7 * tr.tau[k] + 0.3 * tr.tau[k + 1])
+
+
+def test_sample_outside_raises() -> None:
+    """Times outside [0, duration] raise InvalidParameter."""
+    tr = make_trajectory()
+    for t in (-1e-6, tr.duration + 1e-6):
+        with pytest.raises(InvalidParameter, match="outside"):
+            tr.sample(t)
+        with pytest.raises(InvalidParameter, match="outside"):
+            tr.sample_world(t)
+
+
+def test_sample_world_interpolates_and_keeps_grip_on_bar() -> None:
+    """sample_world hits q_world at knots; mid-interval the grip hand stays within 5 mm."""
+    tr = make_trajectory()
+    np.testing.assert_array_equal(tr.sample_world(tr.time[5]), tr.q_world[5])
+    qw = tr.sample_world(DURATIONS[0] + 0.5 * (tr.time[12] - tr.time[11]))
+    th1, th2 = qw[2], qw[3]
+    hand2 = qw[:2] + [np.sin(th1), -np.cos(th1)] + [np.sin(th1 + th2), -np.cos(th1 + th2)]
+    assert np.linalg.norm(hand2 - [SPACING, 0.0]) < 5e-3
+
+
+@pytest.mark.parametrize(
+    ("change", "match"),
+    [({"q": np.zeros((5, 2))}, "q has shape"),
+     ({"scheme": "euler"}, "scheme"),
+     ({"phase": np.r_[np.zeros(11), np.full(11, 2)]}, "contiguous"),
+     ({"grip_hand": ("hand1",)}, "grip_hand"),
+     ({"phase_bars": np.array([[0, 1], [1, 7]])}, "not in bars"),
+     ({"frames": {"hand1": np.zeros((22, 3))}}, "lacks"),
+     ({"stats": {"f": object()}}, "JSON"),
+     ({"tau_mid": np.zeros((22, 1))}, "NaN")],
+)
+def test_validation_errors(change, match) -> None:
+    """Inconsistent fields raise InvalidParameter with a message naming the problem."""
+    with pytest.raises(InvalidParameter, match=match):
+        dataclasses.replace(make_trajectory(), **change)
+
+
+def test_catch_time_mismatch_raises() -> None:
+    """Phase p+1 must start at the time phase p ends."""
+    tr = make_trajectory()
+    time = tr.time.copy()
+    time[11:] += 0.1
+    with pytest.raises(InvalidParameter, match="catch time"):
+        dataclasses.replace(tr, time=time)
+
+
+def _assert_same(a: Trajectory, b: Trajectory) -> None:
+    for f in dataclasses.fields(Trajectory):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        if isinstance(x, np.ndarray):
+            assert x.dtype == y.dtype
+            np.testing.assert_array_equal(x, y)
+        elif f.name == "frames":
+            assert x.keys() == y.keys()
+            for k in x:
+                np.testing.assert_array_equal(x[k], y[k])
+        else:
+            assert x == y, f.name
+
+
+@pytest.mark.parametrize("scheme", ["hermite_simpson", "trapezoidal"])
+def test_npz_round_trip_is_exact(tmp_path, scheme) -> None:
+    """save() then load() returns identical arrays, strings and dicts."""
+    tr = make_trajectory(scheme)
+    path = tr.save(tmp_path / "plan.npz")
+    back = Trajectory.load(path)
+    _assert_same(tr, back)
+    with np.load(path) as z:
+        assert int(z["format_version"]) == FORMAT_VERSION
+        assert str(z["format"]) == "monkeybar_pin.trajectory"
+
+
+def test_load_rejects_foreign_npz(tmp_path) -> None:
+    """A .npz that is not a trajectory raises InvalidParameter."""
+    np.savez(tmp_path / "x.npz", a=np.zeros(3))
+    with pytest.raises(InvalidParameter, match="not a"):
+        Trajectory.load(tmp_path / "x.npz")
+
+
+def test_versions_filled() -> None:
+    """package_versions names the four packages and the trajectory carries them."""
+    v = package_versions()
+    assert set(v) == {"monkeybar_pin", "pinocchio", "casadi", "numpy"}
+    assert make_trajectory().versions == v
+    assert v["numpy"] == np.__version__
+
+
+def test_csv_columns_and_values(tmp_path) -> None:
+    """to_csv writes a header with units and one row per knot with exact values."""
+    tr = make_trajectory()
+    path = tr.to_csv(tmp_path / "plan.csv")
+    with open(path, newline="") as fh:
+        rows = list(csv.reader(fh))
+    assert rows[0] == ["time [s]", "phase", "grip_hand", "q_0 [rad]", "q_1 [rad]",
+                       "v_0 [rad/s]", "v_1 [rad/s]", "tau_0 [N m]"]
+    assert len(rows) == 1 + len(tr.time)
+    assert rows[15][1:3] == ["1", "hand2"]
+    np.testing.assert_array_equal(np.array([r[3:5] for r in rows[1:]], float), tr.q)
+    np.testing.assert_array_equal(np.array([r[0] for r in rows[1:]], float), tr.time)
+
+
+def test_failed_writes_leave_old_file_intact(tmp_path, monkeypatch) -> None:
+    """A write that fails mid-way keeps the previous file and leaves no temp file."""
+    tr = make_trajectory()
+    npz, csv_path = tr.save(tmp_path / "plan.npz"), tr.to_csv(tmp_path / "plan.csv")
+    before = npz.read_bytes(), csv_path.read_bytes()
+
+    def broken_savez(fh, **kw):
+        fh.write(b"PK\x03\x04 half a zip")
+        raise OSError("disk full")
+
+    def broken_rows(self):
+        yield ["0.0", "0", "hand1", "1", "2", "3", "4", "5"]
+        raise OSError("disk full")
+
+    monkeypatch.setattr(np, "savez", broken_savez)
+    monkeypatch.setattr(Trajectory, "_csv_rows", broken_rows)
+    with pytest.raises(OSError, match="disk full"):
+        tr.save(npz)
+    with pytest.raises(OSError, match="disk full"):
+        tr.to_csv(csv_path)
+    assert (npz.read_bytes(), csv_path.read_bytes()) == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["plan.csv", "plan.npz"]
+    monkeypatch.undo()
+    _assert_same(tr, Trajectory.load(npz))
