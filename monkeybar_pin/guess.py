@@ -10,7 +10,7 @@ from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.model import Robot
 from monkeybar_pin.nlp import NLP
 
-GUESS_KINDS = ("noise", "linear")
+GUESS_KINDS = ("auto", "noise", "linear")
 
 
 def goal_configuration(robot: Robot, target: ArrayLike, *, iterations: int = 50,
@@ -44,22 +44,31 @@ def goal_configuration(robot: Robot, target: ArrayLike, *, iterations: int = 50,
 
 
 def seed_guess(nlp: NLP, block: PhaseBlock, kind: str = "noise", seed: int = 0,
-               noise: float = 0.1) -> None:
+               noise: float = 0.1, q0: ArrayLike | None = None) -> None:
     """Set the initial guess of ``block``'s variables in ``nlp``.
 
     Args:
         nlp: The NLP holding the block.
         block: The phase.
-        kind: ``"noise"``: zeros plus seeded Gaussian noise (the paper);
+        kind: ``"auto"``: ``"noise"`` for a swing-up from a dead hang (a straight
+            line from the equilibrium converges slowly), ``"linear"`` otherwise;
+            ``"noise"``: zeros plus seeded Gaussian noise (the paper);
             ``"linear"``: straight-line interpolation of the angles from the start to
             a goal configuration, constant velocity.
         seed: Random seed of the noise.
         noise: Standard deviation of the noise (rad, rad/s, N m).
+        q0: Expected start angles [rad] when the phase's start is not fixed
+            (a phase-graph edge supplies it).
     """
     spec, robot = block.spec, block.spec.robot
     n, nq, nv, nu = spec.knots, robot.nq, robot.nv, robot.nu
     rng = np.random.default_rng(seed)
-    q0 = spec.start[0] if spec.start is not None else np.zeros(nq)
+    if spec.start is not None:
+        q0 = spec.start[0]
+    q0 = np.zeros(nq) if q0 is None else np.asarray(q0, dtype=float)
+    if kind == "auto":
+        dead_hang = spec.start is not None and not np.any(np.concatenate(spec.start))
+        kind = "noise" if dead_hang else "linear"
     if kind == "noise":
         x = rng.normal(0.0, noise, (n, nq + nv))
         u = rng.normal(0.0, noise, (n, nu))
@@ -73,6 +82,8 @@ def seed_guess(nlp: NLP, block: PhaseBlock, kind: str = "noise", seed: int = 0,
         raise InvalidParameter(f"unknown guess kind {kind!r}; choose one of {GUESS_KINDS}")
     if spec.start is not None:
         x[0] = np.concatenate(spec.start)
+    elif kind == "linear":
+        x[0, :nq] = q0
     nlp.set_guess(f"{block.prefix}/x", x)
     nlp.set_guess(f"{block.prefix}/u", u)
     if block.Um is not None:

@@ -95,7 +95,7 @@ def result_from(nlp: NLP, block: PhaseBlock, w: NDArray[np.float64], report: Sol
 
 
 def solve_phase(spec: PhaseSpec, transcription: Transcription = Transcription(),
-                solver: SolverOptions = SolverOptions(), *, guess: str = "linear",
+                solver: SolverOptions = SolverOptions(), *, guess: str = "auto",
                 seed: int = 0, warm: PhaseResult | None = None) -> PhaseResult:
     """Plan one phase with IPOPT and verify the result.
 
@@ -103,7 +103,8 @@ def solve_phase(spec: PhaseSpec, transcription: Transcription = Transcription(),
         spec: The phase.
         transcription: Scheme, time mode, objective, weights.
         solver: IPOPT options.
-        guess: ``"noise"`` (zeros + seeded noise, the paper) or ``"linear"``.
+        guess: ``"auto"`` (noise for a swing-up, straight line otherwise),
+            ``"noise"`` (zeros + seeded noise, the paper) or ``"linear"``.
         seed: Seed of the noise.
         warm: A previous result with the same knot count to start from.
 

@@ -1,0 +1,223 @@
+"""The phase-graph planner: a whole traverse as one DIRCOL (or phase by phase).
+
+Nodes are phases (the swing-up, then bar-to-bar swings), each with the model
+rooted at the hand holding its bar: the source robot and its re-rooted twin
+alternate. Edges are catch maps (:mod:`monkeybar_pin.edges`). In ``graph`` mode
+all phases and edges form one NLP; in ``sequential`` mode (the paper's Algorithm 1)
+each phase is solved alone, its start taken from the previous end through the edge.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import casadi as ca
+import numpy as np
+from numpy.typing import NDArray
+
+from monkeybar_pin.dircol import PhaseSpec, add_phase
+from monkeybar_pin.edges import CatchEdge, ImpactCatch, RestCatch
+from monkeybar_pin.errors import InvalidParameter
+from monkeybar_pin.guess import goal_configuration, seed_guess
+from monkeybar_pin.layout import BarLayout
+from monkeybar_pin.model import Robot
+from monkeybar_pin.nlp import NLP
+from monkeybar_pin.phase import PhaseResult, result_from, solve_phase
+from monkeybar_pin.problem import SolverOptions, Transcription
+from monkeybar_pin.rerooting import RootSwap, reroot
+from monkeybar_pin.solve import solve_nlp
+from monkeybar_pin.trajectory import Trajectory
+
+Start = Literal["dead_hang", "two_bars"]
+Catch = Literal["rest", "impact"]
+Mode = Literal["graph", "sequential"]
+
+
+@dataclass(frozen=True, eq=False)
+class TraverseSpec:
+    """A traverse to plan.
+
+    Attributes:
+        robot: The source robot (its URDF root is the first gripping hand).
+        layout: The bars, in order.
+        start: ``"dead_hang"`` (hanging still below bar 0, swing up to bar 1) or
+            ``"two_bars"`` (at rest holding bar 1, the free hand on bar 0).
+        catch: ``"rest"`` (zero velocity at each catch, the paper) or ``"impact"``
+            (catch with velocity; inelastic impact at the new grip).
+        mode: ``"graph"`` (one NLP) or ``"sequential"`` (phase by phase).
+        swing_up_knots: Knots of the swing-up phase.
+        swing_knots: Knots of each bar-to-bar swing.
+        transcription: Scheme, time mode, objective, weights, clearance.
+        solver: IPOPT options.
+        max_impulse: Bound on the impact impulse at each catch [N s] (impact only).
+        guess: Initial guess kind (``"auto"``, ``"linear"`` or ``"noise"``).
+        seed: Seed of the noise guess.
+    """
+
+    robot: Robot
+    layout: BarLayout
+    start: Start = "dead_hang"
+    catch: Catch = "rest"
+    mode: Mode = "graph"
+    swing_up_knots: int = 30
+    swing_knots: int = 20
+    transcription: Transcription = field(default_factory=Transcription)
+    solver: SolverOptions = field(default_factory=SolverOptions)
+    max_impulse: float | None = None
+    guess: str = "auto"
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name, allowed in (("start", ("dead_hang", "two_bars")), ("catch", ("rest", "impact")),
+                              ("mode", ("graph", "sequential")), ("guess", ("auto", "linear", "noise"))):
+            if getattr(self, name) not in allowed:
+                raise InvalidParameter(
+                    f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
+        if not isinstance(self.layout, BarLayout):
+            raise InvalidParameter("layout must be a BarLayout")
+        if self.start == "two_bars" and len(self.layout) < 3:
+            raise InvalidParameter("starting on two bars needs at least three bars")
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-serialisable summary (stored with the trajectory)."""
+        tr = self.transcription
+        return {"robot": self.robot.name, "bars": [list(b) for b in self.layout.bars],
+                "start": self.start, "catch": self.catch, "mode": self.mode,
+                "swing_up_knots": self.swing_up_knots, "swing_knots": self.swing_knots,
+                "scheme": tr.scheme, "time_mode": tr.time_mode, "objective": tr.objective,
+                "dynamics": tr.dynamics, "dt_goal": tr.dt_goal,
+                "weights": vars(tr.weights).copy(), "clearance": tr.clearance,
+                "max_impulse": self.max_impulse, "guess": self.guess, "seed": self.seed}
+
+
+@dataclass(frozen=True, eq=False)
+class PhaseGraph:
+    """Phases (nodes) and catch edges of a traverse.
+
+    Attributes:
+        phases: Phase specs; ``phases[0].start`` is fixed, later starts come from edges.
+        edges: ``edges[p]`` maps the end of phase p to the start of phase p + 1.
+        grip_bars: Index of the bar gripped in each phase (the target is the next).
+        wraps: Multiple of 2 pi subtracted from the edge output per phase start, so
+            each phase starts with angles in (-pi, pi] (same configuration).
+        nominal_starts: Rest start angles per phase (for guesses) [rad].
+    """
+
+    phases: tuple[PhaseSpec, ...]
+    edges: tuple[CatchEdge, ...]
+    grip_bars: tuple[int, ...]
+    wraps: tuple[NDArray[np.float64], ...]
+    nominal_starts: tuple[NDArray[np.float64], ...]
+
+    @property
+    def robots(self) -> tuple[Robot, ...]:
+        """Robot (rooting) of each phase."""
+        return tuple(p.robot for p in self.phases)
+
+
+def _wrap_offset(q: NDArray[np.float64]) -> NDArray[np.float64]:
+    return 2 * np.pi * np.round(np.asarray(q, dtype=float) / (2 * np.pi))
+
+
+def build_graph(spec: TraverseSpec) -> PhaseGraph:
+    """Lay out the phases and edges of ``spec`` (checks reachability of every step).
+
+    Raises:
+        UnreachableBar: Naming the first step whose bar is out of reach.
+    """
+    a = spec.robot
+    b = reroot(a)
+    swap = RootSwap.between(a, b)
+    edge_cls = RestCatch if spec.catch == "rest" else ImpactCatch
+    extra = {"max_impulse": spec.max_impulse} if spec.catch == "impact" else {}
+    forward = edge_cls(a, b, swap, **extra)
+    backward = edge_cls(b, a, swap.inverse(), **extra)
+    bars = spec.layout.array
+    first = 0 if spec.start == "dead_hang" else 1
+    n_phases = len(bars) - 1 - first
+    phases, edges, wraps, starts = [], [], [], []
+    q_start = np.zeros(a.nq)
+    if spec.start == "two_bars":
+        q_start = goal_configuration(a, bars[0] - bars[1])
+    for p in range(n_phases):
+        i = first + p
+        robot = a if p % 2 == 0 else b
+        target = bars[i + 1] - bars[i]
+        others = tuple(tuple(bars[j] - bars[i]) for j in range(len(bars))
+                       if j not in (i - 1, i, i + 1))
+        last = p == n_phases - 1
+        fixed = (q_start, np.zeros(a.nv)) if p == 0 else None
+        ph = PhaseSpec(robot, tuple(target), spec.swing_up_knots if (p == 0 and first == 0)
+                       else spec.swing_knots, fixed, end_at_rest=spec.catch == "rest" or last,
+                       other_bars=others, index=p)
+        phases.append(ph)
+        starts.append(q_start)
+        if not last:
+            edge = forward if p % 2 == 0 else backward
+            q_end = goal_configuration(robot, target)
+            q_next = np.asarray(edge.position_map(q_end), dtype=float).ravel()
+            wraps.append(_wrap_offset(q_next))
+            q_start = q_next - wraps[-1]
+            edges.append(edge)
+    return PhaseGraph(tuple(phases), tuple(edges), tuple(first + p for p in range(n_phases)),
+                      tuple(wraps), tuple(starts))
+
+
+def _solve_graph(spec: TraverseSpec, graph: PhaseGraph) -> tuple[list[PhaseResult], dict]:
+    nlp = NLP()
+    tr = spec.transcription
+    blocks = []
+    for p, ph in enumerate(graph.phases):
+        block = add_phase(nlp, ph, tr, f"phase{p}")
+        seed_guess(nlp, block, spec.guess, spec.seed + p, q0=graph.nominal_starts[p])
+        if p > 0:
+            prev, edge = blocks[-1], graph.edges[p - 1]
+            nq = prev.spec.robot.nq
+            q_end, v_end = prev.X[-1, :nq].T, prev.X[-1, nq:].T
+            q_next, v_next = edge.casadi_function()(q_end, v_end)
+            mapped = ca.vertcat(q_next - ca.DM(graph.wraps[p - 1]), v_next)
+            nlp.constrain(f"edge{p - 1}", block.X[0, :].T - mapped)
+            if isinstance(edge, ImpactCatch) and edge.max_impulse is not None:
+                nlp.constrain(f"edge{p - 1}/impulse", edge.impulse_margin(q_end, v_end),
+                              0.0, np.inf)
+        blocks.append(block)
+    w, report = solve_nlp(nlp, spec.solver, name="traverse")
+    results = [result_from(nlp, b, w, report, spec.solver.verify) for b in blocks]
+    return results, {"mode": "graph", "report": report.to_dict()}
+
+
+def _solve_sequential(spec: TraverseSpec, graph: PhaseGraph) -> tuple[list[PhaseResult], dict]:
+    results: list[PhaseResult] = []
+    for p, ph in enumerate(graph.phases):
+        if p > 0:
+            prev, edge = results[-1], graph.edges[p - 1]
+            x_next = edge.apply(np.concatenate([prev.q[-1], prev.v[-1]]))
+            nq = ph.robot.nq
+            start = (x_next[:nq] - graph.wraps[p - 1], x_next[nq:])
+            ph = PhaseSpec(ph.robot, ph.target, ph.knots, start, ph.end_at_rest, ph.other_bars,
+                           ph.index)
+        results.append(solve_phase(ph, spec.transcription, spec.solver, guess=spec.guess,
+                                   seed=spec.seed + p))
+    return results, {"mode": "sequential",
+                     "phases": [r.report.to_dict() for r in results]}
+
+
+def plan_traverse(spec: TraverseSpec) -> Trajectory:
+    """Plan a traverse and return the verified trajectory.
+
+    Raises:
+        UnreachableBar: Before any solve, if a step's bar is out of reach.
+        PlanningFailed: If IPOPT fails (graph mode) or on the first failing phase.
+    """
+    t0 = time.perf_counter()
+    graph = build_graph(spec)
+    if spec.mode == "graph":
+        results, stats = _solve_graph(spec, graph)
+    else:
+        results, stats = _solve_sequential(spec, graph)
+    from monkeybar_pin._assemble import assemble
+
+    stats["wall_time"] = time.perf_counter() - t0
+    return assemble(spec, graph, results, stats)
