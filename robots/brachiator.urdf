@@ -91,7 +91,7 @@
     <child link="arm2"/>
     <origin xyz="0 0 -1" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
-    <limit effort="15" velocity="30" lower="-31.4" upper="31.4"/>
+    <limit effort="25" velocity="30" lower="-31.4" upper="31.4"/>
   </joint>
 
   <link name="arm2">

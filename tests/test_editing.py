@@ -136,7 +136,7 @@ def test_round_trip_without_edits_keeps_dynamics() -> None:
         pin.nonLinearEffects(again.model, again.data(), q, v),
         pin.nonLinearEffects(robot.model, robot.data(), q, v),
     )
-    assert again.masses == robot.masses and again.torque_limits.tolist() == [15.0]
+    assert again.masses == robot.masses and again.torque_limits.tolist() == [25.0]
 
 
 def test_round_trip_damping_and_dropped_tags() -> None:
@@ -144,8 +144,8 @@ def test_round_trip_damping_and_dropped_tags() -> None:
     text = (
         NOMINAL_PATH.read_text()
         .replace(
-            '<limit effort="15" velocity="30" lower="-31.4" upper="31.4"/>',
-            '<limit effort="15" velocity="30" lower="-31.4" upper="31.4"/>\n'
+            '<limit effort="25" velocity="30" lower="-31.4" upper="31.4"/>',
+            '<limit effort="25" velocity="30" lower="-31.4" upper="31.4"/>\n'
             '<dynamics damping="0.05" friction="0.1"/>',
         )
         .replace(

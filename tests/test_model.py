@@ -29,7 +29,7 @@ DOUBLE_PENDULUM = Path(pin.__file__).parents[4] / (
 )  # example-robot-data installs next to pinocchio in the cmeel prefix
 
 NOMINAL = (robots_dir() / "brachiator.urdf").read_text()
-SHOULDER_LIMIT = '<limit effort="15"'
+SHOULDER_LIMIT = '<limit effort="25"'
 GRIP_LIMIT = '<limit effort="0"'
 
 
@@ -75,7 +75,7 @@ def test_nominal_identification() -> None:
     assert r.grip_joint == "grip"
     assert r.actuated_joints == ("shoulder_joint",)
     assert r.chain_joints == ("grip", "shoulder_joint")
-    np.testing.assert_array_equal(r.torque_limits, [15.0])
+    np.testing.assert_array_equal(r.torque_limits, [25.0])
     np.testing.assert_array_equal(r.actuation, [[0.0], [1.0]])
     assert (r.grip_frame, r.free_hand_frame, r.shoulder_frame) == ("hand1", "hand2", "shoulder")
     assert r.frame_names == ("bar", "arm1", "hand1", "shoulder", "arm2", "hand2")
@@ -232,8 +232,8 @@ def _three_joints() -> str:
         ),
         (
             NOMINAL.replace(
-                '<axis xyz="0 -1 0"/>\n    <limit effort="15"',
-                '<axis xyz="1 0 0"/>\n    <limit effort="15"',
+                '<axis xyz="0 -1 0"/>\n    <limit effort="25"',
+                '<axis xyz="1 0 0"/>\n    <limit effort="25"',
             ),
             "joint 'shoulder_joint' axis .* not parallel to the grip axis",
         ),
