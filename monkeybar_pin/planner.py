@@ -10,7 +10,7 @@ each phase is solved alone, its start taken from the previous end through the ed
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
 import casadi as ca
@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from monkeybar_pin.dircol import PhaseSpec, add_phase
 from monkeybar_pin.edges import CatchEdge, ImpactCatch, RestCatch
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.guess import goal_configuration, seed_guess
+from monkeybar_pin.guess import goal_configuration, seed_guess, warm_guess
 from monkeybar_pin.layout import BarLayout
 from monkeybar_pin.model import Robot
 from monkeybar_pin.nlp import NLP
@@ -54,6 +54,10 @@ class TraverseSpec:
         max_impulse: Bound on the impact impulse at each catch [N s] (impact only).
         guess: Initial guess kind (``"auto"``, ``"linear"`` or ``"noise"``).
         seed: Seed of the noise guess.
+        graph_seed: How graph mode is initialised: ``"phases"`` (default) solves the
+            rest-catch phases one by one and starts the whole NLP from them, which
+            keeps the graph in the same basin as the sequential plan; ``"direct"``
+            seeds every phase from ``guess`` and solves the whole NLP at once.
     """
 
     robot: Robot
@@ -68,10 +72,12 @@ class TraverseSpec:
     max_impulse: float | None = None
     guess: str = "auto"
     seed: int = 0
+    graph_seed: Literal["phases", "direct"] = "phases"
 
     def __post_init__(self) -> None:
         for name, allowed in (("start", ("dead_hang", "two_bars")), ("catch", ("rest", "impact")),
-                              ("mode", ("graph", "sequential")), ("guess", ("auto", "linear", "noise"))):
+                              ("mode", ("graph", "sequential")), ("guess", ("auto", "linear", "noise")),
+                              ("graph_seed", ("phases", "direct"))):
             if getattr(self, name) not in allowed:
                 raise InvalidParameter(
                     f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
@@ -165,13 +171,18 @@ def build_graph(spec: TraverseSpec) -> PhaseGraph:
                       tuple(wraps), tuple(starts))
 
 
-def _solve_graph(spec: TraverseSpec, graph: PhaseGraph) -> tuple[list[PhaseResult], dict]:
+def _solve_graph(spec: TraverseSpec, graph: PhaseGraph,
+                 warm: list[PhaseResult] | None = None) -> tuple[list[PhaseResult], dict]:
     nlp = NLP()
     tr = spec.transcription
     blocks = []
     for p, ph in enumerate(graph.phases):
         block = add_phase(nlp, ph, tr, f"phase{p}")
-        seed_guess(nlp, block, spec.guess, spec.seed + p, q0=graph.nominal_starts[p])
+        if warm is not None:
+            r = warm[p]
+            warm_guess(nlp, block, np.hstack([r.q, r.v]), r.tau, r.tau_mid, r.h)
+        else:
+            seed_guess(nlp, block, spec.guess, spec.seed + p, q0=graph.nominal_starts[p])
         if p > 0:
             prev, edge = blocks[-1], graph.edges[p - 1]
             nq = prev.spec.robot.nq
@@ -214,7 +225,15 @@ def plan_traverse(spec: TraverseSpec) -> Trajectory:
     t0 = time.perf_counter()
     graph = build_graph(spec)
     if spec.mode == "graph":
-        results, stats = _solve_graph(spec, graph)
+        warm, seeding = None, {}
+        if spec.graph_seed == "phases":
+            rest = replace(spec, catch="rest", mode="sequential",
+                           solver=replace(spec.solver, verify=False))
+            warm, seeding = _solve_sequential(rest, build_graph(rest))
+        results, stats = _solve_graph(spec, graph, warm)
+        if seeding:
+            stats["seed_phases"] = seeding["phases"]
+            stats["seed_solve_time"] = float(sum(r["solve_time"] for r in seeding["phases"]))
     else:
         results, stats = _solve_sequential(spec, graph)
     from monkeybar_pin._assemble import assemble

@@ -1,0 +1,175 @@
+"""The phase-graph planner: whole traverses, both modes, both catch edges."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from monkeybar_pin.editing import edit_robot
+from monkeybar_pin.errors import InvalidParameter, UnreachableBar
+from monkeybar_pin.layout import PAPER_MIXED_SPACINGS, BarLayout
+from monkeybar_pin.model import nominal_robot
+from monkeybar_pin.planner import TraverseSpec, build_graph, plan_traverse
+from monkeybar_pin.trajectory import Trajectory
+
+NOMINAL = nominal_robot()
+ACCURATE = {  # verified per-interval error below 1e-3 (HS, 30 + 4 x 20 knots)
+    "spacing_1.5": (NOMINAL, BarLayout.equal(1.5, 6)),
+    "spacing_1.1": (NOMINAL, BarLayout.equal(1.1, 6)),
+    "mixed": (NOMINAL, BarLayout.from_spacings(PAPER_MIXED_SPACINGS)),
+    "mass_3_to_1": (edit_robot(NOMINAL, masses={"shoulder": 3.0}), BarLayout.equal(1.5, 6)),
+    "mass_5_to_1": (edit_robot(NOMINAL, masses={"shoulder": 5.0}), BarLayout.equal(1.5, 6)),
+    "heights": (NOMINAL, BarLayout.from_spacings([1.5] * 5, [0, 0.2, -0.1, 0.3, 0, 0.1])),
+}
+COARSE = {  # plan and catch, but 20 knots per swing leave a larger verified error
+    "spacing_1.8": (NOMINAL, BarLayout.equal(1.8, 6), 2e-3),
+    "mass_1_to_2": (edit_robot(NOMINAL, masses={"hand1": 2.0, "hand2": 2.0}),
+                    BarLayout.equal(1.5, 6), 0.2),
+    "asymmetric": (edit_robot(NOMINAL, masses={"hand2": 2.0}, arm_lengths={"arm2": 0.8}),
+                   BarLayout.equal(1.5, 6), 0.05),
+}
+
+
+def _check(traj: Trajectory, layout: BarLayout, max_error: float, skipped: int = 0) -> None:
+    ver = traj.verification
+    assert traj.stats["success"]
+    assert ver["max_hand_error"] < 1e-6
+    assert ver["min_torque_margin"] > -1e-6
+    assert ver["max_state_error"] < max_error
+    assert traj.n_phases == len(layout) - 1 - skipped
+    for p, (_, target) in enumerate(traj.phase_bars):  # every catch on its bar
+        free = "hand2" if traj.grip_hand[p] == "hand1" else "hand1"
+        end = traj.phase_slice(p).stop - 1
+        xz = np.array([traj.frames[free][end] @ [1, 0, 0], traj.frames[free][end] @ [0, 0, 1]])
+        assert np.linalg.norm(xz - traj.bars[target]) < 1e-6
+
+
+def _both_modes(robot, layout):
+    return [plan_traverse(TraverseSpec(robot, layout, mode=m)) for m in ("graph", "sequential")]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", sorted(ACCURATE))
+def test_traverse_both_modes_agree(case: str) -> None:
+    """Rest catches: both modes succeed, catch every bar, verify < 1e-3 and agree."""
+    robot, layout = ACCURATE[case]
+    graph, seq = _both_modes(robot, layout)
+    for traj in (graph, seq):
+        _check(traj, layout, 1e-3)
+    np.testing.assert_allclose(graph.q, seq.q, atol=1e-5)
+    assert graph.stats["total_effort"] == pytest.approx(seq.stats["total_effort"], rel=1e-6)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", sorted(COARSE))
+def test_traverse_coarse_cases(case: str) -> None:
+    """Longer bars, heavy hands and an asymmetric robot: both modes plan and agree."""
+    robot, layout, max_error = COARSE[case]
+    graph, seq = _both_modes(robot, layout)
+    for traj in (graph, seq):
+        _check(traj, layout, max_error)
+    # Rest catches decouple the phases; the one NLP may find a better local optimum.
+    assert graph.stats["total_effort"] <= seq.stats["total_effort"] * (1 + 1e-6)
+
+
+def test_asymmetric_phases_alternate_models() -> None:
+    """For an asymmetric robot the phases alternate between the two rootings."""
+    robot = COARSE["asymmetric"][0]
+    graph = build_graph(TraverseSpec(robot, BarLayout.equal(1.5, 4)))
+    assert [r.grip_frame for r in graph.robots] == ["hand1", "hand2", "hand1"]
+    assert graph.robots[0] is robot and graph.robots[2] is robot
+    assert list(graph.robots[1].link_lengths.values()) == pytest.approx([0.8, 1.0])
+
+
+@pytest.fixture(scope="module")
+def nominal_rest() -> Trajectory:
+    """The nominal 6-bar traverse at 1.5 m, graph mode, rest catches."""
+    return plan_traverse(TraverseSpec(NOMINAL, BarLayout.equal(1.5, 6)))
+
+
+def _coms(traj: Trajectory, k: int, p: int) -> np.ndarray:
+    """World centre of mass of every body at knot k of phase p (source robot, free root)."""
+    from monkeybar_pin.viewer import source_model
+
+    model, _ = source_model(NOMINAL)
+    data = model.createData()
+    pin.forwardKinematics(model, data, traj.q_world[k])
+    return np.array([data.oMi[j].act(model.inertias[j].lever) for j in range(1, model.njoints)])
+
+
+def test_world_positions_continuous_across_catches(nominal_rest: Trajectory) -> None:
+    """Hands, shoulder and every body's centre of mass are continuous at each catch."""
+    traj = nominal_rest
+    assert traj.verification["max_catch_position_jump"] < 1e-9
+    for p in range(traj.n_phases - 1):
+        end = traj.phase_slice(p).stop - 1
+        for name, pos in traj.frames.items():
+            np.testing.assert_allclose(pos[end], pos[end + 1], atol=1e-9, err_msg=name)
+        np.testing.assert_allclose(_coms(traj, end, p), _coms(traj, end + 1, p + 1), atol=1e-9)
+
+
+def test_rest_catches_keep_energy_continuous(nominal_rest: Trajectory) -> None:
+    """With rest catches the velocity is zero on both sides and the energy equal."""
+    from monkeybar_pin.viewer import source_model
+
+    model, _ = source_model(NOMINAL)
+    data = model.createData()
+    traj = nominal_rest
+    for p in range(traj.n_phases - 1):
+        end = traj.phase_slice(p).stop - 1
+        assert np.allclose(traj.v[end], 0) and np.allclose(traj.v[end + 1], 0)
+        e = [pin.computePotentialEnergy(model, data, traj.q_world[k]) for k in (end, end + 1)]
+        assert e[0] == pytest.approx(e[1], abs=1e-9)
+
+
+@pytest.mark.slow
+def test_impact_catches_save_effort(nominal_rest: Trajectory) -> None:
+    """Impact catches in graph mode succeed and need less effort than rest catches;
+    the catching hand is at rest after each impact (the new grip)."""
+    impact = plan_traverse(TraverseSpec(NOMINAL, BarLayout.equal(1.5, 6), catch="impact"))
+    _check(impact, BarLayout.equal(1.5, 6), 2e-3)
+    ratio = impact.stats["total_effort"] / nominal_rest.stats["total_effort"]
+    assert ratio < 1.0, ratio
+    moving = [p for p in range(impact.n_phases - 1)
+              if np.linalg.norm(impact.v[impact.phase_slice(p).stop - 1]) > 1e-3]
+    assert moving, "no catch happened with velocity"
+
+
+def test_save_load_round_trip_and_csv(nominal_rest: Trajectory, tmp_path) -> None:
+    """Save/load reproduces every array exactly; the CSV has a header and one row per knot."""
+    path = nominal_rest.save(tmp_path / "t.npz")
+    back = Trajectory.load(path)
+    for name in ("time", "q", "v", "a", "tau", "q_world"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(nominal_rest, name))
+    assert back.stats == nominal_rest.stats and back.urdf == nominal_rest.urdf
+    rows = (tmp_path / "t.csv")
+    nominal_rest.to_csv(rows)
+    lines = rows.read_text().strip().splitlines()
+    assert lines[0].startswith("time") and len(lines) == len(nominal_rest.time) + 1
+
+
+def test_unreachable_step_is_named() -> None:
+    """A step beyond reach raises UnreachableBar naming the step before any solve."""
+    layout = BarLayout.from_spacings([1.5, 1.5, 2.3])
+    with pytest.raises(UnreachableBar, match="bar of step 2 is 2.3000 m") as err:
+        build_graph(TraverseSpec(NOMINAL, layout))
+    assert err.value.index == 2
+
+
+def test_bad_traverse_options() -> None:
+    """Unknown modes and too-short layouts are refused."""
+    with pytest.raises(InvalidParameter, match="mode must be one of"):
+        TraverseSpec(NOMINAL, BarLayout.equal(1.5, 3), mode="parallel")
+    with pytest.raises(InvalidParameter, match="at least two finite"):
+        BarLayout(((0.0, 0.0),))
+    with pytest.raises(InvalidParameter, match="needs at least three bars"):
+        TraverseSpec(NOMINAL, BarLayout.equal(1.5, 2), start="two_bars")
+
+
+def test_start_hanging_from_two_bars() -> None:
+    """Starting on two bars skips the swing-up and catches the remaining bars."""
+    layout = BarLayout.equal(1.5, 4)
+    traj = plan_traverse(TraverseSpec(NOMINAL, layout, start="two_bars"))
+    _check(traj, layout, 1e-3, skipped=1)
+    assert traj.n_phases == 2 and traj.phase_bars[0].tolist() == [1, 2]
