@@ -1,0 +1,65 @@
+"""monkeybar_pin: model-driven trajectory optimisation for brachiating robots.
+
+Data flow: URDF -> :func:`load_robot` (model) -> ``Robot.symbolic`` (Pinocchio on
+CasADi symbols through the compiled bridge) -> :func:`build_graph` (phase graph)
+-> NLP -> IPOPT -> :class:`Trajectory` (verified) -> viewer and plots
+(``monkeybar_pin.viewer``, ``monkeybar_pin.plots``, imported on demand).
+"""
+
+from monkeybar_pin.dircol import PhaseSpec
+from monkeybar_pin.edges import ImpactCatch, RestCatch
+from monkeybar_pin.editing import edit_robot, edit_urdf
+from monkeybar_pin.errors import (
+    BridgeError,
+    FrameNotFound,
+    InvalidParameter,
+    MonkeybarError,
+    PlanningFailed,
+    RobotDescriptionError,
+    ScenarioError,
+    UnreachableBar,
+)
+from monkeybar_pin.layout import BarLayout
+from monkeybar_pin.model import Robot, load_robot, nominal_robot
+from monkeybar_pin.phase import PhaseResult, solve_phase
+from monkeybar_pin.planner import TraverseSpec, build_graph, plan_traverse
+from monkeybar_pin.problem import CostWeights, SolverOptions, Transcription
+from monkeybar_pin.rerooting import RootSwap, reroot
+from monkeybar_pin.trajectory import Trajectory
+from monkeybar_pin.verify import VerificationReport, verify_phase
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "BarLayout",
+    "BridgeError",
+    "CostWeights",
+    "FrameNotFound",
+    "ImpactCatch",
+    "InvalidParameter",
+    "MonkeybarError",
+    "PhaseResult",
+    "PhaseSpec",
+    "PlanningFailed",
+    "RestCatch",
+    "Robot",
+    "RobotDescriptionError",
+    "RootSwap",
+    "ScenarioError",
+    "SolverOptions",
+    "Trajectory",
+    "Transcription",
+    "TraverseSpec",
+    "UnreachableBar",
+    "VerificationReport",
+    "__version__",
+    "build_graph",
+    "edit_robot",
+    "edit_urdf",
+    "load_robot",
+    "nominal_robot",
+    "plan_traverse",
+    "reroot",
+    "solve_phase",
+    "verify_phase",
+]
