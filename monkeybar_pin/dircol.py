@@ -47,6 +47,8 @@ class PhaseSpec:
         other_bars: Bars the moving hand must keep clear of, relative to the
             gripping bar (x, z) [m].
         index: Step index, used in error messages.
+        dt_goal: Nominal time step of this phase [s], overriding the transcription's
+            (a refined phase keeps its duration bounds with more knots).
     """
 
     robot: Robot
@@ -56,8 +58,11 @@ class PhaseSpec:
     end_at_rest: bool = True
     other_bars: tuple[tuple[float, float], ...] = ()
     index: int = 0
+    dt_goal: float | None = None
 
     def __post_init__(self) -> None:
+        if self.dt_goal is not None and not (math.isfinite(self.dt_goal) and self.dt_goal > 0):
+            raise InvalidParameter(f"dt_goal must be a positive time step [s], got {self.dt_goal!r}")
         object.__setattr__(self, "target", _vec2("target", self.target))
         object.__setattr__(self, "other_bars",
                            tuple(_vec2("other bar", b) for b in self.other_bars))
@@ -145,7 +150,7 @@ def add_phase(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> Phas
     nq, nv, nu = robot.nq, robot.nv, robot.nu
     n = spec.knots
     S = ca.DM(robot.actuation)
-    dt = tr.dt_goal
+    dt = tr.dt_goal if spec.dt_goal is None else spec.dt_goal
     limits = np.asarray(robot.torque_limits, dtype=float)
 
     lbx = np.full((n, nq + nv), -np.inf)

@@ -60,6 +60,56 @@ class PhaseResult:
         return float(np.sum(self.h / 2 * (sq[:-1] + sq[1:])))
 
 
+def resample(result: PhaseResult, knots: int) -> dict[str, NDArray[np.float64]]:
+    """The result on ``knots`` equally spaced knots, by the scheme's own interpolants.
+
+    States by cubic Hermite interpolation (q with slopes v, v with slopes a), torques
+    by the scheme's torque interpolant. Used to warm-start a refined phase.
+    """
+    from monkeybar_pin.transcription import get_scheme
+
+    scheme = get_scheme(result.scheme)
+    t_new = np.linspace(0.0, result.duration, knots)
+    h_new = np.diff(t_new)
+
+    def at(t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        k = int(np.clip(np.searchsorted(result.time, t, side="right") - 1, 0, len(result.h) - 1))
+        h, s = result.h[k], t - result.time[k]
+        r = s / h
+        h00, h10 = 2 * r**3 - 3 * r**2 + 1, r**3 - 2 * r**2 + r
+        h01, h11 = -2 * r**3 + 3 * r**2, r**3 - r**2
+        q = h00 * result.q[k] + h10 * h * result.v[k] + h01 * result.q[k + 1] + h11 * h * result.v[k + 1]
+        v = h00 * result.v[k] + h10 * h * result.a[k] + h01 * result.v[k + 1] + h11 * h * result.a[k + 1]
+        um = result.tau_mid[k] if result.tau_mid is not None else None
+        return q, v, scheme.torque(s, h, result.tau[k], result.tau[k + 1], um)
+
+    knots_vals = [at(t) for t in t_new]
+    x = np.array([np.concatenate([q, v]) for q, v, _ in knots_vals])
+    x[0] = np.concatenate([result.q[0], result.v[0]])
+    x[-1] = np.concatenate([result.q[-1], result.v[-1]])
+    u = np.array([u for _, _, u in knots_vals])
+    um = np.array([at(t + h / 2)[2] for t, h in zip(t_new[:-1], h_new, strict=True)])
+    return {"x": x, "u": u, "um": um, "h": h_new}
+
+
+def refine(result: PhaseResult, transcription: Transcription = Transcription(),
+           solver: SolverOptions = SolverOptions(), factor: float = 1.5) -> PhaseResult:
+    """Re-plan a phase with ``factor`` times as many intervals, warm-started from it.
+
+    The nominal step shrinks by the same factor, so the duration bounds stay; the
+    previous solution, resampled, keeps the solver in the same local optimum.
+    """
+    spec = result.spec
+    intervals = int(np.ceil(factor * (spec.knots - 1)))
+    dt = (spec.dt_goal or transcription.dt_goal) * (spec.knots - 1) / intervals
+    new = replace(spec, knots=intervals + 1, dt_goal=dt)
+    nlp, block = build_phase(new, transcription)
+    warm = resample(result, intervals + 1)
+    warm_guess(nlp, block, warm["x"], warm["u"], warm["um"], warm["h"])
+    w, report = solve_nlp(nlp, solver)
+    return result_from(nlp, block, w, report, solver.verify)
+
+
 def build_phase(spec: PhaseSpec, transcription: Transcription = Transcription(),
                 ) -> tuple[NLP, PhaseBlock]:
     """Transcribe one phase into an inspectable NLP (no solve)."""

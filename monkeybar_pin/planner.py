@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field, replace
+from collections.abc import Sequence
 from typing import Any, Literal
 
 import casadi as ca
@@ -24,7 +25,7 @@ from monkeybar_pin.guess import goal_configuration, seed_guess, warm_guess
 from monkeybar_pin.layout import BarLayout
 from monkeybar_pin.model import Robot
 from monkeybar_pin.nlp import NLP
-from monkeybar_pin.phase import PhaseResult, result_from, solve_phase
+from monkeybar_pin.phase import PhaseResult, refine, resample, result_from, solve_phase
 from monkeybar_pin.problem import SolverOptions, Transcription
 from monkeybar_pin.rerooting import RootSwap, reroot
 from monkeybar_pin.solve import solve_nlp
@@ -58,6 +59,10 @@ class TraverseSpec:
             rest-catch phases one by one and starts the whole NLP from them, which
             keeps the graph in the same basin as the sequential plan; ``"direct"``
             seeds every phase from ``guess`` and solves the whole NLP at once.
+        max_state_error: Verification tolerance [rad, rad/s]: a phase whose
+            re-integrated per-interval error exceeds it is re-planned with 1.5 times
+            as many knots (``None`` disables refinement).
+        refinements: Largest number of such refinements per phase.
     """
 
     robot: Robot
@@ -73,6 +78,8 @@ class TraverseSpec:
     guess: str = "auto"
     seed: int = 0
     graph_seed: Literal["phases", "direct"] = "phases"
+    max_state_error: float | None = 1e-3
+    refinements: int = 3
 
     def __post_init__(self) -> None:
         for name, allowed in (("start", ("dead_hang", "two_bars")), ("catch", ("rest", "impact")),
@@ -83,6 +90,11 @@ class TraverseSpec:
                     f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
         if not isinstance(self.layout, BarLayout):
             raise InvalidParameter("layout must be a BarLayout")
+        if self.max_state_error is not None and not self.max_state_error > 0:
+            raise InvalidParameter(
+                f"max_state_error must be > 0 or None, got {self.max_state_error!r}")
+        if not isinstance(self.refinements, int) or self.refinements < 0:
+            raise InvalidParameter(f"refinements must be an integer >= 0, got {self.refinements!r}")
         if self.start == "two_bars" and len(self.layout) < 3:
             raise InvalidParameter("starting on two bars needs at least three bars")
 
@@ -95,7 +107,9 @@ class TraverseSpec:
                 "scheme": tr.scheme, "time_mode": tr.time_mode, "objective": tr.objective,
                 "dynamics": tr.dynamics, "dt_goal": tr.dt_goal,
                 "weights": vars(tr.weights).copy(), "clearance": tr.clearance,
-                "max_impulse": self.max_impulse, "guess": self.guess, "seed": self.seed}
+                "max_impulse": self.max_impulse, "guess": self.guess, "seed": self.seed,
+                "graph_seed": self.graph_seed, "max_state_error": self.max_state_error,
+                "refinements": self.refinements}
 
 
 @dataclass(frozen=True, eq=False)
@@ -127,8 +141,14 @@ def _wrap_offset(q: NDArray[np.float64]) -> NDArray[np.float64]:
     return 2 * np.pi * np.round(np.asarray(q, dtype=float) / (2 * np.pi))
 
 
-def build_graph(spec: TraverseSpec) -> PhaseGraph:
+def build_graph(spec: TraverseSpec, knots: Sequence[int] | None = None,
+                dt_goals: Sequence[float | None] | None = None) -> PhaseGraph:
     """Lay out the phases and edges of ``spec`` (checks reachability of every step).
+
+    Args:
+        spec: The traverse.
+        knots: Knots per phase, overriding ``swing_up_knots``/``swing_knots``.
+        dt_goals: Nominal step per phase [s] (``None``: the transcription's).
 
     Raises:
         UnreachableBar: Naming the first step whose bar is out of reach.
@@ -155,9 +175,10 @@ def build_graph(spec: TraverseSpec) -> PhaseGraph:
                        if j not in (i - 1, i, i + 1))
         last = p == n_phases - 1
         fixed = (q_start, np.zeros(a.nv)) if p == 0 else None
-        ph = PhaseSpec(robot, tuple(target), spec.swing_up_knots if (p == 0 and first == 0)
-                       else spec.swing_knots, fixed, end_at_rest=spec.catch == "rest" or last,
-                       other_bars=others, index=p)
+        n = spec.swing_up_knots if (p == 0 and first == 0) else spec.swing_knots
+        ph = PhaseSpec(robot, tuple(target), n if knots is None else int(knots[p]), fixed, end_at_rest=spec.catch == "rest" or last,
+                       other_bars=others, index=p,
+                       dt_goal=None if dt_goals is None else dt_goals[p])
         phases.append(ph)
         starts.append(q_start)
         if not last:
@@ -171,8 +192,13 @@ def build_graph(spec: TraverseSpec) -> PhaseGraph:
                       tuple(wraps), tuple(starts))
 
 
+def _arrays(result: PhaseResult) -> dict[str, NDArray[np.float64] | None]:
+    return {"x": np.hstack([result.q, result.v]), "u": result.tau, "um": result.tau_mid,
+            "h": result.h}
+
+
 def _solve_graph(spec: TraverseSpec, graph: PhaseGraph,
-                 warm: list[PhaseResult] | None = None) -> tuple[list[PhaseResult], dict]:
+                 warm: list[dict[str, Any]] | None = None) -> tuple[list[PhaseResult], dict]:
     nlp = NLP()
     tr = spec.transcription
     blocks = []
@@ -180,7 +206,7 @@ def _solve_graph(spec: TraverseSpec, graph: PhaseGraph,
         block = add_phase(nlp, ph, tr, f"phase{p}")
         if warm is not None:
             r = warm[p]
-            warm_guess(nlp, block, np.hstack([r.q, r.v]), r.tau, r.tau_mid, r.h)
+            warm_guess(nlp, block, r["x"], r["u"], r["um"], r["h"])
         else:
             seed_guess(nlp, block, spec.guess, spec.seed + p, q0=graph.nominal_starts[p])
         if p > 0:
@@ -199,8 +225,15 @@ def _solve_graph(spec: TraverseSpec, graph: PhaseGraph,
     return results, {"mode": "graph", "report": report.to_dict()}
 
 
+def _needs_refinement(spec: TraverseSpec, result: PhaseResult) -> bool:
+    ver = result.verification
+    return (spec.max_state_error is not None and ver is not None
+            and ver.max_state_error > spec.max_state_error)
+
+
 def _solve_sequential(spec: TraverseSpec, graph: PhaseGraph) -> tuple[list[PhaseResult], dict]:
     results: list[PhaseResult] = []
+    refinements = []
     for p, ph in enumerate(graph.phases):
         if p > 0:
             prev, edge = results[-1], graph.edges[p - 1]
@@ -209,9 +242,15 @@ def _solve_sequential(spec: TraverseSpec, graph: PhaseGraph) -> tuple[list[Phase
             start = (x_next[:nq] - graph.wraps[p - 1], x_next[nq:])
             ph = PhaseSpec(ph.robot, ph.target, ph.knots, start, ph.end_at_rest, ph.other_bars,
                            ph.index)
-        results.append(solve_phase(ph, spec.transcription, spec.solver, guess=spec.guess,
-                                   seed=spec.seed + p))
-    return results, {"mode": "sequential",
+        res = solve_phase(ph, spec.transcription, spec.solver, guess=spec.guess,
+                          seed=spec.seed + p)
+        done = 0
+        while done < spec.refinements and _needs_refinement(spec, res):
+            done += 1
+            res = refine(res, spec.transcription, spec.solver)
+        refinements.append(done)
+        results.append(res)
+    return results, {"mode": "sequential", "refinements": refinements,
                      "phases": [r.report.to_dict() for r in results]}
 
 
@@ -227,13 +266,33 @@ def plan_traverse(spec: TraverseSpec) -> Trajectory:
     if spec.mode == "graph":
         warm, seeding = None, {}
         if spec.graph_seed == "phases":
-            rest = replace(spec, catch="rest", mode="sequential",
-                           solver=replace(spec.solver, verify=False))
-            warm, seeding = _solve_sequential(rest, build_graph(rest))
+            rest = replace(spec, catch="rest", mode="sequential")
+            seeds, seeding = _solve_sequential(rest, build_graph(rest))
+            graph = build_graph(spec, [r.spec.knots for r in seeds],
+                                [r.spec.dt_goal for r in seeds])
+            warm = [_arrays(r) for r in seeds]
         results, stats = _solve_graph(spec, graph, warm)
+        rounds = 0
+        while rounds < spec.refinements and any(_needs_refinement(spec, r) for r in results):
+            rounds += 1
+            knots, dts, warm = [], [], []
+            for r in results:
+                n, dt = r.spec.knots, r.spec.dt_goal or spec.transcription.dt_goal
+                if _needs_refinement(spec, r):
+                    intervals = int(np.ceil(1.5 * (n - 1)))
+                    dt, n = dt * (n - 1) / intervals, intervals + 1
+                    warm.append(resample(r, n))
+                else:
+                    warm.append(_arrays(r))
+                knots.append(n)
+                dts.append(dt)
+            graph = build_graph(spec, knots, dts)
+            results, stats = _solve_graph(spec, graph, warm)
+        stats["refinement_rounds"] = rounds
         if seeding:
             stats["seed_phases"] = seeding["phases"]
             stats["seed_solve_time"] = float(sum(r["solve_time"] for r in seeding["phases"]))
+            stats["seed_refinements"] = seeding["refinements"]
     else:
         results, stats = _solve_sequential(spec, graph)
     from monkeybar_pin._assemble import assemble

@@ -14,7 +14,7 @@ from monkeybar_pin.planner import TraverseSpec, build_graph, plan_traverse
 from monkeybar_pin.trajectory import Trajectory
 
 NOMINAL = nominal_robot()
-ACCURATE = {  # verified per-interval error below 1e-3 (HS, 30 + 4 x 20 knots)
+BASE_ACCURATE = {  # verified per-interval error < 1e-3 with 30 + 4 x 20 knots as given
     "spacing_1.5": (NOMINAL, BarLayout.equal(1.5, 6)),
     "spacing_1.1": (NOMINAL, BarLayout.equal(1.1, 6)),
     "mixed": (NOMINAL, BarLayout.from_spacings(PAPER_MIXED_SPACINGS)),
@@ -22,12 +22,12 @@ ACCURATE = {  # verified per-interval error below 1e-3 (HS, 30 + 4 x 20 knots)
     "mass_5_to_1": (edit_robot(NOMINAL, masses={"shoulder": 5.0}), BarLayout.equal(1.5, 6)),
     "heights": (NOMINAL, BarLayout.from_spacings([1.5] * 5, [0, 0.2, -0.1, 0.3, 0, 0.1])),
 }
-COARSE = {  # plan and catch, but 20 knots per swing leave a larger verified error
-    "spacing_1.8": (NOMINAL, BarLayout.equal(1.8, 6), 2e-3),
+ALL_CASES = dict(BASE_ACCURATE) | {  # these need knot refinement for the 1e-3 bound
+    "spacing_1.8": (NOMINAL, BarLayout.equal(1.8, 6)),
     "mass_1_to_2": (edit_robot(NOMINAL, masses={"hand1": 2.0, "hand2": 2.0}),
-                    BarLayout.equal(1.5, 6), 0.2),
+                    BarLayout.equal(1.5, 6)),
     "asymmetric": (edit_robot(NOMINAL, masses={"hand2": 2.0}, arm_lengths={"arm2": 0.8}),
-                   BarLayout.equal(1.5, 6), 0.05),
+                   BarLayout.equal(1.5, 6)),
 }
 
 
@@ -45,37 +45,41 @@ def _check(traj: Trajectory, layout: BarLayout, max_error: float, skipped: int =
         assert np.linalg.norm(xz - traj.bars[target]) < 1e-6
 
 
-def _both_modes(robot, layout):
-    return [plan_traverse(TraverseSpec(robot, layout, mode=m)) for m in ("graph", "sequential")]
+def _both_modes(robot, layout, **kwargs):
+    return [plan_traverse(TraverseSpec(robot, layout, mode=m, **kwargs))
+            for m in ("graph", "sequential")]
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("case", sorted(ACCURATE))
-def test_traverse_both_modes_agree(case: str) -> None:
-    """Rest catches: both modes succeed, catch every bar, verify < 1e-3 and agree."""
-    robot, layout = ACCURATE[case]
-    graph, seq = _both_modes(robot, layout)
+@pytest.mark.parametrize("case", sorted(BASE_ACCURATE))
+def test_traverse_at_paper_knots(case: str) -> None:
+    """Rest catches, 30 + 4 x 20 knots, no refinement: both modes succeed, catch every
+    bar, verify below 1e-3 and give the same plan."""
+    robot, layout = BASE_ACCURATE[case]
+    graph, seq = _both_modes(robot, layout, max_state_error=None)
     for traj in (graph, seq):
         _check(traj, layout, 1e-3)
+        assert [traj.phase_slice(p).stop - traj.phase_slice(p).start
+                for p in range(traj.n_phases)] == [30, 20, 20, 20, 20]
     np.testing.assert_allclose(graph.q, seq.q, atol=1e-5)
     assert graph.stats["total_effort"] == pytest.approx(seq.stats["total_effort"], rel=1e-6)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("case", sorted(COARSE))
-def test_traverse_coarse_cases(case: str) -> None:
-    """Longer bars, heavy hands and an asymmetric robot: both modes plan and agree."""
-    robot, layout, max_error = COARSE[case]
+@pytest.mark.parametrize("case", sorted(ALL_CASES))
+def test_traverse_with_refinement(case: str) -> None:
+    """Default planning (phases refined until verified below 1e-3): every case,
+    both modes, same effort."""
+    robot, layout = ALL_CASES[case]
     graph, seq = _both_modes(robot, layout)
     for traj in (graph, seq):
-        _check(traj, layout, max_error)
-    # Rest catches decouple the phases; the one NLP may find a better local optimum.
-    assert graph.stats["total_effort"] <= seq.stats["total_effort"] * (1 + 1e-6)
+        _check(traj, layout, 1e-3)
+    assert graph.stats["total_effort"] == pytest.approx(seq.stats["total_effort"], rel=1e-3)
 
 
 def test_asymmetric_phases_alternate_models() -> None:
     """For an asymmetric robot the phases alternate between the two rootings."""
-    robot = COARSE["asymmetric"][0]
+    robot = ALL_CASES["asymmetric"][0]
     graph = build_graph(TraverseSpec(robot, BarLayout.equal(1.5, 4)))
     assert [r.grip_frame for r in graph.robots] == ["hand1", "hand2", "hand1"]
     assert graph.robots[0] is robot and graph.robots[2] is robot
@@ -128,7 +132,7 @@ def test_impact_catches_save_effort(nominal_rest: Trajectory) -> None:
     """Impact catches in graph mode succeed and need less effort than rest catches;
     the catching hand is at rest after each impact (the new grip)."""
     impact = plan_traverse(TraverseSpec(NOMINAL, BarLayout.equal(1.5, 6), catch="impact"))
-    _check(impact, BarLayout.equal(1.5, 6), 2e-3)
+    _check(impact, BarLayout.equal(1.5, 6), 1e-3)
     ratio = impact.stats["total_effort"] / nominal_rest.stats["total_effort"]
     assert ratio < 1.0, ratio
     moving = [p for p in range(impact.n_phases - 1)
