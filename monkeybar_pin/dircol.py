@@ -150,7 +150,15 @@ def add_phase(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> Phas
     nq, nv, nu = robot.nq, robot.nv, robot.nu
     n = spec.knots
     S = ca.DM(robot.actuation)
-    dt = tr.dt_goal if spec.dt_goal is None else spec.dt_goal
+    dt_value = tr.dt_goal if spec.dt_goal is None else spec.dt_goal
+    dt = dt_value  # bounds are numbers; the cost sees the parameter below
+    clear = bool(spec.other_bars) and tr.clearance > 0
+    nlp.structure.append(("phase", robot.urdf, robot.grip_frame, n, tr.scheme, tr.time_mode,
+                          tr.objective, tr.dynamics, len(spec.other_bars) if clear else 0))
+    p_target = nlp.parameter(f"{prefix}/target", 2, 1, spec.target)
+    p_dt = nlp.parameter(f"{prefix}/dt_goal", 1, 1, dt_value)
+    wv = tr.weights
+    p_w = nlp.parameter(f"{prefix}/weights", 6, 1, [wv.q, wv.v, wv.tau, wv.dt, wv.qf, wv.vf])
     limits = np.asarray(robot.torque_limits, dtype=float)
 
     lbx = np.full((n, nq + nv), -np.inf)
@@ -198,16 +206,18 @@ def add_phase(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> Phas
     nlp.constrain(f"{prefix}/defect", defects)
 
     hand_end = hand_in_plane(robot, X[-1, :nq].T)
-    nlp.constrain(f"{prefix}/catch", hand_end - ca.DM(spec.target))
+    nlp.constrain(f"{prefix}/catch", hand_end - p_target)
 
-    if spec.other_bars and tr.clearance > 0:
+    if clear:
+        p_bars = nlp.parameter(f"{prefix}/other_bars", len(spec.other_bars), 2,
+                               np.asarray(spec.other_bars))
         points = [X[k, :nq].T for k in range(1, n - 1)]
         if Xm is not None:
             points += [Xm[k, :nq].T for k in range(n - 1)]
         gaps = []
         for q in points:
             hand = hand_in_plane(robot, q)
-            gaps += [ca.sumsqr(hand - ca.DM(bar)) for bar in spec.other_bars]
+            gaps += [ca.sumsqr(hand - p_bars[j, :].T) for j in range(len(spec.other_bars))]
         nlp.constrain(f"{prefix}/clearance", ca.vertcat(*gaps), tr.clearance**2, np.inf)
 
     usq = ca.sum2(U * U)
@@ -216,19 +226,19 @@ def add_phase(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> Phas
     for k in range(n - 1):
         effort += scheme.quadrature(usq[k], usq[k + 1], umsq[k] if umsq is not None else None,
                                     H[k])
-    w = tr.weights
+    w_q, w_v, w_tau, w_dt, w_qf, w_vf = (p_w[i] for i in range(6))
     if tr.objective == "min_time":
-        nlp.minimize(ca.sum1(H) + w.tau * effort)
+        nlp.minimize(ca.sum1(H) + w_tau * effort)
     else:
-        drift = 0.5 * w.dt * ca.sumsqr(H - dt)
+        drift = 0.5 * w_dt * ca.sumsqr(H - p_dt)
         if tr.objective == "effort":
             nlp.minimize(effort + drift)
         else:
             # The torque term is the scheme's quadrature of tau^2 divided by dt_goal:
             # the paper's sum over knots for smooth torques, but it also sees the
             # Hermite-Simpson midpoint torques, which a knot-only sum leaves free.
-            running = 0.5 * (w.q * ca.sumsqr(X[:-1, :nq]) + w.v * ca.sumsqr(X[:-1, nq:])
-                             + w.tau * effort / dt)
-            terminal = 0.5 * (w.qf * ca.sumsqr(X[-1, :nq]) + w.vf * ca.sumsqr(X[-1, nq:]))
+            running = 0.5 * (w_q * ca.sumsqr(X[:-1, :nq]) + w_v * ca.sumsqr(X[:-1, nq:])
+                             + w_tau * effort / p_dt)
+            terminal = 0.5 * (w_qf * ca.sumsqr(X[-1, :nq]) + w_vf * ca.sumsqr(X[-1, nq:]))
             nlp.minimize(running + drift + terminal)
     return PhaseBlock(spec, scheme, prefix, X, U, Um, H, A, Am, Xm, effort)

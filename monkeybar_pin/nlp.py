@@ -39,6 +39,14 @@ class Block:
         return np.asarray(vector, dtype=float).ravel()[self.start:self.stop].reshape(self.shape)
 
 
+def _shaped(value: ArrayLike, shape: tuple[int, int]) -> NDArray[np.float64]:
+    """``value`` as a row-major flat array of ``shape`` (exact size or broadcast)."""
+    arr = np.asarray(value, dtype=float)
+    if arr.size == shape[0] * shape[1]:
+        arr = arr.reshape(shape)
+    return np.broadcast_to(arr, shape).ravel().copy()
+
+
 def _flat(expr: ca.SX) -> ca.SX:
     """Row-major flattening (CasADi's ``vec`` is column-major)."""
     return ca.vec(expr.T)
@@ -50,6 +58,11 @@ class NLP:
 
     variables: list[Block] = field(default_factory=list)
     constraints: list[Block] = field(default_factory=list)
+    parameters: list[Block] = field(default_factory=list)
+    structure: list[object] = field(default_factory=list)
+    _p: list[ca.SX] = field(default_factory=list)
+    _p0: list[NDArray[np.float64]] = field(default_factory=list)
+    _np: int = 0
     _w: list[ca.SX] = field(default_factory=list)
     _lbw: list[NDArray[np.float64]] = field(default_factory=list)
     _ubw: list[NDArray[np.float64]] = field(default_factory=list)
@@ -73,6 +86,20 @@ class NLP:
         self._ubw.append(np.broadcast_to(np.asarray(ub, dtype=float), shape).ravel().copy())
         self._w0.append(np.broadcast_to(np.asarray(guess, dtype=float), shape).ravel().copy())
         self._nw += n
+        return sym
+
+    def parameter(self, name: str, rows: int, cols: int = 1, value: ArrayLike = 0.0) -> ca.SX:
+        """Add a ``rows x cols`` parameter: a number the solver is built without.
+
+        Problems that differ only in parameter values (and bounds) share one built
+        solver; see :attr:`structure`.
+        """
+        sym = ca.SX.sym(name, rows, cols)
+        shape = (rows, cols)
+        self.parameters.append(Block(name, self._np, shape))
+        self._p.append(_flat(sym))
+        self._p0.append(_shaped(value, shape))
+        self._np += rows * cols
         return sym
 
     def constrain(self, name: str, expr: ca.SX, lb: ArrayLike = 0.0,
@@ -121,13 +148,14 @@ class NLP:
     def problem(self) -> dict[str, ca.SX]:
         """The ``{"x", "f", "g"}`` dictionary for ``casadi.nlpsol``."""
         f = ca.sum1(ca.vertcat(*self._cost)) if self._cost else ca.SX(0)
-        return {"x": ca.vertcat(*self._w), "f": f, "g": ca.vertcat(*self._g)}
+        return {"x": ca.vertcat(*self._w), "f": f, "g": ca.vertcat(*self._g),
+                "p": ca.vertcat(*self._p) if self._p else ca.SX(0, 1)}
 
     def bounds(self) -> dict[str, NDArray[np.float64]]:
-        """``lbx, ubx, lbg, ubg`` and the initial guess ``x0``."""
+        """``lbx, ubx, lbg, ubg``, the initial guess ``x0`` and parameter values ``p``."""
         cat = lambda parts: np.concatenate(parts) if parts else np.zeros(0)  # noqa: E731
         return {"x0": cat(self._w0), "lbx": cat(self._lbw), "ubx": cat(self._ubw),
-                "lbg": cat(self._lbg), "ubg": cat(self._ubg)}
+                "lbg": cat(self._lbg), "ubg": cat(self._ubg), "p": cat(self._p0)}
 
     def violation(self, g: ArrayLike, x: ArrayLike) -> float:
         """Largest violation of constraint and variable bounds at a point."""

@@ -214,7 +214,9 @@ def _solve_graph(spec: TraverseSpec, graph: PhaseGraph,
             nq = prev.spec.robot.nq
             q_end, v_end = prev.X[-1, :nq].T, prev.X[-1, nq:].T
             q_next, v_next = edge.casadi_function()(q_end, v_end)
-            mapped = ca.vertcat(q_next - ca.DM(graph.wraps[p - 1]), v_next)
+            wrap = nlp.parameter(f"edge{p - 1}/wrap", nq, 1, graph.wraps[p - 1])
+            nlp.structure.append(("edge", edge.kind, getattr(edge, "max_impulse", None)))
+            mapped = ca.vertcat(q_next - wrap, v_next)
             nlp.constrain(f"edge{p - 1}", block.X[0, :].T - mapped)
             if isinstance(edge, ImpactCatch) and edge.max_impulse is not None:
                 nlp.constrain(f"edge{p - 1}/impulse", edge.impulse_margin(q_end, v_end),

@@ -109,6 +109,8 @@ class SolverOptions:
         print_level: IPOPT verbosity (0 silent, 5 full log).
         ipopt: Further IPOPT options, passed through verbatim.
         verify: Re-integrate every solution (``verify``) and store the report.
+        codegen: Compile the NLP functions to C with the system compiler (cached on
+            disk by content); falls back to the interpreted path without a compiler.
     """
 
     max_iter: int = 500
@@ -116,6 +118,7 @@ class SolverOptions:
     print_level: int = 0
     ipopt: Mapping[str, Any] = field(default_factory=dict)
     verify: bool = True
+    codegen: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.max_iter, int) or self.max_iter < 1:

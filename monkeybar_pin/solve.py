@@ -2,8 +2,15 @@
 
 from __future__ import annotations
 
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
 import time
+from collections import OrderedDict
 from dataclasses import asdict, dataclass
+from pathlib import Path
 from typing import Any
 
 import casadi as ca
@@ -31,6 +38,9 @@ class SolveReport:
         max_violation: Largest constraint or bound violation at the solution.
         n_variables: Decision variables.
         n_constraints: Constraints.
+        solver_source: ``"built"`` (new solver), ``"reused"`` (same structure solved
+            before in this process), ``"codegen"`` (compiled C, possibly from the disk
+            cache).
     """
 
     status: str
@@ -44,6 +54,7 @@ class SolveReport:
     max_violation: float
     n_variables: int
     n_constraints: int
+    solver_source: str = "built"
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-serialisable form."""
@@ -57,9 +68,86 @@ def _timing(stats: dict[str, Any]) -> tuple[float, float]:
     return max(total - evals, 0.0), evals
 
 
+_SOLVERS: OrderedDict[str, ca.Function] = OrderedDict()
+_MAX_SOLVERS = 32
+
+
+def codegen_cache_dir() -> Path:
+    """Directory of compiled NLPs (``$MONKEYBAR_CACHE_DIR/codegen`` or ``~/.cache``)."""
+    env = os.environ.get("MONKEYBAR_CACHE_DIR")
+    base = Path(env) if env else Path(os.environ.get("XDG_CACHE_HOME")
+                                      or Path.home() / ".cache") / "monkeybar_pin"
+    return base / "codegen"
+
+
+def compiler() -> str | None:
+    """The C compiler used for code generation (``$CC``, ``cc`` or ``gcc``), if any."""
+    for cand in (os.environ.get("CC"), "cc", "gcc"):
+        if cand and shutil.which(cand):
+            return cand
+    return None
+
+
+def _structure_key(nlp: NLP, options: SolverOptions, name: str) -> str | None:
+    if not nlp.structure:
+        return None
+    text = repr((tuple(nlp.structure), sorted(options.nlpsol_options()["ipopt"].items()),
+                 name, ca.__version__, nlp.n_variables, nlp.n_constraints))
+    return hashlib.sha256(text.encode()).hexdigest()[:24]
+
+
+def _compiled(key: str, nlp: NLP, options: SolverOptions, name: str) -> ca.Function | None:
+    """Solver on the NLP compiled to C, from the disk cache or compiled now."""
+    cc = compiler()
+    if cc is None:
+        return None
+    lib = codegen_cache_dir() / f"{name}_{key}.so"
+    opts = {k: v for k, v in options.nlpsol_options().items() if k != "expand"}
+    if not lib.is_file():
+        lib.parent.mkdir(parents=True, exist_ok=True)
+        solver = ca.nlpsol(name, "ipopt", nlp.problem(), options.nlpsol_options())
+        with tempfile.TemporaryDirectory(dir=lib.parent) as tmp:
+            cwd = os.getcwd()
+            try:
+                os.chdir(tmp)
+                source = solver.generate_dependencies(f"{name}.c")
+            finally:
+                os.chdir(cwd)
+            out = Path(tmp) / "lib.so"
+            proc = subprocess.run([cc, "-fPIC", "-shared", "-O1", str(Path(tmp) / source),
+                                   "-o", str(out)], capture_output=True, text=True, check=False)
+            if proc.returncode != 0:
+                return None
+            os.replace(out, lib)
+    return ca.nlpsol(name, "ipopt", str(lib), opts)
+
+
+def _solver(nlp: NLP, options: SolverOptions, name: str) -> tuple[ca.Function, str]:
+    key = _structure_key(nlp, options, name)
+    cache_key = f"{key}:{options.codegen}"
+    if key is not None and cache_key in _SOLVERS:
+        _SOLVERS.move_to_end(cache_key)
+        return _SOLVERS[cache_key], "reused"
+    solver, source = None, "built"
+    if options.codegen and key is not None:
+        solver = _compiled(key, nlp, options, name)
+        source = "codegen" if solver is not None else "built"
+    if solver is None:
+        solver = ca.nlpsol(name, "ipopt", nlp.problem(), options.nlpsol_options())
+    if key is not None:
+        _SOLVERS[cache_key] = solver
+        while len(_SOLVERS) > _MAX_SOLVERS:
+            _SOLVERS.popitem(last=False)
+    return solver, source
+
+
 def solve_nlp(nlp: NLP, options: SolverOptions = SolverOptions(),
               name: str = "dircol") -> tuple[NDArray[np.float64], SolveReport]:
     """Solve ``nlp`` with IPOPT (exact Hessian, expanded SX graph).
+
+    A solver is built once per problem structure (``nlp.structure``: everything
+    except parameter values and bounds) and reused; with ``options.codegen`` it is
+    compiled to C and cached on disk by content.
 
     Args:
         nlp: The transcribed problem with bounds and initial guess.
@@ -74,7 +162,7 @@ def solve_nlp(nlp: NLP, options: SolverOptions = SolverOptions(),
             and the last iterate.
     """
     t0 = time.perf_counter()
-    solver = ca.nlpsol(name, "ipopt", nlp.problem(), options.nlpsol_options())
+    solver, source = _solver(nlp, options, name)
     build = time.perf_counter() - t0
     b = nlp.bounds()
     t1 = time.perf_counter()
@@ -95,6 +183,7 @@ def solve_nlp(nlp: NLP, options: SolverOptions = SolverOptions(),
         max_violation=nlp.violation(np.array(sol["g"]).ravel(), x),
         n_variables=nlp.n_variables,
         n_constraints=nlp.n_constraints,
+        solver_source=source,
     )
     if not report.success:
         clean = {k: v for k, v in stats.items() if isinstance(v, (int, float, str, bool))}
