@@ -125,6 +125,13 @@ class PhaseBlock:
         return self.X[-1, :]
 
 
+def _residual(sym) -> ca.Function:  # noqa: ANN001
+    """``M(q) a + b(q, v) - tau`` as one function (implicit dynamics form)."""
+    nq, nv = sym.nq, sym.nv
+    q, v, a, tau = (ca.SX.sym(n, k) for n, k in (("q", nq), ("v", nv), ("a", nv), ("tau", nv)))
+    return ca.Function("residual", [q, v, a, tau], [sym.M(q) @ a + sym.b(q, v) - tau])
+
+
 def hand_in_plane(robot: Robot, q: ca.SX) -> ca.SX:
     """Free-hand position in plane coordinates relative to the gripping bar [m]."""
     p = robot.symbolic.frame(robot.free_hand_frame).p(q) - ca.DM(robot.plane.origin)
@@ -183,26 +190,23 @@ def add_phase(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> Phas
         H = ca.repmat(T / (n - 1), n - 1, 1)
 
     def accel(name: str, rows: int, Xs: ca.SX, Us: ca.SX) -> ca.SX:
+        # One mapped call per block of knots, not a Python loop over knots.
+        qs, vs, taus = Xs[:, :nq].T, Xs[:, nq:].T, S @ Us.T
         if tr.dynamics == "explicit":
-            return ca.vertcat(*[sym.ddq(Xs[k, :nq].T, Xs[k, nq:].T, S @ Us[k, :].T).T
-                                for k in range(rows)])
+            return sym.ddq.map(rows)(qs, vs, taus).T
         A = nlp.variable(f"{prefix}/{name}", rows, nv)
-        res = ca.vertcat(*[(sym.M(Xs[k, :nq].T) @ A[k, :].T + sym.b(Xs[k, :nq].T, Xs[k, nq:].T)
-                            - S @ Us[k, :].T).T for k in range(rows)])
-        nlp.constrain(f"{prefix}/{name}_dynamics", res)
+        nlp.constrain(f"{prefix}/{name}_dynamics", _residual(sym).map(rows)(qs, vs, A.T, taus).T)
         return A
 
     A = accel("a", n, X, U)
     F = ca.horzcat(X[:, nq:], A)
-    Xm = Am = None
+    Hx = ca.repmat(H, 1, nq + nv)
+    Xm = Am = Fm = None
     if scheme.uses_midpoint:
-        Xm = ca.vertcat(*[scheme.midpoint_state(X[k, :], X[k + 1, :], F[k, :], F[k + 1, :],
-                                                H[k]) for k in range(n - 1)])
+        Xm = scheme.midpoint_state(X[:-1, :], X[1:, :], F[:-1, :], F[1:, :], Hx)
         Am = accel("am", n - 1, Xm, Um)
         Fm = ca.horzcat(Xm[:, nq:], Am)
-    defects = ca.vertcat(*[scheme.defect(X[k, :], X[k + 1, :], F[k, :], F[k + 1, :],
-                                         Fm[k, :] if Xm is not None else None, H[k])
-                           for k in range(n - 1)])
+    defects = scheme.defect(X[:-1, :], X[1:, :], F[:-1, :], F[1:, :], Fm, Hx)
     nlp.constrain(f"{prefix}/defect", defects)
 
     hand_end = hand_in_plane(robot, X[-1, :nq].T)

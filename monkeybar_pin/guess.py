@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
+import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from monkeybar_pin.dircol import PhaseBlock
@@ -17,29 +20,48 @@ def goal_configuration(robot: Robot, target: ArrayLike, *, iterations: int = 50,
                        ) -> NDArray[np.float64]:
     """A configuration putting the free hand at ``target`` (plane coords, rel. to grip) [rad].
 
-    Damped Gauss-Newton on the symbolic hand position from a few starts; of the
+    Damped Gauss-Newton on numeric Pinocchio kinematics from a few starts; of the
     solutions found, the one with the lowest shoulder (the natural hanging pose).
+    Results are memoised per robot and target.
     """
-    frame = robot.symbolic.frame(robot.free_hand_frame)
+    t = np.asarray(target, dtype=float).ravel()
+    return _goal_configuration(robot, float(t[0]), float(t[1]), iterations).copy()
+
+
+@lru_cache(maxsize=256)
+def _goal_configuration(robot: Robot, tx: float, tz: float, iterations: int,
+                        ) -> NDArray[np.float64]:
+    model, data = robot.model, robot.model.createData()
+    hand = model.getFrameId(robot.free_hand_frame)
+    shoulder = model.getFrameId(robot.shoulder_frame) if robot.shoulder_frame else None
     rows = np.vstack([robot.plane.horizontal, robot.plane.vertical])
-    target = np.asarray(target, dtype=float)
-    shoulder = robot.symbolic.frame(robot.shoulder_frame) if robot.shoulder_frame else None
+    target = np.array([tx, tz])
+
+    def error(q: NDArray[np.float64]) -> NDArray[np.float64]:
+        pin.framesForwardKinematics(model, data, q)
+        return rows @ (data.oMf[hand].translation - robot.plane.origin) - target
+
     best, best_height = None, np.inf
     for seed in ([0.5, 1.0], [-0.5, -1.0], [1.0, -1.0], [-1.0, 1.0]):
         q = np.resize(np.asarray(seed, dtype=float), robot.nq)
         for _ in range(iterations):
-            err = rows @ (np.array(frame.p(q)).ravel() - robot.plane.origin) - target
-            J = rows @ np.array(frame.J(q))
-            q = q - np.linalg.lstsq(J.T @ J + 1e-9 * np.eye(robot.nq), J.T @ err, rcond=None)[0]
-        err = rows @ (np.array(frame.p(q)).ravel() - robot.plane.origin) - target
-        if np.linalg.norm(err) > 1e-8:
+            err = error(q)
+            if np.linalg.norm(err) < 1e-14:
+                break
+            J = rows @ pin.computeFrameJacobian(model, data, q, hand,
+                                                pin.LOCAL_WORLD_ALIGNED)[:3]
+            q = q - np.linalg.solve(J.T @ J + 1e-12 * np.eye(robot.nq), J.T @ err)
+        if np.linalg.norm(error(q)) > 1e-8:
             continue
         q = (q + np.pi) % (2 * np.pi) - np.pi
-        height = float(np.array(shoulder.p(q)).ravel() @ robot.plane.vertical) if shoulder else 0.0
+        pin.framesForwardKinematics(model, data, q)
+        height = (float(data.oMf[shoulder].translation @ robot.plane.vertical)
+                  if shoulder is not None else 0.0)
         if height < best_height:
             best, best_height = q, height
     if best is None:
-        raise InvalidParameter(f"no configuration reaches target {tuple(target)}")
+        raise InvalidParameter(f"no configuration reaches target {(tx, tz)}")
+    best.flags.writeable = False
     return best
 
 
