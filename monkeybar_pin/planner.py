@@ -25,7 +25,14 @@ from monkeybar_pin.guess import goal_configuration, seed_guess, warm_guess
 from monkeybar_pin.layout import BarLayout
 from monkeybar_pin.model import Robot
 from monkeybar_pin.nlp import NLP
-from monkeybar_pin.phase import PhaseResult, refine, resample, result_from, solve_phase
+from monkeybar_pin.phase import (
+    PhaseResult,
+    build_phase,
+    refine,
+    resample,
+    result_from,
+    solve_phase,
+)
 from monkeybar_pin.problem import SolverOptions, Transcription
 from monkeybar_pin.rerooting import RootSwap, reroot
 from monkeybar_pin.solve import solve_nlp
@@ -233,7 +240,9 @@ def _needs_refinement(spec: TraverseSpec, result: PhaseResult) -> bool:
             and ver.max_state_error > spec.max_state_error)
 
 
-def _solve_sequential(spec: TraverseSpec, graph: PhaseGraph) -> tuple[list[PhaseResult], dict]:
+def _solve_sequential(spec: TraverseSpec, graph: PhaseGraph,
+                      warm: list[dict[str, Any]] | None = None,
+                      ) -> tuple[list[PhaseResult], dict]:
     results: list[PhaseResult] = []
     refinements = []
     for p, ph in enumerate(graph.phases):
@@ -244,8 +253,15 @@ def _solve_sequential(spec: TraverseSpec, graph: PhaseGraph) -> tuple[list[Phase
             start = (x_next[:nq] - graph.wraps[p - 1], x_next[nq:])
             ph = PhaseSpec(ph.robot, ph.target, ph.knots, start, ph.end_at_rest, ph.other_bars,
                            ph.index)
-        res = solve_phase(ph, spec.transcription, spec.solver, guess=spec.guess,
-                          seed=spec.seed + p)
+        if warm is None:
+            res = solve_phase(ph, spec.transcription, spec.solver, guess=spec.guess,
+                              seed=spec.seed + p)
+        else:
+            nlp, block = build_phase(ph, spec.transcription)
+            a = warm[p]
+            warm_guess(nlp, block, a["x"], a["u"], a["um"], a["h"])
+            w, report = solve_nlp(nlp, spec.solver)
+            res = result_from(nlp, block, w, report, spec.solver.verify)
         done = 0
         while done < spec.refinements and _needs_refinement(spec, res):
             done += 1
@@ -256,47 +272,90 @@ def _solve_sequential(spec: TraverseSpec, graph: PhaseGraph) -> tuple[list[Phase
                      "phases": [r.report.to_dict() for r in results]}
 
 
-def plan_traverse(spec: TraverseSpec) -> Trajectory:
+def _warm_arrays(spec: TraverseSpec, warm: Trajectory,
+                 ) -> tuple[list[int], list[float], list[dict[str, Any]]]:
+    """Knots, nominal steps and initial guesses per phase from a previous plan."""
+    base = build_graph(spec)
+    if warm.n_phases != len(base.phases):
+        raise InvalidParameter(
+            f"warm start has {warm.n_phases} phases but the traverse has {len(base.phases)}")
+    if warm.q.shape[1] != spec.robot.nq:
+        raise InvalidParameter("warm start belongs to a robot with another joint count")
+    knots, dts, arrays = [], [], []
+    for p, ph in enumerate(base.phases):
+        sl = warm.phase_slice(p)
+        n = sl.stop - sl.start
+        knots.append(n)
+        dts.append(spec.transcription.dt_goal * (ph.knots - 1) / (n - 1))
+        mid = warm.tau_mid[sl][:-1]
+        arrays.append({"x": np.hstack([warm.q[sl], warm.v[sl]]), "u": warm.tau[sl],
+                       "um": None if np.isnan(mid).all() else mid,
+                       "h": np.diff(warm.time[sl])})
+    return knots, dts, arrays
+
+
+def _refine_graph(spec: TraverseSpec, results: list[PhaseResult], stats: dict,
+                  ) -> tuple[PhaseGraph, list[PhaseResult], dict]:
+    """Re-solve the whole graph with refined phases until every phase verifies."""
+    rounds = 0
+    graph = None
+    while rounds < spec.refinements and any(_needs_refinement(spec, r) for r in results):
+        rounds += 1
+        knots, dts, warm = [], [], []
+        for r in results:
+            n, dt = r.spec.knots, r.spec.dt_goal or spec.transcription.dt_goal
+            if _needs_refinement(spec, r):
+                intervals = int(np.ceil(1.5 * (n - 1)))
+                dt, n = dt * (n - 1) / intervals, intervals + 1
+                warm.append(resample(r, n))
+            else:
+                warm.append(_arrays(r))
+            knots.append(n)
+            dts.append(dt)
+        graph = build_graph(spec, knots, dts)
+        results, stats = _solve_graph(spec, graph, warm)
+    stats["refinement_rounds"] = rounds
+    return graph, results, stats
+
+
+def plan_traverse(spec: TraverseSpec, warm: Trajectory | None = None) -> Trajectory:
     """Plan a traverse and return the verified trajectory.
+
+    Args:
+        spec: The traverse.
+        warm: A previous plan of a similar traverse (same robot and number of
+            phases, e.g. after moving a bar) to start from; in graph mode the
+            phase-by-phase seeding is then skipped.
 
     Raises:
         UnreachableBar: Before any solve, if a step's bar is out of reach.
         PlanningFailed: If IPOPT fails (graph mode) or on the first failing phase.
+        InvalidParameter: If ``warm`` does not fit the traverse.
     """
     t0 = time.perf_counter()
     graph = build_graph(spec)
+    arrays = None
+    if warm is not None:
+        knots, dts, arrays = _warm_arrays(spec, warm)
+        graph = build_graph(spec, knots, dts)
     if spec.mode == "graph":
-        warm, seeding = None, {}
-        if spec.graph_seed == "phases":
+        seeding: dict[str, Any] = {}
+        if arrays is None and spec.graph_seed == "phases":
             rest = replace(spec, catch="rest", mode="sequential")
             seeds, seeding = _solve_sequential(rest, build_graph(rest))
             graph = build_graph(spec, [r.spec.knots for r in seeds],
                                 [r.spec.dt_goal for r in seeds])
-            warm = [_arrays(r) for r in seeds]
-        results, stats = _solve_graph(spec, graph, warm)
-        rounds = 0
-        while rounds < spec.refinements and any(_needs_refinement(spec, r) for r in results):
-            rounds += 1
-            knots, dts, warm = [], [], []
-            for r in results:
-                n, dt = r.spec.knots, r.spec.dt_goal or spec.transcription.dt_goal
-                if _needs_refinement(spec, r):
-                    intervals = int(np.ceil(1.5 * (n - 1)))
-                    dt, n = dt * (n - 1) / intervals, intervals + 1
-                    warm.append(resample(r, n))
-                else:
-                    warm.append(_arrays(r))
-                knots.append(n)
-                dts.append(dt)
-            graph = build_graph(spec, knots, dts)
-            results, stats = _solve_graph(spec, graph, warm)
-        stats["refinement_rounds"] = rounds
+            arrays = [_arrays(r) for r in seeds]
+        results, stats = _solve_graph(spec, graph, arrays)
+        refined, results, stats = _refine_graph(spec, results, stats)
+        graph = refined or graph
         if seeding:
             stats["seed_phases"] = seeding["phases"]
             stats["seed_solve_time"] = float(sum(r["solve_time"] for r in seeding["phases"]))
             stats["seed_refinements"] = seeding["refinements"]
     else:
-        results, stats = _solve_sequential(spec, graph)
+        results, stats = _solve_sequential(spec, graph, arrays)
+    stats["warm_start"] = warm is not None
     from monkeybar_pin._assemble import assemble
 
     stats["wall_time"] = time.perf_counter() - t0
