@@ -1,8 +1,8 @@
 """The ``monkeybar`` command line: plan, view, verify a traverse, inspect a robot.
 
-Exit codes: 0 success, 1 verification failed (``verify``), 2 bad input (one
-line on stderr), 3 planning failed (``plan``; the summary and the last iterate
-are still written).
+Exit codes: 0 success, 1 verification failed (``verify``; ``track``: TVLQR
+misses a bar on the exact model), 2 bad input (one line on stderr), 3 planning
+failed (``plan``; the summary and the last iterate are still written).
 """
 
 from __future__ import annotations
@@ -282,6 +282,45 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     return EXIT_OK if ok else EXIT_UNVERIFIED
 
 
+# --- track -----------------------------------------------------------------------
+
+
+def _cmd_track(args: argparse.Namespace) -> int:
+    from monkeybar_pin.perturb import PerturbationSpec, monte_carlo
+    from monkeybar_pin.simulate import SimOptions, simulate
+    from monkeybar_pin.tvlqr import TVLQRController
+
+    traj = _load_traj(args.trajectory)
+    if args.trials < 1:
+        raise ScenarioError(f"--trials must be >= 1, got {args.trials}")
+    spec = PerturbationSpec(args.mass_error, args.inertia_error, args.length_error,
+                            args.damping, args.initial_error_deg, 0.0, args.torque_noise,
+                            args.angle_noise_deg, args.velocity_noise)
+    options = SimOptions(capture_radius=args.capture_radius)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    say = (lambda *_: None) if args.quiet else print
+    runs = {m: simulate(traj, TVLQRController.from_trajectory(traj, open_loop=m == "open_loop"),
+                        options=options) for m in ("tvlqr", "open_loop")}
+    for name, run in runs.items():
+        errors = " ".join(f"{1e3 * ph.hand_error:.3f}" if ph.caught else "miss"
+                          for ph in run.phases)
+        say(f"exact model, {name:<9}: {sum(run.caught)}/{run.n_planned} catches, "
+            f"hand error at each catch [mm]: {errors}")
+    report = monte_carlo(traj, spec, trials=args.trials, seed=args.seed, options=options)
+    say(f"{args.trials} perturbed trials (seed {args.seed}, capture radius "
+        f"{1e3 * args.capture_radius:g} mm; distance at the catch, or closest approach "
+        "on a miss):")
+    say(report.table())
+    _write_json(out / "tracking.json",
+                {"exact": {k: r.to_dict() for k, r in runs.items()}, **report.to_dict()})
+    from monkeybar_pin.plots_tracking import plot_tracking
+
+    plot_tracking(runs, report, out / "tracking.png", args.capture_radius)
+    say(f"wrote {out / 'tracking.json'} and {out / 'tracking.png'}")
+    return EXIT_OK if runs["tvlqr"].success else EXIT_UNVERIFIED
+
+
 # --- robot -----------------------------------------------------------------------
 
 _SET_TABLES = {"mass": "masses", "inertia": "inertias", "length": "arm_lengths",
@@ -373,6 +412,32 @@ def build_parser() -> argparse.ArgumentParser:
     verify = sub.add_parser("verify", help="re-integrate a saved trajectory phase by phase")
     verify.add_argument("trajectory", help="trajectory .npz")
     verify.set_defaults(func=_cmd_verify)
+
+    track = sub.add_parser("track", help="track a saved plan with TVLQR vs open loop in a "
+                           "hybrid simulation with model error (Monte Carlo)")
+    track.add_argument("trajectory", help="trajectory .npz")
+    track.add_argument("--trials", type=int, default=20, help="perturbed trials (default 20)")
+    track.add_argument("--mass-error", type=float, default=0.1,
+                       help="relative bound of each link mass factor (default 0.1)")
+    track.add_argument("--inertia-error", type=float, default=0.1,
+                       help="relative bound of each link inertia factor (default 0.1)")
+    track.add_argument("--length-error", type=float, default=0.0,
+                       help="relative bound of each arm length factor (default 0)")
+    track.add_argument("--damping", type=float, default=0.0,
+                       help="joint damping added to every joint [N m s/rad]")
+    track.add_argument("--initial-error-deg", type=float, default=1.0,
+                       help="bound of each initial joint-angle error [deg] (default 1)")
+    track.add_argument("--torque-noise", type=float, default=0.0, help="torque noise std [N m]")
+    track.add_argument("--angle-noise-deg", type=float, default=0.0,
+                       help="angle sensing noise std [deg]")
+    track.add_argument("--velocity-noise", type=float, default=0.0,
+                       help="velocity sensing noise std [rad/s]")
+    track.add_argument("--capture-radius", type=float, default=0.02,
+                       help="catch radius of the free hand [m] (default 0.02)")
+    track.add_argument("--seed", type=int, default=0, help="Monte-Carlo seed")
+    track.add_argument("--out", default="out/track", help="output directory")
+    track.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    track.set_defaults(func=_cmd_track)
 
     robot = sub.add_parser("robot", help="inspect (and edit) a robot URDF")
     robot.add_argument("urdf", help="URDF file")
