@@ -187,6 +187,7 @@ class Config:
         costs: Cost labels (keys of :data:`COSTS`).
         catch_spacings: Spacings of the rest-vs-impact comparison [m].
         bisection_steps: Halvings of the spacing bracket.
+        sweep: Extra spacings probed for the peak-torque curve [m].
         torque_steps: Halvings of the torque-limit bracket (0 skips that study).
         staircase: Staircase layouts to plan (``"up"``, ``"down"``).
     """
@@ -200,13 +201,15 @@ class Config:
     costs: tuple[str, ...] = tuple(COSTS)
     catch_spacings: tuple[float, ...] = (1.1, 1.5, 1.8)
     bisection_steps: int = 7
-    torque_steps: int = 5
+    sweep: tuple[float, ...] = (1.6, 1.7, 1.8, 1.9, 1.95)
+    torque_steps: int = 6
     staircase: tuple[str, ...] = ("up", "down")
 
 
 FULL = Config()
 QUICK = Config(n_bars=4, ratios=("1:1", "5:1"), spacings=(1.1, 1.8), mixed=False, seeds=3,
-               cost_spacings=(1.5,), catch_spacings=(1.5,), bisection_steps=1, torque_steps=0,
+               cost_spacings=(1.5,), catch_spacings=(1.5,), bisection_steps=1, sweep=(),
+               torque_steps=0,
                staircase=("up",))
 
 
@@ -442,7 +445,8 @@ def spacing_bisection(cfg: Config, data_dir: Path, robot: Robot | None = None,
     """Largest spacing of a 3-bar traverse (swing-up + one swing) within the torque limit.
 
     The upper end is the reach minus 1 mm (at the reach itself the catch pose is
-    singular). Returns the probes, the bracket and the reach [m].
+    singular). The spacings of ``cfg.sweep`` are probed too (role ``"sweep"``), for
+    the peak-torque curve. Returns the probes, the bracket and the reach [m].
     """
     robot = robot or nominal_robot()
     reach = robot.reach
@@ -454,6 +458,12 @@ def spacing_bisection(cfg: Config, data_dir: Path, robot: Robot | None = None,
         return res
 
     probes, lo, hi = bisect(probe, 1.5, reach - 1e-3, cfg.bisection_steps)
+    for c in probes:
+        c.extra["role"] = "bisection"
+    for d in cfg.sweep:
+        if all(abs(c.extra["spacing"] - d) > 1e-9 for c in probes):
+            probes.append(probe(d))
+            probes[-1].extra["role"] = "sweep"
     return probes, lo, hi, reach
 
 

@@ -56,7 +56,8 @@ def overlay(cases: Sequence[st.CaseResult], path: Path, title: str) -> None:
         ax.grid(alpha=0.3)
     axes[0].legend(loc="upper left", fontsize=8, ncol=2)
     axes[2].legend(loc="upper left", fontsize=8)
-    axes[0].set_title(title + " (angles phase-local: each phase rooted at its gripping hand)")
+    axes[0].set_title(title + "\n(angles phase-local: each phase rooted at its gripping hand)",
+                      fontsize=10)
     axes[-1].set_xlabel("time [s]")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -221,6 +222,17 @@ def listing(pairs: Sequence[tuple[str, float]], fmt: str) -> str:
     return ", ".join(f"{k}: {fmt.format(v)}" for k, v in pairs)
 
 
+def objective(case: st.CaseResult) -> float:
+    """Total objective of a plan: the graph NLP's, or the sum over sequential phases."""
+    stats = case.trajectory.stats
+    try:
+        if stats["mode"] == "graph":
+            return float(stats["report"]["cost"])
+        return float(sum(p["cost"] for p in stats["phases"]))
+    except (KeyError, TypeError):
+        return float("nan")
+
+
 def ratio_value(label: str) -> float:
     """Shoulder mass over hand mass of a ratio label."""
     m = st.MASS_RATIOS[label]
@@ -337,10 +349,11 @@ def claims(res: dict[str, Any], period: float) -> list[str]:
     for name in dict.fromkeys(k[0] for k in modes):
         g, q = modes.get((name, "graph")), modes.get((name, "sequential"))
         if g is not None and q is not None and g.ok and q.ok:
-            gain = 1 - g.metrics["effort"] / q.metrics["effort"]
             out.append(f"*Beyond the paper*: graph vs sequential (the paper's Algorithm 1), "
-                       f"{name}: graph effort {g.metrics['effort']:.1f} vs sequential "
-                       f"{q.metrics['effort']:.1f} N^2 m^2 s ({gain:+.1%} saved), wall time "
+                       f"{name}: total eq. 12 objective {objective(g):.3f} (graph) vs "
+                       f"{objective(q):.3f} (sequential); effort {g.metrics['effort']:.1f} vs "
+                       f"{q.metrics['effort']:.1f} N^2 m^2 s; duration "
+                       f"{g.metrics['duration']:.2f} vs {q.metrics['duration']:.2f} s; wall time "
                        f"{g.metrics['wall_time']:.2f} vs {q.metrics['wall_time']:.2f} s.")
         elif g is not None and q is not None:
             out.append(f"*Beyond the paper*: graph vs sequential, {name}: graph {g.status}, "
@@ -468,17 +481,19 @@ def write_report(out: Path, data: Path, res: dict[str, Any], timings: dict[str, 
         f"nominal robot (25 N m). Bisection between 1.5 m and the reach minus 1 mm "
         f"({reach - 1e-3:.3f} m); at each probe the guesses "
         + ", ".join(f"{g}" + (f" seed {s}" if g == "noise" else "") for g, s in st.BISECTION_GUESSES)
-        + " are tried in turn and the probe fails only if all fail.\n")
+        + " are tried in turn and the probe fails only if all fail. Sweep probes add points "
+        "to the peak-torque curve.\n")
     add(case_table(probes, ["peak abs torque [N m]", "effort [N^2 m^2 s]", "duration [s]",
                             "wall time [s]"],
                    [("spacing [m]", lambda c: f"{c.extra['spacing']:.4f}"),
+                    ("role", lambda c: c.extra["role"]),
                     ("guess", lambda c: c.extra["guess"])]))
     if np.isnan(lo):
         add(f"\n**Bracket**: even 1.5 m failed ({probes[0].status}).")
     elif lo == hi:
         add(f"\n**Bracket**: the plan converges at {lo:.3f} m, within {reach - lo:.3f} m of the "
             f"{reach:g} m reach, with a peak torque of "
-            f"{probes[-1].metrics['peak_torque']:.2f} N m: the torque limit does not bind "
+            f"{probes[1].metrics['peak_torque']:.2f} N m: the torque limit does not bind "
             "before the reach does; the largest spacing lies in "
             f"[{lo:.3f}, {reach:.3f}) m.")
     else:
