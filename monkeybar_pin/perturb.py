@@ -220,7 +220,7 @@ class RobustnessReport:
         """Header and one row per controller of the summary table."""
         n = next(iter(self.modes.values())).caught.shape[1]
         head = (["controller", "all caught"] + [f"catch {k + 1}" for k in range(n)]
-                + ["median [mm]", "p90 [mm]", "max [mm]", "peak |u| [N m]"])
+                + ["median [mm]", "p90 [mm]", "max [mm]", "peak torque [N m]"])
         out = [head]
         for m in self.modes.values():
             med, p90, top = (1e3 * d for d in m.distance_quantiles())

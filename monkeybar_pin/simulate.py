@@ -12,10 +12,12 @@ radius of the target bar and either
 
 The run ends as a miss if the hand passes the bar after ``T`` (crosses the line
 through the bar across the swing direction, outside the radius) or if no catch
-happens by ``T + overrun``. A catch applies the rest reset (the gripper stops the
-robot): the coordinates go through the plant's :class:`~monkeybar_pin.RootSwap`,
-the hand snaps onto the bar, the velocity becomes zero, and the next phase starts
-with the controller's clock re-indexed to zero.
+happens by ``T + overrun``. A catch applies the plan's reset edge on the plant:
+by default the rest reset (:class:`~monkeybar_pin.RestCatch`, the gripper stops
+the robot: the coordinates go through the plant's :class:`~monkeybar_pin.RootSwap`,
+the hand snaps onto the bar, the velocity becomes zero), or the inelastic impact
+(:class:`~monkeybar_pin.ImpactCatch`) for impact plans. The next phase starts with
+the controller's clock re-indexed to zero.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
+from monkeybar_pin.edges import ImpactCatch, RestCatch
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.model import Robot, load_robot
 from monkeybar_pin.rerooting import RootSwap, reroot
@@ -39,7 +42,7 @@ Control = Callable[[float, NDArray[np.float64]], NDArray[np.float64]]
 
 
 class Controller(Protocol):
-    """What the simulator needs from a controller (e.g. :class:`~monkeybar_pin.tvlqr.TVLQRController`)."""
+    """What the simulator needs from a controller (e.g. ``tvlqr.TVLQRController``)."""
 
     @property
     def n_phases(self) -> int:  # noqa: D102
@@ -364,7 +367,7 @@ def simulate_phase(robot: Robot, x0: ArrayLike, control: Control, duration: floa
 
 def simulate(traj: Trajectory, controller: Controller, plant: Plant | None = None, *,
              x0: ArrayLike | None = None, options: SimOptions | None = None,
-             noise: Noise | None = None) -> SimResult:
+             noise: Noise | None = None, catch: str | None = None) -> SimResult:
     """Run the whole traverse of ``traj`` on ``plant`` under ``controller``.
 
     Args:
@@ -375,13 +378,21 @@ def simulate(traj: Trajectory, controller: Controller, plant: Plant | None = Non
         x0: Initial state (default: the plan's start).
         options: Simulator settings.
         noise: Torque and sensing noise; each phase draws from ``seed + phase``.
+        catch: Reset edge at a catch, ``"rest"`` (:class:`~monkeybar_pin.RestCatch`:
+            the gripper stops the robot) or ``"impact"``
+            (:class:`~monkeybar_pin.ImpactCatch` on the plant); default: the plan's.
 
     Returns:
         The outcome of every phase run (the run stops at the first miss).
 
     Raises:
-        InvalidParameter: The controller and the plan disagree on the phases.
+        InvalidParameter: The controller and the plan disagree on the phases, or an
+            unknown ``catch``.
     """
+    catch = catch or str(traj.scenario.get("catch", "rest"))
+    if catch not in ("rest", "impact"):
+        raise InvalidParameter(f"catch must be 'rest' or 'impact', got {catch!r}")
+    edge_cls = RestCatch if catch == "rest" else ImpactCatch
     if controller.n_phases != traj.n_phases:
         raise InvalidParameter(f"controller has {controller.n_phases} phases, the plan "
                                f"{traj.n_phases}")
@@ -407,7 +418,6 @@ def simulate(traj: Trajectory, controller: Controller, plant: Plant | None = Non
             break
         if p + 1 < traj.n_phases:
             nxt = plant.rooted(traj.grip_hand[p + 1])
-            q_next, _ = RootSwap.between(robot, nxt).apply(out.x[-1, :robot.nq],
-                                                           np.zeros(robot.nv))
-            x = np.concatenate([wrap_angle(q_next), np.zeros(nxt.nv)])
+            x = edge_cls(robot, nxt, RootSwap.between(robot, nxt)).apply(out.x[-1])
+            x[: nxt.nq] = wrap_angle(x[: nxt.nq])
     return SimResult(tuple(outcomes), traj.n_phases, tuple(starts))

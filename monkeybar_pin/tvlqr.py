@@ -18,7 +18,6 @@ values. With ``open_loop=True`` the controller is the feedforward alone.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -329,8 +328,3 @@ class TVLQRController:
 def open_loop_controller(traj: Trajectory, model: Robot | None = None) -> TVLQRController:
     """The plan's feedforward torques alone (no feedback)."""
     return TVLQRController.from_trajectory(traj, model=model, open_loop=True)
-
-
-def phase_durations(controller: TVLQRController) -> Sequence[float]:
-    """Scheduled duration of every phase [s]."""
-    return [ref.duration for ref in controller.phases]

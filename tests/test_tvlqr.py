@@ -27,7 +27,8 @@ def traj(robot) -> Trajectory:  # noqa: ANN001
 
 @pytest.mark.parametrize("rooting", ["source", "rerooted"])
 @pytest.mark.parametrize("with_damping", [False, True])
-def test_linearization_matches_finite_differences(robot, rooting, with_damping) -> None:  # noqa: ANN001
+def test_linearization_matches_finite_differences(robot, rooting,  # noqa: ANN001
+                                                  with_damping) -> None:
     """A, B from computeABADerivatives equal central differences of aba to 1e-6."""
     model = robot if rooting == "source" else reroot(robot)
     damp = damping_vector(model, {"grip": 0.3, "shoulder_joint": 0.7}) if with_damping else None
