@@ -341,6 +341,8 @@ def plan_traverse(spec: TraverseSpec, warm: Trajectory | None = None) -> Traject
     if spec.mode == "graph":
         seeding: dict[str, Any] = {}
         if arrays is None and spec.graph_seed == "phases":
+            # Seeds are verified and refined like a sequential plan, so the graph
+            # starts from (and stays in) the sequential plan's basin.
             rest = replace(spec, catch="rest", mode="sequential")
             seeds, seeding = _solve_sequential(rest, build_graph(rest))
             graph = build_graph(spec, [r.spec.knots for r in seeds],

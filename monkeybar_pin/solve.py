@@ -61,11 +61,11 @@ class SolveReport:
         return asdict(self)
 
 
-def _timing(stats: dict[str, Any]) -> tuple[float, float]:
+def _timing(stats: dict[str, Any], wall: float) -> tuple[float, float]:
+    """(time in IPOPT itself, time in NLP function evaluations) [s]."""
     evals = sum(float(v) for k, v in stats.items()
                 if k.startswith("t_wall_nlp_") and isinstance(v, (int, float)))
-    total = float(stats.get("t_wall_total", 0.0))
-    return max(total - evals, 0.0), evals
+    return max(wall - evals, 0.0), evals
 
 
 _SOLVERS: OrderedDict[str, ca.Function] = OrderedDict()
@@ -170,7 +170,7 @@ def solve_nlp(nlp: NLP, options: SolverOptions = SolverOptions(),
     wall = time.perf_counter() - t1
     stats = dict(solver.stats())
     x = np.array(sol["x"]).ravel()
-    ipopt_time, eval_time = _timing(stats)
+    ipopt_time, eval_time = _timing(stats, wall)
     report = SolveReport(
         status=str(stats.get("return_status", "unknown")),
         success=bool(stats.get("success", False)),

@@ -54,7 +54,7 @@ def _rhs(robot: Robot, data: pin.Data, tau_of_s):  # noqa: ANN001, ANN202
 
 def verify_phase(robot: Robot, scheme: str, q: ArrayLike, v: ArrayLike, tau: ArrayLike,
                  h: ArrayLike, target: ArrayLike, tau_mid: ArrayLike | None = None,
-                 rtol: float = 1e-11, atol: float = 1e-12) -> VerificationReport:
+                 rtol: float = 1e-10, atol: float = 1e-10) -> VerificationReport:
     """Re-integrate one phase interval by interval.
 
     Args:

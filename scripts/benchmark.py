@@ -1,98 +1,193 @@
-"""Benchmark planning: solve times, iterations, NLP sizes and verification errors.
+"""Benchmark planning: build and solve times, iterations, where the time goes.
 
-Cases: the swing-up (30 knots) and bar-to-bar swings at 1.1, 1.5, 1.8 m (20 knots)
-for both schemes, and the 6-bar traverse at 1.5 m in both modes with both catch
-edges. Solve time is the wall time of the IPOPT call (median over repeats); the
-traverse also reports the total wall time including NLP construction.
+Cases: a single bar-to-bar swing (20 knots), the swing-up (30 knots), and traverses
+of 6, 11 and 21 bars at 1.5 m, for both schemes, both planning modes and both
+catch edges. For each: the time to build the NLP and solver the first time and
+when the structure is cached, the median and spread of the IPOPT solve time over
+repeated runs, iterations, IPOPT's own time against time in function evaluations,
+and the process's peak memory. Then: re-planning after moving one bar by 5 cm
+with a warm start, planning a new layout with a cached solver, and compiled (C
+code generation) against interpreted evaluation. Prints a table, or JSON.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import resource
 import statistics
-import sys
 import time
-from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-
-from monkeybar_pin.dircol import PhaseSpec  # noqa: E402
-from monkeybar_pin.layout import BarLayout  # noqa: E402
-from monkeybar_pin.model import nominal_robot  # noqa: E402
-from monkeybar_pin.phase import solve_phase  # noqa: E402
-from monkeybar_pin.planner import TraverseSpec, plan_traverse  # noqa: E402
-from monkeybar_pin.problem import Transcription  # noqa: E402
-
-
-def _start(robot, spacing: float):  # noqa: ANN001, ANN202
-    from conftest import hanging_from_two_bars
-
-    return hanging_from_two_bars(robot, spacing)
+from monkeybar_pin import solve as solve_mod
+from monkeybar_pin.dircol import PhaseSpec
+from monkeybar_pin.guess import goal_configuration
+from monkeybar_pin.layout import BarLayout
+from monkeybar_pin.model import Robot, nominal_robot
+from monkeybar_pin.phase import solve_phase
+from monkeybar_pin.planner import TraverseSpec, plan_traverse
+from monkeybar_pin.problem import SolverOptions, Transcription
 
 
-def phase_cases(robot, repeats: int) -> list[dict]:  # noqa: ANN001
-    """Single phases, both schemes."""
-    rows = []
-    cases = [("swing-up 1.5 m", 1.5, 30, (np.zeros(2), np.zeros(2)))]
-    cases += [(f"swing {d} m", d, 20, _start(robot, d)) for d in (1.1, 1.5, 1.8)]
-    for scheme in ("hermite_simpson", "trapezoidal"):
-        for name, d, knots, start in cases:
-            spec = PhaseSpec(robot, (d, 0.0), knots, start)
-            runs = [solve_phase(spec, Transcription(scheme=scheme)) for _ in range(repeats)]
-            r = runs[-1]
-            rows.append({"case": name, "scheme": scheme,
-                         "median_solve_ms": 1e3 * statistics.median(x.report.solve_time for x in runs),
-                         "build_ms": 1e3 * statistics.median(x.report.build_time for x in runs),
-                         "iterations": r.report.iterations, "variables": r.report.n_variables,
-                         "constraints": r.report.n_constraints,
-                         "max_state_error": r.verification.max_state_error,
-                         "hand_error": r.verification.hand_error})
-    return rows
+def _peak_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
-def traverse_cases(robot, repeats: int) -> list[dict]:  # noqa: ANN001
-    """The 6-bar traverse, both modes and both catch edges."""
-    rows = []
-    for mode in ("graph", "sequential"):
-        for catch in ("rest", "impact"):
-            runs, walls = [], []
-            for _ in range(repeats):
-                t0 = time.perf_counter()
-                runs.append(plan_traverse(TraverseSpec(robot, BarLayout.equal(1.5, 6),
-                                                       mode=mode, catch=catch)))
-                walls.append(time.perf_counter() - t0)
-            s = runs[-1].stats
-            seed_ms = 1e3 * statistics.median(x.stats.get("seed_solve_time", 0.0) for x in runs)
-            rows.append({"case": "6 bars at 1.5 m", "mode": mode, "catch": catch,
-                         "median_solve_ms": 1e3 * statistics.median(x.stats["solve_time"]
-                                                                    for x in runs),
-                         "median_seed_solve_ms": seed_ms,
-                         "median_wall_ms": 1e3 * statistics.median(walls),
-                         "iterations": s["iterations"], "total_effort": s["total_effort"],
-                         "duration_s": s["duration"],
-                         "max_state_error": runs[-1].verification["max_state_error"]})
-    return rows
+def _swing_start(robot: Robot, spacing: float) -> tuple[np.ndarray, np.ndarray]:
+    qg = goal_configuration(robot, (spacing, 0.0))
+    q0 = np.array([qg[0] + qg[1] + np.pi, -qg[1]])
+    return (q0 + np.pi) % (2 * np.pi) - np.pi, np.zeros(2)
+
+
+def _stats(values: list[float]) -> dict[str, float]:
+    return {"median": statistics.median(values), "min": min(values), "max": max(values)}
+
+
+def phase_case(robot: Robot, name: str, scheme: str, repeats: int,
+               codegen: bool = False) -> dict[str, Any]:
+    """One phase, ``repeats`` solves after a first (building) one."""
+    if name == "swing-up":
+        spec = PhaseSpec(robot, (1.5, 0.0), 30, (np.zeros(2), np.zeros(2)))
+    else:
+        spec = PhaseSpec(robot, (1.5, 0.0), 20, _swing_start(robot, 1.5))
+    tr, so = Transcription(scheme=scheme), SolverOptions(codegen=codegen)
+    solve_mod._SOLVERS.clear()
+    t0 = time.perf_counter()
+    first = solve_phase(spec, tr, so)
+    first_wall = time.perf_counter() - t0
+    runs, walls = [], []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        runs.append(solve_phase(spec, tr, so))
+        walls.append(time.perf_counter() - t0)
+    last = runs[-1].report
+    return {"case": name, "scheme": scheme, "mode": "-", "catch": "-",
+            "codegen": codegen and last.solver_source != "built",
+            "build_first_s": first.report.build_time, "first_wall_s": first_wall,
+            "build_cached_s": statistics.median(r.report.build_time for r in runs),
+            "solve_ms": {k: 1e3 * v for k, v in _stats([r.report.solve_time for r in runs]).items()},
+            "wall_ms": 1e3 * statistics.median(walls),
+            "iterations": last.iterations, "ipopt_ms": 1e3 * last.ipopt_time,
+            "eval_ms": 1e3 * last.eval_time, "variables": last.n_variables,
+            "max_state_error": runs[-1].verification.max_state_error,
+            "peak_rss_mb": _peak_mb(), "solution": np.hstack([runs[-1].q, runs[-1].v])}
+
+
+def _solve_times(traj) -> tuple[float, float, float, int]:  # noqa: ANN001
+    st = traj.stats
+    reports = [st["report"]] if "report" in st else st["phases"]
+    seeds = st.get("seed_phases", [])
+    solve = sum(r["solve_time"] for r in reports) + sum(r["solve_time"] for r in seeds)
+    ipopt = sum(r["ipopt_time"] for r in reports + seeds)
+    evals = sum(r["eval_time"] for r in reports + seeds)
+    iters = sum(r["iterations"] for r in reports + seeds)
+    return solve, ipopt, evals, iters
+
+
+def traverse_case(robot: Robot, bars: int, scheme: str, mode: str, catch: str,
+                  repeats: int) -> dict[str, Any]:
+    """One traverse: a first plan (building solvers), then ``repeats`` plans."""
+    spec = TraverseSpec(robot, BarLayout.equal(1.5, bars), mode=mode, catch=catch,
+                        transcription=Transcription(scheme=scheme))
+    solve_mod._SOLVERS.clear()
+    t0 = time.perf_counter()
+    first = plan_traverse(spec)
+    first_wall = time.perf_counter() - t0
+    runs, walls = [], []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        runs.append(plan_traverse(spec))
+        walls.append(time.perf_counter() - t0)
+    times = [_solve_times(r) for r in runs]
+    solve, ipopt, evals, iters = times[-1]
+    return {"case": f"{bars} bars", "scheme": scheme, "mode": mode, "catch": catch,
+            "codegen": False, "first_wall_s": first_wall,
+            "build_first_s": first_wall - _solve_times(first)[0],
+            "build_cached_s": statistics.median(w - t[0] for w, t in zip(walls, times, strict=True)),
+            "solve_ms": {k: 1e3 * v for k, v in _stats([t[0] for t in times]).items()},
+            "wall_ms": 1e3 * statistics.median(walls), "iterations": iters,
+            "ipopt_ms": 1e3 * ipopt, "eval_ms": 1e3 * evals,
+            "effort": runs[-1].stats["total_effort"],
+            "max_state_error": runs[-1].verification["max_state_error"],
+            "peak_rss_mb": _peak_mb()}
+
+
+def replanning(robot: Robot, repeats: int) -> dict[str, Any]:
+    """Move one bar by 5 cm: cold plan against a plan warm-started from the old one."""
+    spec = TraverseSpec(robot, BarLayout.equal(1.5, 6))
+    old = plan_traverse(spec)
+    moved = TraverseSpec(robot, BarLayout.from_spacings([1.5, 1.5, 1.55, 1.45, 1.5]))
+    cold, warm = [], []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        plan_traverse(moved)
+        cold.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        plan_traverse(moved, warm=old)
+        warm.append(time.perf_counter() - t0)
+    t0 = time.perf_counter()
+    plan_traverse(TraverseSpec(robot, BarLayout.from_spacings([1.4, 1.6, 1.3, 1.7, 1.5])))
+    new_layout = time.perf_counter() - t0
+    return {"cold_ms": 1e3 * statistics.median(cold), "warm_ms": 1e3 * statistics.median(warm),
+            "ratio": statistics.median(warm) / statistics.median(cold),
+            "new_layout_cached_ms": 1e3 * new_layout}
+
+
+def _fmt(row: dict[str, Any]) -> str:
+    solve = row["solve_ms"]
+    return (f"{row['case']:<9} {row['scheme']:<16} {row['mode']:<10} {row['catch']:<6} "
+            f"{'C' if row['codegen'] else '-'}  build {row['build_first_s']:6.2f}/"
+            f"{row['build_cached_s']:5.2f} s  solve {solve['median']:7.1f} ms "
+            f"[{solve['min']:.1f}-{solve['max']:.1f}]  wall {row['wall_ms']:7.1f} ms  "
+            f"it {row['iterations']:4d}  ipopt/eval {row['ipopt_ms']:6.1f}/{row['eval_ms']:6.1f} ms"
+            f"  err {row['max_state_error']:.1e}  rss {row['peak_rss_mb']:.0f} MB")
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print a table (or JSON)."""
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--repeats", type=int, default=7, help="runs per case (median)")
-    parser.add_argument("--quick", action="store_true", help="one run per case")
+    parser.add_argument("--repeats", type=int, default=5, help="runs per case (median)")
+    parser.add_argument("--quick", action="store_true",
+                        help="one repeat, 6 bars only, no code generation")
+    parser.add_argument("--codegen", action="store_true",
+                        help="also time compiled NLPs (compiles C once per structure)")
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
     args = parser.parse_args(argv)
     repeats = 1 if args.quick else args.repeats
     robot = nominal_robot()
-    rows = phase_cases(robot, repeats) + traverse_cases(robot, repeats)
-    if args.json:
-        print(json.dumps(rows, indent=2))
-        return 0
+    rows: list[dict[str, Any]] = []
+    for scheme in ("hermite_simpson", "trapezoidal"):
+        for name in ("swing", "swing-up"):
+            rows.append(phase_case(robot, name, scheme, repeats))
+            if args.codegen and scheme == "hermite_simpson":
+                compiled = phase_case(robot, name, scheme, repeats, codegen=True)
+                compiled["max_solution_difference"] = float(
+                    np.abs(compiled["solution"] - rows[-1]["solution"]).max())
+                rows.append(compiled)
+    for bars in ((6,) if args.quick else (6, 11, 21)):
+        for scheme in ("hermite_simpson", "trapezoidal"):
+            for mode in ("graph", "sequential"):
+                for catch in ("rest", "impact"):
+                    if args.quick and scheme == "trapezoidal":
+                        continue
+                    rows.append(traverse_case(robot, bars, scheme, mode, catch, repeats))
+    replan = replanning(robot, repeats)
     for row in rows:
-        print("  ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
-                        for k, v in row.items()))
+        row.pop("solution", None)
+    if args.json:
+        print(json.dumps({"cases": rows, "replanning": replan}, indent=2))
+        return 0
+    print("case      scheme           mode       catch  C  build first/cached, solve median "
+          "[min-max], wall median, IPOPT iterations, time in IPOPT / function evaluations")
+    for row in rows:
+        extra = (f"  |codegen - interpreted| = {row['max_solution_difference']:.1e}"
+                 if "max_solution_difference" in row else "")
+        print(_fmt(row) + extra)
+    print(f"re-plan after moving a bar 5 cm: cold {replan['cold_ms']:.0f} ms, warm "
+          f"{replan['warm_ms']:.0f} ms (ratio {replan['ratio']:.2f}); new layout with "
+          f"cached solvers {replan['new_layout_cached_ms']:.0f} ms")
     return 0
 
 
