@@ -21,11 +21,15 @@ from monkeybar_pin.errors import (
 )
 from monkeybar_pin.layout import BarLayout
 from monkeybar_pin.model import Robot, load_robot, nominal_robot
+from monkeybar_pin.perturb import PerturbationSpec, RobustnessReport, monte_carlo
 from monkeybar_pin.phase import PhaseResult, solve_phase
 from monkeybar_pin.planner import TraverseSpec, build_graph, plan_traverse
 from monkeybar_pin.problem import CostWeights, SolverOptions, Transcription
 from monkeybar_pin.rerooting import RootSwap, reroot
+from monkeybar_pin.scenario import load_scenario
+from monkeybar_pin.simulate import Plant, SimOptions, SimResult, simulate
 from monkeybar_pin.trajectory import Trajectory
+from monkeybar_pin.tvlqr import TrackingWeights, TVLQRController, open_loop_controller
 from monkeybar_pin.verify import VerificationReport, verify_phase
 
 __version__ = "0.1.0"
@@ -38,15 +42,22 @@ __all__ = [
     "ImpactCatch",
     "InvalidParameter",
     "MonkeybarError",
+    "PerturbationSpec",
     "PhaseResult",
     "PhaseSpec",
     "PlanningFailed",
+    "Plant",
     "RestCatch",
     "Robot",
     "RobotDescriptionError",
+    "RobustnessReport",
     "RootSwap",
     "ScenarioError",
+    "SimOptions",
+    "SimResult",
     "SolverOptions",
+    "TVLQRController",
+    "TrackingWeights",
     "Trajectory",
     "Transcription",
     "TraverseSpec",
@@ -57,9 +68,13 @@ __all__ = [
     "edit_robot",
     "edit_urdf",
     "load_robot",
+    "load_scenario",
+    "monte_carlo",
     "nominal_robot",
+    "open_loop_controller",
     "plan_traverse",
     "reroot",
+    "simulate",
     "solve_phase",
     "verify_phase",
 ]
