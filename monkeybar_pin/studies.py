@@ -84,7 +84,9 @@ def traverse_metrics(traj: Trajectory) -> dict[str, float]:
     Returns:
         ``peak_theta1``, ``peak_theta2``: largest |angle| over the knots of every
         phase, in each phase's own rooting (theta1 the gripping arm from the
-        downward vertical, theta2 the shoulder) [rad]; ``mean_theta1``,
+        downward vertical, theta2 the shoulder) [rad]; ``turn_theta1``: largest
+        |theta1| at a knot where theta1 turns back (a swing amplitude, not a catch
+        pose; nan if theta1 never turns) [rad]; ``mean_theta1``,
         ``mean_theta2``: time means of |angle| (trapezoidal) [rad]; ``theta2_travel``: total
         variation of theta2 within phases [rad]; ``peak_torque``: largest |tau|
         at knots and Hermite-Simpson midpoints [N m]; ``effort``: the scheme's
@@ -96,9 +98,14 @@ def traverse_metrics(traj: Trajectory) -> dict[str, float]:
         :func:`plan_traverse` call [s]; ``iterations``; ``state_error``: largest
         re-integration state error.
     """
-    effort, travel, abs_int = 0.0, 0.0, np.zeros(2)
+    effort, travel, abs_int, turn_peak = 0.0, 0.0, np.zeros(2), float("nan")
     for p in range(traj.n_phases):
         s = traj.phase_slice(p)
+        th1 = traj.q[s, 0]
+        d = np.diff(th1)
+        turns = np.flatnonzero(d[:-1] * d[1:] < 0) + 1
+        if turns.size:
+            turn_peak = float(np.nanmax([turn_peak, *np.abs(th1[turns])]))
         effort += _phase_effort(traj.time[s], traj.tau[s], traj.tau_mid[s], traj.scheme)
         travel += float(np.sum(np.abs(np.diff(traj.q[s, 1]))))
         for j in range(2):
@@ -110,6 +117,7 @@ def traverse_metrics(traj: Trajectory) -> dict[str, float]:
     st = traj.stats
     return {"peak_theta1": float(np.max(np.abs(traj.q[:, 0]))),
             "peak_theta2": float(np.max(np.abs(traj.q[:, 1]))),
+            "turn_theta1": turn_peak,
             "mean_theta1": float(abs_int[0] / traj.duration),
             "mean_theta2": float(abs_int[1] / traj.duration),
             "theta2_travel": travel, "peak_torque": peak_tau, "effort": effort,

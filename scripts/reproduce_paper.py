@@ -130,6 +130,7 @@ def strobe(case: st.CaseResult, path: Path) -> None:
 METRIC_COLUMNS = {
     "peak abs theta1 [rad]": ("peak_theta1", "{:.3f}"),
     "peak abs theta2 [rad]": ("peak_theta2", "{:.3f}"),
+    "turning-point peak abs theta1 [rad]": ("turn_theta1", "{:.3f}"),
     "mean abs theta1 [rad]": ("mean_theta1", "{:.3f}"),
     "mean abs theta2 [rad]": ("mean_theta2", "{:.3f}"),
     "theta2 travel [rad]": ("theta2_travel", "{:.2f}"),
@@ -146,7 +147,8 @@ METRIC_COLUMNS = {
 """Table header -> (:func:`traverse_metrics` key, format). tests/test_reproduce_paper.py
 recomputes each of these from the saved trajectory by its header."""
 
-TRAVERSE = ["peak abs theta1 [rad]", "peak abs theta2 [rad]", "mean abs theta1 [rad]",
+TRAVERSE = ["peak abs theta1 [rad]", "turning-point peak abs theta1 [rad]",
+            "peak abs theta2 [rad]", "mean abs theta1 [rad]",
             "mean abs theta2 [rad]", "theta2 travel [rad]",
             "peak abs torque [N m]", "effort [N^2 m^2 s]", "duration [s]", "IPOPT time [s]",
             "wall time [s]", "iterations", "re-integration error"]
@@ -250,22 +252,32 @@ def claims(res: dict[str, Any], period: float) -> list[str]:
     trav = [c.metrics["theta2_travel"] for c in mass]
     m1 = [c.metrics["mean_theta1"] for c in mass]
     m2 = [c.metrics["mean_theta2"] for c in mass]
+    tp = [c.metrics["turn_theta1"] for c in mass]
     out.append(f"**Heavier shoulder -> smaller theta1 peaks** (Sec. V, Fig. 8): by peak |theta1| "
-               f"{trend_verdict(xs, th1, True)}; by time-mean |theta1| "
+               f"{trend_verdict(xs, th1, True)}; by the turning-point peak (swing amplitude) "
+               f"{trend_verdict(xs, tp, True)}; by time-mean |theta1| "
                f"{trend_verdict(xs, m1, True)}. Peak |theta1| [rad] by shoulder:hand ratio: "
                f"{listing([(c.label, c.metrics['peak_theta1']) for c in mass], '{:.3f}')}; "
+               f"turning-point peak [rad]: {listing([(c.label, c.metrics['turn_theta1']) for c in mass], '{:.3f}')}; "
                f"mean |theta1| [rad]: {listing([(c.label, c.metrics['mean_theta1']) for c in mass], '{:.3f}')}. "
-               "(With rest catches the catch poses are fixed by the geometry, so the peaks "
-               "are often the catch pose itself.)")
+               "(With rest catches the catch poses are fixed by the geometry, so the overall "
+               "peak is usually a catch pose, the same for every ratio.)")
     if mass:
-        lo, hi = min(mass, key=lambda c: c.metrics["peak_theta1"]), \
-            max(mass, key=lambda c: c.metrics["peak_theta1"])
-        want = "5:1" in [c.label for c in mass] and "1:2" in [c.label for c in mass]
-        verdict = ("holds" if lo.label == "5:1" and hi.label == "1:2" else "does not hold") \
-            if want else "not tested (5:1 or 1:2 missing)"
-        out.append(f"**5:1 has the smallest theta1 peaks, 1:2 the largest**: {verdict} "
-                   f"(smallest at {lo.label}, largest at {hi.label}).")
-    out.append(f"**Heavier shoulder -> theta2 used more**: by peak |theta2| "
+        for name, key in (("turning-point peak", "turn_theta1"), ("overall peak", "peak_theta1")):
+            vals = {c.label: c.metrics[key] for c in mass}
+            lo_v, hi_v = min(vals.values()), max(vals.values())
+            lows = [k for k, v in vals.items() if v - lo_v < 5e-4]
+            highs = [k for k, v in vals.items() if hi_v - v < 5e-4]
+            if "5:1" in vals and "1:2" in vals:
+                verdict = ("holds" if lows == ["5:1"] and highs == ["1:2"] else
+                           "does not hold: 5:1 only ties for the smallest"
+                           if "5:1" in lows and highs == ["1:2"] else "does not hold")
+            else:
+                verdict = "not tested (5:1 or 1:2 missing)"
+            out.append(f"**5:1 has much smaller theta1 peaks than the others, the largest at 1:2** "
+                       f"(Sec. V), by the {name}: {verdict} (smallest {lo_v:.3f} rad at "
+                       f"{', '.join(lows)}; largest {hi_v:.3f} rad at {', '.join(highs)}).")
+    out.append(f"**Heavier shoulder -> theta2 used more** (Sec. V, Fig. 8): by peak |theta2| "
                f"{trend_verdict(xs, th2, False)}; by time-mean |theta2| "
                f"{trend_verdict(xs, m2, False)}; by theta2 travel (total variation) "
                f"{trend_verdict(xs, trav, False)}. Peak |theta2| [rad]: "
@@ -303,8 +315,9 @@ def claims(res: dict[str, Any], period: float) -> list[str]:
             out.append(f"**The swing-up follows the natural frequency of the extended pendulum** "
                        f"(Sec. IV): {verdict} within 20 %: the median time between theta1 extremes "
                        f"in the 1.5 m swing-up is {med:.3f} s against a half period of "
-                       f"{period / 2:.3f} s for the straight-arm pendulum ({rel:+.0%}); "
-                       f"all [s]: {', '.join(f'{h:.2f}' for h in halves)}.")
+                       f"{period / 2:.3f} s for the straight-arm pendulum ({rel:+.0%}), from "
+                       f"{len(halves)} interval(s) between extremes: "
+                       f"{', '.join(f'{h:.2f}' for h in halves)} s (knot resolution 25-100 ms).")
     summ = st.summarize_costs(res["cost"], ("cost", "scheme"))
     for scheme in st.SCHEMES:
         rows = {r["cost"]: r for r in summ if r["scheme"] == scheme}
@@ -312,23 +325,41 @@ def claims(res: dict[str, Any], period: float) -> list[str]:
         if free is None:
             continue
         others = {k: v for k, v in rows.items() if k != "free time, dt tracking"}
-        best_other = max(others.values(), key=lambda r: r["rate"]) if others else None
-        if best_other is not None:
-            verdict = "holds" if free["rate"] > best_other["rate"] else (
-                "holds only as a tie" if free["rate"] == best_other["rate"] else "does not hold")
+        if others:
+            tied = [k for k, v in others.items() if v["rate"] == free["rate"]]
+            beaten = [k for k, v in others.items() if v["rate"] < free["rate"]]
+            better = [k for k, v in others.items() if v["rate"] > free["rate"]]
+            verdict = ("does not hold" if better else "holds only as a tie" if tied else "holds")
             out.append(f"**Free time with dt tracking converges best** (Sec. IV, VI), {scheme}: "
-                       f"{verdict}: {free['rate']:.0%} of {free['seeds']} seeded guesses; others: "
-                       f"{listing([(k, v['rate']) for k, v in others.items()], '{:.0%}')}.")
+                       f"{verdict}: {free['rate']:.0%} of {free['seeds']} seeded guesses"
+                       + (f"; better than {listing([(k, others[k]['rate']) for k in beaten], '{:.0%}')}"
+                          if beaten else "")
+                       + (f"; tied with {', '.join(tied)}" if tied else "")
+                       + (f"; worse than {listing([(k, others[k]['rate']) for k in better], '{:.0%}')}"
+                          if better else "") + ".")
         cold = rows.get("min time (cold)")
         warm = rows.get("min time (continuation)")
         if cold is not None:
-            unreliable = (cold["rate"] < free["rate"] - 0.05
-                          or cold["best_rate"] < free["best_rate"] - 0.1)
-            verdict = "holds" if unreliable else "does not hold"
+            by_case = {(r["cost"], r["case"]): r for r in st.summarize_costs(
+                [x for x in res["cost"] if x["scheme"] == scheme], ("cost", "case"))}
+            drops = [(case, by_case[("min time (cold)", case)], by_case[(free["cost"], case)])
+                     for (cost, case) in by_case if cost == "min time (cold)"
+                     and (free["cost"], case) in by_case]
+            overall = (cold["rate"] < free["rate"] - 0.05
+                       or cold["best_rate"] < free["best_rate"] - 0.1)
+            worst = min(drops, key=lambda d: (d[1]["rate"] - d[2]["rate"],
+                                              d[1]["best_rate"] - d[2]["best_rate"]),
+                        default=None)
+            partly = worst is not None and (worst[1]["rate"] < worst[2]["rate"] - 0.1
+                                            or worst[1]["best_rate"] < worst[2]["best_rate"] - 0.1)
+            verdict = "holds" if overall else "holds partly" if partly else "does not hold"
             out.append(f"**Minimum time is unreliable from a cold start** (Sec. IV), {scheme}: "
                        f"{verdict}: started from zeros + noise it converged on {cold['rate']:.0%} "
                        f"and reached the best objective on {cold['best_rate']:.0%} (free time: "
                        f"{free['rate']:.0%} / {free['best_rate']:.0%})"
+                       + (f"; its worst case, {worst[0]}: {worst[1]['rate']:.0%} / "
+                          f"{worst[1]['best_rate']:.0%} (free time {worst[2]['rate']:.0%} / "
+                          f"{worst[2]['best_rate']:.0%})" if worst else "")
                        + (f"; with continuation from the quadratic solution {warm['rate']:.0%} / "
                           f"{warm['best_rate']:.0%}" if warm else "") + ".")
     stairs = [c for c in res["stairs"] if c.label != "flat"]
@@ -364,6 +395,20 @@ def claims(res: dict[str, Any], period: float) -> list[str]:
 # --- report -----------------------------------------------------------------------
 
 
+def git_state() -> str:
+    """Commit of the repository and whether tracked files had uncommitted changes."""
+    import subprocess
+
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, text=True,
+                              capture_output=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                               cwd=REPO, text=True, capture_output=True, check=True).stdout
+    except (OSError, subprocess.CalledProcessError):
+        return "not a git checkout"
+    return f"git commit {head}" + (" with uncommitted changes to tracked files" if dirty else "")
+
+
 def write_report(out: Path, data: Path, res: dict[str, Any], timings: dict[str, float],
                  quick: bool, argv: Sequence[str]) -> Path:
     """Write results.md from the study results."""
@@ -391,9 +436,10 @@ def write_report(out: Path, data: Path, res: dict[str, Any], timings: dict[str, 
         f"{os.cpu_count()} CPUs.")
     add(f"- Wall time: {timings['total']:.0f} s in all ("
         + ", ".join(f"{k} {v:.0f} s" for k, v in timings.items() if k != "total") + ").")
+    add(f"- Source: {git_state()}.")
     add(f"- Trajectories: every converged plan is saved as `{data_rel}/<file>` "
-        "(`Trajectory.load`); the cost-study solves are in "
-        f"`{data_rel}/cost_study.json`, one record per solve.")
+        "(`Trajectory.load`; not committed, the command regenerates them); the cost-study "
+        f"solves are in `{data_rel}/cost_study.json`, one record per solve.")
     add("- Plans: `plan_traverse` with defaults unless stated: dead-hang start, rest "
         "catches, graph mode seeded phase by phase, Hermite-Simpson, free time steps "
         "(dt_goal 0.05 s, bounded to [0.025, 0.1] s), quadratic cost of eq. 12 "
@@ -440,7 +486,9 @@ def write_report(out: Path, data: Path, res: dict[str, Any], timings: dict[str, 
         "tau^2 dt plus the dt term. Converged = IPOPT `Solve_Succeeded` (or "
         "`Solved_To_Acceptable_Level`); best objective = converged within 1 % of the best "
         "objective found for that cost, scheme and case (the other seeds found a different "
-        "local optimum). Medians over converged solves; build = CasADi/IPOPT set-up.\n")
+        "local optimum). Medians over converged solves; build = CasADi/IPOPT set-up of the "
+        "solve (the planner reuses a built solver when the problem structure repeats, so "
+        "after the first solve of a case it is near zero).\n")
     summ = st.summarize_costs(res["cost"], ("cost", "scheme"))
     add(cost_table(summ, ("cost", "scheme")))
     add("\n![cost study](figures/cost_convergence.png)\n")

@@ -61,7 +61,11 @@ def expected(traj: Trajectory) -> dict[str, float]:
     phases = [np.flatnonzero(traj.phase == p) for p in range(traj.n_phases)]
     effort = travel = 0.0
     abs_int = np.zeros(2)
+    turning = []
     for idx in phases:
+        th1 = traj.q[idx, 0]
+        turning += [abs(th1[k]) for k in range(1, len(th1) - 1)
+                    if (th1[k] - th1[k - 1]) * (th1[k + 1] - th1[k]) < 0]
         t, tau, mid = traj.time[idx], traj.tau[idx, 0], traj.tau_mid[idx, 0]
         h = np.diff(t)
         effort += float(np.sum(h / 6 * (tau[:-1] ** 2 + 4 * mid[:-1] ** 2 + tau[1:] ** 2)))
@@ -71,6 +75,7 @@ def expected(traj: Trajectory) -> dict[str, float]:
     t0, th2 = traj.time[phases[0]], np.abs(traj.q[phases[0], 1])
     return {
         "peak abs theta1 [rad]": np.abs(traj.q[:, 0]).max(),
+        "turning-point peak abs theta1 [rad]": max(turning) if turning else float("nan"),
         "peak abs theta2 [rad]": np.abs(traj.q[:, 1]).max(),
         "mean abs theta1 [rad]": abs_int[0] / traj.duration,
         "mean abs theta2 [rad]": abs_int[1] / traj.duration,
@@ -90,6 +95,8 @@ def expected(traj: Trajectory) -> dict[str, float]:
 def matches(cell: str, value: float) -> bool:
     """``cell`` is ``value`` printed to its own precision."""
     text = cell.rstrip("%")
+    if np.isnan(value):
+        return text == "nan"
     if "e" in text:
         return abs(float(text) - value) <= 0.051 * abs(value) + 1e-300
     decimals = len(text.split(".")[1]) if "." in text else 0
