@@ -272,6 +272,11 @@ def _solve_sequential(spec: TraverseSpec, graph: PhaseGraph,
                      "phases": [r.report.to_dict() for r in results]}
 
 
+WARM_START_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-6,
+                    "warm_start_bound_push": 1e-9, "warm_start_mult_bound_push": 1e-9}
+"""IPOPT settings for a start close to the solution (the user's ``ipopt`` options win)."""
+
+
 def _warm_arrays(spec: TraverseSpec, warm: Trajectory,
                  ) -> tuple[list[int], list[float], list[dict[str, Any]]]:
     """Knots, nominal steps and initial guesses per phase from a previous plan."""
@@ -338,6 +343,8 @@ def plan_traverse(spec: TraverseSpec, warm: Trajectory | None = None) -> Traject
     if warm is not None:
         knots, dts, arrays = _warm_arrays(spec, warm)
         graph = build_graph(spec, knots, dts)
+        spec = replace(spec, solver=replace(
+            spec.solver, ipopt={**WARM_START_IPOPT, **dict(spec.solver.ipopt)}))
     if spec.mode == "graph":
         seeding: dict[str, Any] = {}
         if arrays is None and spec.graph_seed == "phases":

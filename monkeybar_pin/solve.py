@@ -69,7 +69,7 @@ def _timing(stats: dict[str, Any], wall: float) -> tuple[float, float]:
 
 
 _SOLVERS: OrderedDict[str, ca.Function] = OrderedDict()
-_MAX_SOLVERS = 32
+_MAX_SOLVERS = 128
 
 
 def codegen_cache_dir() -> Path:
