@@ -160,7 +160,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         f"({spec.mode}, {spec.catch} catch, {spec.transcription.scheme})")
     t0 = time.perf_counter()
     try:
-        traj = plan_traverse(spec)
+        traj = plan_traverse(spec, progress=say)
     except PlanningFailed as err:
         if err.best_iterate is not None:
             np.save(out / "failed_iterate.npy", np.asarray(err.best_iterate, dtype=float))

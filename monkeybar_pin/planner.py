@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field, replace
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, Literal
 
 import casadi as ca
@@ -240,8 +240,24 @@ def _needs_refinement(spec: TraverseSpec, result: PhaseResult) -> bool:
             and ver.max_state_error > spec.max_state_error)
 
 
+Progress = Callable[[str], None]
+
+
+def _report_phase(progress: Progress | None, label: str, p: int, graph: PhaseGraph,
+                  res: PhaseResult) -> None:
+    if progress is None:
+        return
+    ver = res.verification
+    err = f", verified error {ver.max_state_error:.1e}" if ver is not None else ""
+    i = graph.grip_bars[p]
+    progress(f"{label} phase {p} (bar {i} -> {i + 1}): {res.report.status}, "
+             f"{res.report.iterations} iterations, {1e3 * res.report.solve_time:.0f} ms, "
+             f"{res.spec.knots} knots{err}")
+
+
 def _solve_sequential(spec: TraverseSpec, graph: PhaseGraph,
                       warm: list[dict[str, Any]] | None = None,
+                      progress: Progress | None = None, label: str = "solved",
                       ) -> tuple[list[PhaseResult], dict]:
     results: list[PhaseResult] = []
     refinements = []
@@ -268,6 +284,7 @@ def _solve_sequential(spec: TraverseSpec, graph: PhaseGraph,
             res = refine(res, spec.transcription, spec.solver)
         refinements.append(done)
         results.append(res)
+        _report_phase(progress, label, p, graph, res)
     return results, {"mode": "sequential", "refinements": refinements,
                      "phases": [r.report.to_dict() for r in results]}
 
@@ -323,7 +340,8 @@ def _refine_graph(spec: TraverseSpec, results: list[PhaseResult], stats: dict,
     return graph, results, stats
 
 
-def plan_traverse(spec: TraverseSpec, warm: Trajectory | None = None) -> Trajectory:
+def plan_traverse(spec: TraverseSpec, warm: Trajectory | None = None,
+                  progress: Progress | None = None) -> Trajectory:
     """Plan a traverse and return the verified trajectory.
 
     Args:
@@ -331,6 +349,8 @@ def plan_traverse(spec: TraverseSpec, warm: Trajectory | None = None) -> Traject
         warm: A previous plan of a similar traverse (same robot and number of
             phases, e.g. after moving a bar) to start from; in graph mode the
             phase-by-phase seeding is then skipped.
+        progress: Called with one line per phase as it is solved (and per graph
+            solve), e.g. ``print``.
 
     Raises:
         UnreachableBar: Before any solve, if a step's bar is out of reach.
@@ -351,19 +371,28 @@ def plan_traverse(spec: TraverseSpec, warm: Trajectory | None = None) -> Traject
             # Seeds are verified and refined like a sequential plan, so the graph
             # starts from (and stays in) the sequential plan's basin.
             rest = replace(spec, catch="rest", mode="sequential")
-            seeds, seeding = _solve_sequential(rest, build_graph(rest))
+            seeds, seeding = _solve_sequential(rest, build_graph(rest), progress=progress,
+                                               label="seeded")
             graph = build_graph(spec, [r.spec.knots for r in seeds],
                                 [r.spec.dt_goal for r in seeds])
             arrays = [_arrays(r) for r in seeds]
         results, stats = _solve_graph(spec, graph, arrays)
         refined, results, stats = _refine_graph(spec, results, stats)
+        if progress is not None:
+            rep = results[0].report
+            worst = max((r.verification.max_state_error for r in results
+                         if r.verification is not None), default=float("nan"))
+            progress(f"graph NLP ({rep.n_variables} variables, {len(results)} phases): "
+                     f"{rep.status}, {rep.iterations} iterations, "
+                     f"{1e3 * rep.solve_time:.0f} ms, {stats['refinement_rounds']} "
+                     f"refinement rounds, verified error {worst:.1e}")
         graph = refined or graph
         if seeding:
             stats["seed_phases"] = seeding["phases"]
             stats["seed_solve_time"] = float(sum(r["solve_time"] for r in seeding["phases"]))
             stats["seed_refinements"] = seeding["refinements"]
     else:
-        results, stats = _solve_sequential(spec, graph, arrays)
+        results, stats = _solve_sequential(spec, graph, arrays, progress=progress)
     stats["warm_start"] = warm is not None
     from monkeybar_pin._assemble import assemble
 
