@@ -246,18 +246,13 @@ def verify_trajectory(traj: Any) -> list[Any]:
         One :class:`~monkeybar_pin.verify.VerificationReport` per phase.
     """
     from monkeybar_pin.model import load_robot
-    from monkeybar_pin.rerooting import reroot
+    from monkeybar_pin.rerooting import rooted_at
     from monkeybar_pin.verify import verify_phase
 
     source = load_robot(traj.urdf)
-    other = None
     reports = []
     for p in range(traj.n_phases):
-        if traj.grip_hand[p] == source.grip_frame:
-            robot = source
-        else:
-            other = other or reroot(source)
-            robot = other
+        robot = rooted_at(source, traj.grip_hand[p])
         s = traj.phase_slice(p)
         grip, target = (int(i) for i in traj.phase_bars[p])
         mid = traj.tau_mid[s][:-1] if traj.scheme == "hermite_simpson" else None

@@ -23,7 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from monkeybar_pin._urdf import parse_urdf
 from monkeybar_pin.editing import _load
-from monkeybar_pin.errors import ModelStructureError
+from monkeybar_pin.errors import InvalidParameter, ModelStructureError
 from monkeybar_pin.model import Robot, load_robot
 
 _TOL = 1e-9
@@ -144,6 +144,20 @@ def reroot(robot: Robot) -> Robot:
     limits = tuple(zip(robot.actuated_joints, map(float, robot.torque_limits), strict=True))
     return _reroot_cached(robot.urdf, robot.grip_joint, robot.grip_frame,
                           robot.free_hand_frame, limits)
+
+
+def rooted_at(robot: Robot, grip_frame: str) -> Robot:
+    """``robot`` or its re-rooted twin, whichever grips the bar with ``grip_frame``.
+
+    Raises:
+        InvalidParameter: Neither hand of ``robot`` is called ``grip_frame``.
+    """
+    if grip_frame == robot.grip_frame:
+        return robot
+    if grip_frame == robot.free_hand_frame:
+        return reroot(robot)
+    raise InvalidParameter(f"robot {robot.name!r} has no hand {grip_frame!r}; its hands are "
+                           f"{robot.grip_frame!r} and {robot.free_hand_frame!r}")
 
 
 def _chain_points(robot: Robot, q: ArrayLike) -> NDArray[np.float64]:

@@ -34,7 +34,7 @@ from scipy.integrate import solve_ivp
 from monkeybar_pin.edges import ImpactCatch, RestCatch
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.model import Robot, load_robot
-from monkeybar_pin.rerooting import RootSwap, reroot
+from monkeybar_pin.rerooting import RootSwap, rooted_at
 from monkeybar_pin.trajectory import Trajectory
 from monkeybar_pin.tvlqr import damping_vector, wrap_angle
 
@@ -133,12 +133,7 @@ class Plant:
         Raises:
             InvalidParameter: Neither hand of the plant is called ``grip_frame``.
         """
-        if grip_frame == self.robot.grip_frame:
-            return self.robot
-        if grip_frame == self.robot.free_hand_frame:
-            return reroot(self.robot)
-        raise InvalidParameter(f"plant has no hand {grip_frame!r}; hands are "
-                               f"{self.robot.grip_frame!r}, {self.robot.free_hand_frame!r}")
+        return rooted_at(self.robot, grip_frame)
 
 
 @dataclass(frozen=True, eq=False)

@@ -27,7 +27,7 @@ from scipy.integrate import solve_ivp
 
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.model import Robot, load_robot
-from monkeybar_pin.rerooting import reroot
+from monkeybar_pin.rerooting import rooted_at
 from monkeybar_pin.trajectory import Trajectory
 
 _SAMPLES = np.array([0.2, 0.4, 0.6, 0.8])  # interior points that fix each cubic piece
@@ -269,15 +269,8 @@ class TVLQRController:
             InvalidParameter: Weights of the wrong size, or a failed sweep.
         """
         source = model or load_robot(traj.urdf)
-        other: Robot | None = None
-        phases = []
-        for p in range(traj.n_phases):
-            if traj.grip_hand[p] == source.grip_frame:
-                robot = source
-            else:
-                other = other or reroot(source)
-                robot = other
-            phases.append(PhaseReference.from_trajectory(traj, p, robot))
+        phases = [PhaseReference.from_trajectory(traj, p, rooted_at(source, traj.grip_hand[p]))
+                  for p in range(traj.n_phases)]
         weights = weights or TrackingWeights()
         nx, nu = source.nq + source.nv, source.nu
         Q, R, Qf = weights.matrices(nx, nu)

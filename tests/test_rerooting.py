@@ -158,3 +158,17 @@ def test_swap_between_unrelated_robots_raises() -> None:
     """A robot is not its own rerooting when its arms differ: between() refuses."""
     with pytest.raises(ModelStructureError, match="rooted at its free hand"):
         RootSwap.between(ASYMMETRIC, ASYMMETRIC)
+
+
+def test_rooted_at_picks_the_gripping_rooting() -> None:
+    """rooted_at returns the robot for its own grip hand, the twin for the other,
+    and names both hands for an unknown one."""
+    from monkeybar_pin.errors import InvalidParameter
+    from monkeybar_pin.model import nominal_robot
+    from monkeybar_pin.rerooting import reroot, rooted_at
+
+    robot = nominal_robot()
+    assert rooted_at(robot, "hand1") is robot
+    assert rooted_at(robot, "hand2") is reroot(robot)
+    with pytest.raises(InvalidParameter, match="no hand 'elbow'.*'hand1' and 'hand2'"):
+        rooted_at(robot, "elbow")
