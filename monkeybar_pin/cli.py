@@ -358,7 +358,8 @@ def _cmd_robot(args: argparse.Namespace) -> int:
                       strict=True))
     for j in robot.chain_joints:
         jid = m.getJointId(j)
-        lo, hi = m.lowerPositionLimit[m.joints[jid].idx_q], m.upperPositionLimit[m.joints[jid].idx_q]
+        idx = m.joints[jid].idx_q
+        lo, hi = m.lowerPositionLimit[idx], m.upperPositionLimit[idx]
         kind = f"actuated, effort {limits[j]:g} N m" if j in limits else "passive"
         print(f"  joint {j}: {kind}, position [{lo:.4g}, {hi:.4g}] rad")
     for name, mass in robot.masses.items():

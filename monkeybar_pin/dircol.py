@@ -62,7 +62,8 @@ class PhaseSpec:
 
     def __post_init__(self) -> None:
         if self.dt_goal is not None and not (math.isfinite(self.dt_goal) and self.dt_goal > 0):
-            raise InvalidParameter(f"dt_goal must be a positive time step [s], got {self.dt_goal!r}")
+            raise InvalidParameter(
+                f"dt_goal must be a positive time step [s], got {self.dt_goal!r}")
         object.__setattr__(self, "target", _vec2("target", self.target))
         object.__setattr__(self, "other_bars",
                            tuple(_vec2("other bar", b) for b in self.other_bars))

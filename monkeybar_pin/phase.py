@@ -78,8 +78,10 @@ def resample(result: PhaseResult, knots: int) -> dict[str, NDArray[np.float64]]:
         r = s / h
         h00, h10 = 2 * r**3 - 3 * r**2 + 1, r**3 - 2 * r**2 + r
         h01, h11 = -2 * r**3 + 3 * r**2, r**3 - r**2
-        q = h00 * result.q[k] + h10 * h * result.v[k] + h01 * result.q[k + 1] + h11 * h * result.v[k + 1]
-        v = h00 * result.v[k] + h10 * h * result.a[k] + h01 * result.v[k + 1] + h11 * h * result.a[k + 1]
+        q = (h00 * result.q[k] + h10 * h * result.v[k]
+             + h01 * result.q[k + 1] + h11 * h * result.v[k + 1])
+        v = (h00 * result.v[k] + h10 * h * result.a[k]
+             + h01 * result.v[k + 1] + h11 * h * result.a[k + 1])
         um = result.tau_mid[k] if result.tau_mid is not None else None
         return q, v, scheme.torque(s, h, result.tau[k], result.tau[k + 1], um)
 

@@ -10,8 +10,8 @@ each phase is solved alone, its start taken from the previous end through the ed
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, replace
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
 import casadi as ca
@@ -90,7 +90,8 @@ class TraverseSpec:
 
     def __post_init__(self) -> None:
         for name, allowed in (("start", ("dead_hang", "two_bars")), ("catch", ("rest", "impact")),
-                              ("mode", ("graph", "sequential")), ("guess", ("auto", "linear", "noise")),
+                              ("mode", ("graph", "sequential")),
+                              ("guess", ("auto", "linear", "noise")),
                               ("graph_seed", ("phases", "direct"))):
             if getattr(self, name) not in allowed:
                 raise InvalidParameter(
@@ -183,7 +184,8 @@ def build_graph(spec: TraverseSpec, knots: Sequence[int] | None = None,
         last = p == n_phases - 1
         fixed = (q_start, np.zeros(a.nv)) if p == 0 else None
         n = spec.swing_up_knots if (p == 0 and first == 0) else spec.swing_knots
-        ph = PhaseSpec(robot, tuple(target), n if knots is None else int(knots[p]), fixed, end_at_rest=spec.catch == "rest" or last,
+        ph = PhaseSpec(robot, tuple(target), n if knots is None else int(knots[p]), fixed,
+                       end_at_rest=spec.catch == "rest" or last,
                        other_bars=others, index=p,
                        dt_goal=None if dt_goals is None else dt_goals[p])
         phases.append(ph)

@@ -93,7 +93,8 @@ class Transcription:
                     f"Transcription.{name} must be one of {allowed}, got {getattr(self, name)!r}")
         if not (isinstance(self.dt_goal, (int, float)) and math.isfinite(self.dt_goal)
                 and self.dt_goal > 0):
-            raise InvalidParameter(f"dt_goal must be a positive time step [s], got {self.dt_goal!r}")
+            raise InvalidParameter(
+                f"dt_goal must be a positive time step [s], got {self.dt_goal!r}")
         if not isinstance(self.weights, CostWeights):
             raise InvalidParameter("Transcription.weights must be a CostWeights")
         _nonneg("clearance", self.clearance)

@@ -82,7 +82,10 @@ def verify_phase(robot: Robot, scheme: str, q: ArrayLike, v: ArrayLike, tau: Arr
     for k in range(len(h)):
         u0, u1 = tau[k], tau[k + 1]
         umk = um[k] if um is not None else None
-        f = _rhs(robot, data, lambda s, u0=u0, u1=u1, umk=umk, hk=h[k]: sch.torque(s, hk, u0, u1, umk))
+        def tau_of(s: float, u0=u0, u1=u1, umk=umk, hk=h[k]) -> np.ndarray:  # noqa: ANN001
+            return sch.torque(s, hk, u0, u1, umk)
+
+        f = _rhs(robot, data, tau_of)
         sol = solve_ivp(f, (0.0, h[k]), x[k], method="DOP853", rtol=rtol, atol=atol)
         errors.append(float(np.max(np.abs(sol.y[:, -1] - x[k + 1]))))
     pin.framesForwardKinematics(robot.model, data, q[-1])

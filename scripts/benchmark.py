@@ -19,8 +19,8 @@ import json
 import platform
 import pstats
 import resource
-import sys
 import statistics
+import sys
 import time
 from typing import Any
 
@@ -141,7 +141,7 @@ def replanning(robot: Robot, repeats: int) -> dict[str, Any]:
 
 
 def hot_spots(robot: Robot, top: int = 14) -> str:
-    """cProfile of a cached 6-bar graph-mode plan, sorted by own time."""
+    """CProfile of a cached 6-bar graph-mode plan, sorted by own time."""
     spec = TraverseSpec(robot, BarLayout.equal(1.5, 6))
     plan_traverse(spec)
     prof = cProfile.Profile()

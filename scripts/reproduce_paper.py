@@ -458,7 +458,7 @@ def write_report(out: Path, data: Path, res: dict[str, Any], timings: dict[str, 
     add("- A case that fails is listed with its IPOPT status; none is dropped.\n")
 
     n = cfg.n_bars
-    add(f"## 1. Mass ratio (Table I, Fig. 8)\n")
+    add("## 1. Mass ratio (Table I, Fig. 8)\n")
     add(f"{n} bars 1.5 m apart. Shoulder:hand mass ratios with hands of 1 kg each, except "
         "1:2 (shoulder 1 kg, hands 2 kg).\n")
     add(case_table(res["mass"], TRAVERSE))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import acrobot_oracle as oracle
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -12,8 +13,6 @@ from monkeybar_pin.dynamics import SymbolicDynamics, symbolic_dynamics
 from monkeybar_pin.editing import edit_robot, without_grip
 from monkeybar_pin.errors import FrameNotFound
 from monkeybar_pin.model import Robot, load_robot, nominal_robot
-
-import acrobot_oracle as oracle
 
 N_STATES = 100
 TOL = 1e-10
