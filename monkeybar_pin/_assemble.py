@@ -52,22 +52,25 @@ def assemble(spec: TraverseSpec, graph: PhaseGraph, results: list[PhaseResult],
         world = _world_frames(spec, robot, bars[graph.grip_bars[p]], res.q)
         for name in FRAME_NAMES:
             frames[name].append(world[name])
-        q_src = res.q if robot is source else np.array(
-            [np.asarray(back.apply(qk, np.zeros(robot.nv))[0], dtype=float).ravel()
-             for qk in res.q])
+        if robot is source:
+            q_src = res.q
+        else:
+            assert back is not None  # a second rooting exists only after an edge
+            q_src = np.array([np.asarray(back.apply(qk, np.zeros(robot.nv))[0],
+                                         dtype=float).ravel() for qk in res.q])
         hand1 = np.array([source.plane.to_plane(x) for x in world["hand1"]])
         cols["q_world"].append(np.hstack([hand1, q_src]))
     cat = {k: np.concatenate(v) for k, v in cols.items()}
     world = {k: np.concatenate(v) for k, v in frames.items()}
-    reports = [r.verification.to_dict() for r in results if r.verification is not None]
+    reports = [r.verification for r in results if r.verification is not None]
     jumps = [max(float(np.linalg.norm(world[f][results_end(results, p)] -
                                       world[f][results_end(results, p) + 1]))
                  for f in FRAME_NAMES) for p in range(len(results) - 1)]
     verification = {
-        "phases": reports,
-        "max_state_error": max((r["max_state_error"] for r in reports), default=float("nan")),
-        "max_hand_error": max((r["hand_error"] for r in reports), default=float("nan")),
-        "min_torque_margin": min((r["torque_margin"] for r in reports), default=float("nan")),
+        "phases": [r.to_dict() for r in reports],
+        "max_state_error": max((r.max_state_error for r in reports), default=float("nan")),
+        "max_hand_error": max((r.hand_error for r in reports), default=float("nan")),
+        "min_torque_margin": min((r.torque_margin for r in reports), default=float("nan")),
         "max_catch_position_jump": max(jumps, default=0.0),
     }
     efforts = [r.effort for r in results]

@@ -18,7 +18,7 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
-from monkeybar_pin.dircol import PhaseSpec, add_phase
+from monkeybar_pin.dircol import PhaseBlock, PhaseSpec, add_phase
 from monkeybar_pin.edges import CatchEdge, ImpactCatch, RestCatch
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.guess import goal_configuration, seed_guess, warm_guess
@@ -210,7 +210,7 @@ def _solve_graph(spec: TraverseSpec, graph: PhaseGraph,
                  warm: list[dict[str, Any]] | None = None) -> tuple[list[PhaseResult], dict]:
     nlp = NLP()
     tr = spec.transcription
-    blocks = []
+    blocks: list[PhaseBlock] = []
     for p, ph in enumerate(graph.phases):
         block = add_phase(nlp, ph, tr, f"phase{p}")
         if warm is not None:
@@ -319,8 +319,13 @@ def _warm_arrays(spec: TraverseSpec, warm: Trajectory,
 
 
 def _refine_graph(spec: TraverseSpec, results: list[PhaseResult], stats: dict,
-                  ) -> tuple[PhaseGraph, list[PhaseResult], dict]:
-    """Re-solve the whole graph with refined phases until every phase verifies."""
+                  ) -> tuple[PhaseGraph | None, list[PhaseResult], dict]:
+    """Re-solve the whole graph with refined phases until every phase verifies.
+
+    Returns:
+        The last graph built (``None`` if no refinement was needed), the results and
+        the statistics.
+    """
     rounds = 0
     graph = None
     while rounds < spec.refinements and any(_needs_refinement(spec, r) for r in results):

@@ -400,8 +400,11 @@ def simulate(traj: Trajectory, controller: Controller, plant: Plant | None = Non
         s = traj.phase_slice(p)
         knots = traj.time[s] - traj.time[s.start]
         grip, target = (int(i) for i in traj.phase_bars[p])
+        def control(t: float, xm: NDArray[np.float64], p: int = p) -> NDArray[np.float64]:
+            return controller.control(p, t, xm)
+
         out = simulate_phase(
-            robot, x, lambda t, xm, p=p: controller.control(p, t, xm), float(knots[-1]),
+            robot, x, control, float(knots[-1]),
             traj.bars[target] - traj.bars[grip], index=p,
             damping=damping_vector(robot, dict(plant.damping)), options=options,
             noise=Noise(noise.torque, noise.angle, noise.velocity, noise.dt, noise.seed + p),

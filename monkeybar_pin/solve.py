@@ -186,7 +186,8 @@ def solve_nlp(nlp: NLP, options: SolverOptions = SolverOptions(),
         solver_source=source,
     )
     if not report.success:
-        clean = {k: v for k, v in stats.items() if isinstance(v, (int, float, str, bool))}
+        clean: dict[str, Any] = {k: v for k, v in stats.items()
+                                 if isinstance(v, (int, float, str, bool))}
         clean["report"] = report.to_dict()
         raise PlanningFailed(report.status, clean, x)
     return x, report

@@ -17,7 +17,7 @@ from __future__ import annotations
 import os
 import subprocess
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import meshcat
 import meshcat.geometry as mg
@@ -265,4 +265,7 @@ def static_html(traj: Trajectory, path: str | os.PathLike[str], fps: float = 30.
     with TrajectoryViewer(traj, fps=fps) as viewer:
         viewer.set_animation(play=True)
         html = viewer.static_html()
-    return _atomic_write(path, lambda fh: fh.write(html.encode("utf-8")))
+    def write(fh: IO[bytes]) -> None:
+        fh.write(html.encode("utf-8"))
+
+    return _atomic_write(path, write)
