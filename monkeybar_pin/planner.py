@@ -383,6 +383,9 @@ def plan_traverse(spec: TraverseSpec, warm: Trajectory | None = None,
             graph = build_graph(spec, [r.spec.knots for r in seeds],
                                 [r.spec.dt_goal for r in seeds])
             arrays = [_arrays(r) for r in seeds]
+            # The seeds solve every phase; start IPOPT close to them.
+            spec = replace(spec, solver=replace(
+                spec.solver, ipopt={**WARM_START_IPOPT, **dict(spec.solver.ipopt)}))
         results, stats = _solve_graph(spec, graph, arrays)
         refined, results, stats = _refine_graph(spec, results, stats)
         if progress is not None:
