@@ -396,17 +396,23 @@ def claims(res: dict[str, Any], period: float) -> list[str]:
 
 
 def git_state() -> str:
-    """Commit of the repository and whether tracked files had uncommitted changes."""
+    """Commit of the repository and whether tracked code had uncommitted changes.
+
+    Only what produces the numbers counts (package, scripts, robots, bridge, build
+    files); generated documents such as ``docs/`` do not.
+    """
     import subprocess
 
     try:
         head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, text=True,
                               capture_output=True, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--",
+                                "monkeybar_pin", "scripts", "robots", "bridge", "scenarios",
+                                "CMakeLists.txt", "pyproject.toml"],
                                cwd=REPO, text=True, capture_output=True, check=True).stdout
     except (OSError, subprocess.CalledProcessError):
         return "not a git checkout"
-    return f"git commit {head}" + (" with uncommitted changes to tracked files" if dirty else "")
+    return f"git commit {head}" + (" with uncommitted code changes" if dirty else "")
 
 
 def write_report(out: Path, data: Path, res: dict[str, Any], timings: dict[str, float],
