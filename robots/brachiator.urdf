@@ -17,6 +17,8 @@
     point mass at the shoulder; each arm is a massless rod with a rotational
     inertia of 0.2 kg m^2 (the arm links carry mass 0 and ixx=iyy=izz=0.2).
   * Arm length 1 m each (reach 2 m).
+  * Shoulder torque limit 25 N m: the paper's traverses plan without saturating
+    it (at 15 N m the swing-up became bang-bang).
 -->
 <robot name="brachiator">
   <material name="bar_grey"><color rgba="0.5 0.5 0.5 1"/></material>
