@@ -281,9 +281,8 @@ def _cmd_verify(args: argparse.Namespace) -> int:
 
 
 def _cmd_track(args: argparse.Namespace) -> int:
-    from monkeybar_pin.perturb import PerturbationSpec, monte_carlo
-    from monkeybar_pin.simulate import SimOptions, simulate
-    from monkeybar_pin.tvlqr import TVLQRController
+    from monkeybar_pin.perturb import PerturbationSpec, exact_model_runs, monte_carlo
+    from monkeybar_pin.simulate import SimOptions
 
     traj = _load_traj(args.trajectory)
     if args.trials < 1:
@@ -295,13 +294,9 @@ def _cmd_track(args: argparse.Namespace) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     say = (lambda *_: None) if args.quiet else print
-    runs = {m: simulate(traj, TVLQRController.from_trajectory(traj, open_loop=m == "open_loop"),
-                        options=options) for m in ("tvlqr", "open_loop")}
+    runs = exact_model_runs(traj, options)
     for name, run in runs.items():
-        errors = " ".join(f"{1e3 * ph.hand_error:.3f}" if ph.caught else "miss"
-                          for ph in run.phases)
-        say(f"exact model, {name:<9}: {sum(run.caught)}/{run.n_planned} catches, "
-            f"hand error at each catch [mm]: {errors}")
+        say(f"exact model, {name:<9}: {run.summary()}")
     report = monte_carlo(traj, spec, trials=args.trials, seed=args.seed, options=options)
     say(f"{args.trials} perturbed trials (seed {args.seed}, capture radius "
         f"{1e3 * args.capture_radius:g} mm; distance at the catch, or closest approach "

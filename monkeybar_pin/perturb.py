@@ -252,6 +252,14 @@ class RobustnessReport:
                 "perturbations": [p.to_dict() for p in self.perturbations]}
 
 
+def exact_model_runs(traj: Trajectory, options: SimOptions | None = None,
+                     ) -> dict[str, SimResult]:
+    """TVLQR and feedforward-only tracking of ``traj`` on its own planning model."""
+    return {mode: simulate(traj, TVLQRController.from_trajectory(
+                traj, open_loop=mode == "open_loop"), options=options)
+            for mode in ("tvlqr", "open_loop")}
+
+
 def monte_carlo(traj: Trajectory, spec: PerturbationSpec | None = None, *, trials: int = 20,
                 seed: int = 0, weights: TrackingWeights | None = None,
                 options: SimOptions | None = None, modes: tuple[str, ...] = ("tvlqr", "open_loop"),

@@ -209,6 +209,13 @@ class SimResult:
         """Largest applied ``|u|`` over the run [N m]."""
         return max(ph.peak_torque for ph in self.phases)
 
+    def summary(self) -> str:
+        """One line: catches made and the hand error at each catch [mm]."""
+        errors = " ".join(f"{1e3 * ph.hand_error:.3f}" if ph.caught else "miss"
+                          for ph in self.phases)
+        return (f"{sum(self.caught)}/{self.n_planned} catches, "
+                f"hand error at each catch [mm]: {errors}")
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-serialisable summary."""
         return {"success": self.success, "caught": list(self.caught),

@@ -14,10 +14,10 @@ import time
 from pathlib import Path
 
 from monkeybar_pin import BarLayout, TraverseSpec, nominal_robot, plan_traverse
-from monkeybar_pin.perturb import PerturbationSpec, monte_carlo
-from monkeybar_pin.simulate import SimOptions, simulate
+from monkeybar_pin.perturb import PerturbationSpec, exact_model_runs, monte_carlo
+from monkeybar_pin.simulate import SimOptions
 from monkeybar_pin.trajectory import package_versions
-from monkeybar_pin.tvlqr import TrackingWeights, TVLQRController
+from monkeybar_pin.tvlqr import TrackingWeights
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -86,13 +86,9 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     traj = plan_traverse(TraverseSpec(nominal_robot(), BarLayout.equal(args.spacing, args.bars)))
     options = SimOptions(capture_radius=args.capture_radius)
-    exact = {m: simulate(traj, TVLQRController.from_trajectory(traj, open_loop=m == "open_loop"),
-                         options=options) for m in ("tvlqr", "open_loop")}
+    exact = exact_model_runs(traj, options)
     for name, run in exact.items():
-        errs = " ".join(f"{1e3 * ph.hand_error:.3f}" if ph.caught else "miss"
-                        for ph in run.phases)
-        print(f"exact model, {name}: {sum(run.caught)}/{run.n_planned} catches, "
-              f"hand error [mm]: {errs}")
+        print(f"exact model, {name}: {run.summary()}")
     spec = PerturbationSpec()
     report = monte_carlo(traj, spec, trials=trials, seed=args.seed, options=options)
     print(report.table())
