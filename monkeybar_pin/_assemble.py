@@ -34,7 +34,7 @@ def assemble(spec: TraverseSpec, graph: PhaseGraph, results: list[PhaseResult],
     back = graph.edges[0].swap.inverse() if graph.edges else None
     cols: dict[str, list[np.ndarray]] = {k: [] for k in
                                          ("time", "q", "v", "a", "tau", "tau_mid", "phase",
-                                          "q_world")}
+                                          "q_world", "stages")}
     frames: dict[str, list[np.ndarray]] = {name: [] for name in FRAME_NAMES}
     offset = 0.0
     for p, res in enumerate(results):
@@ -48,6 +48,11 @@ def assemble(spec: TraverseSpec, graph: PhaseGraph, results: list[PhaseResult],
         if res.tau_mid is not None:
             mid[:-1] = res.tau_mid
         cols["tau_mid"].append(mid)
+        m = 0 if res.stages is None else res.stages.shape[1]
+        stages = np.full((n, m, robot.nq + 2 * robot.nv), np.nan)
+        if res.stages is not None:
+            stages[:-1] = res.stages
+        cols["stages"].append(stages)
         cols["phase"].append(np.full(n, p))
         world = _world_frames(spec, robot, bars[graph.grip_bars[p]], res.q)
         for name in FRAME_NAMES:
@@ -94,7 +99,7 @@ def assemble(spec: TraverseSpec, graph: PhaseGraph, results: list[PhaseResult],
         grip_hand=tuple(r.spec.robot.grip_frame for r in results),
         q_world=cat["q_world"], frames=world, torque_limits=np.asarray(source.torque_limits),
         urdf=source.urdf, plane_normal=source.plane.normal, scenario=spec.to_dict(),
-        stats=stats, verification=verification)
+        stats=stats, verification=verification, stages=cat["stages"])
 
 
 def results_end(results: list[PhaseResult], p: int) -> int:

@@ -255,7 +255,7 @@ def verify_trajectory(traj: Any) -> list[Any]:
         robot = rooted_at(source, traj.grip_hand[p])
         s = traj.phase_slice(p)
         grip, target = (int(i) for i in traj.phase_bars[p])
-        mid = traj.tau_mid[s][:-1] if traj.scheme == "hermite_simpson" else None
+        mid = traj.tau_mid[s][:-1] if traj.scheme != "trapezoidal" else None
         reports.append(verify_phase(robot, traj.scheme, traj.q[s], traj.v[s], traj.tau[s],
                                     np.diff(traj.time[s]), traj.bars[target] - traj.bars[grip],
                                     mid))
@@ -386,7 +386,7 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--heights", type=_floats, help="bar heights [m], one per bar")
     plan.add_argument("--mode", choices=("graph", "sequential"))
     plan.add_argument("--catch", choices=("rest", "impact"))
-    plan.add_argument("--scheme", choices=("hermite_simpson", "trapezoidal"))
+    plan.add_argument("--scheme", choices=("hermite_simpson", "trapezoidal", "lobatto5"))
     plan.add_argument("--knots", type=int, help="knots per bar-to-bar swing")
     plan.add_argument("--seed", type=int, help="seed of the noise guess")
     plan.add_argument("--max-iter", type=int, help="IPOPT iteration limit")

@@ -21,7 +21,7 @@ from monkeybar_pin.errors import InvalidParameter, UnreachableBar
 from monkeybar_pin.model import Robot
 from monkeybar_pin.nlp import NLP
 from monkeybar_pin.problem import Transcription
-from monkeybar_pin.transcription import Scheme, get_scheme
+from monkeybar_pin.transcription import Lobatto5, Scheme, get_scheme
 
 _REACH_MARGIN = 1e-6
 
@@ -101,6 +101,9 @@ class PhaseBlock:
         A: Accelerations at knots, N x nv (expressions or implicit-form variables).
         Am: Midpoint accelerations (Hermite-Simpson) or ``None``.
         Xm: Midpoint states (Hermite-Simpson) or ``None``.
+        Z: Interior node states, one (N - 1) x (nq + nv) block per node of
+            :attr:`Scheme.interior` (Lobatto IIIA), else empty.
+        Az: Accelerations at the interior nodes, (N - 1) x nv each.
     """
 
     spec: PhaseSpec
@@ -114,6 +117,8 @@ class PhaseBlock:
     Am: ca.SX | None = None
     Xm: ca.SX | None = None
     effort: ca.SX = field(default_factory=lambda: ca.SX(0))
+    Z: tuple[ca.SX, ...] = ()
+    Az: tuple[ca.SX, ...] = ()
 
     @property
     def start_state(self) -> ca.SX:
@@ -203,11 +208,23 @@ def add_phase(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> Phas
     F = ca.horzcat(X[:, nq:], A)
     Hx = ca.repmat(H, 1, nq + nv)
     Xm = Am = Fm = None
-    if scheme.uses_midpoint:
-        Xm = scheme.midpoint_state(X[:-1, :], X[1:, :], F[:-1, :], F[1:, :], Hx)
-        Am = accel("am", n - 1, Xm, Um)
-        Fm = ca.horzcat(Xm[:, nq:], Am)
-    defects = scheme.defect(X[:-1, :], X[1:, :], F[:-1, :], F[1:, :], Fm, Hx)
+    Z: list[ca.SX] = []
+    Az: list[ca.SX] = []
+    if isinstance(scheme, Lobatto5):
+        # Interior node states are variables; their torques follow the quadratic.
+        for i, c in enumerate(scheme.interior):
+            Z.append(nlp.variable(f"{prefix}/z{i}", n - 1, nq + nv))
+            Az.append(accel(f"az{i}", n - 1, Z[-1],
+                            scheme.node_torque(c, U[:-1, :], Um, U[1:, :])))
+        f_nodes = [F[:-1, :], *(ca.horzcat(z[:, nq:], a) for z, a in zip(Z, Az, strict=True)),
+                   F[1:, :]]
+        defects = ca.vertcat(*scheme.stage_defects(X[:-1, :], X[1:, :], Z, f_nodes, Hx))
+    else:
+        if scheme.uses_midpoint:
+            Xm = scheme.midpoint_state(X[:-1, :], X[1:, :], F[:-1, :], F[1:, :], Hx)
+            Am = accel("am", n - 1, Xm, Um)
+            Fm = ca.horzcat(Xm[:, nq:], Am)
+        defects = scheme.defect(X[:-1, :], X[1:, :], F[:-1, :], F[1:, :], Fm, Hx)
     nlp.constrain(f"{prefix}/defect", defects)
 
     hand_end = hand_in_plane(robot, X[-1, :nq].T)
@@ -217,8 +234,8 @@ def add_phase(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> Phas
         p_bars = nlp.parameter(f"{prefix}/other_bars", len(spec.other_bars), 2,
                                np.asarray(spec.other_bars))
         points = [X[k, :nq].T for k in range(1, n - 1)]
-        if Xm is not None:
-            points += [Xm[k, :nq].T for k in range(n - 1)]
+        for inner in ([Xm] if Xm is not None else []) + Z:
+            points += [inner[k, :nq].T for k in range(n - 1)]
         gaps = []
         for q in points:
             hand = hand_in_plane(robot, q)
@@ -246,4 +263,4 @@ def add_phase(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> Phas
                              + w_tau * effort / p_dt)
             terminal = 0.5 * (w_qf * ca.sumsqr(X[-1, :nq]) + w_vf * ca.sumsqr(X[-1, nq:]))
             nlp.minimize(running + drift + terminal)
-    return PhaseBlock(spec, scheme, prefix, X, U, Um, H, A, Am, Xm, effort)
+    return PhaseBlock(spec, scheme, prefix, X, U, Um, H, A, Am, Xm, effort, tuple(Z), tuple(Az))

@@ -111,11 +111,47 @@ def seed_guess(nlp: NLP, block: PhaseBlock, kind: str = "noise", seed: int = 0,
     if block.Um is not None:
         nlp.set_guess(f"{block.prefix}/um", rng.normal(0.0, noise, (n - 1, nu))
                       if kind == "noise" else np.zeros((n - 1, nu)))
+    _interior_guess(nlp, block, x)
+
+
+def _interior_guess(nlp: NLP, block: PhaseBlock, x: NDArray[np.float64],
+                    h: NDArray[np.float64] | None = None,
+                    a: NDArray[np.float64] | None = None) -> None:
+    """Guess the interior node states (Lobatto IIIA) between the knot guesses ``x``.
+
+    With steps ``h`` and knot accelerations ``a``, the cubic Hermite through the
+    knots (the Hermite-Simpson interpolant); otherwise linear interpolation.
+    """
+    nq = block.spec.robot.nq
+    x0, x1 = x[:-1], x[1:]
+    for i, c in enumerate(block.scheme.interior):
+        if h is not None and a is not None:
+            hh = np.asarray(h, dtype=float).reshape(-1, 1)
+            f0 = np.hstack([x0[:, nq:], a[:-1]])
+            f1 = np.hstack([x1[:, nq:], a[1:]])
+            z = ((2 * c**3 - 3 * c**2 + 1) * x0 + (c**3 - 2 * c**2 + c) * hh * f0
+                 + (-2 * c**3 + 3 * c**2) * x1 + (c**3 - c**2) * hh * f1)
+        else:
+            z = (1 - c) * x0 + c * x1
+        nlp.set_guess(f"{block.prefix}/z{i}", z)
 
 
 def warm_guess(nlp: NLP, block: PhaseBlock, x: ArrayLike, u: ArrayLike,
-               um: ArrayLike | None = None, h: ArrayLike | None = None) -> None:
-    """Use a given trajectory (knot states, torques, midpoint torques, steps) as guess."""
+               um: ArrayLike | None = None, h: ArrayLike | None = None,
+               a: ArrayLike | None = None, stages: ArrayLike | None = None) -> None:
+    """Use a given trajectory as guess.
+
+    Args:
+        nlp: The NLP holding the block.
+        block: The phase.
+        x: Knot states, N x (nq + nv).
+        u: Knot torques, N x nu [N m].
+        um: Midpoint torques, (N - 1) x nu [N m].
+        h: Steps, N - 1 [s].
+        a: Knot accelerations, N x nv [rad/s^2] (shapes the interior-node guess).
+        stages: Interior node ``[q, v, a]``, (N - 1) x m x (nq + 2 nv), from a
+            solution of the same scheme; used as is when given.
+    """
     spec = block.spec
     x = np.asarray(x, dtype=float)
     if x.shape != (spec.knots, spec.robot.nq + spec.robot.nv):
@@ -132,3 +168,13 @@ def warm_guess(nlp: NLP, block: PhaseBlock, x: ArrayLike, u: ArrayLike,
             nlp.set_guess(f"{block.prefix}/h", h)
         else:
             nlp.set_guess(f"{block.prefix}/T", h.sum())
+    if not block.Z:
+        return
+    width = spec.robot.nq + spec.robot.nv
+    st = None if stages is None else np.asarray(stages, dtype=float)
+    if st is not None and st.shape[:2] == (spec.knots - 1, len(block.Z)):
+        for i in range(len(block.Z)):
+            nlp.set_guess(f"{block.prefix}/z{i}", st[:, i, :width])
+        return
+    _interior_guess(nlp, block, x, None if h is None else np.asarray(h, dtype=float).ravel(),
+                    None if a is None else np.asarray(a, dtype=float))

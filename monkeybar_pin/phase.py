@@ -32,6 +32,8 @@ class PhaseResult:
         h: Interval durations, N - 1 [s].
         report: IPOPT report.
         verification: Re-integration report (``None`` if disabled).
+        stages: ``[q, v, a]`` at the interior nodes of each interval,
+            (N - 1) x m x (nq + 2 nv) (Lobatto IIIA), or ``None``.
     """
 
     spec: PhaseSpec
@@ -45,6 +47,7 @@ class PhaseResult:
     h: NDArray[np.float64]
     report: SolveReport
     verification: VerificationReport | None
+    stages: NDArray[np.float64] | None = None
 
     @property
     def duration(self) -> float:
@@ -91,7 +94,9 @@ def resample(result: PhaseResult, knots: int) -> dict[str, NDArray[np.float64]]:
     x[-1] = np.concatenate([result.q[-1], result.v[-1]])
     u = np.array([u for _, _, u in knots_vals])
     um = np.array([at(t + h / 2)[2] for t, h in zip(t_new[:-1], h_new, strict=True)])
-    return {"x": x, "u": u, "um": um, "h": h_new}
+    a = np.array([np.interp(t_new, result.time, result.a[:, j])
+                  for j in range(result.a.shape[1])]).T
+    return {"x": x, "u": u, "um": um, "h": h_new, "a": a}
 
 
 def refine(result: PhaseResult, transcription: Transcription = Transcription(),
@@ -107,7 +112,7 @@ def refine(result: PhaseResult, transcription: Transcription = Transcription(),
     new = replace(spec, knots=intervals + 1, dt_goal=dt)
     nlp, block = build_phase(new, transcription)
     warm = resample(result, intervals + 1)
-    warm_guess(nlp, block, warm["x"], warm["u"], warm["um"], warm["h"])
+    warm_guess(nlp, block, warm["x"], warm["u"], warm["um"], warm["h"], warm["a"])
     w, report = solve_nlp(nlp, solver)
     return result_from(nlp, block, w, report, solver.verify)
 
@@ -125,12 +130,15 @@ def extract(nlp: NLP, block: PhaseBlock, w: NDArray[np.float64]) -> dict[str, ND
     outs = [block.X, block.U, block.H, block.A]
     if block.Um is not None:
         outs.append(block.Um)
+    outs += [ca.horzcat(z, a) for z, a in zip(block.Z, block.Az, strict=True)]
     f = ca.Function("extract", [nlp.problem()["x"]], outs)
     vals = [np.array(v) for v in f(w)]
     X, U, H, A = vals[:4]
     h = H.ravel()
+    first = 5 if block.Um is not None else 4
+    stages = np.stack(vals[first:], axis=1) if block.Z else None
     return {"q": X[:, :nq], "v": X[:, nq:], "tau": U, "h": h, "a": A,
-            "tau_mid": vals[4] if block.Um is not None else None,
+            "tau_mid": vals[4] if block.Um is not None else None, "stages": stages,
             "time": np.concatenate([[0.0], np.cumsum(h)])}
 
 
@@ -143,7 +151,7 @@ def result_from(nlp: NLP, block: PhaseBlock, w: NDArray[np.float64], report: Sol
         ver = verify_phase(block.spec.robot, block.scheme.name, arr["q"], arr["v"], arr["tau"],
                            arr["h"], block.spec.target, arr["tau_mid"])
     return PhaseResult(block.spec, block.scheme.name, arr["time"], arr["q"], arr["v"], arr["a"],
-                       arr["tau"], arr["tau_mid"], arr["h"], report, ver)
+                       arr["tau"], arr["tau_mid"], arr["h"], report, ver, arr["stages"])
 
 
 def solve_phase(spec: PhaseSpec, transcription: Transcription = Transcription(),
@@ -160,8 +168,11 @@ def solve_phase(spec: PhaseSpec, transcription: Transcription = Transcription(),
         seed: Seed of the noise.
         warm: A previous result with the same knot count to start from.
 
-    With the minimum-time objective and no warm start, the phase is first solved
-    with the quadratic cost and the minimum-time problem is started from it.
+    Without a warm start, two objectives and one scheme are solved by continuation:
+    the minimum-time problem starts from the quadratic cost's solution, and the
+    ``"lobatto5"`` scheme from the Hermite-Simpson solution (same knots, same
+    torque variables). The returned report then counts both solves (iterations,
+    build, solve, IPOPT and evaluation times).
 
     Returns:
         The verified phase.
@@ -170,15 +181,26 @@ def solve_phase(spec: PhaseSpec, transcription: Transcription = Transcription(),
         PlanningFailed: If IPOPT fails.
         UnreachableBar: Raised by :class:`PhaseSpec` before any solve.
     """
-    if transcription.objective == "min_time" and warm is None:
+    first: PhaseResult | None = None
+    if transcription.scheme == "lobatto5" and warm is None:
+        first = solve_phase(spec, replace(transcription, scheme="hermite_simpson"),
+                            replace(solver, verify=False), guess=guess, seed=seed)
+    elif transcription.objective == "min_time" and warm is None:
         # Continuation: the quadratic cost's solution is a feasible, smooth start
         # from which the minimum-time problem converges reliably.
-        warm = solve_phase(spec, replace(transcription, objective="quadratic"),
-                           replace(solver, verify=False), guess=guess, seed=seed)
+        first = solve_phase(spec, replace(transcription, objective="quadratic"),
+                            replace(solver, verify=False), guess=guess, seed=seed)
+    warm = first if first is not None else warm
     nlp, block = build_phase(spec, transcription)
     if warm is not None:
-        warm_guess(nlp, block, np.hstack([warm.q, warm.v]), warm.tau, warm.tau_mid, warm.h)
+        warm_guess(nlp, block, np.hstack([warm.q, warm.v]), warm.tau, warm.tau_mid, warm.h,
+                   warm.a, warm.stages)
     else:
         seed_guess(nlp, block, guess, seed)
     w, report = solve_nlp(nlp, solver)
+    if first is not None:
+        before = first.report
+        report = replace(report, iterations=report.iterations + before.iterations,
+                         **{k: getattr(report, k) + getattr(before, k)
+                            for k in ("build_time", "solve_time", "ipopt_time", "eval_time")})
     return result_from(nlp, block, w, report, solver.verify)

@@ -203,7 +203,7 @@ def build_graph(spec: TraverseSpec, knots: Sequence[int] | None = None,
 
 def _arrays(result: PhaseResult) -> dict[str, NDArray[np.float64] | None]:
     return {"x": np.hstack([result.q, result.v]), "u": result.tau, "um": result.tau_mid,
-            "h": result.h}
+            "h": result.h, "a": result.a, "stages": result.stages}
 
 
 def _solve_graph(spec: TraverseSpec, graph: PhaseGraph,
@@ -215,7 +215,7 @@ def _solve_graph(spec: TraverseSpec, graph: PhaseGraph,
         block = add_phase(nlp, ph, tr, f"phase{p}")
         if warm is not None:
             r = warm[p]
-            warm_guess(nlp, block, r["x"], r["u"], r["um"], r["h"])
+            warm_guess(nlp, block, r["x"], r["u"], r["um"], r["h"], r.get("a"), r.get("stages"))
         else:
             seed_guess(nlp, block, spec.guess, spec.seed + p, q0=graph.nominal_starts[p])
         if p > 0:
@@ -269,15 +269,14 @@ def _solve_sequential(spec: TraverseSpec, graph: PhaseGraph,
             x_next = edge.apply(np.concatenate([prev.q[-1], prev.v[-1]]))
             nq = ph.robot.nq
             start = (x_next[:nq] - graph.wraps[p - 1], x_next[nq:])
-            ph = PhaseSpec(ph.robot, ph.target, ph.knots, start, ph.end_at_rest, ph.other_bars,
-                           ph.index)
+            ph = replace(ph, start=start)
         if warm is None:
             res = solve_phase(ph, spec.transcription, spec.solver, guess=spec.guess,
                               seed=spec.seed + p)
         else:
             nlp, block = build_phase(ph, spec.transcription)
             a = warm[p]
-            warm_guess(nlp, block, a["x"], a["u"], a["um"], a["h"])
+            warm_guess(nlp, block, a["x"], a["u"], a["um"], a["h"], a.get("a"), a.get("stages"))
             w, report = solve_nlp(nlp, spec.solver)
             res = result_from(nlp, block, w, report, spec.solver.verify)
         done = 0
@@ -314,7 +313,8 @@ def _warm_arrays(spec: TraverseSpec, warm: Trajectory,
         mid = warm.tau_mid[sl][:-1]
         arrays.append({"x": np.hstack([warm.q[sl], warm.v[sl]]), "u": warm.tau[sl],
                        "um": None if np.isnan(mid).all() else mid,
-                       "h": np.diff(warm.time[sl])})
+                       "h": np.diff(warm.time[sl]), "a": warm.a[sl],
+                       "stages": warm.stages[sl][:-1]})
     return knots, dts, arrays
 
 

@@ -13,7 +13,7 @@ from typing import Any, Literal
 
 from monkeybar_pin.errors import InvalidParameter
 
-SchemeName = Literal["hermite_simpson", "trapezoidal"]
+SchemeName = Literal["hermite_simpson", "trapezoidal", "lobatto5"]
 TimeMode = Literal["per_interval", "shared"]
 Objective = Literal["quadratic", "min_time", "effort"]
 DynamicsForm = Literal["explicit", "implicit"]
@@ -60,7 +60,9 @@ class Transcription:
     """How a phase becomes an NLP.
 
     Attributes:
-        scheme: ``"hermite_simpson"`` (default) or ``"trapezoidal"``.
+        scheme: ``"hermite_simpson"`` (default, the paper's DIRCOL), ``"trapezoidal"``
+            or ``"lobatto5"`` (Hermite-Simpson's knots and torques, the dynamics
+            collocated at five Lobatto nodes per interval: order 8 instead of 4).
         time_mode: ``"per_interval"`` (a time step per interval, the paper) or
             ``"shared"`` (one phase duration split evenly).
         objective: ``"quadratic"`` (eq. 12), ``"min_time"`` or ``"effort"``.
@@ -83,7 +85,7 @@ class Transcription:
     clearance: float = 0.0
 
     def __post_init__(self) -> None:
-        choices = {"scheme": ("hermite_simpson", "trapezoidal"),
+        choices = {"scheme": ("hermite_simpson", "trapezoidal", "lobatto5"),
                    "time_mode": ("per_interval", "shared"),
                    "objective": ("quadratic", "min_time", "effort"),
                    "dynamics": ("explicit", "implicit")}

@@ -66,7 +66,7 @@ def _phase_effort(t: NDArray[np.float64], tau: NDArray[np.float64],
                   tau_mid: NDArray[np.float64], scheme: str) -> float:
     h = np.diff(t)
     sq = np.sum(tau**2, axis=1)
-    if scheme == "hermite_simpson":
+    if scheme != "trapezoidal":  # Simpson's rule on the quadratic torque
         mid = np.sum(tau_mid[:-1] ** 2, axis=1)
         return float(np.sum(h / 6 * (sq[:-1] + 4 * mid + sq[1:])))
     return float(np.sum(h / 2 * (sq[:-1] + sq[1:])))
@@ -263,9 +263,9 @@ def _cold_guess(spec: PhaseSpec, tr: Transcription, seed: int) -> types.SimpleNa
     x = rng.normal(0.0, 0.1, (n, 2 * nq))
     if spec.start is not None:
         x[0] = np.concatenate(spec.start)
-    mid = rng.normal(0.0, 0.1, (n - 1, nu)) if tr.scheme == "hermite_simpson" else None
+    mid = rng.normal(0.0, 0.1, (n - 1, nu)) if tr.scheme != "trapezoidal" else None
     return types.SimpleNamespace(q=x[:, :nq], v=x[:, nq:], tau=rng.normal(0.0, 0.1, (n, nu)),
-                                 tau_mid=mid, h=np.full(n - 1, tr.dt_goal))
+                                 tau_mid=mid, h=np.full(n - 1, tr.dt_goal), a=None, stages=None)
 
 
 def cost_cases(cfg: Config) -> dict[str, PhaseSpec]:

@@ -25,13 +25,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from monkeybar_pin.errors import InvalidParameter
+from monkeybar_pin.transcription import SCHEMES as _SCHEME_OBJECTS
+from monkeybar_pin.transcription import Lobatto5
 
 FORMAT = "monkeybar_pin.trajectory"
-FORMAT_VERSION = 1
-SCHEMES = ("hermite_simpson", "trapezoidal")
+FORMAT_VERSION = 2  # 2: interior node states (``stages``) of the Lobatto IIIA scheme
+SCHEMES = tuple(_SCHEME_OBJECTS)
 FRAME_NAMES = ("hand1", "hand2", "shoulder")
 _ARRAYS = ("time", "q", "v", "a", "tau", "tau_mid", "phase", "bars", "phase_bars",
-           "q_world", "torque_limits", "plane_normal")
+           "q_world", "torque_limits", "plane_normal", "stages")
 _JSON = ("scenario", "stats", "verification", "versions")
 _TIME_TOL = 1e-9  # [s] catch times of consecutive phases must agree to this
 
@@ -94,11 +96,11 @@ class Trajectory:
         v: Joint velocities (K, nv) [rad/s].
         a: Joint accelerations at the knots (K, nv) [rad/s^2].
         tau: Actuated torques at the knots (K, nu) [N m].
-        tau_mid: Hermite-Simpson midpoint torque of the interval starting at each
-            knot (K, nu) [N m]; NaN at the last knot of a phase, all NaN for the
-            trapezoidal scheme.
+        tau_mid: Midpoint torque of the interval starting at each knot (K, nu)
+            [N m] (Hermite-Simpson and Lobatto); NaN at the last knot of a phase,
+            all NaN for the trapezoidal scheme.
         phase: Phase index of each knot (K,), contiguous blocks 0, 1, ..., P-1.
-        scheme: ``"hermite_simpson"`` or ``"trapezoidal"``.
+        scheme: ``"hermite_simpson"``, ``"trapezoidal"`` or ``"lobatto5"``.
         bars: Bar positions (B, 2) in plane coordinates (x, z) [m].
         phase_bars: (P, 2) indices into ``bars``: (grip bar, target bar) per phase.
         grip_hand: Frame name of the gripping hand per phase (P,).
@@ -113,6 +115,10 @@ class Trajectory:
         stats: Solver statistics (JSON-serialisable).
         verification: Re-integration / constraint checks (JSON-serialisable).
         versions: Package versions that produced the plan.
+        stages: ``[q, v, a]`` at the interior nodes of the interval starting at each
+            knot, (K, m, nq + 2 nv) [rad, rad/s, rad/s^2], m = 3 for ``"lobatto5"``
+            (NaN at the last knot of a phase) and m = 0 for the other schemes;
+            ``None`` means m = 0.
 
     Raises:
         InvalidParameter: Inconsistent shapes, phases, times or non-JSON dicts.
@@ -138,10 +144,15 @@ class Trajectory:
     stats: dict[str, Any] = field(default_factory=dict)
     verification: dict[str, Any] = field(default_factory=dict)
     versions: dict[str, str] = field(default_factory=package_versions)
+    stages: NDArray[np.float64] | None = None
 
     def __post_init__(self) -> None:
         def put(name: str, value: Any) -> None:
             object.__setattr__(self, name, value)
+
+        if self.stages is None:
+            nq, nv = (np.shape(x)[1] if np.ndim(x) == 2 else 0 for x in (self.q, self.v))
+            put("stages", np.zeros((len(np.atleast_1d(self.time)), 0, nq + 2 * nv)))
 
         for name in _ARRAYS:
             dtype = np.int64 if name in ("phase", "phase_bars") else np.float64
@@ -159,10 +170,13 @@ class Trajectory:
         t, K = self.time, len(self.time)
         if t.ndim != 1 or K < 2 or not np.all(np.isfinite(t)):
             raise InvalidParameter("time must be a finite 1-D array of at least 2 knots [s]")
+        if self.scheme not in SCHEMES:
+            raise InvalidParameter(f"scheme {self.scheme!r} is not one of {SCHEMES}")
         nq, nv, nu = (x.shape[1] if x.ndim == 2 else -1 for x in (self.q, self.v, self.tau))
         shapes = {"q": (K, nq), "v": (K, nv), "a": (K, nv), "tau": (K, nu),
                   "tau_mid": (K, nu), "phase": (K,), "q_world": (K, nq + 2),
-                  "torque_limits": (nu,), "plane_normal": (3,)}
+                  "torque_limits": (nu,), "plane_normal": (3,),
+                  "stages": (K, len(_SCHEME_OBJECTS[self.scheme].interior), nq + 2 * nv)}
         got = {name: getattr(self, name).shape for name in shapes}
         shapes |= {f"frames[{n!r}]": (K, 3) for n in self.frames}
         got |= {f"frames[{n!r}]": p.shape for n, p in self.frames.items()}
@@ -173,8 +187,6 @@ class Trajectory:
         missing = set(FRAME_NAMES) - set(self.frames)
         if missing:
             raise InvalidParameter(f"frames lacks {sorted(missing)}; give (K, 3) positions [m]")
-        if self.scheme not in SCHEMES:
-            raise InvalidParameter(f"scheme {self.scheme!r} is not one of {SCHEMES}")
         ph = self.phase
         if ph[0] != 0 or np.any(np.diff(ph) < 0) or np.any(np.diff(ph) > 1):
             raise InvalidParameter("phase must run 0, 1, ..., P-1 in contiguous blocks")
@@ -192,11 +204,17 @@ class Trajectory:
                 raise InvalidParameter(f"phase {p} needs >= 2 knots at increasing times")
             if p > 0 and abs(t[s.start] - t[s.start - 1]) > _TIME_TOL:
                 raise InvalidParameter(f"phase {p} must start at the catch time of phase {p - 1}")
-            mid_expected[s.start:s.stop - 1] = self.scheme == "hermite_simpson"
+            mid_expected[s.start:s.stop - 1] = self.scheme != "trapezoidal"
         nan = np.isnan(self.tau_mid)
         if nan[mid_expected].any() or not nan[~mid_expected].all():
-            raise InvalidParameter("tau_mid must be set on every Hermite-Simpson interval and "
-                                   "NaN at the last knot of each phase (all NaN if trapezoidal)")
+            raise InvalidParameter("tau_mid must be set on every Hermite-Simpson or Lobatto "
+                                   "interval and NaN at the last knot of each phase (all NaN "
+                                   "if trapezoidal)")
+        if self.stages.shape[1]:
+            inner = np.isnan(self.stages).any(axis=(1, 2))
+            if inner[mid_expected].any() or not np.isnan(self.stages[~mid_expected]).all():
+                raise InvalidParameter("stages must be finite on every interval and NaN at "
+                                       "the last knot of each phase")
 
     @property
     def duration(self) -> float:
@@ -237,9 +255,11 @@ class Trajectory:
 
         Hermite-Simpson: ``q`` is the cubic Hermite with slopes ``v``, ``v`` the
         cubic Hermite with slopes ``a``, the torque the quadratic through
-        ``tau_k``, ``tau_mid_k``, ``tau_{k+1}``. Trapezoidal: ``q = q_k + v_k s +
-        (v_{k+1} - v_k) s^2 / (2h)``, ``v`` and the torque linear. At a catch time
-        the later phase is used.
+        ``tau_k``, ``tau_mid_k``, ``tau_{k+1}``. Lobatto: the same torque, the state
+        the interval's quintic collocation polynomial (from the knots and
+        :attr:`stages`). Trapezoidal: ``q = q_k + v_k s + (v_{k+1} - v_k) s^2 /
+        (2h)``, ``v`` and the torque linear. At a catch time the later phase is
+        used.
 
         Returns:
             ``(q [rad], v [rad/s], tau [N m], phase)``.
@@ -254,12 +274,19 @@ class Trajectory:
         if self.scheme == "trapezoidal":
             q = q0 + v0 * d + (v1 - v0) * d**2 / (2.0 * h)
             return q, v0 + (v1 - v0) * s, u0 + (u1 - u0) * s, p
+        scheme = _SCHEME_OBJECTS[self.scheme]
+        tau = scheme.torque(d, h, u0, u1, self.tau_mid[k])
+        if isinstance(scheme, Lobatto5):
+            nq = self.q.shape[1]
+            f = ([np.concatenate([v0, self.a[k]])]
+                 + [st[nq:] for st in self.stages[k]]
+                 + [np.concatenate([v1, self.a[k + 1]])])
+            x = scheme.state(s, h, np.concatenate([q0, v0]), f)
+            return x[:nq], x[nq:], tau, p
         h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
         h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
         q = h00 * q0 + h10 * h * v0 + h01 * q1 + h11 * h * v1
         v = h00 * v0 + h10 * h * self.a[k] + h01 * v1 + h11 * h * self.a[k + 1]
-        tau = (2 * (s - 0.5) * (s - 1) * u0 - 4 * s * (s - 1) * self.tau_mid[k]
-               + 2 * s * (s - 0.5) * u1)
         return q, v, tau, p
 
     def sample_world(self, t: float) -> NDArray[np.float64]:
@@ -311,7 +338,7 @@ class Trajectory:
             if version > FORMAT_VERSION:
                 raise InvalidParameter(f"{path} has format version {version}; this "
                                        f"monkeybar_pin reads <= {FORMAT_VERSION}: upgrade it")
-            kw: dict[str, Any] = {n: z[n] for n in _ARRAYS}
+            kw: dict[str, Any] = {n: z[n] for n in _ARRAYS if n in z.files}  # v1: no stages
             kw["frames"] = {k[7:]: z[k] for k in z.files if k.startswith("frame__")}
             kw |= {n: json.loads(str(z[n])) for n in _JSON}
             kw |= {"scheme": str(z["scheme"]), "urdf": str(z["urdf"]),

@@ -1,9 +1,11 @@
 """Collocation schemes: how one interval of a phase becomes equality constraints.
 
-Both schemes see the state ``x = [q, v]``, its derivative ``f = [v, a]`` at the
+Every scheme sees the state ``x = [q, v]``, its derivative ``f = [v, a]`` at the
 interval ends (and, for Hermite-Simpson, at the midpoint) and the step ``h`` [s].
-They also provide their own interpolants (state and torque inside an interval),
-which verification and :class:`~monkeybar_pin.trajectory.Trajectory` reuse.
+Schemes with :attr:`Scheme.interior` nodes (Lobatto IIIA with five nodes) also
+carry a state variable per interior node. Each scheme provides its own
+interpolants (state and torque inside an interval), which verification and
+:class:`~monkeybar_pin.trajectory.Trajectory` reuse.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ class Scheme(ABC):
     name: str
     uses_midpoint: bool
     local_order: int  # per-interval state error ~ h**local_order
+    interior: tuple[float, ...] = ()  # nodes in (0, 1) with their own state variables
 
     @abstractmethod
     def midpoint_state(self, x0: Any, x1: Any, f0: Any, f1: Any, h: Any) -> Any:
@@ -93,11 +96,79 @@ class HermiteSimpson(Scheme):
                um: np.ndarray | None) -> np.ndarray:
         """Quadratic through ``u0`` (s=0), ``um`` (s=h/2), ``u1`` (s=h)."""
         assert um is not None
-        r = s / h
-        return (2 * (r - 0.5) * (r - 1)) * u0 + (-4 * r * (r - 1)) * um + (2 * r * (r - 0.5)) * u1
+        w0, wm, w1 = _quadratic_weights(s / h)
+        return w0 * u0 + wm * um + w1 * u1
 
 
-SCHEMES: dict[str, Scheme] = {"hermite_simpson": HermiteSimpson(), "trapezoidal": Trapezoidal()}
+def _quadratic_weights(r: float) -> tuple[float, float, float]:
+    """Weights of ``u0, um, u1`` in the quadratic torque interpolant at ``s = r h``."""
+    return 2 * (r - 0.5) * (r - 1), -4 * r * (r - 1), 2 * r * (r - 0.5)
+
+
+class Lobatto5(HermiteSimpson):
+    """Lobatto IIIA collocation with five nodes per interval (order 8).
+
+    Nodes ``c = 0, (7 - sqrt 21)/14, 1/2, (7 + sqrt 21)/14, 1``; the three interior
+    nodes carry state variables ``z_i``. The state is the quintic polynomial with
+    ``x(0) = x0`` whose derivative equals the dynamics at all five nodes:
+    ``z_i = x0 + h sum_j A_ij f_j`` and ``x1 = x0 + h sum_j A_4j f_j``. The torque
+    is Hermite-Simpson's quadratic through ``u0, u_m, u1`` (the same torque
+    variables and the same Simpson quadrature of the cost), so the two schemes
+    plan over the same torques and differ only in how exactly they integrate the
+    dynamics: the local state error drops from ``O(h^5)`` to ``O(h^9)``.
+    """
+
+    name = "lobatto5"
+    uses_midpoint = True
+    local_order = 9
+    interior = ((7 - 21**0.5) / 14, 0.5, (7 + 21**0.5) / 14)
+
+    def __init__(self) -> None:
+        self.nodes = np.array((0.0, *self.interior, 1.0))
+        # A[i, j] = integral over [0, c_i] of the j-th Lagrange basis polynomial.
+        self._basis_integrals = []
+        for j, cj in enumerate(self.nodes):
+            others = np.delete(self.nodes, j)
+            basis = np.poly1d(np.poly(others)) / np.prod(cj - others)
+            self._basis_integrals.append(np.polyint(basis))
+        self.matrix = np.array([[float(P(ci)) for P in self._basis_integrals]
+                                for ci in self.nodes])
+
+    def midpoint_state(self, x0: Any, x1: Any, f0: Any, f1: Any, h: Any) -> Any:
+        """Not used: the interior states are variables of the NLP."""
+        return None
+
+    def node_torque(self, r: float, u0: Any, um: Any, u1: Any) -> Any:
+        """Torque at the interior node ``s = r h``."""
+        w0, wm, w1 = _quadratic_weights(r)
+        return w0 * u0 + wm * um + w1 * u1
+
+    def stage_defects(self, x0: Any, x1: Any, z: list[Any], f: list[Any], h: Any) -> list[Any]:
+        """Collocation defects of the interior states and of ``x1``.
+
+        Args:
+            x0, x1: Knot states.
+            z: The three interior node states.
+            f: State derivatives at the five nodes, in order.
+            h: Step [s].
+        """
+        targets = [*z, x1]
+        return [targets[i - 1] - x0 - h * sum(float(self.matrix[i, j]) * f[j]
+                                              for j in range(len(self.nodes)))
+                for i in range(1, len(self.nodes))]
+
+    def state(self, r: float, h: float, x0: np.ndarray, f: list[np.ndarray]) -> np.ndarray:
+        """The interval's quintic state at ``s = r h`` (``f`` at the five nodes)."""
+        return x0 + h * sum(float(P(r)) * fj for P, fj in zip(self._basis_integrals, f,
+                                                              strict=True))
+
+    def defect(self, x0: Any, x1: Any, f0: Any, f1: Any, fm: Any, h: Any) -> Any:
+        """Not used: see :meth:`stage_defects`."""
+        raise NotImplementedError("Lobatto5 defects need the interior states")
+
+
+SCHEMES: dict[str, Scheme] = {"hermite_simpson": HermiteSimpson(), "trapezoidal": Trapezoidal(),
+                              "lobatto5": Lobatto5()}
 
 
 def get_scheme(name: str) -> Scheme:
