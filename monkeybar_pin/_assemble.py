@@ -86,10 +86,16 @@ def assemble(spec: TraverseSpec, graph: PhaseGraph, results: list[PhaseResult],
         "total_effort": float(sum(efforts)),
         "phase_durations": [r.duration for r in results],
         "duration": float(offset),
+        # Sequential: each phase's report already counts its continuation and
+        # refinement solves. Graph: the last NLP plus the rounds before refinement.
         "iterations": int(sum(r.report.iterations for r in results)
-                          if stats.get("mode") == "sequential" else results[0].report.iterations),
+                          if stats.get("mode") == "sequential" else
+                          results[0].report.iterations
+                          + sum(r["iterations"] for r in stats.get("earlier_reports", []))),
         "solve_time": float(sum(r.report.solve_time for r in results)
-                            if stats.get("mode") == "sequential" else results[0].report.solve_time),
+                            if stats.get("mode") == "sequential" else
+                            results[0].report.solve_time
+                            + sum(r["solve_time"] for r in stats.get("earlier_reports", []))),
     })
     return Trajectory(
         time=cat["time"], q=cat["q"], v=cat["v"], a=cat["a"], tau=cat["tau"],

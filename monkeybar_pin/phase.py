@@ -104,7 +104,8 @@ def refine(result: PhaseResult, transcription: Transcription = Transcription(),
     """Re-plan a phase with ``factor`` times as many intervals, warm-started from it.
 
     The nominal step shrinks by the same factor, so the duration bounds stay; the
-    previous solution, resampled, keeps the solver in the same local optimum.
+    previous solution, resampled, keeps the solver in the same local optimum. The
+    returned report also counts the solves that produced ``result``.
     """
     spec = result.spec
     intervals = int(np.ceil(factor * (spec.knots - 1)))
@@ -114,7 +115,7 @@ def refine(result: PhaseResult, transcription: Transcription = Transcription(),
     warm = resample(result, intervals + 1)
     warm_guess(nlp, block, warm["x"], warm["u"], warm["um"], warm["h"], warm["a"])
     w, report = solve_nlp(nlp, solver)
-    return result_from(nlp, block, w, report, solver.verify)
+    return result_from(nlp, block, w, combined(report, result.report), solver.verify)
 
 
 def build_phase(spec: PhaseSpec, transcription: Transcription = Transcription(),
@@ -199,8 +200,16 @@ def solve_phase(spec: PhaseSpec, transcription: Transcription = Transcription(),
         seed_guess(nlp, block, guess, seed)
     w, report = solve_nlp(nlp, solver)
     if first is not None:
-        before = first.report
-        report = replace(report, iterations=report.iterations + before.iterations,
-                         **{k: getattr(report, k) + getattr(before, k)
-                            for k in ("build_time", "solve_time", "ipopt_time", "eval_time")})
+        report = combined(report, first.report)
     return result_from(nlp, block, w, report, solver.verify)
+
+
+def combined(report: SolveReport, earlier: SolveReport) -> SolveReport:
+    """``report`` with the iterations and times of an ``earlier`` solve added.
+
+    Used where a result is reached through several solves (continuation,
+    refinement), so that its report accounts for all of them.
+    """
+    return replace(report, iterations=report.iterations + earlier.iterations,
+                   **{k: getattr(report, k) + getattr(earlier, k)
+                      for k in ("build_time", "solve_time", "ipopt_time", "eval_time")})

@@ -328,8 +328,10 @@ def _refine_graph(spec: TraverseSpec, results: list[PhaseResult], stats: dict,
     """
     rounds = 0
     graph = None
+    earlier: list[dict[str, Any]] = []
     while rounds < spec.refinements and any(_needs_refinement(spec, r) for r in results):
         rounds += 1
+        earlier.append(stats["report"])
         knots, dts, warm = [], [], []
         for r in results:
             n, dt = r.spec.knots, r.spec.dt_goal or spec.transcription.dt_goal
@@ -344,6 +346,7 @@ def _refine_graph(spec: TraverseSpec, results: list[PhaseResult], stats: dict,
         graph = build_graph(spec, knots, dts)
         results, stats = _solve_graph(spec, graph, warm)
     stats["refinement_rounds"] = rounds
+    stats["earlier_reports"] = earlier  # the graph solves before the last one
     return graph, results, stats
 
 

@@ -16,7 +16,7 @@ from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -27,9 +27,9 @@ from monkeybar_pin.errors import PlanningFailed, UnreachableBar
 from monkeybar_pin.guess import goal_configuration
 from monkeybar_pin.layout import PAPER_MIXED_SPACINGS, BarLayout
 from monkeybar_pin.model import Robot, nominal_robot
-from monkeybar_pin.phase import solve_phase
+from monkeybar_pin.phase import PhaseResult, solve_phase
 from monkeybar_pin.planner import TraverseSpec, plan_traverse
-from monkeybar_pin.problem import SolverOptions, Transcription
+from monkeybar_pin.problem import SchemeName, SolverOptions, Transcription
 from monkeybar_pin.trajectory import Trajectory
 
 STRAIGHT_ARMS = 0.35
@@ -56,7 +56,33 @@ COSTS: dict[str, tuple[Transcription, bool]] = {
 }
 """Cost variants: transcription and whether min-time starts cold from the noise guess."""
 
-SCHEMES = ("hermite_simpson", "trapezoidal")
+SCHEMES: tuple[SchemeName, ...] = ("hermite_simpson", "trapezoidal")
+"""The schemes of the cost study (the paper's DIRCOL and its low-order sibling)."""
+
+HEIGHTS = (0.0, 0.2, -0.1, 0.3, 0.0, 0.1)
+"""Bar heights of the uneven 6-bar layout [m]."""
+
+
+def traverse_cases(robot: Robot | None = None) -> dict[str, tuple[Robot, BarLayout]]:
+    """The nine 6-bar traverses from a dead hang that the planner is held to.
+
+    Nominal robot at 1.5, 1.1 and 1.8 m, the paper's mixed spacing and uneven
+    heights; shoulder:hand mass ratios 3:1, 5:1 and 1:2 at 1.5 m; and an asymmetric
+    robot (hand 2 of 2 kg, arm 2 of 0.8 m) at 1.5 m.
+    """
+    nominal = nominal_robot() if robot is None else robot
+    equal = BarLayout.equal(1.5, 6)
+    return {
+        "spacing_1.5": (nominal, equal),
+        "spacing_1.1": (nominal, BarLayout.equal(1.1, 6)),
+        "spacing_1.8": (nominal, BarLayout.equal(1.8, 6)),
+        "mixed": (nominal, BarLayout.from_spacings(PAPER_MIXED_SPACINGS)),
+        "heights": (nominal, BarLayout.from_spacings([1.5] * 5, list(HEIGHTS))),
+        "mass_3_to_1": (edit_robot(nominal, masses=MASS_RATIOS["3:1"]), equal),
+        "mass_5_to_1": (edit_robot(nominal, masses=MASS_RATIOS["5:1"]), equal),
+        "mass_1_to_2": (edit_robot(nominal, masses=MASS_RATIOS["1:2"]), equal),
+        "asymmetric": (edit_robot(nominal, **ASYMMETRIC), equal),
+    }
 
 
 # --- metrics of a planned traverse ------------------------------------------------
@@ -256,7 +282,7 @@ def two_bar_rest(robot: Robot, spacing: float) -> tuple[NDArray[np.float64], NDA
     return (q0 + np.pi) % (2 * np.pi) - np.pi, np.zeros(2)
 
 
-def _cold_guess(spec: PhaseSpec, tr: Transcription, seed: int) -> types.SimpleNamespace:
+def _cold_guess(spec: PhaseSpec, tr: Transcription, seed: int) -> PhaseResult:
     """Zeros + N(0, 0.1) noise (states, torques) and steps at dt_goal: a cold start."""
     rng = np.random.default_rng(seed)
     n, nq, nu = spec.knots, spec.robot.nq, spec.robot.nu
@@ -264,8 +290,9 @@ def _cold_guess(spec: PhaseSpec, tr: Transcription, seed: int) -> types.SimpleNa
     if spec.start is not None:
         x[0] = np.concatenate(spec.start)
     mid = rng.normal(0.0, 0.1, (n - 1, nu)) if tr.scheme != "trapezoidal" else None
-    return types.SimpleNamespace(q=x[:, :nq], v=x[:, nq:], tau=rng.normal(0.0, 0.1, (n, nu)),
-                                 tau_mid=mid, h=np.full(n - 1, tr.dt_goal), a=None, stages=None)
+    guess = types.SimpleNamespace(q=x[:, :nq], v=x[:, nq:], tau=rng.normal(0.0, 0.1, (n, nu)),
+                                  tau_mid=mid, h=np.full(n - 1, tr.dt_goal), a=None, stages=None)
+    return cast(PhaseResult, guess)  # the fields solve_phase reads from a warm start
 
 
 def cost_cases(cfg: Config) -> dict[str, PhaseSpec]:

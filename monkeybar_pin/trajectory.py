@@ -117,8 +117,8 @@ class Trajectory:
         versions: Package versions that produced the plan.
         stages: ``[q, v, a]`` at the interior nodes of the interval starting at each
             knot, (K, m, nq + 2 nv) [rad, rad/s, rad/s^2], m = 3 for ``"lobatto5"``
-            (NaN at the last knot of a phase) and m = 0 for the other schemes;
-            ``None`` means m = 0.
+            (NaN at the last knot of a phase) and m = 0 for the other schemes
+            (the default, an empty array, means m = 0).
 
     Raises:
         InvalidParameter: Inconsistent shapes, phases, times or non-JSON dicts.
@@ -144,13 +144,13 @@ class Trajectory:
     stats: dict[str, Any] = field(default_factory=dict)
     verification: dict[str, Any] = field(default_factory=dict)
     versions: dict[str, str] = field(default_factory=package_versions)
-    stages: NDArray[np.float64] | None = None
+    stages: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 0, 0)))
 
     def __post_init__(self) -> None:
         def put(name: str, value: Any) -> None:
             object.__setattr__(self, name, value)
 
-        if self.stages is None:
+        if self.stages is None or np.size(self.stages) == 0:  # no interior nodes
             nq, nv = (np.shape(x)[1] if np.ndim(x) == 2 else 0 for x in (self.q, self.v))
             put("stages", np.zeros((len(np.atleast_1d(self.time)), 0, nq + 2 * nv)))
 

@@ -147,7 +147,8 @@ class Lobatto5(HermiteSimpson):
         """Collocation defects of the interior states and of ``x1``.
 
         Args:
-            x0, x1: Knot states.
+            x0: State at the interval start.
+            x1: State at the interval end.
             z: The three interior node states.
             f: State derivatives at the five nodes, in order.
             h: Step [s].

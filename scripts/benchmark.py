@@ -1,13 +1,16 @@
 """Benchmark planning: build and solve times, iterations, where the time goes.
 
 Cases: a single bar-to-bar swing (20 knots), the swing-up (30 knots), and traverses
-of 6, 11 and 21 bars at 1.5 m, for both schemes, both planning modes and both
+of 6, 11 and 21 bars at 1.5 m, for the three schemes, both planning modes and both
 catch edges. For each: the time to build the NLP and solver the first time and
 when the structure is cached, the median and spread of the IPOPT solve time over
 repeated runs, iterations, IPOPT's own time against time in function evaluations,
 and the process's peak memory. Then: re-planning after moving one bar by 5 cm
 with a warm start, planning a new layout with a cached solver, and compiled (C
-code generation) against interpreted evaluation. Prints a table, or JSON.
+code generation) against interpreted evaluation; and the accuracy of the nine
+6-bar traverses (spacings, mixed layout, heights, mass ratios, asymmetric robot)
+at the paper's 30 + 4 x 20 knots: Hermite-Simpson as given, Hermite-Simpson with
+verified refinement (the default) and Lobatto. Prints a table, or JSON.
 """
 
 from __future__ import annotations
@@ -34,6 +37,7 @@ from monkeybar_pin.model import Robot, nominal_robot
 from monkeybar_pin.phase import solve_phase
 from monkeybar_pin.planner import TraverseSpec, plan_traverse
 from monkeybar_pin.problem import SolverOptions, Transcription
+from monkeybar_pin.studies import traverse_cases
 
 
 def _peak_mb() -> float:
@@ -82,7 +86,8 @@ def phase_case(robot: Robot, name: str, scheme: str, repeats: int,
 
 def _solve_times(traj) -> tuple[float, float, float, int]:  # noqa: ANN001
     st = traj.stats
-    reports = [st["report"]] if "report" in st else st["phases"]
+    reports = ([st["report"], *st.get("earlier_reports", [])] if "report" in st
+               else st["phases"])
     seeds = st.get("seed_phases", [])
     solve = sum(r["solve_time"] for r in reports) + sum(r["solve_time"] for r in seeds)
     ipopt = sum(r["ipopt_time"] for r in reports + seeds)
@@ -117,6 +122,37 @@ def traverse_case(robot: Robot, bars: int, scheme: str, mode: str, catch: str,
             "effort": runs[-1].stats["total_effort"],
             "max_state_error": runs[-1].verification["max_state_error"],
             "peak_rss_mb": _peak_mb()}
+
+
+KNOT_VARIANTS: dict[str, dict[str, Any]] = {
+    "hermite_simpson": {"max_state_error": None},
+    "hermite_simpson + refinement": {},
+    "lobatto5": {"max_state_error": None, "transcription": Transcription(scheme="lobatto5")},
+}
+"""Planner settings compared at the paper's knots (graph mode, rest catches)."""
+
+
+def knot_accuracy(repeats: int) -> list[dict[str, Any]]:
+    """The nine traverses under each of :data:`KNOT_VARIANTS`: error, knots, time."""
+    rows = []
+    for case, (robot, layout) in traverse_cases().items():
+        for variant, kwargs in KNOT_VARIANTS.items():
+            spec = TraverseSpec(robot, layout, **kwargs)
+            plan_traverse(spec)  # builds (or reuses) the solvers
+            runs, walls = [], []
+            for _ in range(repeats):
+                t0 = time.perf_counter()
+                runs.append(plan_traverse(spec))
+                walls.append(time.perf_counter() - t0)
+            traj = runs[-1]
+            knots = [traj.phase_slice(p).stop - traj.phase_slice(p).start
+                     for p in range(traj.n_phases)]
+            rows.append({"case": case, "variant": variant, "knots": knots,
+                         "max_state_error": traj.verification["max_state_error"],
+                         "solve_ms": 1e3 * statistics.median(_solve_times(r)[0] for r in runs),
+                         "wall_ms": 1e3 * statistics.median(walls),
+                         "effort": traj.stats["total_effort"]})
+    return rows
 
 
 def replanning(robot: Robot, repeats: int) -> dict[str, Any]:
@@ -155,8 +191,19 @@ def hot_spots(robot: Robot, top: int = 14) -> str:
     return "\n".join(lines[start:])
 
 
+def knot_table(rows: list[dict[str, Any]]) -> list[str]:
+    """Markdown table of :func:`knot_accuracy`."""
+    out = ["| case | planner | knots per phase | max state error | solve median [ms] | "
+           "wall median [ms] | effort [N^2 m^2 s] |", "|" + "---|" * 7]
+    for r in rows:
+        out.append(f"| {r['case']} | {r['variant']} | {'+'.join(map(str, r['knots']))} | "
+                   f"{r['max_state_error']:.1e} | {r['solve_ms']:.0f} | {r['wall_ms']:.0f} | "
+                   f"{r['effort']:.1f} |")
+    return out
+
+
 def markdown(rows: list[dict[str, Any]], replan: dict[str, Any], profile: str,
-             argv: list[str]) -> str:
+             argv: list[str], knots: list[dict[str, Any]]) -> str:
     """docs/performance.md: the table, re-planning, the hot spots, how to rerun."""
     import casadi
     import pinocchio
@@ -183,8 +230,9 @@ def markdown(rows: list[dict[str, Any]], replan: dict[str, Any], profile: str,
         f"Machine: {platform.machine()}, Python {platform.python_version()}, "
         f"pinocchio {pinocchio.__version__}, casadi {casadi.__version__}.",
         "",
-        "Solve time is the wall time of the IPOPT calls (for graph mode: the phase-by-phase",
-        "seeding plus the one NLP); wall time is the whole `plan_traverse` call including NLP",
+        "Solve time is the wall time of all IPOPT calls: for graph mode the phase-by-phase",
+        "seeding plus the NLP, and every continuation (Lobatto from Hermite-Simpson) and",
+        "refinement solve; wall time is the whole `plan_traverse` call including NLP",
         "construction, verification (re-integration) and assembly; build cached is wall",
         "minus solve once solvers are reused; peak RSS is the process maximum so far.",
         "", head, sep, *body, "",
@@ -193,6 +241,12 @@ def markdown(rows: list[dict[str, Any]], replan: dict[str, Any], profile: str,
         f"(ratio {replan['ratio']:.2f}). A new layout of the same robot with cached solvers: "
         f"{replan['new_layout_cached_ms']:.0f} ms.",
         "", *diff, "",
+        "## Accuracy at the paper's knots (graph mode, rest catches, 6 bars)", "",
+        "Largest re-integrated per-interval state error [rad, rad/s]. Hermite-Simpson as",
+        "given, with the default verified refinement (phases re-planned with 1.5x the",
+        "intervals until below 1e-3), and Lobatto (five collocation nodes per interval,",
+        "the same knots and torque variables, started from the Hermite-Simpson plan).", "",
+        *knot_table(knots), "",
         "## Hot spots (cached 6-bar graph plan, cProfile, own time)", "", "```", profile, "```",
         "", "## Rerun", "", "```bash", "python scripts/benchmark.py --codegen --markdown "
         "docs/performance.md   # full", "python scripts/benchmark.py --quick          "
@@ -223,7 +277,7 @@ def main(argv: list[str] | None = None) -> int:
     repeats = 1 if args.quick else args.repeats
     robot = nominal_robot()
     rows: list[dict[str, Any]] = []
-    for scheme in ("hermite_simpson", "trapezoidal"):
+    for scheme in ("hermite_simpson", "lobatto5", "trapezoidal"):
         for name in ("swing", "swing-up"):
             rows.append(phase_case(robot, name, scheme, repeats))
             if args.codegen and scheme == "hermite_simpson":
@@ -232,21 +286,23 @@ def main(argv: list[str] | None = None) -> int:
                     np.abs(compiled["solution"] - rows[-1]["solution"]).max())
                 rows.append(compiled)
     for bars in ((6,) if args.quick else (6, 11, 21)):
-        for scheme in ("hermite_simpson", "trapezoidal"):
+        for scheme in ("hermite_simpson", "lobatto5", "trapezoidal"):
             for mode in ("graph", "sequential"):
                 for catch in ("rest", "impact"):
-                    if args.quick and scheme == "trapezoidal":
+                    if args.quick and scheme != "hermite_simpson":
                         continue
                     rows.append(traverse_case(robot, bars, scheme, mode, catch, repeats))
     replan = replanning(robot, repeats)
+    knots = knot_accuracy(repeats)
     for row in rows:
         row.pop("solution", None)
     if args.markdown:
-        text = markdown(rows, replan, hot_spots(robot), sys.argv[1:] if argv is None else argv)
+        text = markdown(rows, replan, hot_spots(robot), sys.argv[1:] if argv is None else argv,
+                        knots)
         with open(args.markdown, "w") as fh:
             fh.write(text)
     if args.json:
-        print(json.dumps({"cases": rows, "replanning": replan}, indent=2))
+        print(json.dumps({"cases": rows, "replanning": replan, "paper_knots": knots}, indent=2))
         return 0
     print("case      scheme           mode       catch  C  build first/cached, solve median "
           "[min-max], wall median, IPOPT iterations, time in IPOPT / function evaluations")
@@ -257,6 +313,11 @@ def main(argv: list[str] | None = None) -> int:
     print(f"re-plan after moving a bar 5 cm: cold {replan['cold_ms']:.0f} ms, warm "
           f"{replan['warm_ms']:.0f} ms (ratio {replan['ratio']:.2f}); new layout with "
           f"cached solvers {replan['new_layout_cached_ms']:.0f} ms")
+    print("accuracy at the paper's knots (graph mode, rest catches):")
+    for r in knots:
+        print(f"  {r['case']:<12} {r['variant']:<29} knots {'+'.join(map(str, r['knots'])):<16}"
+              f" err {r['max_state_error']:.1e}  solve {r['solve_ms']:6.0f} ms  "
+              f"wall {r['wall_ms']:6.0f} ms  effort {r['effort']:.1f}")
     return 0
 
 

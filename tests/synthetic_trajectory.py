@@ -3,7 +3,8 @@
 Bars at x = 0, 1.2, 2.4 m (z = 0). Phase 0 grips bar 0 with hand1 and swings from
 dead hang to hand2 on bar 1; phase 1 grips bar 1 with hand2 and brings hand1 to
 bar 2. Joint angles follow the cubic smooth step ``q0 + (q1 - q0)(3s^2 - 2s^3)``
-and torques are quadratic in time, so the Hermite-Simpson interpolant is exact.
+and torques are quadratic in time, so the Hermite-Simpson and Lobatto interpolants
+are exact.
 Phase 1 uses a hand2-rooted model: ``phi1`` = absolute angle of arm 2 (hand2 ->
 shoulder) from the downward vertical, ``phi2`` = arm 1 relative to arm 2; then
 ``theta1 = phi1 + phi2 + pi`` and ``theta2 = -phi2``.
@@ -17,6 +18,7 @@ import pinocchio as pin
 from monkeybar_pin.editing import without_grip
 from monkeybar_pin.model import Robot, nominal_robot
 from monkeybar_pin.trajectory import Trajectory
+from monkeybar_pin.transcription import SCHEMES
 
 SPACING = 1.2
 ALPHA = float(np.arcsin(SPACING / 2.0))  # arm angle from vertical with both hands on bars
@@ -70,9 +72,11 @@ def make_trajectory(scheme: str = "hermite_simpson", knots: int = 11) -> Traject
     bars = np.array([[0.0, 0.0], [SPACING, 0.0], [2 * SPACING, 0.0]])
     ends = [((0.0, 0.0), (ALPHA, BETA)), ((-ALPHA, -BETA), (ALPHA, BETA))]
     cols: dict[str, list[np.ndarray]] = {k: [] for k in ("time", "q", "v", "a", "tau",
-                                                         "tau_mid", "phase", "q_world")}
+                                                         "tau_mid", "phase", "q_world",
+                                                         "stages")}
+    interior = SCHEMES[scheme].interior if scheme in SCHEMES else ()
     t_start = 0.0
-    for p, (T, (q0, q1)) in enumerate(zip(DURATIONS, ends)):
+    for p, (T, (q0, q1)) in enumerate(zip(DURATIONS, ends, strict=True)):
         t = np.linspace(0.0, T, knots)
         q, v, a = _step(t, T, np.array(q0), np.array(q1))
         torque = lambda tt: (3.0 - 4.0 * tt + 2.5 * tt**2)[:, None]  # noqa: E731
@@ -80,6 +84,11 @@ def make_trajectory(scheme: str = "hermite_simpson", knots: int = 11) -> Traject
         mid[-1] = np.nan
         if scheme == "trapezoidal":
             mid[:] = np.nan
+        stages = np.full((knots, len(interior), 6), np.nan)
+        for i, c in enumerate(interior):  # exact [q, v, a] at the interior nodes
+            stages[:-1, i] = np.hstack(_step(t[:-1] + c * np.diff(t), T, np.array(q0),
+                                             np.array(q1)))
+        cols["stages"].append(stages)
         for key, val in (("time", t_start + t), ("q", q), ("v", v), ("a", a),
                          ("tau", torque(t)), ("tau_mid", mid), ("phase", np.full(knots, p)),
                          ("q_world", _world(q, p, bars[p]))):

@@ -22,11 +22,12 @@ def _spec(robot, case: str) -> PhaseSpec:
     return PhaseSpec(robot, (spacing, 0.0), knots, start)
 
 
-@pytest.mark.parametrize("scheme", ["hermite_simpson", "trapezoidal"])
+@pytest.mark.parametrize("scheme", ["hermite_simpson", "trapezoidal", "lobatto5"])
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_phase_converges_and_verifies(robot, case: str, scheme: str) -> None:
     """IPOPT succeeds, the hand ends on the bar at rest, torques stay within limits,
-    and re-integration on numeric Pinocchio agrees with the plan (HS: < 1e-3)."""
+    and re-integration on numeric Pinocchio agrees with the plan (HS: < 1e-3,
+    Lobatto: < 1e-5)."""
     res = solve_phase(_spec(robot, case), Transcription(scheme=scheme))
     assert res.report.success and res.report.status == "Solve_Succeeded"
     assert res.report.max_violation < 1e-6
@@ -35,9 +36,12 @@ def test_phase_converges_and_verifies(robot, case: str, scheme: str) -> None:
     assert ver.hand_error < 1e-6
     assert ver.torque_margin > -1e-6
     assert np.allclose(res.v[-1], 0.0, atol=1e-9)
-    assert np.all(res.h >= 0.025 - 1e-6) and np.all(res.h <= 0.1 + 1e-6)  # IPOPT relaxes bounds by 1e-8
+    # IPOPT relaxes bounds by 1e-8
+    assert np.all(res.h >= 0.025 - 1e-6) and np.all(res.h <= 0.1 + 1e-6)
     if scheme == "hermite_simpson":
         assert ver.max_state_error < 1e-3
+    elif scheme == "lobatto5":
+        assert ver.max_state_error < 1e-5
     else:  # second order: visibly less accurate at the same knots
         assert ver.max_state_error < 0.2
 
@@ -55,6 +59,67 @@ def test_local_error_order(robot, scheme: str, order: int) -> None:
         errors.append(res.verification.max_state_error)
     slopes = np.diff(np.log(errors)) / np.diff(np.log(steps))
     assert np.all(np.abs(slopes - order) < 0.6), slopes
+
+
+def test_lobatto_local_error_order(robot) -> None:
+    """Lobatto IIIA with five nodes is of order 8: halving the step divides the
+    per-interval error by about 2**9 (observed 8.8-9.4; tight IPOPT tolerance so
+    that the solver does not set the error floor)."""
+    steps, errors = [], []
+    for knots in (8, 11, 16):
+        spec = PhaseSpec(robot, (1.5, 0.0), knots, hanging_from_two_bars(robot, 1.5))
+        res = solve_phase(spec, Transcription(scheme="lobatto5", time_mode="shared",
+                                              dt_goal=1.6 / (knots - 1)),
+                          SolverOptions(tol=1e-10))
+        steps.append(res.h.mean())
+        errors.append(res.verification.max_state_error)
+    slopes = np.diff(np.log(errors)) / np.diff(np.log(steps))
+    assert np.all(np.abs(slopes - 9) < 1.0), slopes
+
+
+def test_lobatto_shares_hermite_simpson_torques(robot) -> None:
+    """Lobatto adds three interior node states per interval and nothing else: the
+    knots, torque variables and steps are Hermite-Simpson's, the torque interpolant
+    is the same quadratic, and the node states lie on the plan's own polynomial."""
+    from monkeybar_pin.transcription import get_scheme
+
+    spec = _spec(robot, "swing_1.5")
+    hs_nlp, _ = build_phase(spec)
+    lo_nlp, lo_block = build_phase(spec, Transcription(scheme="lobatto5"))
+    hs_vars = {b.name: b.shape for b in hs_nlp.variables}
+    lo_vars = {b.name: b.shape for b in lo_nlp.variables}
+    extra = {k: v for k, v in lo_vars.items() if k not in hs_vars}
+    assert {k: lo_vars[k] for k in hs_vars} == hs_vars
+    assert extra == {f"phase0/z{i}": (19, 4) for i in range(3)}
+    lobatto, hs = get_scheme("lobatto5"), get_scheme("hermite_simpson")
+    u0, um, u1 = np.array([1.0]), np.array([-2.0]), np.array([0.5])
+    for r in (0.1, 0.5, 0.8):
+        assert lobatto.torque(r * 0.1, 0.1, u0, u1, um) == pytest.approx(
+            hs.torque(r * 0.1, 0.1, u0, u1, um))
+    res = solve_phase(spec, Transcription(scheme="lobatto5"))
+    assert res.stages is not None and res.stages.shape == (19, 3, 6)
+    k, h = 7, res.h[7]
+    f = ([np.concatenate([res.v[k], res.a[k]])] + [st[2:] for st in res.stages[k]]
+         + [np.concatenate([res.v[k + 1], res.a[k + 1]])])
+    x0 = np.concatenate([res.q[k], res.v[k]])
+    for c, st in zip(lobatto.interior, res.stages[k], strict=True):
+        np.testing.assert_allclose(lobatto.state(c, h, x0, f), st[:4], atol=1e-8)
+    np.testing.assert_allclose(lobatto.state(1.0, h, x0, f),
+                               np.concatenate([res.q[k + 1], res.v[k + 1]]), atol=1e-8)
+
+
+def test_lobatto_cold_start_counts_the_continuation(robot) -> None:
+    """Without a warm start Lobatto is started from the Hermite-Simpson solution, and
+    its report counts both solves."""
+    spec = _spec(robot, "swing_up_1.5")
+    hs = solve_phase(spec)
+    lobatto = Transcription(scheme="lobatto5")
+    from_hs = solve_phase(spec, lobatto, warm=hs)
+    lo = solve_phase(spec, lobatto)
+    assert lo.report.success
+    assert lo.report.iterations == hs.report.iterations + from_hs.report.iterations
+    np.testing.assert_allclose(lo.q, from_hs.q, atol=1e-9)
+    assert lo.verification.max_state_error < 0.01 * hs.verification.max_state_error
 
 
 @pytest.mark.slow

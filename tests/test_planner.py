@@ -6,29 +6,19 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from monkeybar_pin.editing import edit_robot
 from monkeybar_pin.errors import InvalidParameter, UnreachableBar
-from monkeybar_pin.layout import PAPER_MIXED_SPACINGS, BarLayout
+from monkeybar_pin.layout import BarLayout
 from monkeybar_pin.model import nominal_robot
 from monkeybar_pin.planner import TraverseSpec, build_graph, plan_traverse
+from monkeybar_pin.problem import Transcription
+from monkeybar_pin.studies import traverse_cases
 from monkeybar_pin.trajectory import Trajectory
 
 NOMINAL = nominal_robot()
-BASE_ACCURATE = {  # verified per-interval error < 1e-3 with 30 + 4 x 20 knots as given
-    "spacing_1.5": (NOMINAL, BarLayout.equal(1.5, 6)),
-    "spacing_1.1": (NOMINAL, BarLayout.equal(1.1, 6)),
-    "mixed": (NOMINAL, BarLayout.from_spacings(PAPER_MIXED_SPACINGS)),
-    "mass_3_to_1": (edit_robot(NOMINAL, masses={"shoulder": 3.0}), BarLayout.equal(1.5, 6)),
-    "mass_5_to_1": (edit_robot(NOMINAL, masses={"shoulder": 5.0}), BarLayout.equal(1.5, 6)),
-    "heights": (NOMINAL, BarLayout.from_spacings([1.5] * 5, [0, 0.2, -0.1, 0.3, 0, 0.1])),
-}
-ALL_CASES = dict(BASE_ACCURATE) | {  # these need knot refinement for the 1e-3 bound
-    "spacing_1.8": (NOMINAL, BarLayout.equal(1.8, 6)),
-    "mass_1_to_2": (edit_robot(NOMINAL, masses={"hand1": 2.0, "hand2": 2.0}),
-                    BarLayout.equal(1.5, 6)),
-    "asymmetric": (edit_robot(NOMINAL, masses={"hand2": 2.0}, arm_lengths={"arm2": 0.8}),
-                   BarLayout.equal(1.5, 6)),
-}
+ALL_CASES = traverse_cases(NOMINAL)
+HS_NEEDS_REFINEMENT = ("spacing_1.8", "mass_1_to_2", "asymmetric")
+BASE_ACCURATE = {  # Hermite-Simpson verifies < 1e-3 with 30 + 4 x 20 knots as given
+    k: v for k, v in ALL_CASES.items() if k not in HS_NEEDS_REFINEMENT}
 
 
 def _check(traj: Trajectory, layout: BarLayout, max_error: float, skipped: int = 0) -> None:
@@ -59,6 +49,25 @@ def test_traverse_at_paper_knots(case: str) -> None:
     graph, seq = _both_modes(robot, layout, max_state_error=None)
     for traj in (graph, seq):
         _check(traj, layout, 1e-3)
+        assert [traj.phase_slice(p).stop - traj.phase_slice(p).start
+                for p in range(traj.n_phases)] == [30, 20, 20, 20, 20]
+    np.testing.assert_allclose(graph.q, seq.q, atol=1e-5)
+    assert graph.stats["total_effort"] == pytest.approx(seq.stats["total_effort"], rel=1e-6)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", sorted(ALL_CASES))
+def test_traverse_at_paper_knots_lobatto(case: str) -> None:
+    """Every case at 30 + 4 x 20 knots with no refinement, the dynamics collocated at
+    five Lobatto nodes per interval (same knots and torque variables as
+    Hermite-Simpson): both modes succeed, catch every bar, verify below 1e-3, keep
+    the torque limits and give the same plan."""
+    robot, layout = ALL_CASES[case]
+    graph, seq = _both_modes(robot, layout, max_state_error=None,
+                             transcription=Transcription(scheme="lobatto5"))
+    for traj in (graph, seq):
+        _check(traj, layout, 1e-3)
+        assert traj.scheme == "lobatto5"
         assert [traj.phase_slice(p).stop - traj.phase_slice(p).start
                 for p in range(traj.n_phases)] == [30, 20, 20, 20, 20]
     np.testing.assert_allclose(graph.q, seq.q, atol=1e-5)

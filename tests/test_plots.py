@@ -74,7 +74,7 @@ def test_strobe_segments_from_frames(traj, tmp_path) -> None:
     ax = fig.axes[0]
     knots = [0, 5, 10, 15, 20, 21]
     assert len(ax.lines) == len(knots)
-    for line, k in zip(ax.lines, knots):
+    for line, k in zip(ax.lines, knots, strict=True):
         pts = np.array([traj.frames[f][k] for f in ("hand1", "shoulder", "hand2")])
         np.testing.assert_allclose(line.get_xdata(), pts[:, 0], atol=1e-12)
         np.testing.assert_allclose(line.get_ydata(), pts[:, 2], atol=1e-12)

@@ -44,6 +44,43 @@ def test_hermite_simpson_reproduces_cubic_exactly() -> None:
                                    atol=1e-12)
 
 
+def test_lobatto_reproduces_cubic_exactly() -> None:
+    """Lobatto sampling (the quintic through the knots and interior nodes) returns the
+    cubic q(t), its derivative and the quadratic torque exactly."""
+    tr = make_trajectory("lobatto5")
+    assert tr.stages.shape == (22, 3, 6)
+    for t in np.linspace(0.0, DURATIONS[0] - 1e-9, 37):
+        q, v, tau, _ = tr.sample(t)
+        np.testing.assert_allclose(q, _cubic(t, DURATIONS[0], (0, 0), (ALPHA, BETA)), atol=1e-12)
+        np.testing.assert_allclose(tau, [3.0 - 4.0 * t + 2.5 * t**2], atol=1e-12)
+        s = t / DURATIONS[0]
+        np.testing.assert_allclose(v, np.array([ALPHA, BETA]) * (6 * s - 6 * s**2) / DURATIONS[0],
+                                   atol=1e-12)
+
+
+def test_stage_validation() -> None:
+    """Interior node states must match the scheme, be finite inside a phase and NaN
+    at each phase's last knot."""
+    tr = make_trajectory("lobatto5")
+    with pytest.raises(InvalidParameter, match="stages has shape"):
+        dataclasses.replace(tr, stages=tr.stages[:, :2])
+    bad = tr.stages.copy()
+    bad[3, 1, 0] = np.nan
+    with pytest.raises(InvalidParameter, match="stages must be finite"):
+        dataclasses.replace(tr, stages=bad)
+    assert make_trajectory("hermite_simpson").stages.shape == (22, 0, 6)
+
+
+def test_reads_version_1_files(tmp_path) -> None:
+    """A file of format version 1 (no interior node states) still loads."""
+    tr = make_trajectory()
+    payload = tr._payload()
+    del payload["stages"]
+    payload["format_version"] = np.array(1)
+    np.savez(tmp_path / "old.npz", **payload)
+    _assert_same(tr, Trajectory.load(tmp_path / "old.npz"))
+
+
 def test_sample_at_catch_uses_later_phase_and_knots_are_hit() -> None:
     """At the catch time sample() gives phase 1's first knot; at every knot, the knot values."""
     tr = make_trajectory()
@@ -131,7 +168,7 @@ def _assert_same(a: Trajectory, b: Trajectory) -> None:
             assert x == y, f.name
 
 
-@pytest.mark.parametrize("scheme", ["hermite_simpson", "trapezoidal"])
+@pytest.mark.parametrize("scheme", ["hermite_simpson", "trapezoidal", "lobatto5"])
 def test_npz_round_trip_is_exact(tmp_path, scheme) -> None:
     """save() then load() returns identical arrays, strings and dicts."""
     tr = make_trajectory(scheme)
