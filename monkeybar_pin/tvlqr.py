@@ -30,7 +30,7 @@ from monkeybar_pin.model import Robot, load_robot
 from monkeybar_pin.rerooting import rooted_at
 from monkeybar_pin.trajectory import Trajectory
 
-_SAMPLES = np.array([0.2, 0.4, 0.6, 0.8])  # interior points that fix each cubic piece
+_DEGREE = {"lobatto5": 5}  # polynomial degree of each piece (the state's); default cubic
 
 
 def wrap_angle(angle: ArrayLike) -> NDArray[np.float64]:
@@ -151,13 +151,14 @@ class TrackingWeights:
 
 @dataclass(frozen=True, eq=False)
 class PhaseReference:
-    """One phase of the plan as piecewise-cubic functions of the phase time.
+    """One phase of the plan as piecewise polynomials of the phase time.
 
     Attributes:
         robot: The planning model rooted at this phase's grip hand.
         knots: Knot times from 0 (N,) [s].
-        coeffs: ``(N - 1, 4, nx + nu)`` monomial coefficients of ``[q, v, u]`` in
-            ``d = s - knots[k]`` on each interval (the scheme's exact interpolant).
+        coeffs: ``(N - 1, D + 1, nx + nu)`` monomial coefficients of ``[q, v, u]`` in
+            ``d = s - knots[k]`` on each interval: the scheme's own interpolant,
+            exactly (degree D = 3 for Hermite-Simpson and trapezoidal, 5 for Lobatto).
         target: Target bar relative to the grip bar, plane ``(x, z)`` [m].
     """
 
@@ -171,12 +172,15 @@ class PhaseReference:
         """Phase ``p`` of ``traj`` on ``robot`` (its rooting of that phase)."""
         s = traj.phase_slice(p)
         t = traj.time[s]
+        degree = _DEGREE.get(traj.scheme, 3)
+        fractions = np.arange(1, degree + 2) / (degree + 2)  # interior points fix each piece
         coeffs = []
         for k in range(len(t) - 1):
             h = t[k + 1] - t[k]
-            d = _SAMPLES * h
+            d = fractions * h
             vals = [np.concatenate(traj.sample(t[k] + dk)[:3]) for dk in d]
-            coeffs.append(np.linalg.solve(np.vander(d, 4, increasing=True), np.array(vals)))
+            coeffs.append(np.linalg.solve(np.vander(d, degree + 1, increasing=True),
+                                          np.array(vals)))
         grip, target = (int(i) for i in traj.phase_bars[p])
         return cls(robot, t - t[0], np.array(coeffs), traj.bars[target] - traj.bars[grip])
 
@@ -190,7 +194,7 @@ class PhaseReference:
         s = min(max(float(s), 0.0), self.duration)
         k = min(int(np.searchsorted(self.knots, s, "right")) - 1, len(self.knots) - 2)
         d = s - self.knots[k]
-        y = np.array([1.0, d, d * d, d * d * d]) @ self.coeffs[k]
+        y = d ** np.arange(self.coeffs.shape[1]) @ self.coeffs[k]
         nx = self.robot.nq + self.robot.nv
         return y[:nx], y[nx:]
 

@@ -7,6 +7,8 @@ import pytest
 
 from monkeybar_pin import BarLayout, TraverseSpec, plan_traverse, reroot
 from monkeybar_pin.errors import InvalidParameter
+from monkeybar_pin.perturb import exact_model_runs
+from monkeybar_pin.problem import Transcription
 from monkeybar_pin.simulate import (
     Noise,
     Plant,
@@ -72,6 +74,16 @@ def test_open_loop_exact_model_also_catches(runs) -> None:  # noqa: ANN001
     run = runs["open_loop"]
     assert run.success
     assert max(ph.hand_error for ph in run.phases) < 0.02
+
+
+def test_accurate_plan_is_followed_open_loop(robot) -> None:  # noqa: ANN001
+    """A Lobatto plan (re-integration error ~1e-7) replayed open loop on its own model
+    reaches every bar within 0.01 mm: the feedforward alone carries it."""
+    plan = plan_traverse(TraverseSpec(robot, BarLayout.equal(1.5, 6),
+                                      transcription=Transcription(scheme="lobatto5")))
+    run = exact_model_runs(plan)["open_loop"]
+    assert run.success
+    assert max(ph.hand_error for ph in run.phases) < 1e-5
 
 
 def test_catch_resets_to_rest_with_the_hand_on_the_bar(traj, runs) -> None:  # noqa: ANN001

@@ -7,6 +7,7 @@ import pytest
 
 from monkeybar_pin import BarLayout, TraverseSpec, plan_traverse, reroot
 from monkeybar_pin.errors import InvalidParameter
+from monkeybar_pin.problem import Transcription
 from monkeybar_pin.trajectory import Trajectory
 from monkeybar_pin.tvlqr import (
     PhaseReference,
@@ -19,10 +20,11 @@ from monkeybar_pin.tvlqr import (
 )
 
 
-@pytest.fixture(scope="module")
-def traj(robot) -> Trajectory:  # noqa: ANN001
-    """A three-bar plan (swing-up, one swing)."""
-    return plan_traverse(TraverseSpec(robot, BarLayout.equal(1.5, 3)))
+@pytest.fixture(scope="module", params=["hermite_simpson", "lobatto5"])
+def traj(robot, request) -> Trajectory:  # noqa: ANN001
+    """A three-bar plan (swing-up, one swing) with each interpolating scheme."""
+    return plan_traverse(TraverseSpec(robot, BarLayout.equal(1.5, 3),
+                                      transcription=Transcription(scheme=request.param)))
 
 
 @pytest.mark.parametrize("rooting", ["source", "rerooted"])
