@@ -21,7 +21,7 @@ from monkeybar_pin.errors import InvalidParameter, UnreachableBar
 from monkeybar_pin.model import Robot
 from monkeybar_pin.nlp import NLP
 from monkeybar_pin.problem import Transcription
-from monkeybar_pin.transcription import Lobatto5, Scheme, get_scheme
+from monkeybar_pin.transcription import KnotScheme, Lobatto5, Scheme, get_scheme
 
 _REACH_MARGIN = 1e-6
 
@@ -219,12 +219,14 @@ def add_phase(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> Phas
         f_nodes = [F[:-1, :], *(ca.horzcat(z[:, nq:], a) for z, a in zip(Z, Az, strict=True)),
                    F[1:, :]]
         defects = ca.vertcat(*scheme.stage_defects(X[:-1, :], X[1:, :], Z, f_nodes, Hx))
-    else:
+    elif isinstance(scheme, KnotScheme):
         if scheme.uses_midpoint:
             Xm = scheme.midpoint_state(X[:-1, :], X[1:, :], F[:-1, :], F[1:, :], Hx)
             Am = accel("am", n - 1, Xm, Um)
             Fm = ca.horzcat(Xm[:, nq:], Am)
         defects = scheme.defect(X[:-1, :], X[1:, :], F[:-1, :], F[1:, :], Fm, Hx)
+    else:
+        raise InvalidParameter(f"scheme {scheme.name!r} has no transcription")
     nlp.constrain(f"{prefix}/defect", defects)
 
     hand_end = hand_in_plane(robot, X[-1, :nq].T)

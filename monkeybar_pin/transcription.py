@@ -27,14 +27,6 @@ class Scheme(ABC):
     interior: tuple[float, ...] = ()  # nodes in (0, 1) with their own state variables
 
     @abstractmethod
-    def midpoint_state(self, x0: Any, x1: Any, f0: Any, f1: Any, h: Any) -> Any:
-        """Interpolated state at the interval midpoint (Hermite-Simpson only)."""
-
-    @abstractmethod
-    def defect(self, x0: Any, x1: Any, f0: Any, f1: Any, fm: Any, h: Any) -> Any:
-        """Collocation defect, zero when the interval is dynamically consistent."""
-
-    @abstractmethod
     def quadrature(self, l0: Any, l1: Any, lm: Any, h: Any) -> Any:
         """Integral over the interval of a running term with samples l0, lm, l1."""
 
@@ -44,7 +36,36 @@ class Scheme(ABC):
         """Torque at time ``s`` in [0, h] inside the interval [N m]."""
 
 
-class Trapezoidal(Scheme):
+class KnotScheme(Scheme):
+    """A scheme whose defects follow from the knot values alone (no interior states)."""
+
+    @abstractmethod
+    def midpoint_state(self, x0: Any, x1: Any, f0: Any, f1: Any, h: Any) -> Any:
+        """Interpolated state at the interval midpoint (Hermite-Simpson only)."""
+
+    @abstractmethod
+    def defect(self, x0: Any, x1: Any, f0: Any, f1: Any, fm: Any, h: Any) -> Any:
+        """Collocation defect, zero when the interval is dynamically consistent."""
+
+
+def _quadratic_weights(r: float) -> tuple[float, float, float]:
+    """Weights of ``u0, um, u1`` in the quadratic torque interpolant at ``s = r h``."""
+    return 2 * (r - 0.5) * (r - 1), -4 * r * (r - 1), 2 * r * (r - 0.5)
+
+
+def _quadratic_torque(s: float, h: float, u0: Any, u1: Any, um: Any) -> Any:
+    """The quadratic through ``u0`` (s=0), ``um`` (s=h/2), ``u1`` (s=h)."""
+    if um is None:
+        raise InvalidParameter("this scheme's torque needs the midpoint torque tau_mid")
+    w0, wm, w1 = _quadratic_weights(s / h)
+    return w0 * u0 + wm * um + w1 * u1
+
+
+def _simpson(l0: Any, l1: Any, lm: Any, h: Any) -> Any:
+    return h / 6 * (l0 + 4 * lm + l1)
+
+
+class Trapezoidal(KnotScheme):
     """Trapezoidal collocation: ``x1 - x0 = h/2 (f0 + f1)``, linear torque."""
 
     name = "trapezoidal"
@@ -69,7 +90,7 @@ class Trapezoidal(Scheme):
         return u0 + (u1 - u0) * (s / h)
 
 
-class HermiteSimpson(Scheme):
+class HermiteSimpson(KnotScheme):
     """Separated Hermite-Simpson collocation (Drake's DirectCollocation default).
 
     ``x_m = (x0 + x1)/2 + h/8 (f0 - f1)``, ``x1 - x0 = h/6 (f0 + 4 f_m + f1)``, with a
@@ -90,22 +111,15 @@ class HermiteSimpson(Scheme):
 
     def quadrature(self, l0: Any, l1: Any, lm: Any, h: Any) -> Any:
         """Simpson's rule."""
-        return h / 6 * (l0 + 4 * lm + l1)
+        return _simpson(l0, l1, lm, h)
 
     def torque(self, s: float, h: float, u0: np.ndarray, u1: np.ndarray,
                um: np.ndarray | None) -> np.ndarray:
         """Quadratic through ``u0`` (s=0), ``um`` (s=h/2), ``u1`` (s=h)."""
-        assert um is not None
-        w0, wm, w1 = _quadratic_weights(s / h)
-        return w0 * u0 + wm * um + w1 * u1
+        return _quadratic_torque(s, h, u0, u1, um)
 
 
-def _quadratic_weights(r: float) -> tuple[float, float, float]:
-    """Weights of ``u0, um, u1`` in the quadratic torque interpolant at ``s = r h``."""
-    return 2 * (r - 0.5) * (r - 1), -4 * r * (r - 1), 2 * r * (r - 0.5)
-
-
-class Lobatto5(HermiteSimpson):
+class Lobatto5(Scheme):
     """Lobatto IIIA collocation with five nodes per interval (order 8).
 
     Nodes ``c = 0, (7 - sqrt 21)/14, 1/2, (7 + sqrt 21)/14, 1``; the three interior
@@ -134,9 +148,14 @@ class Lobatto5(HermiteSimpson):
         self.matrix = np.array([[float(P(ci)) for P in self._basis_integrals]
                                 for ci in self.nodes])
 
-    def midpoint_state(self, x0: Any, x1: Any, f0: Any, f1: Any, h: Any) -> Any:
-        """Not used: the interior states are variables of the NLP."""
-        return None
+    def quadrature(self, l0: Any, l1: Any, lm: Any, h: Any) -> Any:
+        """Simpson's rule (as Hermite-Simpson, so costs are comparable)."""
+        return _simpson(l0, l1, lm, h)
+
+    def torque(self, s: float, h: float, u0: np.ndarray, u1: np.ndarray,
+               um: np.ndarray | None) -> np.ndarray:
+        """Quadratic through ``u0`` (s=0), ``um`` (s=h/2), ``u1`` (s=h)."""
+        return _quadratic_torque(s, h, u0, u1, um)
 
     def node_torque(self, r: float, u0: Any, um: Any, u1: Any) -> Any:
         """Torque at the interior node ``s = r h``."""
@@ -162,10 +181,6 @@ class Lobatto5(HermiteSimpson):
         """The interval's quintic state at ``s = r h`` (``f`` at the five nodes)."""
         return x0 + h * sum(float(P(r)) * fj for P, fj in zip(self._basis_integrals, f,
                                                               strict=True))
-
-    def defect(self, x0: Any, x1: Any, f0: Any, f1: Any, fm: Any, h: Any) -> Any:
-        """Not used: see :meth:`stage_defects`."""
-        raise NotImplementedError("Lobatto5 defects need the interior states")
 
 
 SCHEMES: dict[str, Scheme] = {"hermite_simpson": HermiteSimpson(), "trapezoidal": Trapezoidal(),
