@@ -69,4 +69,5 @@ install(TARGETS mbp_bridge RUNTIME DESTINATION "${MBP_BIN_DIR}")
 
 # The robot descriptions ship inside the package so that an installed (non-editable)
 # monkeybar_pin finds them too.
-install(DIRECTORY robots/ DESTINATION "monkeybar_pin/robots" FILES_MATCHING PATTERN "*.urdf")
+install(DIRECTORY robots/ DESTINATION "monkeybar_pin/robots" FILES_MATCHING PATTERN "*.urdf"
+        PATTERN "LICENSE.*")

@@ -25,9 +25,10 @@ namespace mbp
     std::vector<casadi::Function> out;
     for (const std::string & name : frames)
     {
-      if (!model.existFrame(name))
-        throw std::invalid_argument("unknown frame '" + name + "'");
-      const pinocchio::FrameIndex fid = model.getFrameId(name);
+      // Links are BODY frames; a joint may share a link's name (CAD exports).
+      if (!model.existFrame(name, pinocchio::BODY))
+        throw std::invalid_argument("unknown link frame '" + name + "'");
+      const pinocchio::FrameIndex fid = model.getFrameId(name, pinocchio::BODY);
 
       casadi::SX p(3, 1);
       pinocchio::casadi::copy(ad_data.oMf[fid].translation(), p);

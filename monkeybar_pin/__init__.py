@@ -20,7 +20,7 @@ from monkeybar_pin.errors import (
     UnreachableBar,
 )
 from monkeybar_pin.layout import BarLayout
-from monkeybar_pin.model import Robot, load_robot, nominal_robot
+from monkeybar_pin.model import Robot, acromonk_robot, load_robot, nominal_robot
 from monkeybar_pin.perturb import PerturbationSpec, RobustnessReport, monte_carlo
 from monkeybar_pin.phase import PhaseResult, solve_phase
 from monkeybar_pin.planner import TraverseSpec, build_graph, plan_traverse
@@ -64,6 +64,7 @@ __all__ = [
     "UnreachableBar",
     "VerificationReport",
     "__version__",
+    "acromonk_robot",
     "build_graph",
     "edit_robot",
     "edit_urdf",

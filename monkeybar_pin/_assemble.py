@@ -22,7 +22,8 @@ def _world_frames(spec: TraverseSpec, robot: Any, bar_xz: np.ndarray,
     for qk in q:
         pin.framesForwardKinematics(model, data, qk)
         for name in FRAME_NAMES:
-            out[name].append(anchor + data.oMf[model.getFrameId(name)].translation)
+            fid = model.getFrameId(name, pin.FrameType.BODY)
+            out[name].append(anchor + data.oMf[fid].translation)
     return {k: np.array(v) for k, v in out.items()}
 
 

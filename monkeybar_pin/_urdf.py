@@ -161,7 +161,9 @@ def _joint(elem: ET.Element) -> JointInfo:
     axis_text = "1 0 0" if axis_elem is None else axis_elem.get("xyz", "1 0 0")
     axis = _floats(axis_text, 3, f"joint {name!r} axis")
     if np.linalg.norm(axis) == 0.0:
-        raise MalformedURDF(f"joint {name!r} has a zero axis")
+        if elem.get("type") != "fixed":
+            raise MalformedURDF(f"joint {name!r} has a zero axis")
+        axis = np.array([1.0, 0.0, 0.0])  # a fixed joint's axis is unused (CAD exports write 0 0 0)
     limit = elem.find("limit")
     if limit is None and elem.get("type") in ("revolute", "prismatic"):
         raise MalformedURDF(f"joint {name!r} is {elem.get('type')} but has no <limit>")

@@ -23,6 +23,7 @@ import casadi as ca
 import numpy as np
 
 from monkeybar_pin import _bridge
+from monkeybar_pin._urdf import parse_urdf
 from monkeybar_pin.errors import FrameNotFound
 
 if TYPE_CHECKING:
@@ -110,9 +111,10 @@ def symbolic_dynamics(robot: Robot, *, free_root: bool = False) -> SymbolicDynam
         from monkeybar_pin.editing import without_grip
 
         urdf = without_grip(robot.urdf, robot.grip_joint)
-        root_link = robot.model.frames[robot.model.getFrameId(robot.grip_joint)]
-        parent_link = robot.model.frames[root_link.parentFrame].name
-        frames = [name for name in frames if name != parent_link]
+        # Only the links carried by the grip joint remain (not the bar, nor anything
+        # else welded to it).
+        kept = set(parse_urdf(urdf).links)
+        frames = [name for name in frames if name in kept]
         root = planar_root_axes(robot)
     funcs = _bridge.generate(urdf, frames, root)
     nq = funcs["M"].size1_in(0)

@@ -32,8 +32,8 @@ def goal_configuration(robot: Robot, target: ArrayLike, *, iterations: int = 50,
 def _goal_configuration(robot: Robot, tx: float, tz: float, iterations: int,
                         ) -> NDArray[np.float64]:
     model, data = robot.model, robot.model.createData()
-    hand = model.getFrameId(robot.free_hand_frame)
-    shoulder = model.getFrameId(robot.shoulder_frame) if robot.shoulder_frame else None
+    hand = robot.frame_id(robot.free_hand_frame)
+    shoulder = robot.frame_id(robot.shoulder_frame) if robot.shoulder_frame else None
     rows = np.vstack([robot.plane.horizontal, robot.plane.vertical])
     target = np.array([tx, tz])
 

@@ -222,6 +222,17 @@ def nominal_robot() -> Robot:
     return load_robot(robots_dir() / "brachiator.urdf")
 
 
+def acromonk_robot() -> Robot:
+    """The AcroMonk brachiator (``robots/acromonk.urdf``), a real two-link robot.
+
+    Derived from the DFKI RIC Underactuated Lab's published URDF (BSD-3-Clause,
+    ``robots/LICENSE.acromonk``) by ``scripts/derive_acromonk.py``: 0.315 m arms,
+    1.04 + 0.50 + 0.10 kg, elbow torque limit 3 N m, motion in the world y-z plane.
+    Its bars are 0.34 m apart.
+    """
+    return load_robot(robots_dir() / "acromonk.urdf")
+
+
 def _build_model(text: str) -> pinocchio.Model:
     try:
         return pinocchio.buildModelFromXML(text)

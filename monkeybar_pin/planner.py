@@ -36,7 +36,7 @@ from monkeybar_pin.phase import (
 from monkeybar_pin.problem import SolverOptions, Transcription
 from monkeybar_pin.rerooting import RootSwap, reroot
 from monkeybar_pin.solve import solve_nlp
-from monkeybar_pin.trajectory import Trajectory
+from monkeybar_pin.trajectory import FRAME_NAMES, Trajectory
 
 Start = Literal["dead_hang", "two_bars"]
 Catch = Literal["rest", "impact"]
@@ -105,6 +105,12 @@ class TraverseSpec:
             raise InvalidParameter(f"refinements must be an integer >= 0, got {self.refinements!r}")
         if self.start == "two_bars" and len(self.layout) < 3:
             raise InvalidParameter("starting on two bars needs at least three bars")
+        missing = [n for n in FRAME_NAMES if n not in self.robot.frame_names]
+        if missing:
+            raise InvalidParameter(
+                f"robot {self.robot.name!r} has no link {missing}: a traverse records the "
+                f"world positions of {list(FRAME_NAMES)}; add massless links of those names "
+                "fixed at the hands and the shoulder (see robots/acromonk.urdf)")
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-serialisable summary (stored with the trajectory)."""

@@ -89,7 +89,7 @@ def verify_phase(robot: Robot, scheme: str, q: ArrayLike, v: ArrayLike, tau: Arr
         sol = solve_ivp(f, (0.0, h[k]), x[k], method="DOP853", rtol=rtol, atol=atol)
         errors.append(float(np.max(np.abs(sol.y[:, -1] - x[k + 1]))))
     pin.framesForwardKinematics(robot.model, data, q[-1])
-    hand = data.oMf[robot.model.getFrameId(robot.free_hand_frame)].translation
+    hand = data.oMf[robot.frame_id(robot.free_hand_frame)].translation
     hand_xz = robot.plane.to_plane(hand)
     hand_error = float(np.linalg.norm(hand_xz - np.asarray(target, dtype=float)))
     torques = np.vstack([tau] + ([um] if um is not None else []))

@@ -147,7 +147,7 @@ class TrajectoryViewer:
         times = self.frame_times()
         for p in range(self.traj.n_phases):
             free = "hand2" if self.traj.grip_hand[p] == "hand1" else "hand1"
-            fid = self.model.getFrameId(free)
+            fid = self.model.getFrameId(free, pin.FrameType.BODY)
             s = self.traj.phase_slice(p)
             t0, t1 = self.traj.time[s.start], self.traj.time[s.stop - 1]
             rows = []
@@ -199,7 +199,8 @@ class TrajectoryViewer:
         target = np.array([np.interp(t, self.traj.time[s], c)
                            for c in self.traj.frames[grip][s].T])
         pin.framesForwardKinematics(self.model, self._data, qw)
-        hand = self._data.oMf[self.model.getFrameId(grip)].translation + self.robot.plane.origin
+        hand = (self._data.oMf[self.model.getFrameId(grip, pin.FrameType.BODY)].translation
+                + self.robot.plane.origin)
         err = target - hand
         qw[:2] += [err @ self.robot.plane.horizontal, err @ self.robot.plane.vertical]
         return qw

@@ -12,7 +12,7 @@ import pytest
 from monkeybar_pin.dynamics import SymbolicDynamics, symbolic_dynamics
 from monkeybar_pin.editing import edit_robot, without_grip
 from monkeybar_pin.errors import FrameNotFound
-from monkeybar_pin.model import Robot, load_robot, nominal_robot
+from monkeybar_pin.model import Robot, acromonk_robot, load_robot, nominal_robot
 
 N_STATES = 100
 TOL = 1e-10
@@ -27,6 +27,7 @@ def _variants() -> dict[str, Robot]:
         "mass_3_to_1": edit_robot(nominal, masses={"shoulder": 3.0}),
         "mass_1_to_2": edit_robot(nominal, masses={"hand1": 2.0, "hand2": 2.0}),
         "arms_1.0_0.8": edit_robot(nominal, arm_lengths={"arm2": 0.8}),
+        "acromonk": acromonk_robot(),  # a real robot: CAD inertias, offsets along the axis
         "double_pendulum": load_robot(DOUBLE_PENDULUM, grip_joint="joint1",
                                       actuated=("joint2",), torque_limits=(5.0,),
                                       free_hand_frame="link3"),
@@ -69,7 +70,7 @@ def _compare(sym: SymbolicDynamics, model: pin.Model, seed: int) -> None:
         pin.forwardKinematics(model, data, q, v)
         pin.updateFramePlacements(model, data)
         for name in frames:
-            fid = model.getFrameId(name)
+            fid = model.getFrameId(name, pin.FrameType.BODY)
             f = sym.frame(name)
             np.testing.assert_allclose(np.array(f.p(q)).ravel(),
                                        data.oMf[fid].translation, atol=TOL, rtol=0)
