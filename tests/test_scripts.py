@@ -13,7 +13,8 @@ SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
 
 @pytest.mark.parametrize("name,extra", [("plan_traverse.py", ["--out", "{tmp}"]),
                                         ("swap_link_params.py", []), ("view_live.py", []),
-                                        ("demo_dynamics.py", None)])
+                                        ("demo_dynamics.py", None),
+                                        ("acromonk_study.py", [])])
 def test_script_runs(name: str, extra, tmp_path, monkeypatch, capsys) -> None:
     """Each script exits 0 and prints its result."""
     args = [] if extra is None else ["--quick"] + [a.format(tmp=tmp_path) for a in extra]
