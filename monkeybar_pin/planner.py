@@ -69,7 +69,10 @@ class TraverseSpec:
         max_state_error: Verification tolerance [rad, rad/s]: a phase whose
             re-integrated per-interval error exceeds it is re-planned with 1.5 times
             as many knots (``None`` disables refinement).
-        refinements: Largest number of such refinements per phase.
+        refinements: Largest number of such refinement rounds per solve stage: per
+            phase in sequential mode; in graph mode the phase-by-phase seeds are
+            refined up to this many times, then the whole graph up to this many
+            rounds more.
     """
 
     robot: Robot

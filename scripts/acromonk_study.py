@@ -107,7 +107,8 @@ def plan_section(bars: int, schemes: tuple[str, ...]) -> list[str]:
     out = ["## 3. Ladder plans", "",
            f"`scenarios/acromonk.toml` with {bars} bars 0.34 m apart, from hanging on two "
            "bars, elbow limit 3 N m, torque weight 100, verified refinement (1.5x the "
-           "intervals until the re-integrated error is below 1e-3, at most 3 rounds).", "",
+           "intervals until the re-integrated error is below 1e-3: up to 3 rounds on the "
+           "phase-by-phase seeds, then up to 3 on the graph).", "",
            "| scheme | catch | status | knots per phase | swing durations [s] | "
            "peak torque [N m] | verified error | wall [s] |", "|---|---|---|---|---|---|---|---|"]
     for scheme in schemes:
