@@ -195,3 +195,27 @@ def test_start_hanging_from_two_bars() -> None:
     traj = plan_traverse(TraverseSpec(NOMINAL, layout, start="two_bars"))
     _check(traj, layout, 1e-3, skipped=1)
     assert traj.n_phases == 2 and traj.phase_bars[0].tolist() == [1, 2]
+
+
+def test_lobatto_trajectory_samples_its_interior_nodes() -> None:
+    """A Lobatto plan stores its interior node states and Trajectory.sample passes
+    through them (the quintic, not the knots' cubic Hermite)."""
+    from monkeybar_pin.transcription import get_scheme
+
+    traj = plan_traverse(TraverseSpec(NOMINAL, BarLayout.equal(1.5, 3),
+                                      transcription=Transcription(scheme="lobatto5")))
+    nodes = get_scheme("lobatto5").interior
+    worst_cubic = 0.0
+    for p in range(traj.n_phases):
+        s = traj.phase_slice(p)
+        for k in range(s.start, s.stop - 1):
+            h = traj.time[k + 1] - traj.time[k]
+            for i, c in enumerate(nodes):
+                q, v, _, _ = traj.sample(traj.time[k] + c * h)
+                np.testing.assert_allclose(np.r_[q, v], traj.stages[k, i, :4], atol=1e-9)
+                r = c
+                cubic = ((2 * r**3 - 3 * r**2 + 1) * traj.q[k] + (r**3 - 2 * r**2 + r) * h
+                         * traj.v[k] + (-2 * r**3 + 3 * r**2) * traj.q[k + 1]
+                         + (r**3 - r**2) * h * traj.v[k + 1])
+                worst_cubic = max(worst_cubic, float(np.abs(cubic - q).max()))
+    assert worst_cubic > 1e-6  # the knots alone would not give these states

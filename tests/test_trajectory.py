@@ -31,26 +31,16 @@ def test_shapes_phases_and_duration() -> None:
         tr.phase_slice(2)
 
 
-def test_hermite_simpson_reproduces_cubic_exactly() -> None:
-    """HS sampling returns the cubic q(t), its derivative and the quadratic torque exactly."""
-    tr = make_trajectory("hermite_simpson")
+@pytest.mark.parametrize("scheme", ["hermite_simpson", "lobatto5"])
+def test_sampling_reproduces_cubic_exactly(scheme: str) -> None:
+    """Sampling returns the cubic q(t), its derivative and the quadratic torque exactly:
+    Hermite-Simpson's cubic from the knots, Lobatto's quintic from the knots and the
+    interior node states."""
+    tr = make_trajectory(scheme)
+    assert tr.stages.shape == (22, 3 if scheme == "lobatto5" else 0, 6)
     for t in np.linspace(0.0, DURATIONS[0] - 1e-9, 37):
         q, v, tau, p = tr.sample(t)
         assert p == 0
-        np.testing.assert_allclose(q, _cubic(t, DURATIONS[0], (0, 0), (ALPHA, BETA)), atol=1e-12)
-        np.testing.assert_allclose(tau, [3.0 - 4.0 * t + 2.5 * t**2], atol=1e-12)
-        s = t / DURATIONS[0]
-        np.testing.assert_allclose(v, np.array([ALPHA, BETA]) * (6 * s - 6 * s**2) / DURATIONS[0],
-                                   atol=1e-12)
-
-
-def test_lobatto_reproduces_cubic_exactly() -> None:
-    """Lobatto sampling (the quintic through the knots and interior nodes) returns the
-    cubic q(t), its derivative and the quadratic torque exactly."""
-    tr = make_trajectory("lobatto5")
-    assert tr.stages.shape == (22, 3, 6)
-    for t in np.linspace(0.0, DURATIONS[0] - 1e-9, 37):
-        q, v, tau, _ = tr.sample(t)
         np.testing.assert_allclose(q, _cubic(t, DURATIONS[0], (0, 0), (ALPHA, BETA)), atol=1e-12)
         np.testing.assert_allclose(tau, [3.0 - 4.0 * t + 2.5 * t**2], atol=1e-12)
         s = t / DURATIONS[0]
