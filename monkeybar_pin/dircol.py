@@ -215,7 +215,7 @@ def add_phase(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> Phas
         for i, c in enumerate(scheme.interior):
             Z.append(nlp.variable(f"{prefix}/z{i}", n - 1, nq + nv))
             Az.append(accel(f"az{i}", n - 1, Z[-1],
-                            scheme.node_torque(c, U[:-1, :], Um, U[1:, :])))
+                            scheme.torque(c, 1.0, U[:-1, :], U[1:, :], Um)))
         f_nodes = [F[:-1, :], *(ca.horzcat(z[:, nq:], a) for z, a in zip(Z, Az, strict=True)),
                    F[1:, :]]
         defects = ca.vertcat(*scheme.stage_defects(X[:-1, :], X[1:, :], Z, f_nodes, Hx))

@@ -12,6 +12,7 @@ from monkeybar_pin.dircol import PhaseBlock
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.model import Robot
 from monkeybar_pin.nlp import NLP
+from monkeybar_pin.transcription import cubic_hermite
 
 GUESS_KINDS = ("auto", "noise", "linear")
 
@@ -129,8 +130,7 @@ def _interior_guess(nlp: NLP, block: PhaseBlock, x: NDArray[np.float64],
             hh = np.asarray(h, dtype=float).reshape(-1, 1)
             f0 = np.hstack([x0[:, nq:], a[:-1]])
             f1 = np.hstack([x1[:, nq:], a[1:]])
-            z = ((2 * c**3 - 3 * c**2 + 1) * x0 + (c**3 - 2 * c**2 + c) * hh * f0
-                 + (-2 * c**3 + 3 * c**2) * x1 + (c**3 - c**2) * hh * f1)
+            z = cubic_hermite(c, hh, x0, x1, f0, f1)
         else:
             z = (1 - c) * x0 + c * x1
         nlp.set_guess(f"{block.prefix}/z{i}", z)

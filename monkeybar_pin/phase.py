@@ -69,7 +69,7 @@ def resample(result: PhaseResult, knots: int) -> dict[str, NDArray[np.float64]]:
     States by cubic Hermite interpolation (q with slopes v, v with slopes a), torques
     by the scheme's torque interpolant. Used to warm-start a refined phase.
     """
-    from monkeybar_pin.transcription import get_scheme
+    from monkeybar_pin.transcription import cubic_hermite, get_scheme
 
     scheme = get_scheme(result.scheme)
     t_new = np.linspace(0.0, result.duration, knots)
@@ -79,12 +79,8 @@ def resample(result: PhaseResult, knots: int) -> dict[str, NDArray[np.float64]]:
         k = int(np.clip(np.searchsorted(result.time, t, side="right") - 1, 0, len(result.h) - 1))
         h, s = result.h[k], t - result.time[k]
         r = s / h
-        h00, h10 = 2 * r**3 - 3 * r**2 + 1, r**3 - 2 * r**2 + r
-        h01, h11 = -2 * r**3 + 3 * r**2, r**3 - r**2
-        q = (h00 * result.q[k] + h10 * h * result.v[k]
-             + h01 * result.q[k + 1] + h11 * h * result.v[k + 1])
-        v = (h00 * result.v[k] + h10 * h * result.a[k]
-             + h01 * result.v[k + 1] + h11 * h * result.a[k + 1])
+        q = cubic_hermite(r, h, result.q[k], result.q[k + 1], result.v[k], result.v[k + 1])
+        v = cubic_hermite(r, h, result.v[k], result.v[k + 1], result.a[k], result.a[k + 1])
         um = result.tau_mid[k] if result.tau_mid is not None else None
         return q, v, scheme.torque(s, h, result.tau[k], result.tau[k + 1], um)
 

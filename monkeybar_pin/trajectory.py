@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.transcription import SCHEMES as _SCHEME_OBJECTS
-from monkeybar_pin.transcription import Lobatto5
+from monkeybar_pin.transcription import Lobatto5, cubic_hermite
 
 FORMAT = "monkeybar_pin.trajectory"
 FORMAT_VERSION = 2  # 2: interior node states (``stages``) of the Lobatto IIIA scheme
@@ -283,10 +283,8 @@ class Trajectory:
                  + [np.concatenate([v1, self.a[k + 1]])])
             x = scheme.state(s, h, np.concatenate([q0, v0]), f)
             return x[:nq], x[nq:], tau, p
-        h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
-        h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
-        q = h00 * q0 + h10 * h * v0 + h01 * q1 + h11 * h * v1
-        v = h00 * v0 + h10 * h * self.a[k] + h01 * v1 + h11 * h * self.a[k + 1]
+        q = cubic_hermite(s, h, q0, q1, v0, v1)
+        v = cubic_hermite(s, h, v0, v1, self.a[k], self.a[k + 1])
         return q, v, tau, p
 
     def sample_world(self, t: float) -> NDArray[np.float64]:

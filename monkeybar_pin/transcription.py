@@ -61,6 +61,12 @@ def _quadratic_torque(s: float, h: float, u0: Any, u1: Any, um: Any) -> Any:
     return w0 * u0 + wm * um + w1 * u1
 
 
+def cubic_hermite(r: float, h: Any, x0: Any, x1: Any, d0: Any, d1: Any) -> Any:
+    """The cubic through ``x0`` (s=0) and ``x1`` (s=h) with slopes ``d0``, ``d1``, at s = r h."""
+    return ((2 * r**3 - 3 * r**2 + 1) * x0 + (r**3 - 2 * r**2 + r) * h * d0
+            + (-2 * r**3 + 3 * r**2) * x1 + (r**3 - r**2) * h * d1)
+
+
 def _simpson(l0: Any, l1: Any, lm: Any, h: Any) -> Any:
     return h / 6 * (l0 + 4 * lm + l1)
 
@@ -156,11 +162,6 @@ class Lobatto5(Scheme):
                um: np.ndarray | None) -> np.ndarray:
         """Quadratic through ``u0`` (s=0), ``um`` (s=h/2), ``u1`` (s=h)."""
         return _quadratic_torque(s, h, u0, u1, um)
-
-    def node_torque(self, r: float, u0: Any, um: Any, u1: Any) -> Any:
-        """Torque at the interior node ``s = r h``."""
-        w0, wm, w1 = _quadratic_weights(r)
-        return w0 * u0 + wm * um + w1 * u1
 
     def stage_defects(self, x0: Any, x1: Any, z: list[Any], f: list[Any], h: Any) -> list[Any]:
         """Collocation defects of the interior states and of ``x1``.

@@ -40,19 +40,25 @@ def _both_modes(robot, layout, **kwargs):
             for m in ("graph", "sequential")]
 
 
+def _check_paper_knots(robot, layout, scheme: str) -> None:
+    """Both modes at 30 + 4 x 20 knots, no refinement: checked, knots kept, same plan."""
+    graph, seq = _both_modes(robot, layout, max_state_error=None,
+                             transcription=Transcription(scheme=scheme))
+    for traj in (graph, seq):
+        _check(traj, layout, 1e-3)
+        assert traj.scheme == scheme
+        assert [traj.phase_slice(p).stop - traj.phase_slice(p).start
+                for p in range(traj.n_phases)] == [30, 20, 20, 20, 20]
+    np.testing.assert_allclose(graph.q, seq.q, atol=1e-5)
+    assert graph.stats["total_effort"] == pytest.approx(seq.stats["total_effort"], rel=1e-6)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("case", sorted(BASE_ACCURATE))
 def test_traverse_at_paper_knots(case: str) -> None:
     """Rest catches, 30 + 4 x 20 knots, no refinement: both modes succeed, catch every
     bar, verify below 1e-3 and give the same plan."""
-    robot, layout = BASE_ACCURATE[case]
-    graph, seq = _both_modes(robot, layout, max_state_error=None)
-    for traj in (graph, seq):
-        _check(traj, layout, 1e-3)
-        assert [traj.phase_slice(p).stop - traj.phase_slice(p).start
-                for p in range(traj.n_phases)] == [30, 20, 20, 20, 20]
-    np.testing.assert_allclose(graph.q, seq.q, atol=1e-5)
-    assert graph.stats["total_effort"] == pytest.approx(seq.stats["total_effort"], rel=1e-6)
+    _check_paper_knots(*BASE_ACCURATE[case], "hermite_simpson")
 
 
 @pytest.mark.slow
@@ -62,16 +68,7 @@ def test_traverse_at_paper_knots_lobatto(case: str) -> None:
     five Lobatto nodes per interval (same knots and torque variables as
     Hermite-Simpson): both modes succeed, catch every bar, verify below 1e-3, keep
     the torque limits and give the same plan."""
-    robot, layout = ALL_CASES[case]
-    graph, seq = _both_modes(robot, layout, max_state_error=None,
-                             transcription=Transcription(scheme="lobatto5"))
-    for traj in (graph, seq):
-        _check(traj, layout, 1e-3)
-        assert traj.scheme == "lobatto5"
-        assert [traj.phase_slice(p).stop - traj.phase_slice(p).start
-                for p in range(traj.n_phases)] == [30, 20, 20, 20, 20]
-    np.testing.assert_allclose(graph.q, seq.q, atol=1e-5)
-    assert graph.stats["total_effort"] == pytest.approx(seq.stats["total_effort"], rel=1e-6)
+    _check_paper_knots(*ALL_CASES[case], "lobatto5")
 
 
 @pytest.mark.slow
@@ -200,7 +197,7 @@ def test_start_hanging_from_two_bars() -> None:
 def test_lobatto_trajectory_samples_its_interior_nodes() -> None:
     """A Lobatto plan stores its interior node states and Trajectory.sample passes
     through them (the quintic, not the knots' cubic Hermite)."""
-    from monkeybar_pin.transcription import get_scheme
+    from monkeybar_pin.transcription import cubic_hermite, get_scheme
 
     traj = plan_traverse(TraverseSpec(NOMINAL, BarLayout.equal(1.5, 3),
                                       transcription=Transcription(scheme="lobatto5")))
@@ -213,9 +210,6 @@ def test_lobatto_trajectory_samples_its_interior_nodes() -> None:
             for i, c in enumerate(nodes):
                 q, v, _, _ = traj.sample(traj.time[k] + c * h)
                 np.testing.assert_allclose(np.r_[q, v], traj.stages[k, i, :4], atol=1e-9)
-                r = c
-                cubic = ((2 * r**3 - 3 * r**2 + 1) * traj.q[k] + (r**3 - 2 * r**2 + r) * h
-                         * traj.v[k] + (-2 * r**3 + 3 * r**2) * traj.q[k + 1]
-                         + (r**3 - r**2) * h * traj.v[k + 1])
+                cubic = cubic_hermite(c, h, traj.q[k], traj.q[k + 1], traj.v[k], traj.v[k + 1])
                 worst_cubic = max(worst_cubic, float(np.abs(cubic - q).max()))
     assert worst_cubic > 1e-6  # the knots alone would not give these states
