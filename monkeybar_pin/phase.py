@@ -109,7 +109,7 @@ def refine(result: PhaseResult, transcription: Transcription = Transcription(),
     new = replace(spec, knots=intervals + 1, dt_goal=dt)
     nlp, block = build_phase(new, transcription)
     warm = resample(result, intervals + 1)
-    warm_guess(nlp, block, warm["x"], warm["u"], warm["um"], warm["h"], warm["a"])
+    warm_guess(nlp, block, **warm)
     w, report = solve_nlp(nlp, solver)
     return result_from(nlp, block, w, combined(report, result.report), solver.verify)
 

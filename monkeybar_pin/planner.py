@@ -223,8 +223,7 @@ def _solve_graph(spec: TraverseSpec, graph: PhaseGraph,
     for p, ph in enumerate(graph.phases):
         block = add_phase(nlp, ph, tr, f"phase{p}")
         if warm is not None:
-            r = warm[p]
-            warm_guess(nlp, block, r["x"], r["u"], r["um"], r["h"], r.get("a"), r.get("stages"))
+            warm_guess(nlp, block, **warm[p])
         else:
             seed_guess(nlp, block, spec.guess, spec.seed + p, q0=graph.nominal_starts[p])
         if p > 0:
@@ -284,8 +283,7 @@ def _solve_sequential(spec: TraverseSpec, graph: PhaseGraph,
                               seed=spec.seed + p)
         else:
             nlp, block = build_phase(ph, spec.transcription)
-            a = warm[p]
-            warm_guess(nlp, block, a["x"], a["u"], a["um"], a["h"], a.get("a"), a.get("stages"))
+            warm_guess(nlp, block, **warm[p])
             w, report = solve_nlp(nlp, spec.solver)
             res = result_from(nlp, block, w, report, spec.solver.verify)
         done = 0
