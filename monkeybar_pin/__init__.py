@@ -3,12 +3,12 @@
 Data flow: URDF -> :func:`load_robot` (model) -> ``Robot.symbolic`` (Pinocchio on
 CasADi symbols through the compiled bridge) -> :func:`build_graph` (phase graph)
 -> NLP -> IPOPT -> :class:`Trajectory` (verified) -> viewer and plots
-(``monkeybar_pin.viewer``, ``monkeybar_pin.plots``, imported on demand).
+(``monkeybar_pin.viz.viewer``, ``monkeybar_pin.viz.plots``, imported on demand).
 """
 
-from monkeybar_pin.dircol import PhaseSpec
-from monkeybar_pin.edges import ImpactCatch, RestCatch
-from monkeybar_pin.editing import edit_robot, edit_urdf
+from monkeybar_pin.ocp.dircol import PhaseSpec
+from monkeybar_pin.ocp.edges import ImpactCatch, RestCatch
+from monkeybar_pin.robot.editing import edit_robot, edit_urdf
 from monkeybar_pin.errors import (
     BridgeError,
     FrameNotFound,
@@ -19,18 +19,18 @@ from monkeybar_pin.errors import (
     ScenarioError,
     UnreachableBar,
 )
-from monkeybar_pin.layout import BarLayout
-from monkeybar_pin.model import Robot, acromonk_robot, load_robot, nominal_robot
-from monkeybar_pin.perturb import PerturbationSpec, RobustnessReport, monte_carlo
-from monkeybar_pin.phase import PhaseResult, solve_phase
-from monkeybar_pin.planner import TraverseSpec, build_graph, plan_traverse
-from monkeybar_pin.problem import CostWeights, SolverOptions, Transcription
-from monkeybar_pin.rerooting import RootSwap, reroot
-from monkeybar_pin.scenario import load_scenario
-from monkeybar_pin.simulate import Plant, SimOptions, SimResult, simulate
-from monkeybar_pin.trajectory import Trajectory
-from monkeybar_pin.tvlqr import TrackingWeights, TVLQRController, open_loop_controller
-from monkeybar_pin.verify import VerificationReport, verify_phase
+from monkeybar_pin.ocp.layout import BarLayout
+from monkeybar_pin.robot.model import Robot, acromonk_robot, load_robot, nominal_robot
+from monkeybar_pin.tracking.perturb import PerturbationSpec, RobustnessReport, monte_carlo
+from monkeybar_pin.ocp.phase import PhaseResult, solve_phase
+from monkeybar_pin.ocp.planner import TraverseSpec, build_graph, plan_traverse
+from monkeybar_pin.ocp.problem import CostWeights, SolverOptions, Transcription
+from monkeybar_pin.robot.rerooting import RootSwap, reroot
+from monkeybar_pin.io.scenario import load_scenario
+from monkeybar_pin.tracking.simulate import Plant, SimOptions, SimResult, simulate
+from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.tracking.tvlqr import TrackingWeights, TVLQRController, open_loop_controller
+from monkeybar_pin.ocp.verify import VerificationReport, verify_phase
 
 __version__ = "0.1.0"
 

@@ -70,7 +70,7 @@ def _write_json(path: Path, data: dict[str, Any]) -> None:
 
 def _scenario_dict(args: argparse.Namespace) -> tuple[dict[str, Any], Path]:
     """The scenario dictionary with the command-line overrides applied."""
-    from monkeybar_pin.scenario import default_scenario, read_scenario
+    from monkeybar_pin.io.scenario import default_scenario, read_scenario
 
     if args.scenario:
         d, base = read_scenario(args.scenario), Path(args.scenario).resolve().parent
@@ -147,9 +147,9 @@ def _summary(traj: Any, spec: Any) -> dict[str, Any]:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
-    from monkeybar_pin.planner import plan_traverse
-    from monkeybar_pin.scenario import scenario_from_dict
-    from monkeybar_pin.trajectory import package_versions
+    from monkeybar_pin.ocp.planner import plan_traverse
+    from monkeybar_pin.io.scenario import scenario_from_dict
+    from monkeybar_pin.ocp.trajectory import package_versions
 
     d, base = _scenario_dict(args)
     spec = scenario_from_dict(d, base)
@@ -174,11 +174,11 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     traj.to_csv(out / "trajectory.csv")
     summary = _summary(traj, spec)
     _write_json(out / "summary.json", summary)
-    from monkeybar_pin.plots import save_all
+    from monkeybar_pin.viz.plots import save_all
 
     save_all(traj, out)
     if not args.no_html:
-        from monkeybar_pin.viewer import static_html
+        from monkeybar_pin.viz.viewer import static_html
 
         with contextlib.redirect_stdout(io.StringIO()):  # MeshCat announces its URL
             static_html(traj, out / "animation.html")
@@ -204,7 +204,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 
 def _load_traj(path: str) -> Any:
-    from monkeybar_pin.trajectory import Trajectory
+    from monkeybar_pin.ocp.trajectory import Trajectory
 
     if not Path(path).is_file():
         raise ScenarioError(f"trajectory file not found: {path!r}")
@@ -219,11 +219,11 @@ def _load_traj(path: str) -> Any:
 def _cmd_view(args: argparse.Namespace) -> int:
     traj = _load_traj(args.trajectory)
     if args.html:
-        from monkeybar_pin.viewer import static_html
+        from monkeybar_pin.viz.viewer import static_html
 
         print(static_html(traj, args.html))
         return EXIT_OK
-    from monkeybar_pin.viewer import TrajectoryViewer
+    from monkeybar_pin.viz.viewer import TrajectoryViewer
 
     with TrajectoryViewer(traj) as viewer:
         print(f"MeshCat viewer at {viewer.url} (Ctrl-C to stop)", flush=True)
@@ -237,17 +237,17 @@ def _cmd_view(args: argparse.Namespace) -> int:
 
 
 def verify_trajectory(traj: Any) -> list[Any]:
-    """Re-run :func:`~monkeybar_pin.verify.verify_phase` on every phase of ``traj``.
+    """Re-run :func:`~monkeybar_pin.ocp.verify.verify_phase` on every phase of ``traj``.
 
     Phase p uses the source robot if it grips with the source robot's grip frame,
     else the re-rooted robot.
 
     Returns:
-        One :class:`~monkeybar_pin.verify.VerificationReport` per phase.
+        One :class:`~monkeybar_pin.ocp.verify.VerificationReport` per phase.
     """
-    from monkeybar_pin.model import load_robot
-    from monkeybar_pin.rerooting import rooted_at
-    from monkeybar_pin.verify import verify_phase
+    from monkeybar_pin.robot.model import load_robot
+    from monkeybar_pin.robot.rerooting import rooted_at
+    from monkeybar_pin.ocp.verify import verify_phase
 
     source = load_robot(traj.urdf)
     reports = []
@@ -281,8 +281,8 @@ def _cmd_verify(args: argparse.Namespace) -> int:
 
 
 def _cmd_track(args: argparse.Namespace) -> int:
-    from monkeybar_pin.perturb import PerturbationSpec, exact_model_runs, monte_carlo
-    from monkeybar_pin.simulate import SimOptions
+    from monkeybar_pin.tracking.perturb import PerturbationSpec, exact_model_runs, monte_carlo
+    from monkeybar_pin.tracking.simulate import SimOptions
 
     traj = _load_traj(args.trajectory)
     if args.trials < 1:
@@ -304,7 +304,7 @@ def _cmd_track(args: argparse.Namespace) -> int:
     say(report.table())
     _write_json(out / "tracking.json",
                 {"exact": {k: r.to_dict() for k, r in runs.items()}, **report.to_dict()})
-    from monkeybar_pin.plots_tracking import plot_tracking
+    from monkeybar_pin.tracking.plots import plot_tracking
 
     plot_tracking(runs, report, out / "tracking.png", args.capture_radius)
     say(f"wrote {out / 'tracking.json'} and {out / 'tracking.png'}")
@@ -336,8 +336,8 @@ def _parse_sets(items: Sequence[str]) -> dict[str, dict[str, float]]:
 
 
 def _cmd_robot(args: argparse.Namespace) -> int:
-    from monkeybar_pin.editing import edit_robot
-    from monkeybar_pin.model import load_robot
+    from monkeybar_pin.robot.editing import edit_robot
+    from monkeybar_pin.robot.model import load_robot
 
     robot = load_robot(args.urdf)
     edits = _parse_sets(args.set or [])

@@ -21,16 +21,16 @@ from typing import Any, cast
 import numpy as np
 from numpy.typing import NDArray
 
-from monkeybar_pin.dircol import PhaseSpec
-from monkeybar_pin.editing import edit_robot
+from monkeybar_pin.ocp.dircol import PhaseSpec
+from monkeybar_pin.robot.editing import edit_robot
 from monkeybar_pin.errors import PlanningFailed, UnreachableBar
-from monkeybar_pin.guess import goal_configuration
-from monkeybar_pin.layout import PAPER_MIXED_SPACINGS, BarLayout
-from monkeybar_pin.model import Robot, nominal_robot
-from monkeybar_pin.phase import PhaseResult, solve_phase
-from monkeybar_pin.planner import TraverseSpec, plan_traverse
-from monkeybar_pin.problem import SchemeName, SolverOptions, Transcription
-from monkeybar_pin.trajectory import Trajectory
+from monkeybar_pin.ocp.guess import goal_configuration
+from monkeybar_pin.ocp.layout import PAPER_MIXED_SPACINGS, BarLayout
+from monkeybar_pin.robot.model import Robot, nominal_robot
+from monkeybar_pin.ocp.phase import PhaseResult, solve_phase
+from monkeybar_pin.ocp.planner import TraverseSpec, plan_traverse
+from monkeybar_pin.ocp.problem import SchemeName, SolverOptions, Transcription
+from monkeybar_pin.ocp.trajectory import Trajectory
 
 STRAIGHT_ARMS = 0.35
 """|theta2| below which the arms count as straight (single-pendulum-like) [rad] (20 deg)."""

@@ -28,7 +28,7 @@ from scipy.integrate import solve_ivp
 
 from monkeybar_pin import BarLayout, acromonk_robot, edit_robot, load_scenario, plan_traverse
 from monkeybar_pin.errors import PlanningFailed
-from monkeybar_pin.model import Robot
+from monkeybar_pin.robot.model import Robot
 
 REPO = Path(__file__).resolve().parents[1]
 ROWS = REPO / "tests" / "data" / "acromonk_bf_collocation.csv"

@@ -29,14 +29,14 @@ from typing import Any
 
 import numpy as np
 
-from monkeybar_pin import solve as solve_mod
-from monkeybar_pin.dircol import PhaseSpec
-from monkeybar_pin.guess import goal_configuration
-from monkeybar_pin.layout import BarLayout
-from monkeybar_pin.model import Robot, nominal_robot
-from monkeybar_pin.phase import solve_phase
-from monkeybar_pin.planner import TraverseSpec, plan_traverse
-from monkeybar_pin.problem import SolverOptions, Transcription
+from monkeybar_pin.ocp import solve as solve_mod
+from monkeybar_pin.ocp.dircol import PhaseSpec
+from monkeybar_pin.ocp.guess import goal_configuration
+from monkeybar_pin.ocp.layout import BarLayout
+from monkeybar_pin.robot.model import Robot, nominal_robot
+from monkeybar_pin.ocp.phase import solve_phase
+from monkeybar_pin.ocp.planner import TraverseSpec, plan_traverse
+from monkeybar_pin.ocp.problem import SolverOptions, Transcription
 from monkeybar_pin.studies import traverse_cases
 
 

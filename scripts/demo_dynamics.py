@@ -11,7 +11,7 @@ import time
 
 import numpy as np
 
-from monkeybar_pin.model import load_robot, nominal_robot
+from monkeybar_pin.robot.model import load_robot, nominal_robot
 
 
 def main(argv: list[str] | None = None) -> int:

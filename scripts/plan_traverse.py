@@ -21,7 +21,7 @@ def main(argv: list[str] | None = None) -> int:
           f"{traj.stats['total_effort']:.1f} N^2 m^2 s, verified error "
           f"{traj.verification['max_state_error']:.1e}")
     traj.save(args.out / "trajectory.npz")
-    from monkeybar_pin.plots import save_all
+    from monkeybar_pin.viz.plots import save_all
 
     save_all(traj, args.out)
     return 0

@@ -23,8 +23,8 @@ from typing import Any
 import numpy as np
 
 from monkeybar_pin import studies as st
-from monkeybar_pin.model import nominal_robot
-from monkeybar_pin.trajectory import package_versions
+from monkeybar_pin.robot.model import nominal_robot
+from monkeybar_pin.ocp.trajectory import package_versions
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -117,7 +117,7 @@ def strobe(case: st.CaseResult, path: Path) -> None:
     if case.ok:
         import matplotlib.pyplot as plt
 
-        from monkeybar_pin.plots import plot_strobe
+        from monkeybar_pin.viz.plots import plot_strobe
 
         fig = plot_strobe(case.trajectory, path)
         fig.axes[0].set_title(f"{case.label}: stroboscopic view (every 2 knots)")

@@ -14,7 +14,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="load, then shut down")
     args = parser.parse_args(argv)
     traj = plan_traverse(TraverseSpec(nominal_robot(), BarLayout.equal(1.5, 3)))
-    from monkeybar_pin.viewer import TrajectoryViewer
+    from monkeybar_pin.viz.viewer import TrajectoryViewer
 
     with TrajectoryViewer(traj) as viewer:
         print(f"MeshCat at {viewer.url}")

@@ -15,10 +15,10 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from monkeybar_pin.editing import without_grip
-from monkeybar_pin.model import Robot, nominal_robot
-from monkeybar_pin.trajectory import Trajectory
-from monkeybar_pin.transcription import SCHEMES
+from monkeybar_pin.robot.editing import without_grip
+from monkeybar_pin.robot.model import Robot, nominal_robot
+from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.schemes import SCHEMES
 
 SPACING = 1.2
 ALPHA = float(np.arcsin(SPACING / 2.0))  # arm angle from vertical with both hands on bars

@@ -17,7 +17,7 @@ import pinocchio as pin
 import pytest
 
 from monkeybar_pin import BarLayout, acromonk_robot, edit_robot, load_scenario, plan_traverse
-from monkeybar_pin.model import Robot
+from monkeybar_pin.robot.model import Robot
 
 ROWS = Path(__file__).parent / "data" / "acromonk_bf_collocation.csv"
 SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "acromonk.toml"

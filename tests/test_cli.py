@@ -11,8 +11,8 @@ from pathlib import Path
 import pytest
 
 from monkeybar_pin import cli
-from monkeybar_pin.model import load_robot
-from monkeybar_pin.trajectory import Trajectory
+from monkeybar_pin.robot.model import load_robot
+from monkeybar_pin.ocp.trajectory import Trajectory
 
 ROOT = Path(__file__).resolve().parent.parent
 URDF = ROOT / "robots" / "brachiator.urdf"

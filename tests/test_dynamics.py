@@ -9,10 +9,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from monkeybar_pin.dynamics import SymbolicDynamics, symbolic_dynamics
-from monkeybar_pin.editing import edit_robot, without_grip
+from monkeybar_pin.robot.dynamics import SymbolicDynamics, symbolic_dynamics
+from monkeybar_pin.robot.editing import edit_robot, without_grip
 from monkeybar_pin.errors import FrameNotFound
-from monkeybar_pin.model import Robot, acromonk_robot, load_robot, nominal_robot
+from monkeybar_pin.robot.model import Robot, acromonk_robot, load_robot, nominal_robot
 
 N_STATES = 100
 TOL = 1e-10
@@ -164,7 +164,7 @@ def test_unknown_frame_is_reported_with_alternatives() -> None:
 
 def test_second_load_comes_from_cache(tmp_path, monkeypatch) -> None:
     """Functions are generated once per URDF content and then read from the disk cache."""
-    from monkeybar_pin import _bridge
+    from monkeybar_pin.robot import bridge as _bridge
 
     monkeypatch.setenv("MONKEYBAR_CACHE_DIR", str(tmp_path))
     _bridge._load_or_generate.cache_clear()

@@ -7,11 +7,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from monkeybar_pin.edges import CatchEdge, ImpactCatch, RestCatch
-from monkeybar_pin.editing import edit_robot, without_grip
+from monkeybar_pin.ocp.edges import CatchEdge, ImpactCatch, RestCatch
+from monkeybar_pin.robot.editing import edit_robot, without_grip
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.model import Robot, nominal_robot
-from monkeybar_pin.rerooting import RootSwap, reroot
+from monkeybar_pin.robot.model import Robot, nominal_robot
+from monkeybar_pin.robot.rerooting import RootSwap, reroot
 
 NOMINAL = nominal_robot()
 ASYMMETRIC = edit_robot(NOMINAL, masses={"arm1": 1.0, "arm2": 2.0}, arm_lengths={"arm2": 0.8})

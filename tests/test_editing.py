@@ -1,4 +1,4 @@
-"""Tests of monkeybar_pin.editing: parameter swaps, round trips, the free-root URDF."""
+"""Tests of monkeybar_pin.robot.editing: parameter swaps, round trips, the free-root URDF."""
 
 from __future__ import annotations
 
@@ -12,9 +12,9 @@ import pinocchio as pin
 import pytest
 from acrobot_oracle import AcrobotParams, mass_matrix, nonlinear_effects
 
-from monkeybar_pin.editing import edit_robot, edit_urdf, without_grip
+from monkeybar_pin.robot.editing import edit_robot, edit_urdf, without_grip
 from monkeybar_pin.errors import InvalidParameter, JointNotFound, LinkNotFound, ModelStructureError
-from monkeybar_pin.model import Robot, load_robot, nominal_robot, robots_dir
+from monkeybar_pin.robot.model import Robot, load_robot, nominal_robot, robots_dir
 
 NOMINAL_PATH = robots_dir() / "brachiator.urdf"
 

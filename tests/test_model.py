@@ -1,4 +1,4 @@
-"""Tests of monkeybar_pin.model: loading, identification, checks, numeric dynamics."""
+"""Tests of monkeybar_pin.robot.model: loading, identification, checks, numeric dynamics."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import pinocchio as pin
 import pytest
 from acrobot_oracle import AcrobotParams, gravity, mass_matrix, nonlinear_effects
 
-from monkeybar_pin import model as model_module
+from monkeybar_pin.robot import model as model_module
 from monkeybar_pin.errors import (
     FrameNotFound,
     InertiaError,
@@ -22,7 +22,7 @@ from monkeybar_pin.errors import (
     ModelStructureError,
     URDFNotFound,
 )
-from monkeybar_pin.model import Plane, Robot, load_robot, nominal_robot, robots_dir
+from monkeybar_pin.robot.model import Plane, Robot, load_robot, nominal_robot, robots_dir
 
 DOUBLE_PENDULUM = Path(pin.__file__).parents[4] / (
     "share/example-robot-data/robots/double_pendulum_description/urdf/double_pendulum_simple.urdf"
@@ -148,9 +148,9 @@ def test_double_pendulum_without_overrides_has_no_actuated_joint() -> None:
 def test_symbolic_is_wired_to_dynamics_and_cached(monkeypatch: pytest.MonkeyPatch) -> None:
     """Robot.symbolic / symbolic_free call symbolic_dynamics(free_root=False/True) once."""
     calls: list[tuple[Robot, bool]] = []
-    fake = types.ModuleType("monkeybar_pin.dynamics")
+    fake = types.ModuleType("monkeybar_pin.robot.dynamics")
     fake.symbolic_dynamics = lambda robot, free_root: calls.append((robot, free_root)) or free_root  # type: ignore[attr-defined]
-    monkeypatch.setitem(sys.modules, "monkeybar_pin.dynamics", fake)
+    monkeypatch.setitem(sys.modules, "monkeybar_pin.robot.dynamics", fake)
     r = nominal_robot()
     assert (r.symbolic, r.symbolic, r.symbolic_free) == (False, False, True)
     assert calls == [(r, False), (r, True)]

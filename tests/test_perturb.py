@@ -11,8 +11,8 @@ import pytest
 
 from monkeybar_pin import BarLayout, TraverseSpec, cli, plan_traverse
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.perturb import Perturbation, PerturbationSpec, monte_carlo
-from monkeybar_pin.trajectory import Trajectory
+from monkeybar_pin.tracking.perturb import Perturbation, PerturbationSpec, monte_carlo
+from monkeybar_pin.ocp.trajectory import Trajectory
 
 SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
 
@@ -55,7 +55,7 @@ def test_plant_is_the_edited_robot(robot) -> None:  # noqa: ANN001
     assert plant.robot.masses["hand2"] == pytest.approx(1.1)
     assert plant.robot.link_lengths["arm2"] == pytest.approx(1.05)
     assert plant.robot.link_lengths["arm1"] == pytest.approx(1.0)
-    from monkeybar_pin._urdf import parse_urdf
+    from monkeybar_pin.robot.urdf import parse_urdf
 
     assert parse_urdf(plant.robot.urdf).links["arm1"].inertia[0, 0] == pytest.approx(0.18)
     assert plant.damping == {"grip": 0.1}
@@ -125,9 +125,9 @@ def test_track_bad_input(tmp_path, capsys) -> None:  # noqa: ANN001
 
 def test_plot_tracking(traj3) -> None:  # noqa: ANN001
     """The plot has one distance line per run and phase."""
-    from monkeybar_pin.plots_tracking import plot_tracking
-    from monkeybar_pin.simulate import simulate
-    from monkeybar_pin.tvlqr import open_loop_controller
+    from monkeybar_pin.tracking.plots import plot_tracking
+    from monkeybar_pin.tracking.simulate import simulate
+    from monkeybar_pin.tracking.tvlqr import open_loop_controller
 
     run = simulate(traj3, open_loop_controller(traj3))
     fig = plot_tracking({"open_loop": run})

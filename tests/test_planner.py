@@ -7,12 +7,12 @@ import pinocchio as pin
 import pytest
 
 from monkeybar_pin.errors import InvalidParameter, UnreachableBar
-from monkeybar_pin.layout import BarLayout
-from monkeybar_pin.model import nominal_robot
-from monkeybar_pin.planner import TraverseSpec, build_graph, plan_traverse
-from monkeybar_pin.problem import Transcription
+from monkeybar_pin.ocp.layout import BarLayout
+from monkeybar_pin.robot.model import nominal_robot
+from monkeybar_pin.ocp.planner import TraverseSpec, build_graph, plan_traverse
+from monkeybar_pin.ocp.problem import Transcription
 from monkeybar_pin.studies import traverse_cases
-from monkeybar_pin.trajectory import Trajectory
+from monkeybar_pin.ocp.trajectory import Trajectory
 
 NOMINAL = nominal_robot()
 ALL_CASES = traverse_cases(NOMINAL)
@@ -100,7 +100,7 @@ def nominal_rest() -> Trajectory:
 
 def _coms(traj: Trajectory, k: int, p: int) -> np.ndarray:
     """World centre of mass of every body at knot k of phase p (source robot, free root)."""
-    from monkeybar_pin.viewer import source_model
+    from monkeybar_pin.viz.viewer import source_model
 
     model, _ = source_model(NOMINAL)
     data = model.createData()
@@ -121,7 +121,7 @@ def test_world_positions_continuous_across_catches(nominal_rest: Trajectory) -> 
 
 def test_rest_catches_keep_energy_continuous(nominal_rest: Trajectory) -> None:
     """With rest catches the velocity is zero on both sides and the energy equal."""
-    from monkeybar_pin.viewer import source_model
+    from monkeybar_pin.viz.viewer import source_model
 
     model, _ = source_model(NOMINAL)
     data = model.createData()
@@ -197,7 +197,7 @@ def test_start_hanging_from_two_bars() -> None:
 def test_lobatto_trajectory_samples_its_interior_nodes() -> None:
     """A Lobatto plan stores its interior node states and Trajectory.sample passes
     through them (the quintic, not the knots' cubic Hermite)."""
-    from monkeybar_pin.transcription import cubic_hermite, get_scheme
+    from monkeybar_pin.ocp.schemes import cubic_hermite, get_scheme
 
     traj = plan_traverse(TraverseSpec(NOMINAL, BarLayout.equal(1.5, 3),
                                       transcription=Transcription(scheme="lobatto5")))

@@ -7,10 +7,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from monkeybar_pin.editing import _load, edit_robot
+from monkeybar_pin.robot.editing import _load, edit_robot
 from monkeybar_pin.errors import ModelStructureError
-from monkeybar_pin.model import Robot, nominal_robot
-from monkeybar_pin.rerooting import RootSwap, reroot
+from monkeybar_pin.robot.model import Robot, nominal_robot
+from monkeybar_pin.robot.rerooting import RootSwap, reroot
 
 NOMINAL = nominal_robot()
 ASYMMETRIC = edit_robot(NOMINAL, masses={"arm1": 1.0, "arm2": 2.0}, arm_lengths={"arm2": 0.8})
@@ -164,8 +164,8 @@ def test_rooted_at_picks_the_gripping_rooting() -> None:
     """rooted_at returns the robot for its own grip hand, the twin for the other,
     and names both hands for an unknown one."""
     from monkeybar_pin.errors import InvalidParameter
-    from monkeybar_pin.model import nominal_robot
-    from monkeybar_pin.rerooting import reroot, rooted_at
+    from monkeybar_pin.robot.model import nominal_robot
+    from monkeybar_pin.robot.rerooting import reroot, rooted_at
 
     robot = nominal_robot()
     assert rooted_at(robot, "hand1") is robot

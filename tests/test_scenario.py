@@ -9,8 +9,8 @@ import pytest
 
 from monkeybar_pin import cli
 from monkeybar_pin.errors import ScenarioError
-from monkeybar_pin.planner import TraverseSpec
-from monkeybar_pin.scenario import (
+from monkeybar_pin.ocp.planner import TraverseSpec
+from monkeybar_pin.io.scenario import (
     DEFAULT_SCENARIO,
     load_scenario,
     read_scenario,

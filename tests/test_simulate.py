@@ -7,9 +7,9 @@ import pytest
 
 from monkeybar_pin import BarLayout, TraverseSpec, plan_traverse, reroot
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.perturb import exact_model_runs
-from monkeybar_pin.problem import Transcription
-from monkeybar_pin.simulate import (
+from monkeybar_pin.tracking.perturb import exact_model_runs
+from monkeybar_pin.ocp.problem import Transcription
+from monkeybar_pin.tracking.simulate import (
     Noise,
     Plant,
     SimOptions,
@@ -17,8 +17,8 @@ from monkeybar_pin.simulate import (
     simulate,
     simulate_phase,
 )
-from monkeybar_pin.trajectory import Trajectory
-from monkeybar_pin.tvlqr import TVLQRController, damping_vector, open_loop_controller
+from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.tracking.tvlqr import TVLQRController, damping_vector, open_loop_controller
 
 
 @pytest.fixture(scope="module")

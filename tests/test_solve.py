@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from conftest import hanging_from_two_bars
 
-from monkeybar_pin import solve as solve_mod
-from monkeybar_pin.dircol import PhaseSpec
-from monkeybar_pin.phase import solve_phase
-from monkeybar_pin.problem import CostWeights, SolverOptions, Transcription
+from monkeybar_pin.ocp import solve as solve_mod
+from monkeybar_pin.ocp.dircol import PhaseSpec
+from monkeybar_pin.ocp.phase import solve_phase
+from monkeybar_pin.ocp.problem import CostWeights, SolverOptions, Transcription
 
 
 def test_solver_is_reused_for_new_targets_and_weights(robot) -> None:

@@ -1,4 +1,4 @@
-"""Tests of monkeybar_pin.trajectory: validation, interpolants, file round trips."""
+"""Tests of monkeybar_pin.ocp.trajectory: validation, interpolants, file round trips."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import pytest
 from synthetic_trajectory import ALPHA, BETA, DURATIONS, SPACING, make_trajectory
 
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.trajectory import FORMAT_VERSION, Trajectory, package_versions
+from monkeybar_pin.ocp.trajectory import FORMAT_VERSION, Trajectory, package_versions
 
 
 def _cubic(t, T, q0, q1):

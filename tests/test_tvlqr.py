@@ -7,9 +7,9 @@ import pytest
 
 from monkeybar_pin import BarLayout, TraverseSpec, plan_traverse, reroot
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.problem import Transcription
-from monkeybar_pin.trajectory import Trajectory
-from monkeybar_pin.tvlqr import (
+from monkeybar_pin.ocp.problem import Transcription
+from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.tracking.tvlqr import (
     PhaseReference,
     TrackingWeights,
     TVLQRController,

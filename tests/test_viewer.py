@@ -1,4 +1,4 @@
-"""Tests of monkeybar_pin.viewer: a live MeshCat session and the static page in Chromium."""
+"""Tests of monkeybar_pin.viz.viewer: a live MeshCat session and the static page in Chromium."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ import pytest
 import umsgpack
 from synthetic_trajectory import DURATIONS, SPACING, make_trajectory
 
-from monkeybar_pin.viewer import TrajectoryViewer, source_model, static_html
+from monkeybar_pin.viz.viewer import TrajectoryViewer, source_model, static_html
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
@@ -34,7 +34,7 @@ def _commands(html: str) -> list[dict]:
 
 def test_source_model_matches_frames(traj) -> None:
     """The viewer's free-root model puts hand1/hand2/shoulder where traj.frames says."""
-    from monkeybar_pin.model import nominal_robot
+    from monkeybar_pin.robot.model import nominal_robot
 
     model, geom = source_model(nominal_robot())
     assert model.nq == 4 and {g.name.rsplit("_", 1)[0] for g in geom.geometryObjects} == {

@@ -2,7 +2,7 @@
 
 :func:`plot_tracking` draws, for each controller, the free hand's distance to
 its target bar and the applied torque over a simulated run, and (given a
-:class:`~monkeybar_pin.perturb.RobustnessReport`) the Monte-Carlo catch and miss
+:class:`~monkeybar_pin.tracking.perturb.RobustnessReport`) the Monte-Carlo catch and miss
 distances per catch. It returns the figure and, given ``path``, writes a PNG.
 """
 
@@ -21,10 +21,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from monkeybar_pin.simulate import SimResult  # noqa: E402
+from monkeybar_pin.tracking.simulate import SimResult  # noqa: E402
 
 if TYPE_CHECKING:
-    from monkeybar_pin.perturb import RobustnessReport
+    from monkeybar_pin.tracking.perturb import RobustnessReport
 
 _COLORS = {"tvlqr": "tab:blue", "open_loop": "tab:orange"}
 

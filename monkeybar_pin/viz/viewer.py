@@ -27,10 +27,10 @@ from meshcat.animation import Animation
 from numpy.typing import NDArray
 from pinocchio.visualize import MeshcatVisualizer
 
-from monkeybar_pin.editing import without_grip
+from monkeybar_pin.robot.editing import without_grip
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.model import Robot, load_robot
-from monkeybar_pin.trajectory import Trajectory, _atomic_write
+from monkeybar_pin.robot.model import Robot, load_robot
+from monkeybar_pin.ocp.trajectory import Trajectory, _atomic_write
 
 BAR_RADIUS = 0.02  # [m]
 BAR_LENGTH = 0.3  # [m]

@@ -1,4 +1,4 @@
-"""Turn solved phases into one :class:`~monkeybar_pin.trajectory.Trajectory`."""
+"""Turn solved phases into one :class:`~monkeybar_pin.ocp.trajectory.Trajectory`."""
 
 from __future__ import annotations
 
@@ -7,11 +7,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
-from monkeybar_pin.trajectory import FRAME_NAMES, Trajectory
+from monkeybar_pin.ocp.trajectory import FRAME_NAMES, Trajectory
 
 if TYPE_CHECKING:
-    from monkeybar_pin.phase import PhaseResult
-    from monkeybar_pin.planner import PhaseGraph, TraverseSpec
+    from monkeybar_pin.ocp.phase import PhaseResult
+    from monkeybar_pin.ocp.planner import PhaseGraph, TraverseSpec
 
 
 def _world_frames(spec: TraverseSpec, robot: Any, bar_xz: np.ndarray,

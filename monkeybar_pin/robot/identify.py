@@ -9,7 +9,7 @@ import numpy as np
 import pinocchio
 from numpy.typing import NDArray
 
-from monkeybar_pin._urdf import UrdfTree
+from monkeybar_pin.robot.urdf import UrdfTree
 from monkeybar_pin.errors import (
     InertiaError,
     InvalidParameter,

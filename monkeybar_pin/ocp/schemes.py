@@ -5,7 +5,7 @@ interval ends (and, for Hermite-Simpson, at the midpoint) and the step ``h`` [s]
 Schemes with :attr:`Scheme.interior` nodes (Lobatto IIIA with five nodes) also
 carry a state variable per interior node. Each scheme provides its own
 interpolants (state and torque inside an interval), which verification and
-:class:`~monkeybar_pin.trajectory.Trajectory` reuse.
+:class:`~monkeybar_pin.ocp.trajectory.Trajectory` reuse.
 """
 
 from __future__ import annotations

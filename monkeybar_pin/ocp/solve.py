@@ -18,8 +18,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from monkeybar_pin.errors import PlanningFailed
-from monkeybar_pin.nlp import NLP
-from monkeybar_pin.problem import SolverOptions
+from monkeybar_pin.ocp.nlp import NLP
+from monkeybar_pin.ocp.problem import SolverOptions
 
 
 @dataclass(frozen=True)

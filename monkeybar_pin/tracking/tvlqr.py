@@ -1,6 +1,6 @@
 r"""Time-varying LQR tracking of a planned traverse, phase by phase.
 
-Each phase of a :class:`~monkeybar_pin.trajectory.Trajectory` becomes a
+Each phase of a :class:`~monkeybar_pin.ocp.trajectory.Trajectory` becomes a
 :class:`PhaseReference` (the scheme's own interpolant of the knots, as exact
 polynomial pieces) on the planning model rooted at that phase's grip hand. The
 dynamics ``xdot = f(x, u) = [v; aba(q, v, S u - D v)]`` are linearised along the
@@ -26,9 +26,9 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.model import Robot, load_robot
-from monkeybar_pin.rerooting import rooted_at
-from monkeybar_pin.trajectory import Trajectory
+from monkeybar_pin.robot.model import Robot, load_robot
+from monkeybar_pin.robot.rerooting import rooted_at
+from monkeybar_pin.ocp.trajectory import Trajectory
 
 _DEGREE = {"lobatto5": 5}  # polynomial degree of each piece (the state's); default cubic
 

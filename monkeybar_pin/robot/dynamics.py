@@ -22,12 +22,12 @@ from typing import TYPE_CHECKING
 import casadi as ca
 import numpy as np
 
-from monkeybar_pin import _bridge
-from monkeybar_pin._urdf import parse_urdf
+from monkeybar_pin.robot import bridge as _bridge
+from monkeybar_pin.robot.urdf import parse_urdf
 from monkeybar_pin.errors import FrameNotFound
 
 if TYPE_CHECKING:
-    from monkeybar_pin.model import Robot
+    from monkeybar_pin.robot.model import Robot
 
 
 @dataclass(frozen=True)
@@ -108,7 +108,7 @@ def symbolic_dynamics(robot: Robot, *, free_root: bool = False) -> SymbolicDynam
     frames = [name for name in robot.frame_names]
     root = None
     if free_root:
-        from monkeybar_pin.editing import without_grip
+        from monkeybar_pin.robot.editing import without_grip
 
         urdf = without_grip(robot.urdf, robot.grip_joint)
         # Only the links carried by the grip joint remain (not the bar, nor anything

@@ -8,11 +8,11 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from monkeybar_pin.dircol import PhaseBlock
+from monkeybar_pin.ocp.dircol import PhaseBlock
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.model import Robot
-from monkeybar_pin.nlp import NLP
-from monkeybar_pin.transcription import cubic_hermite
+from monkeybar_pin.robot.model import Robot
+from monkeybar_pin.ocp.nlp import NLP
+from monkeybar_pin.ocp.schemes import cubic_hermite
 
 GUESS_KINDS = ("auto", "noise", "linear")
 

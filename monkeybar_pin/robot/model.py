@@ -19,7 +19,7 @@ import numpy as np
 import pinocchio
 from numpy.typing import ArrayLike, NDArray
 
-from monkeybar_pin._identify import (
+from monkeybar_pin.robot.identify import (
     chain_to,
     check_moving_mass,
     default_free_hand,
@@ -28,7 +28,7 @@ from monkeybar_pin._identify import (
     plane_of_motion,
     torque_limits_of,
 )
-from monkeybar_pin._urdf import UrdfTree, check_inertias, parse_urdf, read_source
+from monkeybar_pin.robot.urdf import UrdfTree, check_inertias, parse_urdf, read_source
 from monkeybar_pin.errors import FrameNotFound, MalformedURDF, URDFNotFound
 
 _EZ = np.array([0.0, 0.0, 1.0])
@@ -88,7 +88,7 @@ class Robot:
         shoulder_frame: Frame at the shoulder (first actuated joint), if any.
         chain_joints: Moving joints from the grip to the free hand.
         load_options: The keyword overrides given to :func:`load_robot` (reused
-            by :func:`monkeybar_pin.editing.edit_robot`).
+            by :func:`monkeybar_pin.robot.editing.edit_robot`).
     """
 
     urdf: str
@@ -192,14 +192,14 @@ class Robot:
     @functools.cached_property
     def symbolic(self) -> Any:
         """Symbolic (CasADi) dynamics of the fixed-base model (built once, cached)."""
-        from monkeybar_pin.dynamics import symbolic_dynamics
+        from monkeybar_pin.robot.dynamics import symbolic_dynamics
 
         return symbolic_dynamics(self, free_root=False)
 
     @functools.cached_property
     def symbolic_free(self) -> Any:
         """Symbolic (CasADi) dynamics with a free planar root (flight phase)."""
-        from monkeybar_pin.dynamics import symbolic_dynamics
+        from monkeybar_pin.robot.dynamics import symbolic_dynamics
 
         return symbolic_dynamics(self, free_root=True)
 
@@ -210,11 +210,11 @@ def robots_dir() -> Path:
     Raises:
         URDFNotFound: Neither location exists.
     """
-    here = Path(__file__).resolve().parent
-    for candidate in (here / "robots", here.parent / "robots"):
+    package = Path(__file__).resolve().parents[1]
+    for candidate in (package / "robots", package.parent / "robots"):
         if (candidate / "brachiator.urdf").is_file():
             return candidate
-    raise URDFNotFound(str(here / "robots" / "brachiator.urdf"))
+    raise URDFNotFound(str(package / "robots" / "brachiator.urdf"))
 
 
 def nominal_robot() -> Robot:

@@ -21,10 +21,10 @@ import pinocchio
 import yourdfpy
 from numpy.typing import ArrayLike, NDArray
 
-from monkeybar_pin._urdf import parse_urdf
-from monkeybar_pin.editing import _load
+from monkeybar_pin.robot.urdf import parse_urdf
+from monkeybar_pin.robot.editing import _load
 from monkeybar_pin.errors import InvalidParameter, ModelStructureError
-from monkeybar_pin.model import Robot, load_robot
+from monkeybar_pin.robot.model import Robot, load_robot
 
 _TOL = 1e-9
 _CASADI = (ca.SX, ca.MX, ca.DM)

@@ -25,8 +25,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.transcription import SCHEMES as _SCHEME_OBJECTS
-from monkeybar_pin.transcription import Lobatto5, cubic_hermite
+from monkeybar_pin.ocp.schemes import SCHEMES as _SCHEME_OBJECTS
+from monkeybar_pin.ocp.schemes import Lobatto5, cubic_hermite
 
 FORMAT = "monkeybar_pin.trajectory"
 FORMAT_VERSION = 2  # 2: interior node states (``stages``) of the Lobatto IIIA scheme
@@ -293,7 +293,7 @@ class Trajectory:
         Linear interpolation of :attr:`q_world` between the knots of the phase
         containing ``t`` (the later phase at a catch), so between knots the
         gripping hand may leave its bar by the chord error (millimetres);
-        :meth:`monkeybar_pin.viewer.TrajectoryViewer.configuration` re-anchors it.
+        :meth:`monkeybar_pin.viz.viewer.TrajectoryViewer.configuration` re-anchors it.
 
         Raises:
             InvalidParameter: ``t`` is outside ``[time[0], time[-1]]``.

@@ -8,12 +8,12 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
-from monkeybar_pin.dircol import PhaseBlock, PhaseSpec, add_phase
-from monkeybar_pin.guess import seed_guess, warm_guess
-from monkeybar_pin.nlp import NLP
-from monkeybar_pin.problem import SolverOptions, Transcription
-from monkeybar_pin.solve import SolveReport, solve_nlp
-from monkeybar_pin.verify import VerificationReport, verify_phase
+from monkeybar_pin.ocp.dircol import PhaseBlock, PhaseSpec, add_phase
+from monkeybar_pin.ocp.guess import seed_guess, warm_guess
+from monkeybar_pin.ocp.nlp import NLP
+from monkeybar_pin.ocp.problem import SolverOptions, Transcription
+from monkeybar_pin.ocp.solve import SolveReport, solve_nlp
+from monkeybar_pin.ocp.verify import VerificationReport, verify_phase
 
 
 @dataclass(frozen=True, eq=False)
@@ -69,7 +69,7 @@ def resample(result: PhaseResult, knots: int) -> dict[str, NDArray[np.float64]]:
     States by cubic Hermite interpolation (q with slopes v, v with slopes a), torques
     by the scheme's torque interpolant. Used to warm-start a refined phase.
     """
-    from monkeybar_pin.transcription import cubic_hermite, get_scheme
+    from monkeybar_pin.ocp.schemes import cubic_hermite, get_scheme
 
     scheme = get_scheme(result.scheme)
     t_new = np.linspace(0.0, result.duration, knots)

@@ -25,8 +25,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.model import Robot
-from monkeybar_pin.rerooting import RootSwap, reroot
+from monkeybar_pin.robot.model import Robot
+from monkeybar_pin.robot.rerooting import RootSwap, reroot
 
 _CASADI = (ca.SX, ca.MX, ca.DM)
 

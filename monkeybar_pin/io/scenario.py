@@ -18,10 +18,10 @@ from pathlib import Path
 from typing import Any
 
 from monkeybar_pin.errors import InvalidParameter, NameNotFound, ScenarioError
-from monkeybar_pin.layout import BarLayout
-from monkeybar_pin.model import Robot, load_robot, nominal_robot
-from monkeybar_pin.planner import TraverseSpec
-from monkeybar_pin.problem import CostWeights, SolverOptions, Transcription
+from monkeybar_pin.ocp.layout import BarLayout
+from monkeybar_pin.robot.model import Robot, load_robot, nominal_robot
+from monkeybar_pin.ocp.planner import TraverseSpec
+from monkeybar_pin.ocp.problem import CostWeights, SolverOptions, Transcription
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -106,7 +106,7 @@ def _robot(table: dict[str, Any], base_dir: Path) -> Robot:
         else:
             robot = nominal_robot()
         if any(edits.values()):
-            from monkeybar_pin.editing import edit_robot
+            from monkeybar_pin.robot.editing import edit_robot
 
             robot = edit_robot(robot, **edits)
     except (InvalidParameter, NameNotFound) as err:

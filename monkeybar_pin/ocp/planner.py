@@ -2,7 +2,7 @@
 
 Nodes are phases (the swing-up, then bar-to-bar swings), each with the model
 rooted at the hand holding its bar: the source robot and its re-rooted twin
-alternate. Edges are catch maps (:mod:`monkeybar_pin.edges`). In ``graph`` mode
+alternate. Edges are catch maps (:mod:`monkeybar_pin.ocp.edges`). In ``graph`` mode
 all phases and edges form one NLP; in ``sequential`` mode (the paper's Algorithm 1)
 each phase is solved alone, its start taken from the previous end through the edge.
 """
@@ -18,14 +18,14 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
-from monkeybar_pin.dircol import PhaseBlock, PhaseSpec, add_phase
-from monkeybar_pin.edges import CatchEdge, ImpactCatch, RestCatch
+from monkeybar_pin.ocp.dircol import PhaseBlock, PhaseSpec, add_phase
+from monkeybar_pin.ocp.edges import CatchEdge, ImpactCatch, RestCatch
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.guess import goal_configuration, seed_guess, warm_guess
-from monkeybar_pin.layout import BarLayout
-from monkeybar_pin.model import Robot
-from monkeybar_pin.nlp import NLP
-from monkeybar_pin.phase import (
+from monkeybar_pin.ocp.guess import goal_configuration, seed_guess, warm_guess
+from monkeybar_pin.ocp.layout import BarLayout
+from monkeybar_pin.robot.model import Robot
+from monkeybar_pin.ocp.nlp import NLP
+from monkeybar_pin.ocp.phase import (
     PhaseResult,
     build_phase,
     refine,
@@ -33,10 +33,10 @@ from monkeybar_pin.phase import (
     result_from,
     solve_phase,
 )
-from monkeybar_pin.problem import SolverOptions, Transcription
-from monkeybar_pin.rerooting import RootSwap, reroot
-from monkeybar_pin.solve import solve_nlp
-from monkeybar_pin.trajectory import FRAME_NAMES, Trajectory
+from monkeybar_pin.ocp.problem import SolverOptions, Transcription
+from monkeybar_pin.robot.rerooting import RootSwap, reroot
+from monkeybar_pin.ocp.solve import solve_nlp
+from monkeybar_pin.ocp.trajectory import FRAME_NAMES, Trajectory
 
 Start = Literal["dead_hang", "two_bars"]
 Catch = Literal["rest", "impact"]
@@ -414,7 +414,7 @@ def plan_traverse(spec: TraverseSpec, warm: Trajectory | None = None,
     else:
         results, stats = _solve_sequential(spec, graph, arrays, progress=progress)
     stats["warm_start"] = warm is not None
-    from monkeybar_pin._assemble import assemble
+    from monkeybar_pin.ocp.assemble import assemble
 
     stats["wall_time"] = time.perf_counter() - t0
     return assemble(spec, graph, results, stats)

@@ -15,8 +15,8 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
-from monkeybar_pin.model import Robot
-from monkeybar_pin.transcription import get_scheme
+from monkeybar_pin.robot.model import Robot
+from monkeybar_pin.ocp.schemes import get_scheme
 
 
 @dataclass(frozen=True)

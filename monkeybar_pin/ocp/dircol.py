@@ -2,7 +2,7 @@
 
 A phase is the robot hanging from one bar (the root of its model) and swinging
 its free hand to a target bar. :func:`add_phase` writes the phase's variables,
-defects, boundary conditions, limits and cost into an :class:`~monkeybar_pin.nlp.NLP`
+defects, boundary conditions, limits and cost into an :class:`~monkeybar_pin.ocp.nlp.NLP`
 and returns a :class:`PhaseBlock` through which other phases or edges can link
 to its start and end states. The phase graph planner stitches many blocks; a
 single phase is built by :func:`build_phase`.
@@ -18,10 +18,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from monkeybar_pin.errors import InvalidParameter, UnreachableBar
-from monkeybar_pin.model import Robot
-from monkeybar_pin.nlp import NLP
-from monkeybar_pin.problem import Transcription
-from monkeybar_pin.transcription import KnotScheme, Lobatto5, Scheme, get_scheme
+from monkeybar_pin.robot.model import Robot
+from monkeybar_pin.ocp.nlp import NLP
+from monkeybar_pin.ocp.problem import Transcription
+from monkeybar_pin.ocp.schemes import KnotScheme, Lobatto5, Scheme, get_scheme
 
 _REACH_MARGIN = 1e-6
 

@@ -31,12 +31,12 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
-from monkeybar_pin.edges import ImpactCatch, RestCatch
+from monkeybar_pin.ocp.edges import ImpactCatch, RestCatch
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.model import Robot, load_robot
-from monkeybar_pin.rerooting import RootSwap, rooted_at
-from monkeybar_pin.trajectory import Trajectory
-from monkeybar_pin.tvlqr import damping_vector, wrap_angle
+from monkeybar_pin.robot.model import Robot, load_robot
+from monkeybar_pin.robot.rerooting import RootSwap, rooted_at
+from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.tracking.tvlqr import damping_vector, wrap_angle
 
 Control = Callable[[float, NDArray[np.float64]], NDArray[np.float64]]
 

@@ -46,7 +46,7 @@ def bridge_executable() -> Path:
         if path.is_file():
             return path
         raise BridgeError(f"${_ENV_EXE} points to {override!r}, which is not a file")
-    candidates = [Path(__file__).parent / "_bin" / _EXE]
+    candidates = [Path(__file__).resolve().parents[1] / "_bin" / _EXE]
     candidates += [Path(p) / "monkeybar_pin" / "_bin" / _EXE for p in sys.path if p]
     for path in candidates:
         if path.is_file() and os.access(path, os.X_OK):

@@ -21,13 +21,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from monkeybar_pin._urdf import parse_urdf
-from monkeybar_pin.editing import edit_robot
+from monkeybar_pin.robot.urdf import parse_urdf
+from monkeybar_pin.robot.editing import edit_robot
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.model import Robot, load_robot
-from monkeybar_pin.simulate import Noise, Plant, SimOptions, SimResult, simulate
-from monkeybar_pin.trajectory import Trajectory
-from monkeybar_pin.tvlqr import TrackingWeights, TVLQRController
+from monkeybar_pin.robot.model import Robot, load_robot
+from monkeybar_pin.tracking.simulate import Noise, Plant, SimOptions, SimResult, simulate
+from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.tracking.tvlqr import TrackingWeights, TVLQRController
 
 
 @dataclass(frozen=True)

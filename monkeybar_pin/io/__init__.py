@@ -1,0 +1,1 @@
+"""Input and output: scenario files (TOML) and the command line's output folders."""
