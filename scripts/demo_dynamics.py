@@ -11,6 +11,7 @@ import time
 
 import numpy as np
 
+from monkeybar_pin.robot.dynamics import dynamics_of
 from monkeybar_pin.robot.model import load_robot, nominal_robot
 
 
@@ -22,7 +23,7 @@ def main(argv: list[str] | None = None) -> int:
 
     start = time.perf_counter()
     robot = load_robot(args.urdf) if args.urdf else nominal_robot()
-    sym = robot.symbolic
+    sym = dynamics_of(robot)
     elapsed = time.perf_counter() - start
     print(f"robot {robot.name!r}: grip joint {robot.grip_joint!r}, actuated "
           f"{', '.join(robot.actuated_joints)}, torque limits {robot.torque_limits} N m, "

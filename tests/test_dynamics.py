@@ -9,9 +9,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from monkeybar_pin.robot.dynamics import SymbolicDynamics, symbolic_dynamics
-from monkeybar_pin.robot.editing import edit_robot, without_grip
 from monkeybar_pin.errors import FrameNotFound
+from monkeybar_pin.robot.dynamics import SymbolicDynamics, dynamics_of, symbolic_dynamics
+from monkeybar_pin.robot.editing import edit_robot, without_grip
 from monkeybar_pin.robot.model import Robot, acromonk_robot, load_robot, nominal_robot
 
 N_STATES = 100
@@ -84,7 +84,7 @@ def _compare(sym: SymbolicDynamics, model: pin.Model, seed: int) -> None:
 def test_fixed_root_matches_numeric_pinocchio(name: str) -> None:
     """M, b, g, ddq, p, pdot, J of the welded robot equal numeric Pinocchio to 1e-10."""
     robot = VARIANTS[name]
-    sym = robot.symbolic
+    sym = dynamics_of(robot)
     assert (sym.nq, sym.nv) == (robot.model.nq, robot.model.nv)
     assert {robot.grip_frame, robot.free_hand_frame} <= set(sym.frames)
     _compare(sym, robot.model, seed=1)
@@ -94,7 +94,7 @@ def test_fixed_root_matches_numeric_pinocchio(name: str) -> None:
 def test_free_root_matches_numeric_pinocchio(name: str) -> None:
     """The free planar-root variant equals numeric Pinocchio with the same root joint."""
     robot = VARIANTS[name]
-    sym = robot.symbolic_free
+    sym = dynamics_of(robot, free_root=True)
     model = _free_root_model(robot)
     assert sym.free_root and sym.nq == robot.model.nq + 2
     _compare(sym, model, seed=2)
@@ -107,14 +107,15 @@ def test_free_root_coordinates_extend_fixed_ones() -> None:
     for _ in range(10):
         q = rng.uniform(-np.pi, np.pi, 2)
         for name in (robot.grip_frame, robot.free_hand_frame, robot.shoulder_frame):
-            p_fixed = np.array(robot.symbolic.frame(name).p(q)).ravel()
-            p_free = np.array(robot.symbolic_free.frame(name).p(np.r_[0.0, 0.0, q])).ravel()
+            p_fixed = np.array(dynamics_of(robot).frame(name).p(q)).ravel()
+            free = dynamics_of(robot, free_root=True)
+            p_free = np.array(free.frame(name).p(np.r_[0.0, 0.0, q])).ravel()
             np.testing.assert_allclose(p_free, p_fixed, atol=1e-12)
 
 
 def test_nominal_matches_textbook_acrobot() -> None:
     """For the nominal robot, symbolic M and b equal the textbook acrobot to 1e-10."""
-    sym = nominal_robot().symbolic
+    sym = dynamics_of(nominal_robot())
     params = oracle.AcrobotParams()
     rng = np.random.default_rng(4)
     for _ in range(N_STATES):
@@ -134,7 +135,7 @@ def _energy(robot: Robot, q: np.ndarray, v: np.ndarray) -> float:
 def test_passive_motion_conserves_energy() -> None:
     """A 2 s passive simulation (tau = 0, RK4, h = 1 ms) keeps energy to 1e-6 relative."""
     robot = nominal_robot()
-    ddq = robot.symbolic.ddq
+    ddq = dynamics_of(robot).ddq
     tau = np.zeros(robot.nv)
 
     def f(x: np.ndarray) -> np.ndarray:
@@ -159,7 +160,7 @@ def test_passive_motion_conserves_energy() -> None:
 def test_unknown_frame_is_reported_with_alternatives() -> None:
     """Asking for a frame that does not exist names the ones that do."""
     with pytest.raises(FrameNotFound, match="unknown frame 'elbow'.*hand2"):
-        nominal_robot().symbolic.frame("elbow")
+        dynamics_of(nominal_robot()).frame("elbow")
 
 
 def test_second_load_comes_from_cache(tmp_path, monkeypatch) -> None:

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import sys
-import types
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -12,7 +10,6 @@ import pinocchio as pin
 import pytest
 from acrobot_oracle import AcrobotParams, gravity, mass_matrix, nonlinear_effects
 
-from monkeybar_pin.robot import model as model_module
 from monkeybar_pin.errors import (
     FrameNotFound,
     InertiaError,
@@ -22,6 +19,9 @@ from monkeybar_pin.errors import (
     ModelStructureError,
     URDFNotFound,
 )
+from monkeybar_pin.robot import dynamics as dynamics_module
+from monkeybar_pin.robot import model as model_module
+from monkeybar_pin.robot.dynamics import dynamics_of
 from monkeybar_pin.robot.model import Plane, Robot, load_robot, nominal_robot, robots_dir
 
 DOUBLE_PENDULUM = Path(pin.__file__).parents[4] / (
@@ -145,14 +145,19 @@ def test_double_pendulum_without_overrides_has_no_actuated_joint() -> None:
         load_robot(DOUBLE_PENDULUM)
 
 
-def test_symbolic_is_wired_to_dynamics_and_cached(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Robot.symbolic / symbolic_free call symbolic_dynamics(free_root=False/True) once."""
+def test_dynamics_of_is_wired_to_symbolic_dynamics_and_cached(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """dynamics_of calls symbolic_dynamics(free_root=False/True) once per robot and variant."""
     calls: list[tuple[Robot, bool]] = []
-    fake = types.ModuleType("monkeybar_pin.robot.dynamics")
-    fake.symbolic_dynamics = lambda robot, free_root: calls.append((robot, free_root)) or free_root  # type: ignore[attr-defined]
-    monkeypatch.setitem(sys.modules, "monkeybar_pin.robot.dynamics", fake)
+
+    def fake(robot: Robot, free_root: bool) -> bool:
+        calls.append((robot, free_root))
+        return free_root
+
+    monkeypatch.setattr(dynamics_module, "symbolic_dynamics", fake)
     r = nominal_robot()
-    assert (r.symbolic, r.symbolic, r.symbolic_free) == (False, False, True)
+    assert (dynamics_of(r), dynamics_of(r), dynamics_of(r, free_root=True)) == (False, False, True)
     assert calls == [(r, False), (r, True)]
 
 

@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from monkeybar_pin.errors import InvalidParameter, UnreachableBar
+from monkeybar_pin.robot.dynamics import dynamics_of
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.ocp.nlp import NLP
 from monkeybar_pin.ocp.problem import Transcription
@@ -140,7 +141,7 @@ def _residual(sym) -> ca.Function:  # noqa: ANN001
 
 def hand_in_plane(robot: Robot, q: ca.SX) -> ca.SX:
     """Free-hand position in plane coordinates relative to the gripping bar [m]."""
-    p = robot.symbolic.frame(robot.free_hand_frame).p(q) - ca.DM(robot.plane.origin)
+    p = dynamics_of(robot).frame(robot.free_hand_frame).p(q) - ca.DM(robot.plane.origin)
     return ca.vertcat(ca.dot(ca.DM(robot.plane.horizontal), p),
                       ca.dot(ca.DM(robot.plane.vertical), p))
 
@@ -158,7 +159,7 @@ def add_phase(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> Phas
         The phase's symbols.
     """
     robot = spec.robot
-    sym = robot.symbolic
+    sym = dynamics_of(robot)
     scheme = get_scheme(tr.scheme)
     nq, nv, nu = robot.nq, robot.nv, robot.nu
     n = spec.knots

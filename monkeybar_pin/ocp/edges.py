@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from monkeybar_pin.errors import InvalidParameter
+from monkeybar_pin.robot.dynamics import dynamics_of
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.rerooting import RootSwap, reroot
 
@@ -146,7 +147,7 @@ class ImpactCatch(CatchEdge):
 
     def _impact(self, q: ca.SX, v: ca.SX) -> tuple[ca.SX, ca.SX]:
         """Post-impact free-root velocity ``v^+`` and the bar's impulse on the hand."""
-        free, plane = self.source.symbolic_free, self.source.plane
+        free, plane = dynamics_of(self.source, free_root=True), self.source.plane
         qf = ca.vertcat(0.0, 0.0, q)
         vm = ca.vertcat(0.0, 0.0, v)
         M = free.M(qf)

@@ -11,23 +11,26 @@ Two variants exist for every robot:
 * free planar root: the grip joint and bar link removed, and the first arm given a
   planar joint (translation along the plane's horizontal and vertical axes, then
   rotation about its normal), ``q = [x, z, theta1, theta2, ...]``. Impact maps use it.
+
+:func:`dynamics_of` is the memoised accessor (one generation per robot object and
+variant); :func:`symbolic_dynamics` builds anew on every call (the bridge's disk
+cache still applies).
 """
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
 
-from monkeybar_pin.robot import bridge as _bridge
-from monkeybar_pin.robot.urdf import parse_urdf
 from monkeybar_pin.errors import FrameNotFound
-
-if TYPE_CHECKING:
-    from monkeybar_pin.robot.model import Robot
+from monkeybar_pin.robot import bridge as _bridge
+from monkeybar_pin.robot.editing import without_grip
+from monkeybar_pin.robot.model import Robot
+from monkeybar_pin.robot.urdf import parse_urdf
 
 
 @dataclass(frozen=True)
@@ -108,8 +111,6 @@ def symbolic_dynamics(robot: Robot, *, free_root: bool = False) -> SymbolicDynam
     frames = [name for name in robot.frame_names]
     root = None
     if free_root:
-        from monkeybar_pin.robot.editing import without_grip
-
         urdf = without_grip(robot.urdf, robot.grip_joint)
         # Only the links carried by the grip joint remain (not the bar, nor anything
         # else welded to it).
@@ -131,3 +132,30 @@ def symbolic_dynamics(robot: Robot, *, free_root: bool = False) -> SymbolicDynam
         },
         free_root=free_root,
     )
+
+
+_MEMO: weakref.WeakKeyDictionary[Robot, dict[bool, SymbolicDynamics]] = (
+    weakref.WeakKeyDictionary()
+)
+
+
+def dynamics_of(robot: Robot, free_root: bool = False) -> SymbolicDynamics:
+    """The symbolic dynamics of ``robot``, generated once per robot object and variant.
+
+    Memoised by robot identity (a :class:`Robot` compares by identity); the entry
+    goes when the robot is garbage-collected.
+
+    Args:
+        robot: The robot, as loaded by :func:`monkeybar_pin.load_robot`.
+        free_root: The free planar root variant instead of the welded bar.
+
+    Returns:
+        The symbolic dynamics (see :func:`symbolic_dynamics`).
+
+    Raises:
+        BridgeError: If the compiled bridge is missing or fails.
+    """
+    variants = _MEMO.setdefault(robot, {})
+    if free_root not in variants:
+        variants[free_root] = symbolic_dynamics(robot, free_root=free_root)
+    return variants[free_root]

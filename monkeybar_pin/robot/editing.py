@@ -21,9 +21,9 @@ import numpy as np
 import yourdfpy
 from numpy.typing import ArrayLike, NDArray
 
-from monkeybar_pin.robot.urdf import parse_urdf, read_source
 from monkeybar_pin.errors import InvalidParameter, JointNotFound, LinkNotFound
 from monkeybar_pin.robot.model import Robot, load_robot
+from monkeybar_pin.robot.urdf import parse_urdf, read_source
 
 
 def _load(urdf_text: str) -> yourdfpy.URDF:

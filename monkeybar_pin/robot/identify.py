@@ -9,13 +9,13 @@ import numpy as np
 import pinocchio
 from numpy.typing import NDArray
 
-from monkeybar_pin.robot.urdf import UrdfTree
 from monkeybar_pin.errors import (
     InertiaError,
     InvalidParameter,
     JointNotFound,
     ModelStructureError,
 )
+from monkeybar_pin.robot.urdf import UrdfTree
 
 _SUPPORTED = ("revolute", "fixed")
 _AXIS_TOL = 1e-9

@@ -19,6 +19,7 @@ import numpy as np
 import pinocchio
 from numpy.typing import ArrayLike, NDArray
 
+from monkeybar_pin.errors import FrameNotFound, MalformedURDF, URDFNotFound
 from monkeybar_pin.robot.identify import (
     chain_to,
     check_moving_mass,
@@ -29,7 +30,6 @@ from monkeybar_pin.robot.identify import (
     torque_limits_of,
 )
 from monkeybar_pin.robot.urdf import UrdfTree, check_inertias, parse_urdf, read_source
-from monkeybar_pin.errors import FrameNotFound, MalformedURDF, URDFNotFound
 
 _EZ = np.array([0.0, 0.0, 1.0])
 
@@ -73,6 +73,9 @@ class Plane:
 @dataclass(frozen=True, eq=False)
 class Robot:
     """A validated planar brachiator with its numeric Pinocchio model.
+
+    Its symbolic (CasADi) dynamics come from
+    :func:`monkeybar_pin.robot.dynamics.dynamics_of`.
 
     Attributes:
         urdf: The URDF text the robot was built from.
@@ -188,20 +191,6 @@ class Robot:
             self.model.names[i]: float(self.model.inertias[i].mass)
             for i in range(1, self.model.njoints)
         }
-
-    @functools.cached_property
-    def symbolic(self) -> Any:
-        """Symbolic (CasADi) dynamics of the fixed-base model (built once, cached)."""
-        from monkeybar_pin.robot.dynamics import symbolic_dynamics
-
-        return symbolic_dynamics(self, free_root=False)
-
-    @functools.cached_property
-    def symbolic_free(self) -> Any:
-        """Symbolic (CasADi) dynamics with a free planar root (flight phase)."""
-        from monkeybar_pin.robot.dynamics import symbolic_dynamics
-
-        return symbolic_dynamics(self, free_root=True)
 
 
 def robots_dir() -> Path:

@@ -21,10 +21,11 @@ import pinocchio
 import yourdfpy
 from numpy.typing import ArrayLike, NDArray
 
-from monkeybar_pin.robot.urdf import parse_urdf
-from monkeybar_pin.robot.editing import _load
 from monkeybar_pin.errors import InvalidParameter, ModelStructureError
+from monkeybar_pin.robot.dynamics import dynamics_of
+from monkeybar_pin.robot.editing import _load
 from monkeybar_pin.robot.model import Robot, load_robot
+from monkeybar_pin.robot.urdf import parse_urdf
 
 _TOL = 1e-9
 _CASADI = (ca.SX, ca.MX, ca.DM)
@@ -278,7 +279,7 @@ class RootSwap:
         """
         plane, hand = self.source.plane, self.source.free_hand_frame
         if isinstance(q, _CASADI):
-            p = self.source.symbolic.frame(hand).p(q) - ca.DM(plane.origin)
+            p = dynamics_of(self.source).frame(hand).p(q) - ca.DM(plane.origin)
             return ca.vertcat(ca.dot(ca.DM(plane.horizontal), p), ca.dot(ca.DM(plane.vertical), p))
         return plane.to_plane(self.source.frame_positions(q)[hand])
 
