@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from monkeybar_pin.robot.editing import without_grip
+from monkeybar_pin.robot.dynamics import free_root_model
 from monkeybar_pin.robot.model import Robot, nominal_robot
 from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.ocp.schemes import SCHEMES
@@ -24,15 +24,6 @@ SPACING = 1.2
 ALPHA = float(np.arcsin(SPACING / 2.0))  # arm angle from vertical with both hands on bars
 BETA = float(np.pi - 2.0 * ALPHA)
 DURATIONS = (1.0, 0.8)
-
-
-def free_root_model(robot: Robot) -> pin.Model:
-    """Numeric source model with the free planar root [x, z, theta1] + joints."""
-    root = pin.JointModelComposite()
-    root.addJoint(pin.JointModelPrismaticUnaligned(robot.plane.horizontal))
-    root.addJoint(pin.JointModelPrismaticUnaligned(robot.plane.vertical))
-    root.addJoint(pin.JointModelRevoluteUnaligned(robot.plane.normal))
-    return pin.buildModelFromXML(without_grip(robot.urdf, robot.grip_joint), root)
 
 
 def _step(t, T, q0, q1):

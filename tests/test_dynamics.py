@@ -10,8 +10,13 @@ import pinocchio as pin
 import pytest
 
 from monkeybar_pin.errors import FrameNotFound
-from monkeybar_pin.robot.dynamics import SymbolicDynamics, dynamics_of, symbolic_dynamics
-from monkeybar_pin.robot.editing import edit_robot, without_grip
+from monkeybar_pin.robot.dynamics import (
+    SymbolicDynamics,
+    dynamics_of,
+    free_root_model,
+    symbolic_dynamics,
+)
+from monkeybar_pin.robot.editing import edit_robot
 from monkeybar_pin.robot.model import Robot, acromonk_robot, load_robot, nominal_robot
 
 N_STATES = 100
@@ -35,15 +40,6 @@ def _variants() -> dict[str, Robot]:
 
 
 VARIANTS = _variants()
-
-
-def _free_root_model(robot: Robot) -> pin.Model:
-    """Numeric Pinocchio model with the same planar root the bridge uses."""
-    root = pin.JointModelComposite()
-    root.addJoint(pin.JointModelPrismaticUnaligned(robot.plane.horizontal))
-    root.addJoint(pin.JointModelPrismaticUnaligned(robot.plane.vertical))
-    root.addJoint(pin.JointModelRevoluteUnaligned(robot.plane.normal))
-    return pin.buildModelFromXML(without_grip(robot.urdf, robot.grip_joint), root)
 
 
 def _states(model: pin.Model, seed: int):
@@ -95,7 +91,7 @@ def test_free_root_matches_numeric_pinocchio(name: str) -> None:
     """The free planar-root variant equals numeric Pinocchio with the same root joint."""
     robot = VARIANTS[name]
     sym = dynamics_of(robot, free_root=True)
-    model = _free_root_model(robot)
+    model = free_root_model(robot)
     assert sym.free_root and sym.nq == robot.model.nq + 2
     _compare(sym, model, seed=2)
 

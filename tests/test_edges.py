@@ -7,9 +7,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from monkeybar_pin.ocp.edges import CatchEdge, ImpactCatch, RestCatch
-from monkeybar_pin.robot.editing import edit_robot, without_grip
 from monkeybar_pin.errors import InvalidParameter
+from monkeybar_pin.ocp.edges import CatchEdge, ImpactCatch, RestCatch
+from monkeybar_pin.robot.dynamics import free_root_model
+from monkeybar_pin.robot.editing import edit_robot
 from monkeybar_pin.robot.model import Robot, nominal_robot
 from monkeybar_pin.robot.rerooting import RootSwap, reroot
 
@@ -24,15 +25,6 @@ def _states(seed: int, n: int = N_STATES):
     rng = np.random.default_rng(seed)
     for _ in range(n):
         yield rng.uniform(-np.pi, np.pi, 2), rng.uniform(-4.0, 4.0, 2)
-
-
-def _free_model(robot: Robot) -> pin.Model:
-    """Numeric Pinocchio model with the planar root the bridge uses."""
-    root = pin.JointModelComposite()
-    root.addJoint(pin.JointModelPrismaticUnaligned(robot.plane.horizontal))
-    root.addJoint(pin.JointModelPrismaticUnaligned(robot.plane.vertical))
-    root.addJoint(pin.JointModelRevoluteUnaligned(robot.plane.normal))
-    return pin.buildModelFromXML(without_grip(robot.urdf, robot.grip_joint), root)
 
 
 def _kinetic(model: pin.Model, q: np.ndarray, v: np.ndarray) -> float:
@@ -99,7 +91,7 @@ def test_rest_catch_energy_and_positions_continuous(robot: Robot) -> None:
 @ROBOTS
 def test_impact_stops_the_catching_hand(robot: Robot) -> None:
     """After the impact the new grip hand has zero velocity (numeric free model)."""
-    edge, model = ImpactCatch.from_robot(robot), _free_model(robot)
+    edge, model = ImpactCatch.from_robot(robot), free_root_model(robot)
     for q, v in _states(12):
         _, v_plus = edge.impulse_function()(q, v)
         qf, vf = np.r_[0.0, 0.0, q], np.asarray(v_plus).ravel()
@@ -110,7 +102,7 @@ def test_impact_stops_the_catching_hand(robot: Robot) -> None:
 @ROBOTS
 def test_impact_never_adds_energy(robot: Robot) -> None:
     """Kinetic energy after the impact <= before (+1e-12); target model gives the same after."""
-    edge, model = ImpactCatch.from_robot(robot), _free_model(robot)
+    edge, model = ImpactCatch.from_robot(robot), free_root_model(robot)
     target = edge.target
     for q, v in _states(13):
         qf = np.r_[0.0, 0.0, q]
@@ -124,7 +116,7 @@ def test_impact_never_adds_energy(robot: Robot) -> None:
 @ROBOTS
 def test_impact_state_is_the_same_motion_in_the_target(robot: Robot) -> None:
     """Hand and shoulder positions and velocities agree: free model at v+, target at x_next."""
-    edge, model = ImpactCatch.from_robot(robot), _free_model(robot)
+    edge, model = ImpactCatch.from_robot(robot), free_root_model(robot)
     bar = np.array([-0.5, 1.0])
     for q, v in _states(14):
         qf, vf = np.r_[0.0, 0.0, q], np.asarray(edge.impulse_function()(q, v)[1]).ravel()
@@ -140,7 +132,7 @@ def test_impact_state_is_the_same_motion_in_the_target(robot: Robot) -> None:
 @ROBOTS
 def test_impact_matches_numeric_kkt(robot: Robot) -> None:
     """v+ and impulse equal a numeric KKT solve from pin.crba and pin.computeFrameJacobian."""
-    edge, model = ImpactCatch.from_robot(robot), _free_model(robot)
+    edge, model = ImpactCatch.from_robot(robot), free_root_model(robot)
     rows = np.vstack([robot.plane.horizontal, robot.plane.vertical])
     fid = model.getFrameId(robot.free_hand_frame)
     for q, v in _states(15):
@@ -158,7 +150,7 @@ def test_impact_matches_numeric_kkt(robot: Robot) -> None:
 def test_impact_matches_pinocchio_impulse_dynamics() -> None:
     """v+ and impulse agree with pinocchio.impulseDynamics (3D contact, proximal solver)."""
     robot = ASYMMETRIC
-    edge, model = ImpactCatch.from_robot(robot), _free_model(robot)
+    edge, model = ImpactCatch.from_robot(robot), free_root_model(robot)
     data = model.createData()
     frame = model.frames[model.getFrameId(robot.free_hand_frame)]
     contact = pin.RigidConstraintModel(pin.ContactType.CONTACT_3D, model, frame.parentJoint,
@@ -178,7 +170,7 @@ def test_impact_matches_pinocchio_impulse_dynamics() -> None:
 
 def test_free_root_matches_fixed_model_at_the_bar() -> None:
     """The free model at [0, 0, q] places frames as the fixed model does (root angle = theta1)."""
-    model = _free_model(ASYMMETRIC)
+    model = free_root_model(ASYMMETRIC)
     data = model.createData()
     for q, _ in _states(17, 5):
         pin.framesForwardKinematics(model, data, np.r_[0.0, 0.0, q])

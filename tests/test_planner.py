@@ -100,9 +100,9 @@ def nominal_rest() -> Trajectory:
 
 def _coms(traj: Trajectory, k: int, p: int) -> np.ndarray:
     """World centre of mass of every body at knot k of phase p (source robot, free root)."""
-    from monkeybar_pin.viz.viewer import source_model
+    from monkeybar_pin.robot.dynamics import free_root_model
 
-    model, _ = source_model(NOMINAL)
+    model = free_root_model(NOMINAL)
     data = model.createData()
     pin.forwardKinematics(model, data, traj.q_world[k])
     return np.array([data.oMi[j].act(model.inertias[j].lever) for j in range(1, model.njoints)])
@@ -121,9 +121,9 @@ def test_world_positions_continuous_across_catches(nominal_rest: Trajectory) -> 
 
 def test_rest_catches_keep_energy_continuous(nominal_rest: Trajectory) -> None:
     """With rest catches the velocity is zero on both sides and the energy equal."""
-    from monkeybar_pin.viz.viewer import source_model
+    from monkeybar_pin.robot.dynamics import free_root_model
 
-    model, _ = source_model(NOMINAL)
+    model = free_root_model(NOMINAL)
     data = model.createData()
     traj = nominal_rest
     for p in range(traj.n_phases - 1):

@@ -16,7 +16,8 @@ import pytest
 import umsgpack
 from synthetic_trajectory import DURATIONS, SPACING, make_trajectory
 
-from monkeybar_pin.viz.viewer import TrajectoryViewer, source_model, static_html
+from monkeybar_pin.robot.dynamics import free_root_model, free_root_visuals
+from monkeybar_pin.viz.viewer import TrajectoryViewer, static_html
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 
@@ -36,7 +37,9 @@ def test_source_model_matches_frames(traj) -> None:
     """The viewer's free-root model puts hand1/hand2/shoulder where traj.frames says."""
     from monkeybar_pin.robot.model import nominal_robot
 
-    model, geom = source_model(nominal_robot())
+    robot = nominal_robot()
+    model = free_root_model(robot)
+    geom = free_root_visuals(robot, model)
     assert model.nq == 4 and {g.name.rsplit("_", 1)[0] for g in geom.geometryObjects} == {
         "arm1", "hand1", "shoulder", "arm2", "hand2"}
     data = model.createData()

@@ -1,4 +1,4 @@
-"""Symbolic rigid-body dynamics of a robot, from its URDF through Pinocchio.
+"""Rigid-body dynamics of a robot, from its URDF through Pinocchio.
 
 Nothing here is derived by hand: the functions are Pinocchio's own algorithms
 (CRBA, nonLinearEffects, computeGeneralizedGravity, ABA, frame kinematics)
@@ -10,7 +10,8 @@ Two variants exist for every robot:
 * fixed: the URDF root link (the bar) welded to the world, ``q = [theta1, theta2, ...]``;
 * free planar root: the grip joint and bar link removed, and the first arm given a
   planar joint (translation along the plane's horizontal and vertical axes, then
-  rotation about its normal), ``q = [x, z, theta1, theta2, ...]``. Impact maps use it.
+  rotation about its normal), ``q = [x, z, theta1, theta2, ...]``. Impact maps use it;
+  :func:`free_root_model` is the same model in numeric Pinocchio (viewer, checks).
 
 :func:`dynamics_of` is the memoised accessor (one generation per robot object and
 variant); :func:`symbolic_dynamics` builds anew on every call (the bridge's disk
@@ -25,6 +26,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
+import pinocchio
 
 from monkeybar_pin.errors import FrameNotFound
 from monkeybar_pin.robot import bridge as _bridge
@@ -94,6 +96,54 @@ def planar_root_axes(robot: Robot) -> np.ndarray:
     return np.concatenate([plane.horizontal, plane.vertical, plane.normal])
 
 
+def _free_root_urdf(robot: Robot) -> str:
+    """The URDF of ``robot`` without its bar side (the grip joint's child is the root)."""
+    return without_grip(robot.urdf, robot.grip_joint)
+
+
+def _planar_root_joint(robot: Robot) -> pinocchio.JointModelComposite:
+    """Prismatic along the plane's horizontal, then its vertical, revolute about its normal."""
+    plane = robot.plane
+    root = pinocchio.JointModelComposite()
+    root.addJoint(pinocchio.JointModelPrismaticUnaligned(plane.horizontal))
+    root.addJoint(pinocchio.JointModelPrismaticUnaligned(plane.vertical))
+    root.addJoint(pinocchio.JointModelRevoluteUnaligned(plane.normal))
+    return root
+
+
+def free_root_model(robot: Robot) -> pinocchio.Model:
+    """Numeric Pinocchio model of ``robot`` with the free planar root the bridge uses.
+
+    The root joint (prismatic along ``plane.horizontal``, prismatic along
+    ``plane.vertical``, revolute about ``plane.normal``) carries the URDF without
+    its grip joint and bar link, so the coordinates are those of
+    ``dynamics_of(robot, free_root=True)`` and of
+    :attr:`monkeybar_pin.Trajectory.q_world`.
+
+    Args:
+        robot: The robot, as loaded by :func:`monkeybar_pin.load_robot`.
+
+    Returns:
+        A new model with ``q = [x, z, theta1, theta2, ...]`` [m, m, rad, ...],
+        positions relative to ``plane.origin``.
+    """
+    return pinocchio.buildModelFromXML(_free_root_urdf(robot), _planar_root_joint(robot))
+
+
+def free_root_visuals(robot: Robot, model: pinocchio.Model) -> pinocchio.GeometryModel:
+    """The URDF's visual geometry, attached to ``model = free_root_model(robot)``.
+
+    Args:
+        robot: The robot.
+        model: Its :func:`free_root_model`.
+
+    Returns:
+        A new visual geometry model.
+    """
+    return pinocchio.buildGeomFromUrdfString(model, _free_root_urdf(robot),
+                                             pinocchio.GeometryType.VISUAL)
+
+
 def symbolic_dynamics(robot: Robot, *, free_root: bool = False) -> SymbolicDynamics:
     """Generate (or load from cache) the symbolic dynamics of ``robot``.
 
@@ -111,7 +161,7 @@ def symbolic_dynamics(robot: Robot, *, free_root: bool = False) -> SymbolicDynam
     frames = [name for name in robot.frame_names]
     root = None
     if free_root:
-        urdf = without_grip(robot.urdf, robot.grip_joint)
+        urdf = _free_root_urdf(robot)
         # Only the links carried by the grip joint remain (not the bar, nor anything
         # else welded to it).
         kept = set(parse_urdf(urdf).links)

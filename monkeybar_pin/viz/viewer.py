@@ -1,10 +1,11 @@
 """MeshCat playback of a planned traverse through Pinocchio's ``MeshcatVisualizer``.
 
-The robot is the source URDF (hand1-rooted) with a free planar root
-``[x, z, theta1]`` (:func:`source_model`), drawn with the URDF's own visuals; the
-bars are cylinders along the plane normal. :class:`TrajectoryViewer` streams the
-scene to a MeshCat server on loopback; :func:`static_html` writes a self-contained
-page (three.js inlined) that plays the animation, or freezes at ``#t=<seconds>``.
+The robot is the source URDF (hand1-rooted) with a free planar root ``[x, z, theta1]``
+(:func:`~monkeybar_pin.robot.dynamics.free_root_model`), drawn with the URDF's own
+visuals; the bars are cylinders along the plane normal. :class:`TrajectoryViewer`
+streams the scene to a MeshCat server on loopback; :func:`static_html` writes a
+self-contained page (three.js inlined) that plays the animation, or freezes at
+``#t=<seconds>``.
 This module is the only one that imports meshcat.
 
 Scene layout: ``/meshcat`` is shifted by minus the centre of the layout, so the
@@ -27,10 +28,10 @@ from meshcat.animation import Animation
 from numpy.typing import NDArray
 from pinocchio.visualize import MeshcatVisualizer
 
-from monkeybar_pin.robot.editing import without_grip
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.robot.model import Robot, load_robot
 from monkeybar_pin.ocp.trajectory import Trajectory, _atomic_write
+from monkeybar_pin.robot.dynamics import free_root_model, free_root_visuals
+from monkeybar_pin.robot.model import load_robot
 
 BAR_RADIUS = 0.02  # [m]
 BAR_LENGTH = 0.3  # [m]
@@ -52,23 +53,6 @@ _SEEK_JS = """
 })();
 </script>
 """
-
-
-def source_model(robot: Robot) -> tuple[pin.Model, pin.GeometryModel]:
-    """Numeric model of the source URDF with a free planar root, and its visuals.
-
-    The root is a composite joint: prismatic along ``plane.horizontal``, prismatic
-    along ``plane.vertical``, revolute about ``plane.normal``, carrying the URDF
-    without its grip joint, so ``q = [x, z, theta1, theta2]`` as in
-    :attr:`Trajectory.q_world` (positions relative to ``plane.origin``).
-    """
-    root = pin.JointModelComposite()
-    root.addJoint(pin.JointModelPrismaticUnaligned(robot.plane.horizontal))
-    root.addJoint(pin.JointModelPrismaticUnaligned(robot.plane.vertical))
-    root.addJoint(pin.JointModelRevoluteUnaligned(robot.plane.normal))
-    text = without_grip(robot.urdf, robot.grip_joint)
-    model = pin.buildModelFromXML(text, root)
-    return model, pin.buildGeomFromUrdfString(model, text, pin.GeometryType.VISUAL)
 
 
 def _translation(p: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -98,7 +82,8 @@ class TrajectoryViewer:
             raise InvalidParameter(f"fps must be > 0 frames/s, got {fps}")
         self.traj, self.fps = traj, float(fps)
         self.robot = load_robot(traj.urdf)
-        self.model, self.visual_model = source_model(self.robot)
+        self.model = free_root_model(self.robot)
+        self.visual_model = free_root_visuals(self.robot, self.model)
         self._data = self.model.createData()
         self.vis = meshcat.Visualizer(zmq_url=zmq_url)
         self.server_proc: subprocess.Popen[bytes] | None = self.vis.window.server_proc
