@@ -23,7 +23,8 @@ from monkeybar_pin.ocp.layout import BarLayout
 from monkeybar_pin.robot.model import Robot, acromonk_robot, load_robot, nominal_robot
 from monkeybar_pin.tracking.perturb import PerturbationSpec, RobustnessReport, monte_carlo
 from monkeybar_pin.ocp.phase import PhaseResult, solve_phase
-from monkeybar_pin.ocp.planner import TraverseSpec, build_graph, plan_traverse
+from monkeybar_pin.ocp.graph import TraverseSpec, build_graph, build_traverse
+from monkeybar_pin.ocp.planner import plan_traverse
 from monkeybar_pin.ocp.problem import CostWeights, SolverOptions, Transcription
 from monkeybar_pin.robot.rerooting import RootSwap, reroot
 from monkeybar_pin.io.scenario import load_scenario
@@ -66,6 +67,7 @@ __all__ = [
     "__version__",
     "acromonk_robot",
     "build_graph",
+    "build_traverse",
     "edit_robot",
     "edit_urdf",
     "load_robot",

@@ -9,7 +9,7 @@ import pytest
 
 from monkeybar_pin import cli
 from monkeybar_pin.errors import ScenarioError
-from monkeybar_pin.ocp.planner import TraverseSpec
+from monkeybar_pin.ocp.graph import TraverseSpec
 from monkeybar_pin.io.scenario import (
     DEFAULT_SCENARIO,
     load_scenario,

@@ -20,7 +20,7 @@ from typing import Any
 from monkeybar_pin.errors import InvalidParameter, NameNotFound, ScenarioError
 from monkeybar_pin.ocp.layout import BarLayout
 from monkeybar_pin.robot.model import Robot, load_robot, nominal_robot
-from monkeybar_pin.ocp.planner import TraverseSpec
+from monkeybar_pin.ocp.graph import TraverseSpec
 from monkeybar_pin.ocp.problem import CostWeights, SolverOptions, Transcription
 
 if sys.version_info >= (3, 11):

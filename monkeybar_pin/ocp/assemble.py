@@ -2,19 +2,17 @@
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
-
 import numpy as np
 import pinocchio as pin
 
+from monkeybar_pin.ocp.graph import PhaseGraph, TraverseSpec
+from monkeybar_pin.ocp.phase import PhaseResult
+from monkeybar_pin.ocp.stats import PlanStats
 from monkeybar_pin.ocp.trajectory import FRAME_NAMES, Trajectory
-
-if TYPE_CHECKING:
-    from monkeybar_pin.ocp.phase import PhaseResult
-    from monkeybar_pin.ocp.planner import PhaseGraph, TraverseSpec
+from monkeybar_pin.robot.model import Robot
 
 
-def _world_frames(spec: TraverseSpec, robot: Any, bar_xz: np.ndarray,
+def _world_frames(spec: TraverseSpec, robot: Robot, bar_xz: np.ndarray,
                   q: np.ndarray) -> dict[str, np.ndarray]:
     model, data = robot.model, robot.model.createData()
     anchor = spec.robot.plane.to_world(bar_xz) - robot.plane.origin
@@ -28,7 +26,7 @@ def _world_frames(spec: TraverseSpec, robot: Any, bar_xz: np.ndarray,
 
 
 def assemble(spec: TraverseSpec, graph: PhaseGraph, results: list[PhaseResult],
-             stats: dict[str, Any]) -> Trajectory:
+             stats: PlanStats) -> Trajectory:
     """Concatenate the phases' knots, world positions and reports."""
     source = spec.robot
     bars = spec.layout.array
@@ -80,23 +78,15 @@ def assemble(spec: TraverseSpec, graph: PhaseGraph, results: list[PhaseResult],
         "max_catch_position_jump": max(jumps, default=0.0),
     }
     efforts = [r.effort for r in results]
-    stats = dict(stats)
-    stats.update({
+    totals = stats.to_dict()
+    totals.update({
         "success": True,
         "phase_efforts": efforts,
         "total_effort": float(sum(efforts)),
         "phase_durations": [r.duration for r in results],
         "duration": float(offset),
-        # Sequential: each phase's report already counts its continuation and
-        # refinement solves. Graph: the last NLP plus the rounds before refinement.
-        "iterations": int(sum(r.report.iterations for r in results)
-                          if stats.get("mode") == "sequential" else
-                          results[0].report.iterations
-                          + sum(r["iterations"] for r in stats.get("earlier_reports", []))),
-        "solve_time": float(sum(r.report.solve_time for r in results)
-                            if stats.get("mode") == "sequential" else
-                            results[0].report.solve_time
-                            + sum(r["solve_time"] for r in stats.get("earlier_reports", []))),
+        "iterations": stats.iterations,
+        "solve_time": stats.solve_time,
     })
     return Trajectory(
         time=cat["time"], q=cat["q"], v=cat["v"], a=cat["a"], tau=cat["tau"],
@@ -106,7 +96,7 @@ def assemble(spec: TraverseSpec, graph: PhaseGraph, results: list[PhaseResult],
         grip_hand=tuple(r.spec.robot.grip_frame for r in results),
         q_world=cat["q_world"], frames=world, torque_limits=np.asarray(source.torque_limits),
         urdf=source.urdf, plane_normal=source.plane.normal, scenario=spec.to_dict(),
-        stats=stats, verification=verification, stages=cat["stages"])
+        stats=totals, verification=verification, stages=cat["stages"])
 
 
 def results_end(results: list[PhaseResult], p: int) -> int:

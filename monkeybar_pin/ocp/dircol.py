@@ -22,7 +22,7 @@ from monkeybar_pin.robot.dynamics import dynamics_of
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.ocp.nlp import NLP
 from monkeybar_pin.ocp.problem import Transcription
-from monkeybar_pin.ocp.schemes import KnotScheme, Lobatto5, Scheme, get_scheme
+from monkeybar_pin.ocp.schemes import Scheme, get_scheme
 
 _REACH_MARGIN = 1e-6
 
@@ -146,6 +146,78 @@ def hand_in_plane(robot: Robot, q: ca.SX) -> ca.SX:
                       ca.dot(ca.DM(robot.plane.vertical), p))
 
 
+def _state_bounds(spec: PhaseSpec, tr: Transcription) -> tuple[NDArray[np.float64], ...]:
+    """Bounds and guess of the knot states: joint limits, fixed start, rest at the end."""
+    robot, n = spec.robot, spec.knots
+    nq, nv = robot.nq, robot.nv
+    lbx = np.full((n, nq + nv), -np.inf)
+    ubx = np.full((n, nq + nv), np.inf)
+    if tr.joint_limits:
+        lbx[:, :nq] = robot.model.lowerPositionLimit
+        ubx[:, :nq] = robot.model.upperPositionLimit
+    guess_x = np.zeros((n, nq + nv))
+    if spec.start is not None:
+        x0 = np.concatenate(spec.start)
+        lbx[0] = ubx[0] = guess_x[0] = x0
+    if spec.end_at_rest:
+        lbx[-1, nq:] = ubx[-1, nq:] = 0.0
+    return lbx, ubx, guess_x
+
+
+def _steps(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str, dt: float) -> ca.SX:
+    """Time-step symbols, bounded to [dt/2, 2 dt]: one per interval, or one shared duration."""
+    n = spec.knots
+    if tr.time_mode == "per_interval":
+        return nlp.variable(f"{prefix}/h", n - 1, 1, dt / 2, 2 * dt, dt)
+    T = nlp.variable(f"{prefix}/T", 1, 1, (n - 1) * dt / 2, (n - 1) * 2 * dt, (n - 1) * dt)
+    return ca.repmat(T / (n - 1), n - 1, 1)
+
+
+def _clearance(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str, X: ca.SX,
+               inner: list[ca.SX]) -> None:
+    """Keep the moving hand ``tr.clearance`` [m] from every other bar at every node."""
+    robot, n = spec.robot, spec.knots
+    nq = robot.nq
+    p_bars = nlp.parameter(f"{prefix}/other_bars", len(spec.other_bars), 2,
+                           np.asarray(spec.other_bars))
+    points = [X[k, :nq].T for k in range(1, n - 1)]
+    for block in inner:
+        points += [block[k, :nq].T for k in range(n - 1)]
+    gaps = []
+    for q in points:
+        hand = hand_in_plane(robot, q)
+        gaps += [ca.sumsqr(hand - p_bars[j, :].T) for j in range(len(spec.other_bars))]
+    nlp.constrain(f"{prefix}/clearance", ca.vertcat(*gaps), tr.clearance**2, np.inf)
+
+
+def _objective(nlp: NLP, tr: Transcription, scheme: Scheme, X: ca.SX, U: ca.SX,
+               Um: ca.SX | None, H: ca.SX, p_w: ca.SX, p_dt: ca.SX) -> ca.SX:
+    """Set the phase's cost term in ``nlp``; returns the effort ``int tau^2 dt``."""
+    nq = (X.shape[1]) // 2
+    usq = ca.sum2(U * U)
+    umsq = ca.sum2(Um * Um) if Um is not None else None
+    effort = ca.SX(0)
+    for k in range(X.shape[0] - 1):
+        effort += scheme.quadrature(usq[k], usq[k + 1], umsq[k] if umsq is not None else None,
+                                    H[k])
+    w_q, w_v, w_tau, w_dt, w_qf, w_vf = (p_w[i] for i in range(6))
+    if tr.objective == "min_time":
+        nlp.minimize(ca.sum1(H) + w_tau * effort)
+        return effort
+    drift = 0.5 * w_dt * ca.sumsqr(H - p_dt)
+    if tr.objective == "effort":
+        nlp.minimize(effort + drift)
+        return effort
+    # The torque term is the scheme's quadrature of tau^2 divided by dt_goal: the
+    # paper's sum over knots for smooth torques, but it also sees the Hermite-Simpson
+    # midpoint torques, which a knot-only sum leaves free.
+    running = 0.5 * (w_q * ca.sumsqr(X[:-1, :nq]) + w_v * ca.sumsqr(X[:-1, nq:])
+                     + w_tau * effort / p_dt)
+    terminal = 0.5 * (w_qf * ca.sumsqr(X[-1, :nq]) + w_vf * ca.sumsqr(X[-1, nq:]))
+    nlp.minimize(running + drift + terminal)
+    return effort
+
+
 def add_phase(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> PhaseBlock:
     """Write one phase into ``nlp``.
 
@@ -164,37 +236,21 @@ def add_phase(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> Phas
     nq, nv, nu = robot.nq, robot.nv, robot.nu
     n = spec.knots
     S = ca.DM(robot.actuation)
-    dt_value = tr.dt_goal if spec.dt_goal is None else spec.dt_goal
-    dt = dt_value  # bounds are numbers; the cost sees the parameter below
+    dt = tr.dt_goal if spec.dt_goal is None else spec.dt_goal
     clear = bool(spec.other_bars) and tr.clearance > 0
     nlp.structure.append(("phase", robot.urdf, robot.grip_frame, n, tr.scheme, tr.time_mode,
                           tr.objective, tr.dynamics, len(spec.other_bars) if clear else 0))
     p_target = nlp.parameter(f"{prefix}/target", 2, 1, spec.target)
-    p_dt = nlp.parameter(f"{prefix}/dt_goal", 1, 1, dt_value)
+    p_dt = nlp.parameter(f"{prefix}/dt_goal", 1, 1, dt)
     wv = tr.weights
     p_w = nlp.parameter(f"{prefix}/weights", 6, 1, [wv.q, wv.v, wv.tau, wv.dt, wv.qf, wv.vf])
     limits = np.asarray(robot.torque_limits, dtype=float)
 
-    lbx = np.full((n, nq + nv), -np.inf)
-    ubx = np.full((n, nq + nv), np.inf)
-    if tr.joint_limits:
-        lbx[:, :nq] = robot.model.lowerPositionLimit
-        ubx[:, :nq] = robot.model.upperPositionLimit
-    guess_x = np.zeros((n, nq + nv))
-    if spec.start is not None:
-        x0 = np.concatenate(spec.start)
-        lbx[0] = ubx[0] = guess_x[0] = x0
-    if spec.end_at_rest:
-        lbx[-1, nq:] = ubx[-1, nq:] = 0.0
-    X = nlp.variable(f"{prefix}/x", n, nq + nv, lbx, ubx, guess_x)
+    X = nlp.variable(f"{prefix}/x", n, nq + nv, *_state_bounds(spec, tr))
     U = nlp.variable(f"{prefix}/u", n, nu, -limits, limits)
     Um = (nlp.variable(f"{prefix}/um", n - 1, nu, -limits, limits)
           if scheme.uses_midpoint else None)
-    if tr.time_mode == "per_interval":
-        H = nlp.variable(f"{prefix}/h", n - 1, 1, dt / 2, 2 * dt, dt)
-    else:
-        T = nlp.variable(f"{prefix}/T", 1, 1, (n - 1) * dt / 2, (n - 1) * 2 * dt, (n - 1) * dt)
-        H = ca.repmat(T / (n - 1), n - 1, 1)
+    H = _steps(nlp, spec, tr, prefix, dt)
 
     def accel(name: str, rows: int, Xs: ca.SX, Us: ca.SX) -> ca.SX:
         # One mapped call per block of knots, not a Python loop over knots.
@@ -207,63 +263,11 @@ def add_phase(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> Phas
 
     A = accel("a", n, X, U)
     F = ca.horzcat(X[:, nq:], A)
-    Hx = ca.repmat(H, 1, nq + nv)
-    Xm = Am = Fm = None
-    Z: list[ca.SX] = []
-    Az: list[ca.SX] = []
-    if isinstance(scheme, Lobatto5):
-        # Interior node states are variables; their torques follow the quadratic.
-        for i, c in enumerate(scheme.interior):
-            Z.append(nlp.variable(f"{prefix}/z{i}", n - 1, nq + nv))
-            Az.append(accel(f"az{i}", n - 1, Z[-1],
-                            scheme.torque(c, 1.0, U[:-1, :], U[1:, :], Um)))
-        f_nodes = [F[:-1, :], *(ca.horzcat(z[:, nq:], a) for z, a in zip(Z, Az, strict=True)),
-                   F[1:, :]]
-        defects = ca.vertcat(*scheme.stage_defects(X[:-1, :], X[1:, :], Z, f_nodes, Hx))
-    elif isinstance(scheme, KnotScheme):
-        if scheme.uses_midpoint:
-            Xm = scheme.midpoint_state(X[:-1, :], X[1:, :], F[:-1, :], F[1:, :], Hx)
-            Am = accel("am", n - 1, Xm, Um)
-            Fm = ca.horzcat(Xm[:, nq:], Am)
-        defects = scheme.defect(X[:-1, :], X[1:, :], F[:-1, :], F[1:, :], Fm, Hx)
-    else:
-        raise InvalidParameter(f"scheme {scheme.name!r} has no transcription")
-    nlp.constrain(f"{prefix}/defect", defects)
-
-    hand_end = hand_in_plane(robot, X[-1, :nq].T)
-    nlp.constrain(f"{prefix}/catch", hand_end - p_target)
-
+    col = scheme.collocate(nlp, prefix, X, U, Um, F, ca.repmat(H, 1, nq + nv), accel)
+    nlp.constrain(f"{prefix}/defect", col.defects)
+    nlp.constrain(f"{prefix}/catch", hand_in_plane(robot, X[-1, :nq].T) - p_target)
     if clear:
-        p_bars = nlp.parameter(f"{prefix}/other_bars", len(spec.other_bars), 2,
-                               np.asarray(spec.other_bars))
-        points = [X[k, :nq].T for k in range(1, n - 1)]
-        for inner in ([Xm] if Xm is not None else []) + Z:
-            points += [inner[k, :nq].T for k in range(n - 1)]
-        gaps = []
-        for q in points:
-            hand = hand_in_plane(robot, q)
-            gaps += [ca.sumsqr(hand - p_bars[j, :].T) for j in range(len(spec.other_bars))]
-        nlp.constrain(f"{prefix}/clearance", ca.vertcat(*gaps), tr.clearance**2, np.inf)
-
-    usq = ca.sum2(U * U)
-    umsq = ca.sum2(Um * Um) if Um is not None else None
-    effort = ca.SX(0)
-    for k in range(n - 1):
-        effort += scheme.quadrature(usq[k], usq[k + 1], umsq[k] if umsq is not None else None,
-                                    H[k])
-    w_q, w_v, w_tau, w_dt, w_qf, w_vf = (p_w[i] for i in range(6))
-    if tr.objective == "min_time":
-        nlp.minimize(ca.sum1(H) + w_tau * effort)
-    else:
-        drift = 0.5 * w_dt * ca.sumsqr(H - p_dt)
-        if tr.objective == "effort":
-            nlp.minimize(effort + drift)
-        else:
-            # The torque term is the scheme's quadrature of tau^2 divided by dt_goal:
-            # the paper's sum over knots for smooth torques, but it also sees the
-            # Hermite-Simpson midpoint torques, which a knot-only sum leaves free.
-            running = 0.5 * (w_q * ca.sumsqr(X[:-1, :nq]) + w_v * ca.sumsqr(X[:-1, nq:])
-                             + w_tau * effort / p_dt)
-            terminal = 0.5 * (w_qf * ca.sumsqr(X[-1, :nq]) + w_vf * ca.sumsqr(X[-1, nq:]))
-            nlp.minimize(running + drift + terminal)
-    return PhaseBlock(spec, scheme, prefix, X, U, Um, H, A, Am, Xm, effort, tuple(Z), tuple(Az))
+        _clearance(nlp, spec, tr, prefix, X, ([col.Xm] if col.Xm is not None else []) + list(col.Z))
+    effort = _objective(nlp, tr, scheme, X, U, Um, H, p_w, p_dt)
+    return PhaseBlock(spec, scheme, prefix, X, U, Um, H, A, col.Am, col.Xm, effort, col.Z,
+                      col.Az)

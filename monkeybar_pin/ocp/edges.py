@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from monkeybar_pin.errors import InvalidParameter
+from monkeybar_pin.ocp.nlp import NLP
 from monkeybar_pin.robot.dynamics import dynamics_of
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.rerooting import RootSwap, reroot
@@ -61,6 +62,20 @@ class CatchEdge:
                 "swap does not map source to target; build the edge with "
                 f"{type(self).__name__}.from_robot(source)"
             )
+
+    @classmethod
+    def build(cls, source: Robot, target: Robot, swap: RootSwap,
+              max_impulse: float | None = None) -> CatchEdge:
+        """The edge of this kind; ``max_impulse`` [N s] is used by kinds that bound it."""
+        return cls(source, target, swap)
+
+    @property
+    def max_impulse_bound(self) -> float | None:
+        """Bound on the catch impulse [N s] this edge imposes, or ``None``."""
+        return None
+
+    def add_constraints(self, nlp: NLP, name: str, q_end: Any, v_end: Any) -> None:
+        """Add the edge's own inequality constraints on the source phase's end (none here)."""
 
     @classmethod
     def from_robot(cls, source: Robot, **kwargs: Any) -> Any:
@@ -145,6 +160,22 @@ class ImpactCatch(CatchEdge):
         if self.max_impulse is not None and not self.max_impulse > 0.0:
             raise InvalidParameter(f"max_impulse must be > 0 N s, got {self.max_impulse}")
 
+    @classmethod
+    def build(cls, source: Robot, target: Robot, swap: RootSwap,
+              max_impulse: float | None = None) -> CatchEdge:
+        """The impact edge with the impulse bound ``max_impulse`` [N s] (``None``: free)."""
+        return cls(source, target, swap, max_impulse)
+
+    @property
+    def max_impulse_bound(self) -> float | None:
+        """The impulse bound [N s], or ``None``."""
+        return self.max_impulse
+
+    def add_constraints(self, nlp: NLP, name: str, q_end: Any, v_end: Any) -> None:
+        """Keep the impulse within :attr:`max_impulse` (if set)."""
+        if self.max_impulse is not None:
+            nlp.constrain(f"{name}/impulse", self.impulse_margin(q_end, v_end), 0.0, np.inf)
+
     def _impact(self, q: ca.SX, v: ca.SX) -> tuple[ca.SX, ca.SX]:
         """Post-impact free-root velocity ``v^+`` and the bar's impulse on the hand."""
         free, plane = dynamics_of(self.source, free_root=True), self.source.plane
@@ -193,3 +224,20 @@ class ImpactCatch(CatchEdge):
             raise InvalidParameter("this ImpactCatch has no max_impulse; pass max_impulse=...")
         lam = self.impulse(q, v)
         return self.max_impulse**2 - (ca.sumsqr(lam) if isinstance(lam, _CASADI) else lam @ lam)
+
+
+CATCH_EDGES: dict[str, type[CatchEdge]] = {cls.kind: cls for cls in (RestCatch, ImpactCatch)}
+"""The catch registry, by kind: the planner looks an edge class up here and asks it."""
+
+
+def catch_edge(kind: str) -> type[CatchEdge]:
+    """The catch edge class of ``kind`` (``"rest"`` or ``"impact"``).
+
+    Raises:
+        InvalidParameter: For an unknown kind.
+    """
+    try:
+        return CATCH_EDGES[kind]
+    except KeyError:
+        raise InvalidParameter(
+            f"unknown catch {kind!r}; choose one of {tuple(CATCH_EDGES)}") from None

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
@@ -15,6 +16,28 @@ from monkeybar_pin.ocp.nlp import NLP
 from monkeybar_pin.ocp.schemes import cubic_hermite
 
 GUESS_KINDS = ("auto", "noise", "linear")
+
+
+@dataclass(frozen=True, eq=False)
+class WarmStart:
+    """A phase's arrays from an earlier solution, used as the initial guess of a new solve.
+
+    Attributes:
+        x: Knot states ``[q, v]``, N x (nq + nv) [rad, rad/s].
+        u: Knot torques, N x nu [N m].
+        um: Midpoint torques, (N - 1) x nu [N m], or ``None``.
+        h: Steps, N - 1 [s], or ``None``.
+        a: Knot accelerations, N x nv [rad/s^2] (shapes the interior-node guess), or ``None``.
+        stages: Interior node ``[q, v, a]``, (N - 1) x m x (nq + 2 nv), from a solution of
+            the same scheme (used as is when given), or ``None``.
+    """
+
+    x: NDArray[np.float64]
+    u: NDArray[np.float64]
+    um: NDArray[np.float64] | None = None
+    h: NDArray[np.float64] | None = None
+    a: NDArray[np.float64] | None = None
+    stages: NDArray[np.float64] | None = None
 
 
 def goal_configuration(robot: Robot, target: ArrayLike, *, iterations: int = 50,
@@ -136,22 +159,13 @@ def _interior_guess(nlp: NLP, block: PhaseBlock, x: NDArray[np.float64],
         nlp.set_guess(f"{block.prefix}/z{i}", z)
 
 
-def warm_guess(nlp: NLP, block: PhaseBlock, x: ArrayLike, u: ArrayLike,
-               um: ArrayLike | None = None, h: ArrayLike | None = None,
-               a: ArrayLike | None = None, stages: ArrayLike | None = None) -> None:
-    """Use a given trajectory as guess.
+def warm_guess(nlp: NLP, block: PhaseBlock, warm: WarmStart) -> None:
+    """Use an earlier solution as the guess of ``block``'s variables in ``nlp``.
 
-    Args:
-        nlp: The NLP holding the block.
-        block: The phase.
-        x: Knot states, N x (nq + nv).
-        u: Knot torques, N x nu [N m].
-        um: Midpoint torques, (N - 1) x nu [N m].
-        h: Steps, N - 1 [s].
-        a: Knot accelerations, N x nv [rad/s^2] (shapes the interior-node guess).
-        stages: Interior node ``[q, v, a]``, (N - 1) x m x (nq + 2 nv), from a
-            solution of the same scheme; used as is when given.
+    Raises:
+        InvalidParameter: If the states do not have the block's knots and size.
     """
+    x, u, um, h, a, stages = warm.x, warm.u, warm.um, warm.h, warm.a, warm.stages
     spec = block.spec
     x = np.asarray(x, dtype=float)
     if x.shape != (spec.knots, spec.robot.nq + spec.robot.nv):

@@ -9,9 +9,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from monkeybar_pin.ocp.dircol import PhaseBlock, PhaseSpec, add_phase
-from monkeybar_pin.ocp.guess import seed_guess, warm_guess
+from monkeybar_pin.ocp.guess import WarmStart, seed_guess, warm_guess
 from monkeybar_pin.ocp.nlp import NLP
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
+from monkeybar_pin.ocp.schemes import cubic_hermite, get_scheme
 from monkeybar_pin.ocp.solve import SolveReport, solve_nlp
 from monkeybar_pin.ocp.verify import VerificationReport, verify_phase
 
@@ -62,15 +63,18 @@ class PhaseResult:
             return float(np.sum(self.h / 6 * (sq[:-1] + 4 * np.sum(self.tau_mid**2, 1) + sq[1:])))
         return float(np.sum(self.h / 2 * (sq[:-1] + sq[1:])))
 
+    def warm_start(self) -> WarmStart:
+        """This solution as the initial guess of a solve with the same knots."""
+        return WarmStart(np.hstack([self.q, self.v]), self.tau, self.tau_mid, self.h, self.a,
+                         self.stages)
 
-def resample(result: PhaseResult, knots: int) -> dict[str, NDArray[np.float64]]:
+
+def resample(result: PhaseResult, knots: int) -> WarmStart:
     """The result on ``knots`` equally spaced knots, by the scheme's own interpolants.
 
     States by cubic Hermite interpolation (q with slopes v, v with slopes a), torques
     by the scheme's torque interpolant. Used to warm-start a refined phase.
     """
-    from monkeybar_pin.ocp.schemes import cubic_hermite, get_scheme
-
     scheme = get_scheme(result.scheme)
     t_new = np.linspace(0.0, result.duration, knots)
     h_new = np.diff(t_new)
@@ -92,7 +96,7 @@ def resample(result: PhaseResult, knots: int) -> dict[str, NDArray[np.float64]]:
     um = np.array([at(t + h / 2)[2] for t, h in zip(t_new[:-1], h_new, strict=True)])
     a = np.array([np.interp(t_new, result.time, result.a[:, j])
                   for j in range(result.a.shape[1])]).T
-    return {"x": x, "u": u, "um": um, "h": h_new, "a": a}
+    return WarmStart(x, u, um, h_new, a)
 
 
 def refine(result: PhaseResult, transcription: Transcription = Transcription(),
@@ -108,8 +112,7 @@ def refine(result: PhaseResult, transcription: Transcription = Transcription(),
     dt = (spec.dt_goal or transcription.dt_goal) * (spec.knots - 1) / intervals
     new = replace(spec, knots=intervals + 1, dt_goal=dt)
     nlp, block = build_phase(new, transcription)
-    warm = resample(result, intervals + 1)
-    warm_guess(nlp, block, **warm)
+    warm_guess(nlp, block, resample(result, intervals + 1))
     w, report = solve_nlp(nlp, solver)
     return result_from(nlp, block, w, combined(report, result.report), solver.verify)
 
@@ -167,8 +170,8 @@ def solve_phase(spec: PhaseSpec, transcription: Transcription = Transcription(),
 
     Without a warm start, two objectives and one scheme are solved by continuation:
     the minimum-time problem starts from the quadratic cost's solution, and the
-    ``"lobatto5"`` scheme from the Hermite-Simpson solution (same knots, same
-    torque variables). The returned report then counts both solves (iterations,
+    a scheme with a :attr:`~monkeybar_pin.ocp.schemes.Scheme.continuation_from` (Lobatto
+    IIIA) from that scheme's solution (same knots, same torque variables). The returned report then counts both solves (iterations,
     build, solve, IPOPT and evaluation times).
 
     Returns:
@@ -179,8 +182,9 @@ def solve_phase(spec: PhaseSpec, transcription: Transcription = Transcription(),
         UnreachableBar: Raised by :class:`PhaseSpec` before any solve.
     """
     first: PhaseResult | None = None
-    if transcription.scheme == "lobatto5" and warm is None:
-        first = solve_phase(spec, replace(transcription, scheme="hermite_simpson"),
+    seed_scheme = get_scheme(transcription.scheme).continuation_from
+    if seed_scheme is not None and warm is None:
+        first = solve_phase(spec, replace(transcription, scheme=seed_scheme),
                             replace(solver, verify=False), guess=guess, seed=seed)
     elif transcription.objective == "min_time" and warm is None:
         # Continuation: the quadratic cost's solution is a feasible, smooth start
@@ -190,8 +194,7 @@ def solve_phase(spec: PhaseSpec, transcription: Transcription = Transcription(),
     warm = first if first is not None else warm
     nlp, block = build_phase(spec, transcription)
     if warm is not None:
-        warm_guess(nlp, block, np.hstack([warm.q, warm.v]), warm.tau, warm.tau_mid, warm.h,
-                   warm.a, warm.stages)
+        warm_guess(nlp, block, warm.warm_start())
     else:
         seed_guess(nlp, block, guess, seed)
     w, report = solve_nlp(nlp, solver)

@@ -12,8 +12,10 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 from monkeybar_pin.errors import InvalidParameter
+from monkeybar_pin.ocp.schemes import SCHEME_NAMES
 
-SchemeName = Literal["hermite_simpson", "trapezoidal", "lobatto5"]
+SchemeName = str
+"""A collocation scheme's name: a key of :data:`monkeybar_pin.ocp.schemes.SCHEMES`."""
 TimeMode = Literal["per_interval", "shared"]
 Objective = Literal["quadratic", "min_time", "effort"]
 DynamicsForm = Literal["explicit", "implicit"]
@@ -85,7 +87,7 @@ class Transcription:
     clearance: float = 0.0
 
     def __post_init__(self) -> None:
-        choices = {"scheme": ("hermite_simpson", "trapezoidal", "lobatto5"),
+        choices = {"scheme": SCHEME_NAMES,
                    "time_mode": ("per_interval", "shared"),
                    "objective": ("quadratic", "min_time", "effort"),
                    "dynamics": ("explicit", "implicit")}

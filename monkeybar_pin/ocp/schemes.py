@@ -11,20 +11,87 @@ interpolants (state and torque inside an interval), which verification and
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from typing import Any
 
+import casadi as ca
 import numpy as np
+from numpy.typing import NDArray
 
 from monkeybar_pin.errors import InvalidParameter
+from monkeybar_pin.ocp.nlp import NLP
+
+Accel = Callable[[str, int, Any, Any], Any]
+"""``accel(name, rows, X, U) -> A``: accelerations [rad/s^2] of a block of states and torques."""
+
+
+class Collocation:
+    """What a scheme wrote into the NLP for one phase.
+
+    Attributes:
+        defects: Collocation defects, zero when the phase is dynamically consistent.
+        Xm: Midpoint states (Hermite-Simpson) or ``None``.
+        Am: Midpoint accelerations (Hermite-Simpson) or ``None``.
+        Z: Interior node states (Lobatto IIIA), one (N - 1) x (nq + nv) block per node.
+        Az: Accelerations at the interior nodes, (N - 1) x nv each.
+    """
+
+    def __init__(self, defects: Any, Xm: Any = None, Am: Any = None,
+                 Z: tuple[Any, ...] = (), Az: tuple[Any, ...] = ()) -> None:
+        self.defects, self.Xm, self.Am, self.Z, self.Az = defects, Xm, Am, Z, Az
 
 
 class Scheme(ABC):
-    """A direct-collocation scheme."""
+    """A direct-collocation scheme.
+
+    Attributes:
+        name: Registry name (``Transcription.scheme``).
+        uses_midpoint: Whether the scheme has a midpoint torque per interval.
+        local_order: Per-interval state error ~ ``h**local_order``.
+        interior: Nodes in (0, 1) with their own state variables.
+        reference_degree: Degree of the polynomial pieces a tracking reference uses.
+        continuation_from: Scheme whose solution seeds a cold solve of this one, or
+            ``None`` (solved directly from the initial guess).
+    """
 
     name: str
     uses_midpoint: bool
-    local_order: int  # per-interval state error ~ h**local_order
-    interior: tuple[float, ...] = ()  # nodes in (0, 1) with their own state variables
+    local_order: int
+    interior: tuple[float, ...] = ()
+    reference_degree: int = 3
+    continuation_from: str | None = None
+
+    @abstractmethod
+    def collocate(self, nlp: NLP, prefix: str, X: Any, U: Any, Um: Any, F: Any, Hx: Any,
+                  accel: Accel) -> Collocation:
+        """Write the scheme's interior variables into ``nlp`` and return its defects.
+
+        Args:
+            nlp: The NLP under construction.
+            prefix: The phase's name prefix.
+            X: Knot states, N x (nq + nv).
+            U: Knot torques, N x nu [N m].
+            Um: Midpoint torques, (N - 1) x nu, or ``None``.
+            F: Knot state derivatives ``[v, a]``, N x (nq + nv).
+            Hx: Steps repeated over the state columns, (N - 1) x (nq + nv) [s].
+            accel: Accelerations of a block of states and torques.
+        """
+
+    @abstractmethod
+    def interpolate(self, d: float, h: float, x0: NDArray[np.float64], x1: NDArray[np.float64],
+                    f0: NDArray[np.float64], f1: NDArray[np.float64],
+                    stages: NDArray[np.float64] | None) -> NDArray[np.float64]:
+        """The state inside an interval at time ``d`` from its start, by the scheme's interpolant.
+
+        Args:
+            d: Time from the interval start, in [0, h] [s].
+            h: Step [s].
+            x0: State ``[q, v]`` at the interval start.
+            x1: State at the interval end.
+            f0: ``[v, a]`` at the start.
+            f1: ``[v, a]`` at the end.
+            stages: Interior node ``[q, v, a]`` rows (Lobatto IIIA) or ``None``.
+        """
 
     @abstractmethod
     def quadrature(self, l0: Any, l1: Any, lm: Any, h: Any) -> Any:
@@ -46,6 +113,26 @@ class KnotScheme(Scheme):
     @abstractmethod
     def defect(self, x0: Any, x1: Any, f0: Any, f1: Any, fm: Any, h: Any) -> Any:
         """Collocation defect, zero when the interval is dynamically consistent."""
+
+    def collocate(self, nlp: NLP, prefix: str, X: Any, U: Any, Um: Any, F: Any, Hx: Any,
+                  accel: Accel) -> Collocation:
+        """Defects from the knots (and the interpolated midpoint, if the scheme has one)."""
+        Xm = Am = Fm = None
+        if self.uses_midpoint:
+            nq = F.shape[1] // 2
+            Xm = self.midpoint_state(X[:-1, :], X[1:, :], F[:-1, :], F[1:, :], Hx)
+            Am = accel("am", X.shape[0] - 1, Xm, Um)
+            Fm = ca.horzcat(Xm[:, nq:], Am)
+        return Collocation(self.defect(X[:-1, :], X[1:, :], F[:-1, :], F[1:, :], Fm, Hx), Xm, Am)
+
+    def interpolate(self, d: float, h: float, x0: NDArray[np.float64], x1: NDArray[np.float64],
+                    f0: NDArray[np.float64], f1: NDArray[np.float64],
+                    stages: NDArray[np.float64] | None) -> NDArray[np.float64]:
+        """Cubic Hermite of ``q`` with slopes ``v`` and of ``v`` with slopes ``a``."""
+        nq, r = len(x0) // 2, d / h
+        q = cubic_hermite(r, h, x0[:nq], x1[:nq], x0[nq:], x1[nq:])
+        v = cubic_hermite(r, h, x0[nq:], x1[nq:], f0[nq:], f1[nq:])
+        return np.concatenate([q, v])
 
 
 def _quadratic_weights(r: float) -> tuple[float, float, float]:
@@ -95,6 +182,15 @@ class Trapezoidal(KnotScheme):
         """Linear interpolation."""
         return u0 + (u1 - u0) * (s / h)
 
+    def interpolate(self, d: float, h: float, x0: NDArray[np.float64], x1: NDArray[np.float64],
+                    f0: NDArray[np.float64], f1: NDArray[np.float64],
+                    stages: NDArray[np.float64] | None) -> NDArray[np.float64]:
+        """``q = q0 + v0 d + (v1 - v0) d^2 / (2h)``, ``v`` linear."""
+        nq, r = len(x0) // 2, d / h
+        v0, v1 = x0[nq:], x1[nq:]
+        q = x0[:nq] + v0 * d + (v1 - v0) * d**2 / (2.0 * h)
+        return np.concatenate([q, v0 + (v1 - v0) * r])
+
 
 class HermiteSimpson(KnotScheme):
     """Separated Hermite-Simpson collocation (Drake's DirectCollocation default).
@@ -142,6 +238,8 @@ class Lobatto5(Scheme):
     uses_midpoint = True
     local_order = 9
     interior = ((7 - 21**0.5) / 14, 0.5, (7 + 21**0.5) / 14)
+    reference_degree = 5
+    continuation_from = "hermite_simpson"
 
     def __init__(self) -> None:
         self.nodes = np.array((0.0, *self.interior, 1.0))
@@ -183,9 +281,36 @@ class Lobatto5(Scheme):
         return x0 + h * sum(float(P(r)) * fj for P, fj in zip(self._basis_integrals, f,
                                                               strict=True))
 
+    def collocate(self, nlp: NLP, prefix: str, X: Any, U: Any, Um: Any, F: Any, Hx: Any,
+                  accel: Accel) -> Collocation:
+        """Interior node states as variables (torques by the quadratic), stage defects."""
+        n, nq = X.shape[0], F.shape[1] // 2
+        Z: list[Any] = []
+        Az: list[Any] = []
+        for i, c in enumerate(self.interior):
+            Z.append(nlp.variable(f"{prefix}/z{i}", n - 1, X.shape[1]))
+            Az.append(accel(f"az{i}", n - 1, Z[-1], self.torque(c, 1.0, U[:-1, :], U[1:, :], Um)))
+        f_nodes = [F[:-1, :], *(ca.horzcat(z[:, nq:], a) for z, a in zip(Z, Az, strict=True)),
+                   F[1:, :]]
+        defects = ca.vertcat(*self.stage_defects(X[:-1, :], X[1:, :], Z, f_nodes, Hx))
+        return Collocation(defects, Z=tuple(Z), Az=tuple(Az))
 
-SCHEMES: dict[str, Scheme] = {"hermite_simpson": HermiteSimpson(), "trapezoidal": Trapezoidal(),
-                              "lobatto5": Lobatto5()}
+    def interpolate(self, d: float, h: float, x0: NDArray[np.float64], x1: NDArray[np.float64],
+                    f0: NDArray[np.float64], f1: NDArray[np.float64],
+                    stages: NDArray[np.float64] | None) -> NDArray[np.float64]:
+        """The quintic collocation polynomial through the knots and the interior nodes."""
+        if stages is None:
+            raise InvalidParameter("the lobatto5 interpolant needs the interior node states")
+        nq = len(x0) // 2
+        f = [f0, *(st[nq:] for st in stages), f1]
+        return self.state(d / h, h, x0, f)
+
+
+SCHEMES: dict[str, Scheme] = {s.name: s for s in (HermiteSimpson(), Trapezoidal(), Lobatto5())}
+"""The scheme registry, by name: every caller looks a scheme up here and asks it."""
+
+SCHEME_NAMES: tuple[str, ...] = tuple(SCHEMES)
+"""Registered scheme names, the default (the paper's Hermite-Simpson) first."""
 
 
 def get_scheme(name: str) -> Scheme:

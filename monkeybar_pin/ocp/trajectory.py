@@ -25,12 +25,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.ocp.schemes import SCHEMES as _SCHEME_OBJECTS
-from monkeybar_pin.ocp.schemes import Lobatto5, cubic_hermite
+from monkeybar_pin.ocp.schemes import SCHEMES
 
 FORMAT = "monkeybar_pin.trajectory"
 FORMAT_VERSION = 2  # 2: interior node states (``stages``) of the Lobatto IIIA scheme
-SCHEMES = tuple(_SCHEME_OBJECTS)
 FRAME_NAMES = ("hand1", "hand2", "shoulder")
 _ARRAYS = ("time", "q", "v", "a", "tau", "tau_mid", "phase", "bars", "phase_bars",
            "q_world", "torque_limits", "plane_normal", "stages")
@@ -171,12 +169,12 @@ class Trajectory:
         if t.ndim != 1 or K < 2 or not np.all(np.isfinite(t)):
             raise InvalidParameter("time must be a finite 1-D array of at least 2 knots [s]")
         if self.scheme not in SCHEMES:
-            raise InvalidParameter(f"scheme {self.scheme!r} is not one of {SCHEMES}")
+            raise InvalidParameter(f"scheme {self.scheme!r} is not one of {tuple(SCHEMES)}")
         nq, nv, nu = (x.shape[1] if x.ndim == 2 else -1 for x in (self.q, self.v, self.tau))
         shapes = {"q": (K, nq), "v": (K, nv), "a": (K, nv), "tau": (K, nu),
                   "tau_mid": (K, nu), "phase": (K,), "q_world": (K, nq + 2),
                   "torque_limits": (nu,), "plane_normal": (3,),
-                  "stages": (K, len(_SCHEME_OBJECTS[self.scheme].interior), nq + 2 * nv)}
+                  "stages": (K, len(SCHEMES[self.scheme].interior), nq + 2 * nv)}
         got = {name: getattr(self, name).shape for name in shapes}
         shapes |= {f"frames[{n!r}]": (K, 3) for n in self.frames}
         got |= {f"frames[{n!r}]": p.shape for n, p in self.frames.items()}
@@ -204,7 +202,7 @@ class Trajectory:
                 raise InvalidParameter(f"phase {p} needs >= 2 knots at increasing times")
             if p > 0 and abs(t[s.start] - t[s.start - 1]) > _TIME_TOL:
                 raise InvalidParameter(f"phase {p} must start at the catch time of phase {p - 1}")
-            mid_expected[s.start:s.stop - 1] = self.scheme != "trapezoidal"
+            mid_expected[s.start:s.stop - 1] = SCHEMES[self.scheme].uses_midpoint
         nan = np.isnan(self.tau_mid)
         if nan[mid_expected].any() or not nan[~mid_expected].all():
             raise InvalidParameter("tau_mid must be set on every Hermite-Simpson or Lobatto "
@@ -268,24 +266,15 @@ class Trajectory:
             InvalidParameter: ``t`` is outside ``[time[0], time[-1]]``.
         """
         p, k, h, d = self._locate(float(t))
-        s = d / h
-        q0, q1, v0, v1 = self.q[k], self.q[k + 1], self.v[k], self.v[k + 1]
-        u0, u1 = self.tau[k], self.tau[k + 1]
-        if self.scheme == "trapezoidal":
-            q = q0 + v0 * d + (v1 - v0) * d**2 / (2.0 * h)
-            return q, v0 + (v1 - v0) * s, u0 + (u1 - u0) * s, p
-        scheme = _SCHEME_OBJECTS[self.scheme]
-        tau = scheme.torque(d, h, u0, u1, self.tau_mid[k])
-        if isinstance(scheme, Lobatto5):
-            nq = self.q.shape[1]
-            f = ([np.concatenate([v0, self.a[k]])]
-                 + [st[nq:] for st in self.stages[k]]
-                 + [np.concatenate([v1, self.a[k + 1]])])
-            x = scheme.state(s, h, np.concatenate([q0, v0]), f)
-            return x[:nq], x[nq:], tau, p
-        q = cubic_hermite(s, h, q0, q1, v0, v1)
-        v = cubic_hermite(s, h, v0, v1, self.a[k], self.a[k + 1])
-        return q, v, tau, p
+        nq = self.q.shape[1]
+        scheme = SCHEMES[self.scheme]
+        x = scheme.interpolate(d, h, np.concatenate([self.q[k], self.v[k]]),
+                               np.concatenate([self.q[k + 1], self.v[k + 1]]),
+                               np.concatenate([self.v[k], self.a[k]]),
+                               np.concatenate([self.v[k + 1], self.a[k + 1]]),
+                               self.stages[k] if scheme.interior else None)
+        tau = scheme.torque(d, h, self.tau[k], self.tau[k + 1], self.tau_mid[k])
+        return x[:nq], x[nq:], tau, p
 
     def sample_world(self, t: float) -> NDArray[np.float64]:
         """Source-robot configuration ``[x, z, theta1, theta2]`` at ``t`` [s].

@@ -25,12 +25,11 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
+from monkeybar_pin.ocp.schemes import SCHEMES
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.robot.model import Robot, load_robot
 from monkeybar_pin.robot.rerooting import rooted_at
 from monkeybar_pin.ocp.trajectory import Trajectory
-
-_DEGREE = {"lobatto5": 5}  # polynomial degree of each piece (the state's); default cubic
 
 
 def wrap_angle(angle: ArrayLike) -> NDArray[np.float64]:
@@ -172,7 +171,7 @@ class PhaseReference:
         """Phase ``p`` of ``traj`` on ``robot`` (its rooting of that phase)."""
         s = traj.phase_slice(p)
         t = traj.time[s]
-        degree = _DEGREE.get(traj.scheme, 3)
+        degree = SCHEMES[traj.scheme].reference_degree
         fractions = np.arange(1, degree + 2) / (degree + 2)  # interior points fix each piece
         coeffs = []
         for k in range(len(t) - 1):

@@ -1,0 +1,171 @@
+"""Field tables of the frozen problem dataclasses, read from their type hints and docstrings.
+
+Scenario keys, the command line's options and the JSON summaries of a spec are all
+derived from the dataclass fields here, so a new field appears in all of them at
+once and none can drift from the class.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+import types
+import typing
+from collections.abc import Mapping
+from dataclasses import dataclass
+from functools import cache
+from typing import Any, Literal, Union, get_args, get_origin, get_type_hints
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class FieldInfo:
+    """What a dataclass field accepts.
+
+    Attributes:
+        name: Field name.
+        types: Python types a value may have (``float`` accepts ``int`` too).
+        choices: Allowed values of a ``Literal`` field, else ``()``.
+        optional: Whether ``None`` is accepted.
+        nested: The dataclass type of a nested spec field, else ``None``.
+        doc: The field's line(s) from the class docstring's ``Attributes:`` section.
+        default: The default value (``dataclasses.MISSING`` if required).
+    """
+
+    name: str
+    types: tuple[type, ...]
+    choices: tuple[Any, ...]
+    optional: bool
+    nested: type | None
+    doc: str
+    default: Any
+
+    def accepts(self, value: Any) -> bool:
+        """Whether ``value`` has an accepted type (booleans are not numbers)."""
+        if value is None:
+            return self.optional
+        if isinstance(value, bool) and bool not in self.types:
+            return False
+        return isinstance(value, self.types)
+
+    @property
+    def type_name(self) -> str:
+        """A phrase naming the accepted type, for error messages."""
+        names = {int: "an integer", float: "a number", str: "a string", bool: "a boolean",
+                 dict: "a table", list: "an array"}
+        kinds = [names.get(t, t.__name__) for t in self.types if not (t is int and float in
+                                                                     self.types)]
+        return " or ".join(dict.fromkeys(kinds))
+
+
+_DOC_LINE = re.compile(r"^(\s+)(\w+):\s?(.*)$")
+
+
+@cache
+def field_docs(cls: type) -> dict[str, str]:
+    """Each field's description from the Google-style ``Attributes:`` section of ``cls``."""
+    doc = cls.__doc__ or ""
+    lines = doc.splitlines()
+    try:
+        start = next(i for i, line in enumerate(lines) if line.strip() == "Attributes:")
+    except StopIteration:
+        return {}
+    out: dict[str, list[str]] = {}
+    indent: int | None = None
+    current = None
+    for line in lines[start + 1:]:
+        if not line.strip():
+            if current is not None and indent is not None:
+                continue
+            break
+        m = _DOC_LINE.match(line)
+        if m and (indent is None or len(m.group(1)) == indent):
+            indent = len(m.group(1))
+            current = m.group(2)
+            out[current] = [m.group(3).strip()]
+        elif current is not None and indent is not None and len(line) - len(line.lstrip()) > indent:
+            out[current].append(line.strip())
+        else:
+            break
+    return {k: " ".join(v) for k, v in out.items()}
+
+
+def _unpack(hint: Any) -> tuple[tuple[type, ...], tuple[Any, ...], bool, type | None]:
+    origin = get_origin(hint)
+    if origin in (Union, types.UnionType):
+        parts = [a for a in get_args(hint) if a is not type(None)]
+        kinds: list[type] = []
+        choices: list[Any] = []
+        nested = None
+        for part in parts:
+            t, c, _, n = _unpack(part)
+            kinds += t
+            choices += c
+            nested = nested or n
+        return tuple(kinds), tuple(choices), len(parts) < len(get_args(hint)), nested
+    if origin is Literal:
+        args = get_args(hint)
+        return tuple(dict.fromkeys(type(a) for a in args)), args, False, None
+    if hint is float:
+        return (float, int), (), False, None
+    if origin in (Mapping, dict, typing.Mapping) or hint in (dict, Mapping):
+        return (dict,), (), False, None
+    if origin in (tuple, list) or hint in (tuple, list):
+        return (list, tuple), (), False, None
+    if dataclasses.is_dataclass(hint):
+        return (hint,), (), False, hint
+    if isinstance(hint, type):
+        return (hint,), (), False, None
+    return (object,), (), False, None
+
+
+@cache
+def field_table(cls: type) -> dict[str, FieldInfo]:
+    """The fields of the dataclass ``cls``, in declaration order."""
+    hints = get_type_hints(cls)
+    docs = field_docs(cls)
+    table = {}
+    for f in dataclasses.fields(cls):
+        kinds, choices, optional, nested = _unpack(hints[f.name])
+        default = (f.default if f.default is not dataclasses.MISSING else
+                   f.default_factory() if f.default_factory is not dataclasses.MISSING
+                   else dataclasses.MISSING)
+        table[f.name] = FieldInfo(f.name, kinds, choices, optional, nested,
+                                  docs.get(f.name, ""), default)
+    return table
+
+
+def check_choice(owner: str, info: FieldInfo, value: Any) -> str | None:
+    """An error message if ``value`` is not one of the field's ``Literal`` choices."""
+    if info.choices and value not in info.choices:
+        return f"{owner}.{info.name} must be one of {info.choices}, got {value!r}"
+    return None
+
+
+def jsonable(value: Any) -> Any:
+    """``value`` with numpy scalars and arrays, tuples and mappings made JSON-friendly.
+
+    Non-finite floats become ``None`` (JSON has no NaN).
+    """
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return spec_dict(value)
+    if isinstance(value, Mapping):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return jsonable(value.tolist())
+    if isinstance(value, np.generic):
+        return jsonable(value.item())
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if value is None or isinstance(value, (bool, int, float, str)):
+        return value
+    return str(value)
+
+
+def spec_dict(obj: Any) -> dict[str, Any]:
+    """The fields of a frozen spec as a JSON-friendly dictionary (nested specs nested)."""
+    return {f.name: jsonable(getattr(obj, f.name)) for f in dataclasses.fields(obj)}

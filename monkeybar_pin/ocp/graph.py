@@ -1,0 +1,255 @@
+"""The phase graph of a traverse, and the one NLP it becomes.
+
+Nodes are phases (the swing-up, then bar-to-bar swings), each with the model
+rooted at the hand holding its bar: the source robot and its re-rooted twin
+alternate. Edges are catch maps (:mod:`monkeybar_pin.ocp.edges`), looked up in the
+catch registry by :attr:`TraverseSpec.catch`. :func:`build_graph` lays the graph
+out; :func:`build_traverse` writes all of it into one inspectable
+:class:`~monkeybar_pin.ocp.nlp.NLP` without solving it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import casadi as ca
+import numpy as np
+from numpy.typing import NDArray
+
+from monkeybar_pin._fields import check_choice, field_table, jsonable, spec_dict
+from monkeybar_pin.errors import InvalidParameter
+from monkeybar_pin.ocp.dircol import PhaseBlock, PhaseSpec, add_phase
+from monkeybar_pin.ocp.edges import CATCH_EDGES, CatchEdge, catch_edge
+from monkeybar_pin.ocp.guess import WarmStart, goal_configuration, seed_guess, warm_guess
+from monkeybar_pin.ocp.layout import BarLayout
+from monkeybar_pin.ocp.nlp import NLP
+from monkeybar_pin.ocp.problem import SolverOptions, Transcription
+from monkeybar_pin.ocp.trajectory import FRAME_NAMES
+from monkeybar_pin.robot.model import Robot
+from monkeybar_pin.robot.rerooting import RootSwap, reroot
+
+Start = Literal["dead_hang", "two_bars"]
+Mode = Literal["graph", "sequential"]
+GuessKind = Literal["auto", "linear", "noise"]
+GraphSeed = Literal["phases", "direct"]
+
+
+@dataclass(frozen=True, eq=False)
+class TraverseSpec:
+    """A traverse to plan.
+
+    Attributes:
+        robot: The source robot (its URDF root is the first gripping hand).
+        layout: The bars, in order.
+        start: ``"dead_hang"`` (hanging still below bar 0, swing up to bar 1) or
+            ``"two_bars"`` (at rest holding bar 1, the free hand on bar 0).
+        catch: ``"rest"`` (zero velocity at each catch, the paper) or ``"impact"``
+            (catch with velocity; inelastic impact at the new grip).
+        mode: ``"graph"`` (one NLP) or ``"sequential"`` (phase by phase).
+        swing_up_knots: Knots of the swing-up phase.
+        swing_knots: Knots of each bar-to-bar swing.
+        transcription: Scheme, time mode, objective, weights, clearance.
+        solver: IPOPT options.
+        max_impulse: Bound on the impact impulse at each catch [N s] (impact only).
+        guess: Initial guess kind (``"auto"``, ``"linear"`` or ``"noise"``).
+        seed: Seed of the noise guess.
+        graph_seed: How graph mode is initialised: ``"phases"`` (default) solves the
+            rest-catch phases one by one and starts the whole NLP from them, which
+            keeps the graph in the same basin as the sequential plan; ``"direct"``
+            seeds every phase from ``guess`` and solves the whole NLP at once.
+        max_state_error: Verification tolerance [rad, rad/s]: a phase whose
+            re-integrated per-interval error exceeds it is re-planned with 1.5 times
+            as many knots (``None`` disables refinement).
+        refinements: Largest number of such refinement rounds per solve stage: per
+            phase in sequential mode; in graph mode the phase-by-phase seeds are
+            refined up to this many times, then the whole graph up to this many
+            rounds more.
+    """
+
+    robot: Robot
+    layout: BarLayout
+    start: Start = "dead_hang"
+    catch: str = "rest"
+    mode: Mode = "graph"
+    swing_up_knots: int = 30
+    swing_knots: int = 20
+    transcription: Transcription = field(default_factory=Transcription)
+    solver: SolverOptions = field(default_factory=SolverOptions)
+    max_impulse: float | None = None
+    guess: GuessKind = "auto"
+    seed: int = 0
+    graph_seed: GraphSeed = "phases"
+    max_state_error: float | None = 1e-3
+    refinements: int = 3
+
+    def __post_init__(self) -> None:
+        for info in field_table(TraverseSpec).values():
+            message = check_choice("TraverseSpec", info, getattr(self, info.name))
+            if message is not None:
+                raise InvalidParameter(message.replace("TraverseSpec.", ""))
+        if self.catch not in CATCH_EDGES:
+            raise InvalidParameter(
+                f"catch must be one of {tuple(CATCH_EDGES)}, got {self.catch!r}")
+        if not isinstance(self.layout, BarLayout):
+            raise InvalidParameter("layout must be a BarLayout")
+        if self.max_state_error is not None and not self.max_state_error > 0:
+            raise InvalidParameter(
+                f"max_state_error must be > 0 or None, got {self.max_state_error!r}")
+        if not isinstance(self.refinements, int) or self.refinements < 0:
+            raise InvalidParameter(f"refinements must be an integer >= 0, got {self.refinements!r}")
+        if self.start == "two_bars" and len(self.layout) < 3:
+            raise InvalidParameter("starting on two bars needs at least three bars")
+        missing = [n for n in FRAME_NAMES if n not in self.robot.frame_names]
+        if missing:
+            raise InvalidParameter(
+                f"robot {self.robot.name!r} has no link {missing}: a traverse records the "
+                f"world positions of {list(FRAME_NAMES)}; add massless links of those names "
+                "fixed at the hands and the shoulder (see robots/acromonk.urdf)")
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-serialisable summary (stored with the trajectory), one entry per field.
+
+        The robot is given by name, the layout as ``bars``, and the transcription's
+        fields are inlined.
+        """
+        out: dict[str, Any] = {}
+        for name, info in field_table(TraverseSpec).items():
+            value = getattr(self, name)
+            if name == "robot":
+                out[name] = value.name
+            elif name == "layout":
+                out["bars"] = [list(b) for b in value.bars]
+            elif info.nested is Transcription:
+                out.update(spec_dict(value))
+            else:
+                out[name] = jsonable(value)
+        return out
+
+
+@dataclass(frozen=True, eq=False)
+class PhaseGraph:
+    """Phases (nodes) and catch edges of a traverse.
+
+    Attributes:
+        phases: Phase specs; ``phases[0].start`` is fixed, later starts come from edges.
+        edges: ``edges[p]`` maps the end of phase p to the start of phase p + 1.
+        grip_bars: Index of the bar gripped in each phase (the target is the next).
+        wraps: Multiple of 2 pi subtracted from the edge output per phase start, so
+            each phase starts with angles in (-pi, pi] (same configuration).
+        nominal_starts: Rest start angles per phase (for guesses) [rad].
+    """
+
+    phases: tuple[PhaseSpec, ...]
+    edges: tuple[CatchEdge, ...]
+    grip_bars: tuple[int, ...]
+    wraps: tuple[NDArray[np.float64], ...]
+    nominal_starts: tuple[NDArray[np.float64], ...]
+
+    @property
+    def robots(self) -> tuple[Robot, ...]:
+        """Robot (rooting) of each phase."""
+        return tuple(p.robot for p in self.phases)
+
+
+def _wrap_offset(q: NDArray[np.float64]) -> NDArray[np.float64]:
+    return 2 * np.pi * np.round(np.asarray(q, dtype=float) / (2 * np.pi))
+
+
+def build_graph(spec: TraverseSpec, knots: Sequence[int] | None = None,
+                dt_goals: Sequence[float | None] | None = None) -> PhaseGraph:
+    """Lay out the phases and edges of ``spec`` (checks reachability of every step).
+
+    Args:
+        spec: The traverse.
+        knots: Knots per phase, overriding ``swing_up_knots``/``swing_knots``.
+        dt_goals: Nominal step per phase [s] (``None``: the transcription's).
+
+    Raises:
+        UnreachableBar: Naming the first step whose bar is out of reach.
+    """
+    a = spec.robot
+    b = reroot(a)
+    swap = RootSwap.between(a, b)
+    edge_cls = catch_edge(spec.catch)
+    forward = edge_cls.build(a, b, swap, spec.max_impulse)
+    backward = edge_cls.build(b, a, swap.inverse(), spec.max_impulse)
+    bars = spec.layout.array
+    first = 0 if spec.start == "dead_hang" else 1
+    n_phases = len(bars) - 1 - first
+    phases, edges, wraps, starts = [], [], [], []
+    q_start = np.zeros(a.nq)
+    if spec.start == "two_bars":
+        q_start = goal_configuration(a, bars[0] - bars[1])
+    for p in range(n_phases):
+        i = first + p
+        robot = a if p % 2 == 0 else b
+        target = bars[i + 1] - bars[i]
+        others = tuple(tuple(bars[j] - bars[i]) for j in range(len(bars))
+                       if j not in (i - 1, i, i + 1))
+        last = p == n_phases - 1
+        fixed = (q_start, np.zeros(a.nv)) if p == 0 else None
+        n = spec.swing_up_knots if (p == 0 and first == 0) else spec.swing_knots
+        ph = PhaseSpec(robot, tuple(target), n if knots is None else int(knots[p]), fixed,
+                       end_at_rest=edge_cls.rest_required or last,
+                       other_bars=others, index=p,
+                       dt_goal=None if dt_goals is None else dt_goals[p])
+        phases.append(ph)
+        starts.append(q_start)
+        if not last:
+            edge = forward if p % 2 == 0 else backward
+            q_end = goal_configuration(robot, target)
+            q_next = np.asarray(edge.position_map(q_end), dtype=float).ravel()
+            wraps.append(_wrap_offset(q_next))
+            q_start = q_next - wraps[-1]
+            edges.append(edge)
+    return PhaseGraph(tuple(phases), tuple(edges), tuple(first + p for p in range(n_phases)),
+                      tuple(wraps), tuple(starts))
+
+
+def build_traverse(spec: TraverseSpec, graph: PhaseGraph | None = None,
+                   warm: Sequence[WarmStart] | None = None) -> tuple[NLP, list[PhaseBlock]]:
+    """Transcribe a whole traverse into one inspectable NLP (no solve).
+
+    Every phase of the graph becomes a DIRCOL block; each catch edge becomes the
+    equality constraint ``start(p + 1) = edge(end(p))`` (with the phase's angle
+    wrap as an NLP parameter) plus the edge's own constraints.
+
+    Args:
+        spec: The traverse.
+        graph: Its phase graph (default: :func:`build_graph` of ``spec``).
+        warm: One initial guess per phase; default: ``spec.guess`` seeded with
+            ``spec.seed + p``.
+
+    Returns:
+        The NLP and the phases' blocks, in order.
+
+    Raises:
+        UnreachableBar: If a step's bar is out of reach.
+    """
+    graph = build_graph(spec) if graph is None else graph
+    nlp = NLP()
+    blocks: list[PhaseBlock] = []
+    for p, ph in enumerate(graph.phases):
+        block = add_phase(nlp, ph, spec.transcription, f"phase{p}")
+        if warm is not None:
+            warm_guess(nlp, block, warm[p])
+        else:
+            seed_guess(nlp, block, spec.guess, spec.seed + p, q0=graph.nominal_starts[p])
+        if p > 0:
+            _link(nlp, blocks[-1], block, graph.edges[p - 1], graph.wraps[p - 1], p - 1)
+        blocks.append(block)
+    return nlp, blocks
+
+
+def _link(nlp: NLP, prev: PhaseBlock, block: PhaseBlock, edge: CatchEdge,
+          wrap_value: NDArray[np.float64], e: int) -> None:
+    """Constrain ``block``'s start to ``edge`` applied to ``prev``'s end."""
+    nq = prev.spec.robot.nq
+    q_end, v_end = prev.X[-1, :nq].T, prev.X[-1, nq:].T
+    q_next, v_next = edge.casadi_function()(q_end, v_end)
+    wrap = nlp.parameter(f"edge{e}/wrap", nq, 1, wrap_value)
+    nlp.structure.append(("edge", edge.kind, edge.max_impulse_bound))
+    nlp.constrain(f"edge{e}", block.X[0, :].T - ca.vertcat(q_next - wrap, v_next))
+    edge.add_constraints(nlp, f"edge{e}", q_end, v_end)
