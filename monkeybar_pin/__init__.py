@@ -6,9 +6,6 @@ CasADi symbols through the compiled bridge) -> :func:`build_graph` (phase graph)
 (``monkeybar_pin.viz.viewer``, ``monkeybar_pin.viz.plots``, imported on demand).
 """
 
-from monkeybar_pin.ocp.dircol import PhaseSpec
-from monkeybar_pin.ocp.edges import ImpactCatch, RestCatch
-from monkeybar_pin.robot.editing import edit_robot, edit_urdf
 from monkeybar_pin.errors import (
     BridgeError,
     FrameNotFound,
@@ -19,19 +16,22 @@ from monkeybar_pin.errors import (
     ScenarioError,
     UnreachableBar,
 )
-from monkeybar_pin.ocp.layout import BarLayout
-from monkeybar_pin.robot.model import Robot, acromonk_robot, load_robot, nominal_robot
-from monkeybar_pin.tracking.perturb import PerturbationSpec, RobustnessReport, monte_carlo
-from monkeybar_pin.ocp.phase import PhaseResult, solve_phase
+from monkeybar_pin.io.scenario import load_scenario
+from monkeybar_pin.ocp.dircol import PhaseSpec
+from monkeybar_pin.ocp.edges import ImpactCatch, RestCatch
 from monkeybar_pin.ocp.graph import TraverseSpec, build_graph, build_traverse
+from monkeybar_pin.ocp.layout import BarLayout
+from monkeybar_pin.ocp.phase import PhaseResult, solve_phase
 from monkeybar_pin.ocp.planner import plan_traverse
 from monkeybar_pin.ocp.problem import CostWeights, SolverOptions, Transcription
-from monkeybar_pin.robot.rerooting import RootSwap, reroot
-from monkeybar_pin.io.scenario import load_scenario
-from monkeybar_pin.tracking.simulate import Plant, SimOptions, SimResult, simulate
 from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.verify import VerificationReport, verify_phase, verify_trajectory
+from monkeybar_pin.robot.editing import edit_robot, edit_urdf
+from monkeybar_pin.robot.model import Robot, acromonk_robot, load_robot, nominal_robot
+from monkeybar_pin.robot.rerooting import RootSwap, reroot
+from monkeybar_pin.tracking.perturb import PerturbationSpec, RobustnessReport, monte_carlo
+from monkeybar_pin.tracking.simulate import Plant, SimOptions, SimResult, simulate
 from monkeybar_pin.tracking.tvlqr import TrackingWeights, TVLQRController, open_loop_controller
-from monkeybar_pin.ocp.verify import VerificationReport, verify_phase
 
 __version__ = "0.1.0"
 
@@ -80,4 +80,5 @@ __all__ = [
     "simulate",
     "solve_phase",
     "verify_phase",
+    "verify_trajectory",
 ]

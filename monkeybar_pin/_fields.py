@@ -114,7 +114,7 @@ def _unpack(hint: Any) -> tuple[tuple[type, ...], tuple[Any, ...], bool, type | 
         return (dict,), (), False, None
     if origin in (tuple, list) or hint in (tuple, list):
         return (list, tuple), (), False, None
-    if dataclasses.is_dataclass(hint):
+    if isinstance(hint, type) and dataclasses.is_dataclass(hint):
         return (hint,), (), False, hint
     if isinstance(hint, type):
         return (hint,), (), False, None

@@ -17,11 +17,12 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from monkeybar_pin._fields import FieldInfo, field_table
 from monkeybar_pin.errors import InvalidParameter, NameNotFound, ScenarioError
-from monkeybar_pin.ocp.layout import BarLayout
-from monkeybar_pin.robot.model import Robot, load_robot, nominal_robot
 from monkeybar_pin.ocp.graph import TraverseSpec
+from monkeybar_pin.ocp.layout import BarLayout
 from monkeybar_pin.ocp.problem import CostWeights, SolverOptions, Transcription
+from monkeybar_pin.robot.model import Robot, load_robot, nominal_robot
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -35,21 +36,20 @@ DEFAULT_SCENARIO: dict[str, Any] = {
 }
 
 _NUM = (int, float)
-_PLAN_KEYS: dict[str, tuple[type, ...]] = {
-    "start": (str,), "catch": (str,), "mode": (str,), "swing_up_knots": (int,),
-    "swing_knots": (int,), "max_impulse": _NUM, "guess": (str,), "seed": (int,),
-}
 _ROBOT_TABLES = ("masses", "inertias", "arm_lengths", "efforts")
 _ROBOT_KEYS = ("urdf", *_ROBOT_TABLES)
 _BARS_KEYS = ("spacing", "count", "spacings", "positions", "heights")
-_TRANSCRIPTION_KEYS: dict[str, tuple[type, ...]] = {
-    "scheme": (str,), "time_mode": (str,), "objective": (str,), "dynamics": (str,),
-    "dt_goal": _NUM, "clearance": _NUM, "joint_limits": (bool,),
-}
-_WEIGHT_KEYS = ("q", "v", "tau", "dt", "qf", "vf")
-_SOLVER_KEYS: dict[str, tuple[type, ...]] = {
-    "max_iter": (int,), "tol": _NUM, "print_level": (int,), "ipopt": (dict,),
-}
+
+
+def _scalar_fields(cls: type) -> dict[str, FieldInfo]:
+    """The fields of ``cls`` that a scenario gives as plain values (not sub-specs)."""
+    return {name: info for name, info in field_table(cls).items() if info.nested is None}
+
+
+_PLAN_KEYS = _scalar_fields(TraverseSpec)
+_TRANSCRIPTION_KEYS = _scalar_fields(Transcription)
+_WEIGHT_KEYS = _scalar_fields(CostWeights)
+_SOLVER_KEYS = _scalar_fields(SolverOptions)
 _TOP_KEYS = ("robot", "bars", "plan", "transcription", "solver", *_PLAN_KEYS)
 
 
@@ -69,7 +69,13 @@ def _check_keys(table: Mapping[str, Any], allowed: tuple[str, ...] | Mapping[str
                 f"unknown key {where}{key!r}; allowed keys: {', '.join(allowed)}")
 
 
-def _typed(value: Any, types: tuple[type, ...], key: str) -> Any:
+def _typed(value: Any, types: tuple[type, ...] | FieldInfo, key: str) -> Any:
+    if isinstance(types, FieldInfo):
+        info = types
+        if not info.accepts(value) or value is None:
+            raise ScenarioError(
+                f"{key} must be {info.type_name}, got {type(value).__name__} {value!r}")
+        return float(value) if float in info.types and not isinstance(value, bool) else value
     ok = isinstance(value, types) and not (isinstance(value, bool) and bool not in types)
     if not ok:
         raise ScenarioError(
@@ -147,7 +153,7 @@ def _transcription(table: dict[str, Any]) -> Transcription:
     _check_keys(weights, _WEIGHT_KEYS, "transcription.weights.")
     kw = {k: _typed(v, _TRANSCRIPTION_KEYS[k], f"transcription.{k}")
           for k, v in table.items() if k != "weights"}
-    w = {k: _typed(v, _NUM, f"transcription.weights.{k}") for k, v in weights.items()}
+    w = {k: _typed(v, _WEIGHT_KEYS[k], f"transcription.weights.{k}") for k, v in weights.items()}
     try:
         return Transcription(weights=CostWeights(**w), **kw)
     except InvalidParameter as err:
@@ -191,13 +197,7 @@ def scenario_from_dict(d: Mapping[str, Any],
         if key in d and key in plan:
             raise ScenarioError(f"{key!r} is given both at the top level and in [plan]")
     merged = {**DEFAULT_SCENARIO["plan"], **{k: d[k] for k in _PLAN_KEYS if k in d}, **plan}
-    kw: dict[str, Any] = {}
-    for key, value in merged.items():
-        where = f"plan.{key}"
-        if key == "max_impulse":
-            kw[key] = _typed(value, _NUM, where)
-        else:
-            kw[key] = _typed(value, _PLAN_KEYS[key], where)
+    kw = {key: _typed(value, _PLAN_KEYS[key], f"plan.{key}") for key, value in merged.items()}
     base = Path(base_dir) if base_dir is not None else Path.cwd()
     robot = _robot(_table(d, "robot"), base)
     layout = _layout(_table(d, "bars") or dict(DEFAULT_SCENARIO["bars"]))

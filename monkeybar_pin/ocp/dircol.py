@@ -18,11 +18,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from monkeybar_pin.errors import InvalidParameter, UnreachableBar
-from monkeybar_pin.robot.dynamics import dynamics_of
-from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.ocp.nlp import NLP
 from monkeybar_pin.ocp.problem import Transcription
 from monkeybar_pin.ocp.schemes import Scheme, get_scheme
+from monkeybar_pin.robot.dynamics import dynamics_of
+from monkeybar_pin.robot.model import Robot
 
 _REACH_MARGIN = 1e-6
 

@@ -9,11 +9,11 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from monkeybar_pin.ocp.dircol import PhaseBlock
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.robot.model import Robot
+from monkeybar_pin.ocp.dircol import PhaseBlock
 from monkeybar_pin.ocp.nlp import NLP
 from monkeybar_pin.ocp.schemes import cubic_hermite
+from monkeybar_pin.robot.model import Robot
 
 GUESS_KINDS = ("auto", "noise", "linear")
 

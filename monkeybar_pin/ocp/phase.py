@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -124,7 +125,7 @@ def build_phase(spec: PhaseSpec, transcription: Transcription = Transcription(),
     return nlp, add_phase(nlp, spec, transcription, "phase0")
 
 
-def extract(nlp: NLP, block: PhaseBlock, w: NDArray[np.float64]) -> dict[str, NDArray[np.float64]]:
+def extract(nlp: NLP, block: PhaseBlock, w: NDArray[np.float64]) -> dict[str, Any]:
     """Numeric arrays of a phase out of a solution vector ``w``."""
     nq = block.spec.robot.nq
     outs = [block.X, block.U, block.H, block.A]
@@ -169,10 +170,11 @@ def solve_phase(spec: PhaseSpec, transcription: Transcription = Transcription(),
         warm: A previous result with the same knot count to start from.
 
     Without a warm start, two objectives and one scheme are solved by continuation:
-    the minimum-time problem starts from the quadratic cost's solution, and the
-    a scheme with a :attr:`~monkeybar_pin.ocp.schemes.Scheme.continuation_from` (Lobatto
-    IIIA) from that scheme's solution (same knots, same torque variables). The returned report then counts both solves (iterations,
-    build, solve, IPOPT and evaluation times).
+    the minimum-time problem starts from the quadratic cost's solution, and a scheme
+    with a :attr:`~monkeybar_pin.ocp.schemes.Scheme.continuation_from` (Lobatto IIIA)
+    from that scheme's solution (same knots, same torque variables). The returned
+    report then counts both solves (iterations, build, solve, IPOPT and evaluation
+    times).
 
     Returns:
         The verified phase.

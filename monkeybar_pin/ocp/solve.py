@@ -92,7 +92,7 @@ def _structure_key(nlp: NLP, options: SolverOptions, name: str) -> str | None:
     if not nlp.structure:
         return None
     text = repr((tuple(nlp.structure), sorted(options.nlpsol_options()["ipopt"].items()),
-                 name, ca.__version__, nlp.n_variables, nlp.n_constraints))
+                 name, getattr(ca, "__version__", ""), nlp.n_variables, nlp.n_constraints))
     return hashlib.sha256(text.encode()).hexdigest()[:24]
 
 

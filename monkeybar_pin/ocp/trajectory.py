@@ -209,7 +209,7 @@ class Trajectory:
                                    "interval and NaN at the last knot of each phase (all NaN "
                                    "if trapezoidal)")
         if self.stages.shape[1]:
-            inner = np.isnan(self.stages).any(axis=(1, 2))
+            inner = np.asarray(np.isnan(self.stages).any(axis=(1, 2)))
             if inner[mid_expected].any() or not np.isnan(self.stages[~mid_expected]).all():
                 raise InvalidParameter("stages must be finite on every interval and NaN at "
                                        "the last knot of each phase")

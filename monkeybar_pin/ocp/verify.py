@@ -15,8 +15,10 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
-from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.ocp.schemes import get_scheme
+from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.robot.model import Robot, load_robot
+from monkeybar_pin.robot.rerooting import rooted_at
 
 
 @dataclass(frozen=True)
@@ -95,3 +97,26 @@ def verify_phase(robot: Robot, scheme: str, q: ArrayLike, v: ArrayLike, tau: Arr
     torques = np.vstack([tau] + ([um] if um is not None else []))
     margin = float(np.min(np.asarray(robot.torque_limits)[None, :] - np.abs(torques)))
     return VerificationReport(tuple(errors), float(max(errors, default=0.0)), hand_error, margin)
+
+
+def verify_trajectory(traj: Trajectory) -> list[VerificationReport]:
+    """Re-run :func:`verify_phase` on every phase of a saved ``traj``.
+
+    Phase p uses the source robot (from the trajectory's URDF) rooted at the hand
+    that grips in that phase.
+
+    Returns:
+        One :class:`VerificationReport` per phase.
+    """
+    source = load_robot(traj.urdf)
+    scheme = get_scheme(traj.scheme)
+    reports = []
+    for p in range(traj.n_phases):
+        robot = rooted_at(source, traj.grip_hand[p])
+        s = traj.phase_slice(p)
+        grip, target = (int(i) for i in traj.phase_bars[p])
+        mid = traj.tau_mid[s][:-1] if scheme.uses_midpoint else None
+        reports.append(verify_phase(robot, traj.scheme, traj.q[s], traj.v[s], traj.tau[s],
+                                    np.diff(traj.time[s]), traj.bars[target] - traj.bars[grip],
+                                    mid))
+    return reports

@@ -25,11 +25,11 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
-from monkeybar_pin.ocp.schemes import SCHEMES
 from monkeybar_pin.errors import InvalidParameter
+from monkeybar_pin.ocp.schemes import SCHEMES
+from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.model import Robot, load_robot
 from monkeybar_pin.robot.rerooting import rooted_at
-from monkeybar_pin.ocp.trajectory import Trajectory
 
 
 def wrap_angle(angle: ArrayLike) -> NDArray[np.float64]:

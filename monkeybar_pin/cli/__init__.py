@@ -1,0 +1,55 @@
+"""The ``monkeybar`` command line: plan, view, verify, track a traverse, inspect a robot.
+
+Exit codes: 0 success, 1 verification failed (``verify``; ``track``: TVLQR
+misses a bar on the exact model), 2 bad input (one line on stderr), 3 planning
+failed (``plan``; the summary and the last iterate are still written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from monkeybar_pin.cli import inspect, plan, track
+from monkeybar_pin.cli._common import EXIT_BAD_INPUT, Parser, UsageError
+from monkeybar_pin.errors import MonkeybarError
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``monkeybar`` command."""
+    parser = Parser(prog="monkeybar", description=__doc__,
+                    formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
+    plan.add_parser(sub)
+    inspect.add_parsers(sub)
+    track.add_parser(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``monkeybar`` command.
+
+    Args:
+        argv: Arguments without the program name (default: ``sys.argv[1:]``).
+
+    Returns:
+        The exit code (0 ok, 1 not verified, 2 bad input, 3 planning failed).
+    """
+    try:
+        args = build_parser().parse_args(argv)
+        return int(args.func(args))
+    except UsageError as err:
+        print(err, file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except SystemExit as err:  # --help
+        return int(err.code or 0) if isinstance(err.code, int) else EXIT_BAD_INPUT
+    except MonkeybarError as err:
+        print(f"monkeybar: error: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as err:
+        print(f"monkeybar: error: {err}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+__all__ = ["build_parser", "main"]

@@ -1,0 +1,68 @@
+"""``monkeybar track``: a saved plan followed by TVLQR and open loop in a hybrid simulation."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from pathlib import Path
+from typing import Any
+
+from monkeybar_pin.cli._common import (
+    EXIT_OK,
+    EXIT_UNVERIFIED,
+    add_field_options,
+    load_trajectory,
+    write_json,
+)
+from monkeybar_pin.errors import ScenarioError
+from monkeybar_pin.tracking.perturb import PerturbationSpec, exact_model_runs, monte_carlo
+from monkeybar_pin.tracking.simulate import SimOptions
+
+
+def add_parser(sub: Any) -> None:
+    """The ``track`` subcommand; perturbation options derived from :class:`PerturbationSpec`."""
+    track = sub.add_parser("track", help="track a saved plan with TVLQR vs open loop in a "
+                           "hybrid simulation with model error (Monte Carlo)")
+    track.add_argument("trajectory", help="trajectory .npz")
+    track.add_argument("--trials", type=int, default=20, help="perturbed trials (default 20)")
+    group = track.add_argument_group("perturbation (PerturbationSpec)")
+    add_field_options(group, PerturbationSpec, defaults=True, dest_prefix="perturb.")
+    sim = track.add_argument_group("simulation (SimOptions)")
+    add_field_options(sim, SimOptions, ("capture_radius",), defaults=True, dest_prefix="sim.")
+    track.add_argument("--seed", type=int, default=0, help="Monte-Carlo seed")
+    track.add_argument("--out", default="out/track", help="output directory")
+    track.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    track.set_defaults(func=run)
+
+
+def _spec(args: argparse.Namespace, cls: type, prefix: str) -> Any:
+    given = {k[len(prefix):]: v for k, v in vars(args).items() if k.startswith(prefix)}
+    names = {f.name for f in dataclasses.fields(cls)}
+    return cls(**{k: v for k, v in given.items() if k in names})
+
+
+def run(args: argparse.Namespace) -> int:
+    """Exact-model runs, then the Monte-Carlo report; exit 1 if TVLQR misses on the exact model."""
+    traj = load_trajectory(args.trajectory)
+    if args.trials < 1:
+        raise ScenarioError(f"--trials must be >= 1, got {args.trials}")
+    spec = _spec(args, PerturbationSpec, "perturb.")
+    options = _spec(args, SimOptions, "sim.")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    say = (lambda *_: None) if args.quiet else print
+    runs = exact_model_runs(traj, options)
+    for name, run_ in runs.items():
+        say(f"exact model, {name:<9}: {run_.summary()}")
+    report = monte_carlo(traj, spec, trials=args.trials, seed=args.seed, options=options)
+    say(f"{args.trials} perturbed trials (seed {args.seed}, capture radius "
+        f"{1e3 * options.capture_radius:g} mm; distance at the catch, or closest approach "
+        "on a miss):")
+    say(report.table())
+    write_json(out / "tracking.json",
+               {"exact": {k: r.to_dict() for k, r in runs.items()}, **report.to_dict()})
+    from monkeybar_pin.tracking.plots import plot_tracking  # matplotlib loads only here
+
+    plot_tracking(runs, report, out / "tracking.png", options.capture_radius)
+    say(f"wrote {out / 'tracking.json'} and {out / 'tracking.png'}")
+    return EXIT_OK if runs["tvlqr"].success else EXIT_UNVERIFIED
