@@ -15,9 +15,13 @@ import typing
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cache
-from typing import Any, Literal, Union, get_args, get_origin, get_type_hints
+from typing import Any, Literal, TypeVar, Union, get_args, get_origin, get_type_hints
 
 import numpy as np
+
+from monkeybar_pin.errors import InvalidParameter
+
+T = TypeVar("T")
 
 
 @dataclass(frozen=True)
@@ -169,3 +173,19 @@ def jsonable(value: Any) -> Any:
 def spec_dict(obj: Any) -> dict[str, Any]:
     """The fields of a frozen spec as a JSON-friendly dictionary (nested specs nested)."""
     return {f.name: jsonable(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+
+
+def lookup(registry: Mapping[str, T], name: str, what: str, choices: Any = None) -> T:
+    """``registry[name]``, or :class:`InvalidParameter` naming the allowed keys.
+
+    Args:
+        registry: A name -> object registry (schemes, catch edges).
+        name: The key asked for.
+        what: What the registry holds, for the message (e.g. ``"collocation scheme"``).
+        choices: How to list the allowed keys (default: a tuple of them).
+    """
+    try:
+        return registry[name]
+    except (KeyError, TypeError):
+        allowed = tuple(registry) if choices is None else choices
+        raise InvalidParameter(f"unknown {what} {name!r}; choose one of {allowed}") from None

@@ -24,6 +24,7 @@ import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from monkeybar_pin._fields import lookup
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.nlp import NLP
 from monkeybar_pin.robot.dynamics import dynamics_of
@@ -236,8 +237,4 @@ def catch_edge(kind: str) -> type[CatchEdge]:
     Raises:
         InvalidParameter: For an unknown kind.
     """
-    try:
-        return CATCH_EDGES[kind]
-    except KeyError:
-        raise InvalidParameter(
-            f"unknown catch {kind!r}; choose one of {tuple(CATCH_EDGES)}") from None
+    return lookup(CATCH_EDGES, kind, "catch")

@@ -18,6 +18,7 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
+from monkeybar_pin._fields import lookup
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.nlp import NLP
 
@@ -319,8 +320,4 @@ def get_scheme(name: str) -> Scheme:
     Raises:
         InvalidParameter: For an unknown name.
     """
-    try:
-        return SCHEMES[name]
-    except KeyError:
-        raise InvalidParameter(
-            f"unknown collocation scheme {name!r}; choose one of {sorted(SCHEMES)}") from None
+    return lookup(SCHEMES, name, "collocation scheme", sorted(SCHEMES))
