@@ -28,6 +28,7 @@ import time
 from typing import Any
 
 import numpy as np
+from paper.cases import traverse_cases  # scripts/paper, next to this script
 
 from monkeybar_pin.ocp import solve as solve_mod
 from monkeybar_pin.ocp.dircol import PhaseSpec
@@ -37,7 +38,6 @@ from monkeybar_pin.robot.model import Robot, nominal_robot
 from monkeybar_pin.ocp.phase import solve_phase
 from monkeybar_pin.ocp.planner import TraverseSpec, plan_traverse
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
-from monkeybar_pin.studies import traverse_cases
 
 
 def _peak_mb() -> float:

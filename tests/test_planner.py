@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+from cases import traverse_cases
 
 from monkeybar_pin.errors import InvalidParameter, UnreachableBar
 from monkeybar_pin.ocp.layout import BarLayout
 from monkeybar_pin.robot.model import nominal_robot
 from monkeybar_pin.ocp.planner import TraverseSpec, build_graph, plan_traverse
 from monkeybar_pin.ocp.problem import Transcription
-from monkeybar_pin.studies import traverse_cases
 from monkeybar_pin.ocp.trajectory import Trajectory
 
 NOMINAL = nominal_robot()

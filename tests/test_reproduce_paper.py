@@ -1,4 +1,4 @@
-"""scripts/reproduce_paper.py --quick: its tables match the trajectories it saved."""
+"""scripts/paper/reproduce_paper.py --quick: its tables match the trajectories it saved."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ import pytest
 
 from monkeybar_pin.ocp.trajectory import Trajectory
 
-SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "reproduce_paper.py"
+SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "paper" / "reproduce_paper.py"
 
 pytestmark = pytest.mark.slow
 
