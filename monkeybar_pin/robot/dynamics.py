@@ -159,14 +159,14 @@ def symbolic_dynamics(robot: Robot, *, free_root: bool = False) -> SymbolicDynam
     """
     urdf = robot.urdf
     frames = [name for name in robot.frame_names]
-    root = None
+    root: list[float] | None = None
     if free_root:
         urdf = _free_root_urdf(robot)
         # Only the links carried by the grip joint remain (not the bar, nor anything
         # else welded to it).
         kept = set(parse_urdf(urdf).links)
         frames = [name for name in frames if name in kept]
-        root = planar_root_axes(robot)
+        root = planar_root_axes(robot).tolist()
     funcs = _bridge.generate(urdf, frames, root)
     nq = funcs["M"].size1_in(0)
     return SymbolicDynamics(

@@ -279,7 +279,7 @@ class RootSwap:
         """
         plane, hand = self.source.plane, self.source.free_hand_frame
         if isinstance(q, _CASADI):
-            p = dynamics_of(self.source).frame(hand).p(q) - ca.DM(plane.origin)
+            p: Any = dynamics_of(self.source).frame(hand).p(q) - ca.DM(plane.origin)
             return ca.vertcat(ca.dot(ca.DM(plane.horizontal), p), ca.dot(ca.DM(plane.vertical), p))
         return plane.to_plane(self.source.frame_positions(q)[hand])
 
