@@ -7,17 +7,17 @@ import pytest
 
 from monkeybar_pin import BarLayout, TraverseSpec, plan_traverse, reroot
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.tracking.perturb import exact_model_runs
 from monkeybar_pin.ocp.problem import Transcription
+from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.tracking.noise import Noise
+from monkeybar_pin.tracking.perturb import exact_model_runs
 from monkeybar_pin.tracking.simulate import (
-    Noise,
     Plant,
     SimOptions,
     energy,
     simulate,
     simulate_phase,
 )
-from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.tracking.tvlqr import TVLQRController, damping_vector, open_loop_controller
 
 

@@ -229,6 +229,37 @@ def _build_model(text: str) -> pinocchio.Model:
         raise MalformedURDF(f"Pinocchio cannot build the URDF: {err}") from err
 
 
+def _selection_matrix(model: pinocchio.Model, actuated: Sequence[str]) -> NDArray[np.float64]:
+    """``nv x nu`` matrix ``S`` with ``tau = S u``: a 1 at each actuated joint's velocity."""
+    actuation = np.zeros((model.nv, len(actuated)))
+    for k, name in enumerate(actuated):
+        actuation[model.joints[model.getJointId(name)].idx_v, k] = 1.0
+    return actuation
+
+
+def _hand_frames(tree: UrdfTree, grip: str, plane: Plane, grip_frame: str | None,
+                 free_hand_frame: str | None) -> tuple[str, str]:
+    """The grip and free-hand frames: the given ones (checked) or the defaults.
+
+    Raises:
+        FrameNotFound: A given frame is not a link of the URDF.
+    """
+    links = tuple(tree.links)
+    for frame in (grip_frame, free_hand_frame):
+        if frame is not None and frame not in links:
+            raise FrameNotFound(frame, links)
+    return (grip_frame or default_grip_frame(tree, grip),
+            free_hand_frame or default_free_hand(tree, grip, plane))
+
+
+def _shoulder_frame(tree: UrdfTree, grip_frame: str, chain: Sequence[str],
+                    actuated: Sequence[str]) -> str | None:
+    """A link named ``*shoulder*`` (not the grip frame), else the first actuated chain link."""
+    shoulders = [n for n in tree.links if "shoulder" in n.lower() and n != grip_frame]
+    on_chain = [tree.joints[j].child for j in chain if j in actuated]
+    return shoulders[0] if shoulders else (on_chain[0] if on_chain else None)
+
+
 def load_robot(
     source: str | os.PathLike[str],
     *,
@@ -284,19 +315,9 @@ def load_robot(
     check_moving_mass(tree, grip, model)
     act = tuple(sorted(act, key=lambda n: model.joints[model.getJointId(n)].idx_v))
     limits = torque_limits_of(tree, act, torque_limits)
-    actuation = np.zeros((model.nv, len(act)))
-    for k, name in enumerate(act):
-        actuation[model.joints[model.getJointId(name)].idx_v, k] = 1.0
-    links = tuple(tree.links)
-    for frame in (grip_frame, free_hand_frame):
-        if frame is not None and frame not in links:
-            raise FrameNotFound(frame, links)
-    grip_frame = grip_frame or default_grip_frame(tree, grip)
-    free_hand_frame = free_hand_frame or default_free_hand(tree, grip, plane)
+    actuation = _selection_matrix(model, act)
+    grip_frame, free_hand_frame = _hand_frames(tree, grip, plane, grip_frame, free_hand_frame)
     chain = chain_to(tree, grip, free_hand_frame)
-    shoulders = [n for n in links if "shoulder" in n.lower() and n != grip_frame]
-    on_chain = [tree.joints[j].child for j in chain if j in act]
-    shoulder = shoulders[0] if shoulders else (on_chain[0] if on_chain else None)
     return Robot(
         urdf=text,
         name=tree.name,
@@ -308,7 +329,7 @@ def load_robot(
         actuation=actuation,
         grip_frame=grip_frame,
         free_hand_frame=free_hand_frame,
-        shoulder_frame=shoulder,
+        shoulder_frame=_shoulder_frame(tree, grip_frame, chain, act),
         chain_joints=chain,
         load_options=options,
     )

@@ -21,12 +21,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from monkeybar_pin.robot.urdf import parse_urdf
-from monkeybar_pin.robot.editing import edit_robot
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.robot.model import Robot, load_robot
-from monkeybar_pin.tracking.simulate import Noise, Plant, SimOptions, SimResult, simulate
 from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.robot.editing import edit_robot
+from monkeybar_pin.robot.model import Robot, load_robot
+from monkeybar_pin.robot.urdf import parse_urdf
+from monkeybar_pin.tracking.noise import Noise
+from monkeybar_pin.tracking.results import SimResult
+from monkeybar_pin.tracking.simulate import Plant, SimOptions, simulate
 from monkeybar_pin.tracking.tvlqr import TrackingWeights, TVLQRController
 
 

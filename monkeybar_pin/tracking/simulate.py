@@ -24,18 +24,20 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Protocol
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
-from monkeybar_pin.ocp.edges import ImpactCatch, RestCatch
 from monkeybar_pin.errors import InvalidParameter
+from monkeybar_pin.ocp.edges import ImpactCatch, RestCatch
+from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.model import Robot, load_robot
 from monkeybar_pin.robot.rerooting import RootSwap, rooted_at
-from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.tracking.noise import Noise
+from monkeybar_pin.tracking.results import PhaseOutcome, SimResult
 from monkeybar_pin.tracking.tvlqr import damping_vector, wrap_angle
 
 Control = Callable[[float, NDArray[np.float64]], NDArray[np.float64]]
@@ -82,34 +84,6 @@ class SimOptions:
             raise InvalidParameter("rtol, atol and max_step must be > 0")
 
 
-@dataclass(frozen=True)
-class Noise:
-    """Seeded noise, piecewise constant over periods of ``dt``.
-
-    Attributes:
-        torque: Standard deviation of the torque noise [N m].
-        angle: Standard deviation of the measured joint angles [rad].
-        velocity: Standard deviation of the measured joint velocities [rad/s].
-        dt: Sample period of the noise (and so of the integration segments) [s].
-        seed: Seed of the noise sequence.
-    """
-
-    torque: float = 0.0
-    angle: float = 0.0
-    velocity: float = 0.0
-    dt: float = 0.01
-    seed: int = 0
-
-    def __post_init__(self) -> None:
-        if min(self.torque, self.angle, self.velocity) < 0.0 or not self.dt > 0.0:
-            raise InvalidParameter("noise standard deviations must be >= 0 and dt > 0 s")
-
-    @property
-    def active(self) -> bool:
-        """Whether any noise is on."""
-        return max(self.torque, self.angle, self.velocity) > 0.0
-
-
 @dataclass(frozen=True, eq=False)
 class Plant:
     """The simulated robot: possibly not the planning model.
@@ -134,93 +108,6 @@ class Plant:
             InvalidParameter: Neither hand of the plant is called ``grip_frame``.
         """
         return rooted_at(self.robot, grip_frame)
-
-
-@dataclass(frozen=True, eq=False)
-class PhaseOutcome:
-    """What happened in one simulated phase.
-
-    Attributes:
-        phase: Phase index.
-        caught: Whether the free hand caught the target bar.
-        reason: ``"scheduled"``, ``"closest_approach"``, ``"late"`` (catches),
-            ``"passed_bar"``, ``"overrun"`` (misses) or ``"no_target"``.
-        end_time: Phase time of the catch or of the end of the run [s].
-        scheduled_time: The plan's catch time T of this phase [s].
-        hand_error: Hand-to-bar distance at the catch [m] (NaN on a miss).
-        scheduled_error: Hand-to-bar distance at T [m] (at the catch if it came earlier).
-        miss_distance: Smallest hand-to-bar distance over the phase [m].
-        peak_torque: Largest ``|u|`` applied (after saturation) [N m].
-        time: Phase times of the integrator steps [s].
-        x: States at those times (n, nx).
-        u: Applied torques at those times (n, nu) [N m].
-        distance: Hand-to-bar distance at those times [m].
-    """
-
-    phase: int
-    caught: bool
-    reason: str
-    end_time: float
-    scheduled_time: float
-    hand_error: float
-    scheduled_error: float
-    miss_distance: float
-    peak_torque: float
-    time: NDArray[np.float64] = field(repr=False)
-    x: NDArray[np.float64] = field(repr=False)
-    u: NDArray[np.float64] = field(repr=False)
-    distance: NDArray[np.float64] = field(repr=False)
-
-    def to_dict(self) -> dict[str, Any]:
-        """Summary numbers (no time series), JSON-serialisable."""
-        return {k: getattr(self, k) for k in ("phase", "caught", "reason", "end_time",
-                                              "scheduled_time", "hand_error",
-                                              "scheduled_error", "miss_distance",
-                                              "peak_torque")}
-
-
-@dataclass(frozen=True, eq=False)
-class SimResult:
-    """A simulated traverse.
-
-    Attributes:
-        phases: One :class:`PhaseOutcome` per phase that was run (the run stops at a miss).
-        n_planned: Number of phases in the plan.
-        start_times: Global start time of each phase run [s].
-    """
-
-    phases: tuple[PhaseOutcome, ...]
-    n_planned: int
-    start_times: tuple[float, ...]
-
-    @property
-    def caught(self) -> tuple[bool, ...]:
-        """Per planned catch: whether it succeeded (False when never attempted)."""
-        done = [ph.caught for ph in self.phases]
-        return tuple(done + [False] * (self.n_planned - len(done)))
-
-    @property
-    def success(self) -> bool:
-        """Whether every bar was caught."""
-        return all(self.caught)
-
-    @property
-    def peak_torque(self) -> float:
-        """Largest applied ``|u|`` over the run [N m]."""
-        return max(ph.peak_torque for ph in self.phases)
-
-    def summary(self) -> str:
-        """One line: catches made and the hand error at each catch [mm]."""
-        errors = " ".join(f"{1e3 * ph.hand_error:.3f}" if ph.caught else "miss"
-                          for ph in self.phases)
-        return (f"{sum(self.caught)}/{self.n_planned} catches, "
-                f"hand error at each catch [mm]: {errors}")
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-serialisable summary."""
-        return {"success": self.success, "caught": list(self.caught),
-                "peak_torque": self.peak_torque, "start_times": list(self.start_times),
-                "phases": [ph.to_dict() for ph in self.phases]}
 
 
 class _Hand:
@@ -255,6 +142,138 @@ def energy(robot: Robot, x: ArrayLike) -> float:
                  + pin.computePotentialEnergy(robot.model, data, q))
 
 
+Event = Callable[[float, NDArray[np.float64]], float]
+
+
+def _catch_events(hand: _Hand, r: float) -> dict[str, Event]:
+    """Terminal ``solve_ivp`` events of a catch attempt, by the reason they report.
+
+    ``closest_approach``: inside the radius ``r`` [m], the hand stops approaching;
+    ``late``: the hand enters the radius; ``passed_bar``: outside the radius, the
+    hand crosses the line through the bar across the swing direction.
+    """
+    direction = hand.target / max(float(np.linalg.norm(hand.target)), 1e-12)
+
+    def closest(s: float, x: NDArray[np.float64]) -> float:
+        d, w = hand.state(x)
+        return float(d @ w) if d @ d < r * r else -1.0
+
+    def entry(s: float, x: NDArray[np.float64]) -> float:
+        return hand.distance(x) - r
+
+    def passing(s: float, x: NDArray[np.float64]) -> float:
+        d, _ = hand.state(x)
+        return float(d @ direction) if d @ d >= r * r else -1.0
+
+    for ev, sign in ((closest, 1.0), (entry, -1.0), (passing, 1.0)):
+        ev.terminal, ev.direction = True, sign  # type: ignore[attr-defined]
+    return {"closest_approach": closest, "late": entry, "passed_bar": passing}
+
+
+@dataclass(frozen=True)
+class _Ending:
+    """How the integration of a phase stopped: caught or not, why, and when [s]."""
+
+    caught: bool
+    reason: str
+    time: float
+    scheduled_error: float
+
+
+class _PhaseRun:
+    """One phase of the plant under a controller: dynamics, catch events, integration."""
+
+    def __init__(self, robot: Robot, control: Control, duration: float,
+                 target: ArrayLike | None, damping: NDArray[np.float64] | None,
+                 options: SimOptions, noise: Noise) -> None:
+        self.robot, self.control, self.damping, self.opt = robot, control, damping, options
+        self.data = robot.model.createData()
+        self.limits = np.asarray(robot.torque_limits, dtype=float)
+        self.T = float(duration)
+        self.end = self.T + (options.overrun if target is not None else 0.0)
+        self.hand = _Hand(robot, np.zeros(2) if target is None else np.asarray(target,
+                                                                               dtype=float))
+        self.draws = noise.draw(self.end, robot.nu, robot.nq)
+        self.events = (_catch_events(self.hand, options.capture_radius)
+                       if target is not None else None)
+
+    def applied(self, s: float, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Torques [N m] the plant gets at ``s`` [s]: measured, saturated, noisy."""
+        i = self.draws.row(s)
+        xm = x + self.draws.sense[i] if self.draws.sense is not None else x
+        u = np.clip(self.control(s, xm), -self.limits, self.limits)
+        return u + self.draws.torque[i] if self.draws.torque is not None else u
+
+    def rhs(self, s: float, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``xdot = [v, aba(q, v, S u - damping v)]``."""
+        nq = self.robot.nq
+        tau = self.robot.actuation @ self.applied(s, x)
+        if self.damping is not None:
+            tau = tau - self.damping * x[nq:]
+        return np.concatenate([x[nq:], pin.aba(self.robot.model, self.data, x[:nq], x[nq:],
+                                               tau)])
+
+    def cuts(self, breaks: ArrayLike) -> NDArray[np.float64]:
+        """Segment ends [s]: the breaks, the noise periods, T and the end of the run."""
+        cuts = np.unique(np.r_[0.0, np.asarray(breaks, dtype=float), self.draws.grid, self.T,
+                               self.end])
+        return cuts[(cuts >= 0.0) & (cuts <= self.end)]
+
+    def integrate(self, x0: ArrayLike, breaks: ArrayLike, index: int,
+                  ) -> tuple[list[float], list[NDArray[np.float64]], _Ending]:
+        """Integrate segment by segment until a catch, a miss or the end of the run.
+
+        Raises:
+            InvalidParameter: The integrator failed.
+        """
+        ts, xs = [0.0], [np.asarray(x0, dtype=float).copy()]
+        x = xs[0]
+        events = self.events
+        ending = _Ending(False, "no_target" if events is None else "overrun", self.end,
+                         float("nan"))
+        cuts = self.cuts(breaks)
+        for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+            active = None if events is None else (
+                [events["closest_approach"]] if b <= self.T
+                else [events["late"], events["passed_bar"]])
+            sol = solve_ivp(self.rhs, (a, b), x, method=self.opt.method, rtol=self.opt.rtol,
+                            atol=self.opt.atol, max_step=self.opt.max_step, events=active)
+            if sol.status == -1:
+                raise InvalidParameter(f"integration failed in phase {index} at s = "
+                                       f"{a:.4f} s: {sol.message}")
+            ts.extend(sol.t[1:])
+            xs.extend(sol.y.T[1:])
+            x = sol.y[:, -1]
+            if sol.status == 1:
+                assert events is not None and active is not None
+                which = [k for k, te in enumerate(sol.t_events) if len(te)][0]
+                reason = next(k for k, ev in events.items() if ev is active[which])
+                return ts, xs, _Ending(reason != "passed_bar", reason,
+                                       float(sol.t_events[which][0]), ending.scheduled_error)
+            if events is not None and b == self.T:
+                scheduled = self.hand.distance(x)
+                ending = _Ending(False, ending.reason, ending.time, scheduled)
+                if scheduled < self.opt.capture_radius:
+                    return ts, xs, _Ending(True, "scheduled", self.T, scheduled)
+        return ts, xs, ending
+
+    def outcome(self, index: int, ts: list[float], xs: list[NDArray[np.float64]],
+                ending: _Ending) -> PhaseOutcome:
+        """The phase outcome, with torques and hand distances along the steps."""
+        time, X = np.array(ts), np.array(xs)
+        U = np.array([self.applied(s, xk) for s, xk in zip(time, X, strict=True)])
+        targeted = self.events is not None
+        dist = (np.array([self.hand.distance(xk) for xk in X]) if targeted
+                else np.full(len(time), np.nan))
+        hand_error = float(dist[-1]) if ending.caught else float("nan")
+        scheduled_error = (float(dist[-1]) if np.isnan(ending.scheduled_error)
+                           else ending.scheduled_error)
+        return PhaseOutcome(index, ending.caught, ending.reason, ending.time, self.T,
+                            hand_error, scheduled_error,
+                            float(np.nanmin(dist)) if targeted else float("nan"),
+                            float(np.abs(U).max()) if U.size else 0.0, time, X, U, dist)
+
+
 def simulate_phase(robot: Robot, x0: ArrayLike, control: Control, duration: float,
                    target: ArrayLike | None = None, *, index: int = 0,
                    damping: NDArray[np.float64] | None = None,
@@ -278,93 +297,14 @@ def simulate_phase(robot: Robot, x0: ArrayLike, control: Control, duration: floa
 
     Returns:
         The phase outcome with the integrator's steps as time series.
+
+    Raises:
+        InvalidParameter: The integrator failed.
     """
-    opt = options or SimOptions()
-    noise = noise or Noise()
-    nq = robot.nq
-    data = robot.model.createData()
-    limits = np.asarray(robot.torque_limits, dtype=float)
-    T = float(duration)
-    end = T + (opt.overrun if target is not None else 0.0)
-    hand = _Hand(robot, np.zeros(2) if target is None else np.asarray(target, dtype=float))
-    rng = np.random.default_rng(noise.seed)
-    n_noise = int(np.ceil(end / noise.dt)) + 1 if noise.active else 0
-    tau_noise = rng.normal(0.0, noise.torque, (n_noise, robot.nu)) if n_noise else None
-    sense = (rng.normal(0.0, 1.0, (n_noise, 2 * nq)) * np.r_[[noise.angle] * nq,
-                                                            [noise.velocity] * nq]
-             if n_noise else None)
-    grid = np.arange(n_noise) * noise.dt if n_noise else np.array([])
-    cuts = np.unique(np.r_[0.0, np.asarray(breaks, dtype=float), grid, T, end])
-    cuts = cuts[(cuts >= 0.0) & (cuts <= end)]
-    direction = hand.target / max(float(np.linalg.norm(hand.target)), 1e-12)
-    r = opt.capture_radius
-
-    def applied(s: float, x: NDArray[np.float64]) -> NDArray[np.float64]:
-        i = min(int(s / noise.dt), n_noise - 1) if n_noise else 0
-        xm = x + sense[i] if sense is not None else x
-        u = np.clip(control(s, xm), -limits, limits)
-        return u + tau_noise[i] if tau_noise is not None else u
-
-    def rhs(s: float, x: NDArray[np.float64]) -> NDArray[np.float64]:
-        tau = robot.actuation @ applied(s, x)
-        if damping is not None:
-            tau = tau - damping * x[nq:]
-        return np.concatenate([x[nq:], pin.aba(robot.model, data, x[:nq], x[nq:], tau)])
-
-    def closest(s: float, x: NDArray[np.float64]) -> float:
-        d, w = hand.state(x)
-        return float(d @ w) if d @ d < r * r else -1.0
-
-    def entry(s: float, x: NDArray[np.float64]) -> float:
-        return hand.distance(x) - r
-
-    def passing(s: float, x: NDArray[np.float64]) -> float:
-        d, _ = hand.state(x)
-        return float(d @ direction) if d @ d >= r * r else -1.0
-
-    for ev, sign in ((closest, 1.0), (entry, -1.0), (passing, 1.0)):
-        ev.terminal, ev.direction = True, sign  # type: ignore[attr-defined]
-    ts, xs = [0.0], [np.asarray(x0, dtype=float).copy()]
-    x = xs[0]
-    reason, caught, t_end = "no_target" if target is None else "overrun", False, end
-    scheduled_error = float("nan")
-    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
-        if target is None:
-            events = None
-        else:
-            events = [closest] if b <= T else [entry, passing]
-        sol = solve_ivp(rhs, (a, b), x, method=opt.method, rtol=opt.rtol, atol=opt.atol,
-                        max_step=opt.max_step, events=events)
-        if sol.status == -1:
-            raise InvalidParameter(f"integration failed in phase {index} at s = {a:.4f} s: "
-                                   f"{sol.message}")
-        ts.extend(sol.t[1:])
-        xs.extend(sol.y.T[1:])
-        x = sol.y[:, -1]
-        if sol.status == 1:
-            which = [k for k, te in enumerate(sol.t_events) if len(te)][0]
-            t_end = float(sol.t_events[which][0])
-            caught = events[which] is not passing  # type: ignore[index]
-            reason = {closest: "closest_approach", entry: "late",
-                      passing: "passed_bar"}[events[which]]  # type: ignore[index]
-            break
-        if target is not None and b == T:
-            scheduled_error = hand.distance(x)
-            if scheduled_error < r:
-                caught, reason, t_end = True, "scheduled", T
-                break
-    else:
-        t_end = end
-    time, X = np.array(ts), np.array(xs)
-    U = np.array([applied(s, xk) for s, xk in zip(time, X, strict=True)])
-    dist = np.array([hand.distance(xk) for xk in X]) if target is not None else np.full(
-        len(time), np.nan)
-    hand_error = float(dist[-1]) if caught else float("nan")
-    if np.isnan(scheduled_error):
-        scheduled_error = float(dist[-1])
-    return PhaseOutcome(index, caught, reason, t_end, T, hand_error, scheduled_error,
-                        float(np.nanmin(dist)) if target is not None else float("nan"),
-                        float(np.abs(U).max()) if U.size else 0.0, time, X, U, dist)
+    run = _PhaseRun(robot, control, duration, target, damping, options or SimOptions(),
+                    noise or Noise())
+    ts, xs, ending = run.integrate(x0, breaks, index)
+    return run.outcome(index, ts, xs, ending)
 
 
 def simulate(traj: Trajectory, controller: Controller, plant: Plant | None = None, *,
