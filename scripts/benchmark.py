@@ -36,7 +36,8 @@ from monkeybar_pin.ocp.guess import goal_configuration
 from monkeybar_pin.ocp.layout import BarLayout
 from monkeybar_pin.robot.model import Robot, nominal_robot
 from monkeybar_pin.ocp.phase import solve_phase
-from monkeybar_pin.ocp.planner import TraverseSpec, plan_traverse
+from monkeybar_pin.ocp.graph import TraverseSpec
+from monkeybar_pin.ocp.planner import plan_traverse
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
 
 
