@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from monkeybar_pin.errors import InvalidParameter
+from monkeybar_pin._checks import check_fields, check_nonneg, check_positive
 
 
 @dataclass(frozen=True)
@@ -33,8 +33,9 @@ class Noise:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        if min(self.torque, self.angle, self.velocity) < 0.0 or not self.dt > 0.0:
-            raise InvalidParameter("noise standard deviations must be >= 0 and dt > 0 s")
+        message = "noise standard deviations must be >= 0 and dt > 0 s"
+        check_fields(self, ("torque", "angle", "velocity"), check_nonneg, message=message)
+        check_fields(self, ("dt",), check_positive, message=message)
 
     @property
     def active(self) -> bool:

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from monkeybar_pin._checks import check_fields, check_nonneg, check_relative
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.editing import edit_robot
@@ -102,13 +103,8 @@ class PerturbationSpec:
     noise_dt: float = 0.01
 
     def __post_init__(self) -> None:
-        for name, value in vars(self).items():
-            if not float(value) >= 0.0:
-                raise InvalidParameter(f"{name} must be >= 0, got {value}")
-        for name in ("mass_error", "inertia_error", "length_error"):
-            if getattr(self, name) >= 1.0:
-                raise InvalidParameter(f"{name} must be < 1 (a relative error), "
-                                       f"got {getattr(self, name)}")
+        check_fields(self, vars(self), check_nonneg)
+        check_fields(self, ("mass_error", "inertia_error", "length_error"), check_relative)
 
     def sample(self, source: Robot, rng: np.random.Generator) -> Perturbation:
         """Draw one perturbation of ``source`` (draws in a fixed order: reproducible)."""

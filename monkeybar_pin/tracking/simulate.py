@@ -31,6 +31,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
+from monkeybar_pin._checks import check_fields, check_nonneg, check_positive
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.edges import ImpactCatch, RestCatch
 from monkeybar_pin.ocp.trajectory import Trajectory
@@ -78,10 +79,11 @@ class SimOptions:
     max_step: float = 0.02
 
     def __post_init__(self) -> None:
-        if not self.capture_radius > 0.0 or not self.overrun >= 0.0:
-            raise InvalidParameter("capture_radius must be > 0 m and overrun >= 0 s")
-        if not (self.rtol > 0.0 and self.atol > 0.0 and self.max_step > 0.0):
-            raise InvalidParameter("rtol, atol and max_step must be > 0")
+        catch = "capture_radius must be > 0 m and overrun >= 0 s"
+        check_fields(self, ("capture_radius",), check_positive, message=catch)
+        check_fields(self, ("overrun",), check_nonneg, message=catch)
+        check_fields(self, ("rtol", "atol", "max_step"), check_positive,
+                     message="rtol, atol and max_step must be > 0")
 
 
 @dataclass(frozen=True, eq=False)
