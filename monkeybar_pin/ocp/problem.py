@@ -11,6 +11,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
+from monkeybar_pin._checks import check_fields, check_finite_nonneg
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.schemes import SCHEME_NAMES
 
@@ -20,11 +21,6 @@ TimeMode = Literal["per_interval", "shared"]
 Objective = Literal["quadratic", "min_time", "effort"]
 DynamicsForm = Literal["explicit", "implicit"]
 GuessKind = Literal["noise", "linear"]
-
-
-def _nonneg(name: str, value: float) -> None:
-    if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-        raise InvalidParameter(f"{name} must be a finite number >= 0, got {value!r}")
 
 
 @dataclass(frozen=True)
@@ -53,8 +49,8 @@ class CostWeights:
     vf: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("q", "v", "tau", "dt", "qf", "vf"):
-            _nonneg(f"CostWeights.{name}", getattr(self, name))
+        check_fields(self, ("q", "v", "tau", "dt", "qf", "vf"), check_finite_nonneg,
+                     "CostWeights")
 
 
 @dataclass(frozen=True)
@@ -101,7 +97,7 @@ class Transcription:
                 f"dt_goal must be a positive time step [s], got {self.dt_goal!r}")
         if not isinstance(self.weights, CostWeights):
             raise InvalidParameter("Transcription.weights must be a CostWeights")
-        _nonneg("clearance", self.clearance)
+        check_finite_nonneg("", "clearance", self.clearance)
 
 
 @dataclass(frozen=True)
