@@ -14,9 +14,9 @@ import time
 from pathlib import Path
 
 from monkeybar_pin import BarLayout, TraverseSpec, nominal_robot, plan_traverse
+from monkeybar_pin.ocp.trajectory import package_versions
 from monkeybar_pin.tracking.perturb import PerturbationSpec, exact_model_runs, monte_carlo
 from monkeybar_pin.tracking.simulate import SimOptions
-from monkeybar_pin.ocp.trajectory import package_versions
 from monkeybar_pin.tracking.tvlqr import TrackingWeights
 
 ROOT = Path(__file__).resolve().parents[1]

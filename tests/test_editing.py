@@ -12,8 +12,8 @@ import pinocchio as pin
 import pytest
 from acrobot_oracle import AcrobotParams, mass_matrix, nonlinear_effects
 
-from monkeybar_pin.robot.editing import edit_robot, edit_urdf, without_grip
 from monkeybar_pin.errors import InvalidParameter, JointNotFound, LinkNotFound, ModelStructureError
+from monkeybar_pin.robot.editing import edit_robot, edit_urdf, without_grip
 from monkeybar_pin.robot.model import Robot, load_robot, nominal_robot, robots_dir
 
 NOMINAL_PATH = robots_dir() / "brachiator.urdf"

@@ -7,8 +7,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from monkeybar_pin.robot.editing import _load, edit_robot
 from monkeybar_pin.errors import ModelStructureError
+from monkeybar_pin.robot.editing import _load, edit_robot
 from monkeybar_pin.robot.model import Robot, nominal_robot
 from monkeybar_pin.robot.rerooting import RootSwap, reroot
 

@@ -21,7 +21,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from monkeybar_pin.tracking.simulate import SimResult  # noqa: E402
+from monkeybar_pin.tracking.results import SimResult  # noqa: E402
 
 if TYPE_CHECKING:
     from monkeybar_pin.tracking.perturb import RobustnessReport

@@ -33,7 +33,7 @@ from scipy.integrate import solve_ivp
 
 from monkeybar_pin._checks import check_fields, check_nonneg, check_positive
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.ocp.edges import ImpactCatch, RestCatch
+from monkeybar_pin.ocp.edges import CATCH_EDGES
 from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.model import Robot, load_robot
 from monkeybar_pin.robot.rerooting import RootSwap, rooted_at
@@ -334,9 +334,10 @@ def simulate(traj: Trajectory, controller: Controller, plant: Plant | None = Non
             unknown ``catch``.
     """
     catch = catch or str(traj.scenario.get("catch", "rest"))
-    if catch not in ("rest", "impact"):
-        raise InvalidParameter(f"catch must be 'rest' or 'impact', got {catch!r}")
-    edge_cls = RestCatch if catch == "rest" else ImpactCatch
+    if catch not in CATCH_EDGES:
+        raise InvalidParameter(f"catch must be {' or '.join(map(repr, CATCH_EDGES))}, "
+                               f"got {catch!r}")
+    edge_cls = CATCH_EDGES[catch]
     if controller.n_phases != traj.n_phases:
         raise InvalidParameter(f"controller has {controller.n_phases} phases, the plan "
                                f"{traj.n_phases}")
