@@ -1,9 +1,10 @@
 """monkeybar_pin: model-driven trajectory optimisation for brachiating robots.
 
-Data flow: URDF -> :func:`load_robot` (model) -> ``Robot.symbolic`` (Pinocchio on
-CasADi symbols through the compiled bridge) -> :func:`build_graph` (phase graph)
--> NLP -> IPOPT -> :class:`Trajectory` (verified) -> viewer and plots
-(``monkeybar_pin.viz.viewer``, ``monkeybar_pin.viz.plots``, imported on demand).
+Data flow: URDF -> :func:`load_robot` (``robot``) -> ``robot.dynamics.dynamics_of``
+(Pinocchio on CasADi symbols through the compiled bridge) -> :func:`build_graph`
+and :func:`build_traverse` (``ocp``: phase graph, NLP) -> IPOPT -> :class:`Trajectory`
+(verified) -> tracking (``tracking``), viewer and plots (``viz``, imported on demand).
+See ``docs/design.md``.
 """
 
 from monkeybar_pin.errors import (

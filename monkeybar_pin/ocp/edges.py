@@ -8,7 +8,7 @@ state ``(q, v)`` of the source phase to the start state of the target phase:
   end velocity to zero); ``q`` is mapped by the :class:`RootSwap`, ``v_next = 0``.
 * :class:`ImpactCatch`: the hand catches the bar with velocity, a perfectly
   inelastic impact at the new grip with the old hand released, computed on the
-  free planar root model ``source.symbolic_free``.
+  free planar root model ``dynamics_of(source, free_root=True)``.
 
 Each edge builds its map once as a named ``casadi.Function`` (SX) for NLP equality
 constraints; the numeric methods evaluate that same function.
