@@ -4,7 +4,7 @@ Each ``check_*`` helper takes the owner (a class name, or ``""``), the parameter
 name and its value, and raises :class:`~monkeybar_pin.errors.InvalidParameter`
 naming ``owner.name`` (or ``name``) and the value. :func:`check_fields` applies one
 rule to several fields of a frozen dataclass. The bottom layer: imports only
-:mod:`monkeybar_pin.errors`.
+:mod:`monkeybar_pin.errors` and :mod:`monkeybar_pin._fields`.
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ import math
 from collections.abc import Callable, Iterable
 from typing import Any
 
+from monkeybar_pin._fields import shown
 from monkeybar_pin.errors import InvalidParameter
 
 Check = Callable[[str, str, Any], None]
@@ -30,7 +31,7 @@ def check_nonneg(owner: str, name: str, value: Any) -> None:
         InvalidParameter: ``"<owner.name> must be >= 0, got <value>"``.
     """
     if not value >= 0.0:
-        raise InvalidParameter(f"{_label(owner, name)} must be >= 0, got {value}")
+        raise InvalidParameter(f"{_label(owner, name)} must be >= 0, got {shown(value)}")
 
 
 def check_positive(owner: str, name: str, value: Any) -> None:
@@ -40,7 +41,17 @@ def check_positive(owner: str, name: str, value: Any) -> None:
         InvalidParameter: ``"<owner.name> must be > 0, got <value>"``.
     """
     if not value > 0.0:
-        raise InvalidParameter(f"{_label(owner, name)} must be > 0, got {value}")
+        raise InvalidParameter(f"{_label(owner, name)} must be > 0, got {shown(value)}")
+
+
+def check_finite(owner: str, name: str, value: Any) -> None:
+    """``value`` is a finite number (NaN and ``inf`` fail).
+
+    Raises:
+        InvalidParameter: ``"<owner.name> must be a finite number, got <value>"``.
+    """
+    if not (isinstance(value, (int, float)) and math.isfinite(value)):
+        raise InvalidParameter(f"{_label(owner, name)} must be a finite number, got {shown(value)}")
 
 
 def check_finite_nonneg(owner: str, name: str, value: Any) -> None:
@@ -51,7 +62,7 @@ def check_finite_nonneg(owner: str, name: str, value: Any) -> None:
     """
     if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
         raise InvalidParameter(
-            f"{_label(owner, name)} must be a finite number >= 0, got {value!r}")
+            f"{_label(owner, name)} must be a finite number >= 0, got {shown(value)}")
 
 
 def check_relative(owner: str, name: str, value: Any) -> None:
@@ -62,7 +73,7 @@ def check_relative(owner: str, name: str, value: Any) -> None:
     """
     if value >= 1.0:
         raise InvalidParameter(
-            f"{_label(owner, name)} must be < 1 (a relative error), got {value}")
+            f"{_label(owner, name)} must be < 1 (a relative error), got {shown(value)}")
 
 
 def check_fields(obj: object, names: Iterable[str], check: Check, owner: str = "", *,

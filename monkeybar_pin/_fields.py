@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 import re
 import types
 import typing
@@ -59,9 +60,30 @@ class FieldInfo:
         """A phrase naming the accepted type, for error messages."""
         names = {int: "an integer", float: "a number", str: "a string", bool: "a boolean",
                  dict: "a table", list: "an array"}
-        kinds = [names.get(t, t.__name__) for t in self.types if not (t is int and float in
-                                                                     self.types)]
+        kinds = [names.get(t, f"a {t.__name__}") for t in self.types
+                 if not (t is int and float in self.types)]
         return " or ".join(dict.fromkeys(kinds))
+
+    def admits(self, value: Any) -> bool:
+        """Whether a constructor argument has an accepted type.
+
+        Looser than :meth:`accepts` (which checks the plain values of a TOML file):
+        numpy numbers count as numbers, a numpy array or any sequence as an array and
+        any mapping as a table. Booleans are still not numbers.
+        """
+        if value is None:
+            return self.optional
+        if isinstance(value, (bool, np.bool_)):
+            return bool in self.types
+        if float in self.types and isinstance(value, numbers.Real):
+            return True
+        if int in self.types and isinstance(value, numbers.Integral):
+            return True
+        if tuple in self.types and isinstance(value, (list, tuple, np.ndarray)):
+            return True
+        if dict in self.types and isinstance(value, Mapping):
+            return True
+        return isinstance(value, self.types)
 
 
 _DOC_LINE = re.compile(r"^(\s+)(\w+):\s?(.*)$")
@@ -144,8 +166,49 @@ def field_table(cls: type) -> dict[str, FieldInfo]:
 def check_choice(owner: str, info: FieldInfo, value: Any) -> str | None:
     """An error message if ``value`` is not one of the field's ``Literal`` choices."""
     if info.choices and value not in info.choices:
-        return f"{owner}.{info.name} must be one of {info.choices}, got {value!r}"
+        return f"{owner}.{info.name} must be one of {info.choices}, got {shown(value)}"
     return None
+
+
+def check_types(obj: Any) -> None:
+    """Check every field of the dataclass instance ``obj`` against its type hint.
+
+    Called first in the ``__post_init__`` of the frozen specs, so a wrong type fails
+    at construction with the field's name instead of deep inside a solve.
+
+    Raises:
+        InvalidParameter: ``"<Class>.<field> must be <type>, got <type> <value>"``, or
+            a ``Literal`` field's value that is not one of its choices.
+    """
+    owner = type(obj).__name__
+    for info in field_table(type(obj)).values():
+        value = getattr(obj, info.name)
+        if not info.admits(value):
+            expected = info.type_name + (" or None" if info.optional else "")
+            raise InvalidParameter(f"{owner}.{info.name} must be {expected}, got "
+                                   f"{type(value).__name__} {shown(value)}")
+        message = check_choice(owner, info, value)
+        if message is not None:
+            raise InvalidParameter(message)
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, (np.generic, np.ndarray)):
+        return value.tolist()
+    if isinstance(value, list):
+        return [_plain(v) for v in value]
+    if isinstance(value, tuple):
+        return tuple(_plain(v) for v in value)
+    return value
+
+
+def shown(value: Any, limit: int = 80) -> str:
+    """``repr`` of a value for a message, numpy scalars and arrays shown as plain numbers.
+
+    ``np.float64(nan)`` is shown ``nan``; a long text is cut to ``limit`` characters.
+    """
+    text = repr(_plain(value))
+    return text if len(text) <= limit else text[:limit - 3] + "..."
 
 
 def jsonable(value: Any) -> Any:

@@ -17,6 +17,7 @@ import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from monkeybar_pin._fields import check_types
 from monkeybar_pin.errors import InvalidParameter, UnreachableBar
 from monkeybar_pin.ocp.nlp import NLP
 from monkeybar_pin.ocp.problem import Transcription
@@ -62,15 +63,17 @@ class PhaseSpec:
     dt_goal: float | None = None
 
     def __post_init__(self) -> None:
+        check_types(self)
         if self.dt_goal is not None and not (math.isfinite(self.dt_goal) and self.dt_goal > 0):
             raise InvalidParameter(
                 f"dt_goal must be a positive time step [s], got {self.dt_goal!r}")
         object.__setattr__(self, "target", _vec2("target", self.target))
         object.__setattr__(self, "other_bars",
                            tuple(_vec2("other bar", b) for b in self.other_bars))
-        if isinstance(self.knots, bool) or not isinstance(self.knots, int) or self.knots < 3:
+        if self.knots < 3:
             raise InvalidParameter(
-                f"knots must be an integer >= 3 (knots, not intervals), got {self.knots!r}")
+                f"knots must be an integer >= 3 (knots, not intervals), got {self.knots}")
+        object.__setattr__(self, "knots", int(self.knots))
         if self.start is not None:
             q0, v0 = (np.asarray(s, dtype=float).ravel() for s in self.start)
             if q0.shape != (self.robot.nq,) or v0.shape != (self.robot.nv,):

@@ -10,6 +10,7 @@ out; :func:`build_traverse` writes all of it into one inspectable
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -18,8 +19,8 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
-from monkeybar_pin._fields import check_choice, field_table, jsonable, spec_dict
-from monkeybar_pin.errors import InvalidParameter
+from monkeybar_pin._fields import check_types, field_table, jsonable, shown, spec_dict
+from monkeybar_pin.errors import InvalidParameter, ModelStructureError
 from monkeybar_pin.ocp.dircol import PhaseBlock, PhaseSpec, add_phase
 from monkeybar_pin.ocp.edges import CATCH_EDGES, CatchEdge, catch_edge
 from monkeybar_pin.ocp.guess import WarmStart, goal_configuration, seed_guess, warm_guess
@@ -85,25 +86,26 @@ class TraverseSpec:
     refinements: int = 3
 
     def __post_init__(self) -> None:
-        for info in field_table(TraverseSpec).values():
-            message = check_choice("TraverseSpec", info, getattr(self, info.name))
-            if message is not None:
-                raise InvalidParameter(message.replace("TraverseSpec.", ""))
+        check_types(self)
         if self.catch not in CATCH_EDGES:
             raise InvalidParameter(
                 f"catch must be one of {tuple(CATCH_EDGES)}, got {self.catch!r}")
         if not isinstance(self.layout, BarLayout):
             raise InvalidParameter("layout must be a BarLayout")
-        if self.max_state_error is not None and not self.max_state_error > 0:
+        if self.max_state_error is not None and not 0 < self.max_state_error < math.inf:
             raise InvalidParameter(
-                f"max_state_error must be > 0 or None, got {self.max_state_error!r}")
-        if not isinstance(self.refinements, int) or self.refinements < 0:
-            raise InvalidParameter(f"refinements must be an integer >= 0, got {self.refinements!r}")
+                f"max_state_error must be > 0 and finite, or None, got {shown(self.max_state_error)}")
+        if self.max_impulse is not None and not 0 < self.max_impulse < math.inf:
+            raise InvalidParameter(
+                f"max_impulse must be > 0 N s and finite, or None, got {shown(self.max_impulse)}")
+        for name in ("refinements", "seed"):
+            if getattr(self, name) < 0:
+                raise InvalidParameter(f"{name} must be an integer >= 0, got {getattr(self, name)}")
         if self.start == "two_bars" and len(self.layout) < 3:
             raise InvalidParameter("starting on two bars needs at least three bars")
         missing = [n for n in FRAME_NAMES if n not in self.robot.frame_names]
-        if missing:
-            raise InvalidParameter(
+        if missing:  # a property of the robot, not of the plan options
+            raise ModelStructureError(
                 f"robot {self.robot.name!r} has no link {missing}: a traverse records the "
                 f"world positions of {list(FRAME_NAMES)}; add massless links of those names "
                 "fixed at the hands and the shoulder (see robots/acromonk.urdf)")

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from monkeybar_pin._fields import check_types, shown
 from monkeybar_pin.errors import InvalidParameter
 
 PAPER_MIXED_SPACINGS = (1.3, 1.5, 1.1, 1.9, 1.4)
@@ -25,10 +26,14 @@ class BarLayout:
     bars: tuple[tuple[float, float], ...]
 
     def __post_init__(self) -> None:
-        arr = np.asarray(self.bars, dtype=float)
+        check_types(self)
+        try:
+            arr = np.asarray(self.bars, dtype=float)
+        except (TypeError, ValueError):
+            arr = np.zeros(0)
         if arr.ndim != 2 or arr.shape[1] != 2 or len(arr) < 2 or not np.all(np.isfinite(arr)):
             raise InvalidParameter(
-                f"a bar layout needs at least two finite (x, z) positions [m], got {self.bars!r}")
+                f"a bar layout needs at least two finite (x, z) positions [m], got {shown(self.bars)}")
         if np.any(np.linalg.norm(np.diff(arr, axis=0), axis=1) < 1e-9):
             raise InvalidParameter("two consecutive bars are at the same position")
         object.__setattr__(self, "bars", tuple((float(x), float(z)) for x, z in arr))

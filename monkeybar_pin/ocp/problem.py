@@ -12,7 +12,9 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 from monkeybar_pin._checks import check_fields, check_finite_nonneg
+from monkeybar_pin._fields import check_types, shown
 from monkeybar_pin.errors import InvalidParameter
+from monkeybar_pin.ocp.ipopt_options import check_ipopt_options
 from monkeybar_pin.ocp.schemes import SCHEME_NAMES
 
 SchemeName = str
@@ -49,6 +51,7 @@ class CostWeights:
     vf: float = 0.0
 
     def __post_init__(self) -> None:
+        check_types(self)
         check_fields(self, ("q", "v", "tau", "dt", "qf", "vf"), check_finite_nonneg,
                      "CostWeights")
 
@@ -83,6 +86,7 @@ class Transcription:
     clearance: float = 0.0
 
     def __post_init__(self) -> None:
+        check_types(self)
         choices = {"scheme": SCHEME_NAMES,
                    "time_mode": ("per_interval", "shared"),
                    "objective": ("quadratic", "min_time", "effort"),
@@ -108,7 +112,8 @@ class SolverOptions:
         max_iter: IPOPT iteration limit.
         tol: IPOPT convergence tolerance.
         print_level: IPOPT verbosity (0 silent, 5 full log).
-        ipopt: Further IPOPT options, passed through verbatim.
+        ipopt: Further IPOPT options, checked against IPOPT's own option list (name,
+            type, range, valid values) and then passed through.
         verify: Re-integrate every solution (``verify``) and store the report.
         codegen: Compile the NLP functions to C with the system compiler (cached on
             disk by content); falls back to the interpreted path without a compiler.
@@ -122,10 +127,16 @@ class SolverOptions:
     codegen: bool = False
 
     def __post_init__(self) -> None:
-        if not isinstance(self.max_iter, int) or self.max_iter < 1:
-            raise InvalidParameter(f"max_iter must be a positive integer, got {self.max_iter!r}")
-        if not (self.tol > 0):
-            raise InvalidParameter(f"tol must be > 0, got {self.tol!r}")
+        check_types(self)
+        if self.max_iter < 1:
+            raise InvalidParameter(f"max_iter must be a positive integer, got {self.max_iter}")
+        if not 0 < self.tol < math.inf:
+            raise InvalidParameter(f"tol must be > 0 and finite, got {shown(self.tol)}")
+        if not 0 <= self.print_level <= 12:
+            raise InvalidParameter(
+                f"print_level must be an integer from 0 (silent) to 12, got {self.print_level}")
+        if self.ipopt:  # IPOPT's option list is read only when there is something to check
+            object.__setattr__(self, "ipopt", check_ipopt_options("SolverOptions.ipopt", self.ipopt))
 
     def nlpsol_options(self) -> dict[str, Any]:
         """Options dictionary for ``casadi.nlpsol("ipopt")``."""

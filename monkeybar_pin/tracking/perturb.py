@@ -21,7 +21,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from monkeybar_pin._checks import check_fields, check_nonneg, check_relative
+from monkeybar_pin._checks import check_fields, check_finite, check_nonneg, check_relative
+from monkeybar_pin._fields import check_types
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.editing import edit_robot
@@ -103,6 +104,8 @@ class PerturbationSpec:
     noise_dt: float = 0.01
 
     def __post_init__(self) -> None:
+        check_types(self)
+        check_fields(self, vars(self), check_finite, "PerturbationSpec")
         check_fields(self, vars(self), check_nonneg)
         check_fields(self, ("mass_error", "inertia_error", "length_error"), check_relative)
 

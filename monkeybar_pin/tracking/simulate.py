@@ -31,7 +31,8 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
-from monkeybar_pin._checks import check_fields, check_nonneg, check_positive
+from monkeybar_pin._checks import check_fields, check_finite, check_nonneg, check_positive
+from monkeybar_pin._fields import check_types
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.edges import CATCH_EDGES
 from monkeybar_pin.ocp.trajectory import Trajectory
@@ -79,6 +80,9 @@ class SimOptions:
     max_step: float = 0.02
 
     def __post_init__(self) -> None:
+        check_types(self)
+        check_fields(self, ("capture_radius", "overrun", "rtol", "atol"), check_finite,
+                     "SimOptions")
         catch = "capture_radius must be > 0 m and overrun >= 0 s"
         check_fields(self, ("capture_radius",), check_positive, message=catch)
         check_fields(self, ("overrun",), check_nonneg, message=catch)
