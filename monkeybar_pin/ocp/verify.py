@@ -13,7 +13,6 @@ from dataclasses import asdict, dataclass
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
-from scipy.integrate import solve_ivp
 
 from monkeybar_pin.ocp.schemes import get_scheme
 from monkeybar_pin.ocp.trajectory import Trajectory
@@ -74,6 +73,8 @@ def verify_phase(robot: Robot, scheme: str, q: ArrayLike, v: ArrayLike, tau: Arr
     Returns:
         The verification report.
     """
+    from scipy.integrate import solve_ivp  # 0.4 s to import: loaded on first use
+
     sch = get_scheme(scheme)
     q, v, tau = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (q, v, tau))
     h = np.asarray(h, dtype=float).ravel()

@@ -12,21 +12,32 @@ rewritten as floats, and ``<dynamics>`` damping and friction come back as number
 from __future__ import annotations
 
 import io
+import math
 import os
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import yourdfpy
 from numpy.typing import ArrayLike, NDArray
 
+from monkeybar_pin._fields import shown
 from monkeybar_pin.errors import InvalidParameter, JointNotFound, LinkNotFound
 from monkeybar_pin.robot.model import Robot, load_robot
 from monkeybar_pin.robot.urdf import parse_urdf, read_source
 
+if TYPE_CHECKING:
+    import yourdfpy
+
 
 def _load(urdf_text: str) -> yourdfpy.URDF:
+    """yourdfpy's model of ``urdf_text`` (no meshes, no scene graph).
+
+    yourdfpy, and the trimesh it imports, load here on first use rather than with
+    the package: they take about half a second and only URDF edits need them.
+    """
+    import yourdfpy  # heavy optional dependency: only editing and re-rooting use it
+
     urdf = yourdfpy.URDF.load(
         io.BytesIO(urdf_text.encode("utf-8")),
         build_scene_graph=False,
@@ -42,15 +53,28 @@ def _load(urdf_text: str) -> yourdfpy.URDF:
     return urdf
 
 
+def _number(what: str, value: Any, unit: str, *, positive: bool) -> float:
+    """``value`` as a finite float, > 0 (``positive``) or >= 0, else :class:`InvalidParameter`."""
+    bound = "> 0" if positive else ">= 0"
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        number = math.nan
+    if not (math.isfinite(number) and (number > 0.0 if positive else number >= 0.0)):
+        raise InvalidParameter(f"{what} must be a finite number {bound} {unit}, got {shown(value)}")
+    return number
+
+
 def _inertia_matrix(link: str, value: float | ArrayLike) -> NDArray[np.float64]:
-    arr = np.asarray(value, dtype=float)
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        arr = np.full(2, math.nan)
     if arr.ndim == 0:
-        if not float(arr) > 0.0:
-            raise InvalidParameter(f"inertia of link {link!r} must be > 0 kg m^2, got {float(arr)}")
-        return float(arr) * np.eye(3)
-    if arr.shape != (3, 3) or not np.allclose(arr, arr.T):
+        return _number(f"inertia of link {link!r}", value, "kg m^2", positive=True) * np.eye(3)
+    if arr.shape != (3, 3) or not np.all(np.isfinite(arr)) or not np.allclose(arr, arr.T):
         raise InvalidParameter(
-            f"inertia of link {link!r} must be a scalar or a symmetric 3x3 matrix"
+            f"inertia of link {link!r} must be a scalar or a finite symmetric 3x3 matrix"
         )
     return arr
 
@@ -61,9 +85,8 @@ def _scale_along(origin: NDArray[np.float64] | None, u: NDArray[np.float64], s: 
         origin[:3, 3] = t + (s - 1.0) * (t @ u) * u
 
 
-def _set_length(urdf: yourdfpy.URDF, link: yourdfpy.Link, length: float) -> None:
-    if not length > 0.0:
-        raise InvalidParameter(f"arm length of link {link.name!r} must be > 0 m, got {length}")
+def _set_length(urdf: Any, link: Any, length: float) -> None:
+    length = _number(f"arm length of link {link.name!r}", length, "m", positive=True)
     children = [j for j in urdf.robot.joints if j.parent == link.name]
     offsets = [j.origin[:3, 3] for j in children if j.origin is not None]
     old = max((float(np.linalg.norm(t)) for t in offsets), default=0.0)
@@ -115,6 +138,8 @@ def edit_urdf(
         JointNotFound: Unknown (or fixed) joint name in ``efforts``.
         InvalidParameter: Negative mass or effort, non-positive length or inertia.
     """
+    import yourdfpy  # loaded by _load; see its docstring
+
     urdf = _load(urdf_text)
     links = {lk.name: lk for lk in urdf.robot.links}
     joints = {j.name: j for j in urdf.robot.joints}
@@ -126,24 +151,22 @@ def edit_urdf(
         if name not in joints or joints[name].limit is None:
             raise JointNotFound(name, [n for n, j in joints.items() if j.limit is not None])
     for name, mass in (masses or {}).items():
-        if not float(mass) >= 0.0:
-            raise InvalidParameter(f"mass of link {name!r} must be >= 0 kg, got {mass}")
+        mass = _number(f"mass of link {name!r}", mass, "kg", positive=False)
         if links[name].inertial is None:
             links[name].inertial = yourdfpy.Inertial(
                 origin=np.eye(4), mass=0.0, inertia=np.zeros((3, 3))
             )
-        links[name].inertial.mass = float(mass)
+        links[name].inertial.mass = mass
     for name, value in (inertias or {}).items():
         matrix = _inertia_matrix(name, value)
         if links[name].inertial is None:
             links[name].inertial = yourdfpy.Inertial(origin=np.eye(4), mass=0.0, inertia=matrix)
         links[name].inertial.inertia = matrix
     for name, length in (arm_lengths or {}).items():
-        _set_length(urdf, links[name], float(length))
+        _set_length(urdf, links[name], length)
     for name, effort in (efforts or {}).items():
-        if not float(effort) >= 0.0:
-            raise InvalidParameter(f"effort of joint {name!r} must be >= 0 N m, got {effort}")
-        joints[name].limit.effort = float(effort)
+        joints[name].limit.effort = _number(f"effort of joint {name!r}", effort, "N m",
+                                            positive=False)
     return urdf.write_xml_string().decode("utf-8")
 
 

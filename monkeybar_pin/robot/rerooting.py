@@ -18,7 +18,6 @@ from typing import Any
 import casadi as ca
 import numpy as np
 import pinocchio
-import yourdfpy
 from numpy.typing import ArrayLike, NDArray
 
 from monkeybar_pin.errors import InvalidParameter, ModelStructureError
@@ -38,6 +37,8 @@ def _wrap(angle: ArrayLike) -> NDArray[np.float64]:
 
 def _reroot_text(text: str, grip_joint: str, grip_frame: str, free_hand: str) -> tuple[str, str]:
     """URDF text rooted at ``free_hand``, and the name of the new free-hand frame."""
+    import yourdfpy  # heavy optional dependency, loaded on first use (see editing._load)
+
     tree = parse_urdf(text)
     urdf = _load(text)
     old_joints = {j.name: j for j in urdf.robot.joints}

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from monkeybar_pin.errors import InertiaError, MalformedURDF, URDFNotFound
+from monkeybar_pin.errors import InertiaError, InvalidParameter, MalformedURDF, URDFNotFound
 
 
 @dataclass(frozen=True)
@@ -105,6 +105,8 @@ def _floats(text: str | None, n: int, what: str) -> NDArray[np.float64]:
         values = np.array([float(v) for v in text.split()], dtype=float)
     except ValueError as err:
         raise MalformedURDF(f"{what}: cannot read numbers from {text!r}") from err
+    if not np.all(np.isfinite(values)):
+        raise MalformedURDF(f"{what}: {text!r} has a non-finite number; give finite numbers")
     if values.shape != (n,):
         raise MalformedURDF(f"{what}: expected {n} numbers, got {text!r}")
     return values
@@ -130,13 +132,21 @@ def _origin(elem: ET.Element | None, what: str) -> NDArray[np.float64]:
     return pose
 
 
-def _attr(elem: ET.Element | None, key: str, what: str) -> float:
-    if elem is None or elem.get(key) is None:
+def _attr(elem: ET.Element | None, key: str, what: str, default: float | None = None) -> float:
+    """A finite number attribute (``default`` if given and the attribute is absent)."""
+    text = None if elem is None else elem.get(key)
+    if text is None:
+        if default is not None:
+            return default
         raise MalformedURDF(f"{what}: missing attribute {key!r}")
     try:
-        return float(elem.get(key))  # type: ignore[arg-type]
+        value = float(text)
     except ValueError as err:
-        raise MalformedURDF(f"{what}: {key}={elem.get(key)!r} is not a number") from err
+        raise MalformedURDF(f"{what}: {key}={text!r} is not a number") from err
+    if not np.isfinite(value):
+        raise MalformedURDF(f"{what}: {key}={text!r} is not a finite number; give a finite "
+                            "value (Pinocchio would silently drop it)")
+    return value
 
 
 def _link(elem: ET.Element) -> LinkInfo:
@@ -145,9 +155,10 @@ def _link(elem: ET.Element) -> LinkInfo:
     if inertial is None:
         return LinkInfo(name, 0.0, np.zeros((3, 3)))
     mass = _attr(inertial.find("mass"), "value", f"link {name!r} <mass>")
+    _origin(inertial.find("origin"), f"link {name!r} <inertial> origin")  # checked only
     ine = inertial.find("inertia")
     keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
-    xx, xy, xz, yy, yz, zz = (float(ine.get(k, 0.0)) if ine is not None else 0.0 for k in keys)
+    xx, xy, xz, yy, yz, zz = (_attr(ine, k, f"link {name!r} <inertia>", 0.0) for k in keys)
     inertia = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
     return LinkInfo(name, mass, inertia)
 
@@ -167,7 +178,15 @@ def _joint(elem: ET.Element) -> JointInfo:
     limit = elem.find("limit")
     if limit is None and elem.get("type") in ("revolute", "prismatic"):
         raise MalformedURDF(f"joint {name!r} is {elem.get('type')} but has no <limit>")
-    effort = None if limit is None else float(limit.get("effort", 0.0))
+    what = f"joint {name!r} <limit>"
+    effort = None if limit is None else _attr(limit, "effort", what, 0.0)
+    if limit is not None:
+        for key in ("lower", "upper", "velocity"):
+            _attr(limit, key, what, 0.0)
+    for key in ("damping", "friction"):
+        _attr(elem.find("dynamics"), key, f"joint {name!r} <dynamics>", 0.0)
+    if effort is not None and effort < 0.0:
+        raise MalformedURDF(f"{what}: effort={effort:g} N m is negative; give >= 0 (0: passive)")
     return JointInfo(
         name=name,
         type=elem.get("type", ""),
@@ -183,14 +202,23 @@ def read_source(source: str | os.PathLike[str]) -> str:
     """URDF text of ``source``: the text itself (starts with ``<``) or a file's content.
 
     Raises:
+        InvalidParameter: ``source`` is neither a string nor a path.
         URDFNotFound: ``source`` is not URDF text and no such file exists.
+        MalformedURDF: The file is not UTF-8 text (e.g. a binary file).
     """
+    if not isinstance(source, (str, os.PathLike)):
+        raise InvalidParameter(f"a URDF source must be a path or URDF text (str), got "
+                               f"{type(source).__name__} {source!r:.60}")
     if isinstance(source, str) and source.lstrip().startswith("<"):
         return source.lstrip()
     path = Path(source)
     if not path.is_file():
         raise URDFNotFound(str(path))
-    return path.read_text(encoding="utf-8")
+    try:
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as err:
+        raise MalformedURDF(f"{str(path)!r} is not a URDF text file (not UTF-8 at byte "
+                            f"{err.start}); give the robot's .urdf XML file") from err
 
 
 def parse_urdf(text: str) -> UrdfTree:

@@ -29,7 +29,6 @@ from typing import Protocol
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
-from scipy.integrate import solve_ivp
 
 from monkeybar_pin._checks import check_fields, check_finite, check_nonneg, check_positive
 from monkeybar_pin._fields import check_types
@@ -242,6 +241,8 @@ class _PhaseRun:
             active = None if events is None else (
                 [events["closest_approach"]] if b <= self.T
                 else [events["late"], events["passed_bar"]])
+            from scipy.integrate import solve_ivp  # 0.4 s to import: loaded on first use
+
             sol = solve_ivp(self.rhs, (a, b), x, method=self.opt.method, rtol=self.opt.rtol,
                             atol=self.opt.atol, max_step=self.opt.max_step, events=active)
             if sol.status == -1:

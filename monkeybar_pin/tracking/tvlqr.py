@@ -23,7 +23,6 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
-from scipy.integrate import solve_ivp
 
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.schemes import SCHEMES
@@ -222,6 +221,8 @@ def _riccati(ref: PhaseReference, Q: NDArray[np.float64], R: NDArray[np.float64]
         P = p.reshape(nx, nx)
         dP = Q + A.T @ P + P @ A - P @ B @ Ri @ B.T @ P
         return (0.5 * (dP + dP.T)).ravel()
+
+    from scipy.integrate import solve_ivp  # 0.4 s to import: loaded on first use
 
     sol = solve_ivp(rhs, (0.0, T), Qf.ravel(), method="Radau", rtol=rtol,
                     atol=rtol * max(1.0, float(np.abs(Qf).max())), dense_output=True)
