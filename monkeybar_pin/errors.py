@@ -109,22 +109,48 @@ class BridgeError(MonkeybarError):
 
 
 class UnreachableBar(MonkeybarError):
-    """A target bar is farther from the gripping hand than the robot can reach.
+    """A target bar is out of the robot's reach: too far, or too close to fold onto.
 
     Attributes:
         index: Index of the step (phase) whose target bar is out of reach.
         distance: Distance from the gripping hand to the target bar [m].
         reach: Largest hand-to-hand distance of the robot [m].
+        inner: Smallest hand-to-hand distance of the robot [m] (unequal arms cannot
+            fold the hands together), or 0.
     """
 
-    def __init__(self, index: int, distance: float, reach: float) -> None:
+    def __init__(self, index: int, distance: float, reach: float, inner: float = 0.0) -> None:
         self.index = index
         self.distance = distance
         self.reach = reach
+        self.inner = inner
+        if distance < inner:
+            advice = (f"but the robot's hands are at least {inner:.4f} m apart (inner "
+                      "reach); the bar is too close: move it farther away or make the arms "
+                      "closer in length")
+        else:
+            advice = (f"but the robot reaches at most {reach:.4f} m; the bar is too far: "
+                      "move it closer or lengthen the arms")
         super().__init__(
-            f"bar of step {index} is {distance:.4f} m from the gripping hand but the "
-            f"robot reaches at most {reach:.4f} m; move the bar closer or lengthen the arms"
-        )
+            f"bar of step {index} is {distance:.4f} m from the gripping hand {advice}")
+
+
+class ProblemTooLarge(MonkeybarError):
+    """The plan's NLP would be larger than the documented limit (``docs/usage.md``).
+
+    Attributes:
+        variables: Estimated decision variables of the largest NLP.
+        limit: The largest allowed.
+    """
+
+    def __init__(self, variables: int, limit: int, phases: int, knots: int, mode: str) -> None:
+        self.variables = variables
+        self.limit = limit
+        super().__init__(
+            f"the plan would build an NLP of about {variables:,} decision variables "
+            f"({phases} phases, up to {knots} knots each, {mode} mode); the limit is "
+            f"{limit:,}: use fewer bars or knots per phase"
+            + (", or mode = 'sequential' (one phase per NLP)" if mode == "graph" else ""))
 
 
 class PlanningFailed(MonkeybarError):

@@ -20,13 +20,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from monkeybar_pin._fields import check_types, field_table, jsonable, shown, spec_dict
-from monkeybar_pin.errors import InvalidParameter, ModelStructureError
+from monkeybar_pin.errors import InvalidParameter, ModelStructureError, ProblemTooLarge
 from monkeybar_pin.ocp.dircol import PhaseBlock, PhaseSpec, add_phase
 from monkeybar_pin.ocp.edges import CATCH_EDGES, CatchEdge, catch_edge
 from monkeybar_pin.ocp.guess import WarmStart, goal_configuration, seed_guess, warm_guess
 from monkeybar_pin.ocp.layout import BarLayout
 from monkeybar_pin.ocp.nlp import NLP
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
+from monkeybar_pin.ocp.schemes import get_scheme
 from monkeybar_pin.ocp.trajectory import FRAME_NAMES
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.rerooting import RootSwap, reroot
@@ -159,6 +160,45 @@ def _wrap_offset(q: NDArray[np.float64]) -> NDArray[np.float64]:
     return 2 * np.pi * np.round(np.asarray(q, dtype=float) / (2 * np.pi))
 
 
+MAX_NLP_VARIABLES = 50_000
+"""Largest NLP a plan may build [decision variables] (documented in ``docs/usage.md``).
+
+For scale: the default plan (6 bars, Hermite-Simpson) has 760 variables; a
+3-bar plan with 2000 knots per phase (28,000 variables) takes 1.2 s and 40 MB to
+transcribe before IPOPT starts, and the 1000-bar plan (140,000 variables) ran out
+of memory after minutes.
+"""
+
+
+def nlp_size(spec: TraverseSpec, knots: Sequence[int]) -> int:
+    """Decision variables of the largest NLP the plan solves (estimate, edges left out).
+
+    Graph mode solves every phase in one NLP, sequential mode one phase at a time.
+    Per phase of N knots: the knot states and torques, and per interval its time
+    step, the midpoint torque and the interior node states of the scheme.
+
+    Args:
+        spec: The traverse.
+        knots: Knots of each phase.
+    """
+    robot, scheme = spec.robot, get_scheme(spec.transcription.scheme)
+    nx, nu = robot.nq + robot.nv, robot.nu
+    per_interval = 1 + (nu if scheme.uses_midpoint else 0) + nx * len(scheme.interior)
+    sizes = [n * (nx + nu) + (n - 1) * per_interval for n in knots]
+    return sum(sizes) if spec.mode == "graph" else max(sizes, default=0)
+
+
+def check_size(spec: TraverseSpec, knots: Sequence[int]) -> None:
+    """Refuse a plan whose largest NLP exceeds :data:`MAX_NLP_VARIABLES`.
+
+    Raises:
+        ProblemTooLarge: Naming the estimated size and the limit.
+    """
+    size = nlp_size(spec, knots)
+    if size > MAX_NLP_VARIABLES:
+        raise ProblemTooLarge(size, MAX_NLP_VARIABLES, len(knots), max(knots), spec.mode)
+
+
 def build_graph(spec: TraverseSpec, knots: Sequence[int] | None = None,
                 dt_goals: Sequence[float | None] | None = None) -> PhaseGraph:
     """Lay out the phases and edges of ``spec`` (checks reachability of every step).
@@ -169,8 +209,15 @@ def build_graph(spec: TraverseSpec, knots: Sequence[int] | None = None,
         dt_goals: Nominal step per phase [s] (``None``: the transcription's).
 
     Raises:
+        ProblemTooLarge: The plan's NLP would exceed :data:`MAX_NLP_VARIABLES`.
         UnreachableBar: Naming the first step whose bar is out of reach.
     """
+    first = 0 if spec.start == "dead_hang" else 1
+    n_phases = len(spec.layout) - 1 - first
+    if knots is None:
+        knots = [spec.swing_up_knots if (p == 0 and first == 0) else spec.swing_knots
+                 for p in range(n_phases)]
+    check_size(spec, knots)
     a = spec.robot
     b = reroot(a)
     swap = RootSwap.between(a, b)
@@ -178,8 +225,6 @@ def build_graph(spec: TraverseSpec, knots: Sequence[int] | None = None,
     forward = edge_cls.build(a, b, swap, spec.max_impulse)
     backward = edge_cls.build(b, a, swap.inverse(), spec.max_impulse)
     bars = spec.layout.array
-    first = 0 if spec.start == "dead_hang" else 1
-    n_phases = len(bars) - 1 - first
     phases, edges, wraps, starts = [], [], [], []
     q_start = np.zeros(a.nq)
     if spec.start == "two_bars":
@@ -192,8 +237,7 @@ def build_graph(spec: TraverseSpec, knots: Sequence[int] | None = None,
                        if j not in (i - 1, i, i + 1))
         last = p == n_phases - 1
         fixed = (q_start, np.zeros(a.nv)) if p == 0 else None
-        n = spec.swing_up_knots if (p == 0 and first == 0) else spec.swing_knots
-        ph = PhaseSpec(robot, tuple(target), n if knots is None else int(knots[p]), fixed,
+        ph = PhaseSpec(robot, tuple(target), knots[p], fixed,
                        end_at_rest=edge_cls.rest_required or last,
                        other_bars=others, index=p,
                        dt_goal=None if dt_goals is None else dt_goals[p])

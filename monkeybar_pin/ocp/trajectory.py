@@ -15,6 +15,7 @@ import io
 import json
 import os
 import tempfile
+import zipfile
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from importlib import metadata
@@ -182,6 +183,10 @@ class Trajectory:
             if got[name] != shape or -1 in shape:
                 raise InvalidParameter(f"{name} has shape {got[name]}, expected {shape} "
                                        "(K knots, nq = nv joints, nu actuated)")
+        bad = [n for n in ("q", "v", "a", "tau", "q_world") if not np.all(np.isfinite(
+            getattr(self, n)))]
+        if bad:
+            raise InvalidParameter(f"{', '.join(bad)} must be finite at every knot (NaN or inf)")
         missing = set(FRAME_NAMES) - set(self.frames)
         if missing:
             raise InvalidParameter(f"frames lacks {sorted(missing)}; give (K, 3) positions [m]")
@@ -316,21 +321,36 @@ class Trajectory:
         """Read a trajectory written by :meth:`save` (exact round trip).
 
         Raises:
-            InvalidParameter: Not a trajectory file, or a newer format version.
+            InvalidParameter: ``"not a valid trajectory file: <path> (<reason>)"``: not
+                an ``.npz`` written by :meth:`save` (truncated, empty, CSV...), a missing
+                or damaged entry, non-finite knots, or a newer format version.
         """
-        with np.load(path, allow_pickle=False) as z:
-            if "format" not in z or str(z["format"]) != FORMAT:
-                raise InvalidParameter(f"{path} is not a {FORMAT} file")
-            version = int(z["format_version"])
-            if version > FORMAT_VERSION:
-                raise InvalidParameter(f"{path} has format version {version}; this "
-                                       f"monkeybar_pin reads <= {FORMAT_VERSION}: upgrade it")
-            kw: dict[str, Any] = {n: z[n] for n in _ARRAYS if n in z.files}  # v1: no stages
-            kw["frames"] = {k[7:]: z[k] for k in z.files if k.startswith("frame__")}
-            kw |= {n: json.loads(str(z[n])) for n in _JSON}
-            kw |= {"scheme": str(z["scheme"]), "urdf": str(z["urdf"]),
-                   "grip_hand": tuple(json.loads(str(z["grip_hand"])))}
-        return cls(**kw)
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                if not isinstance(z, np.lib.npyio.NpzFile):
+                    raise InvalidParameter("a single .npy array, not a saved trajectory")
+                if "format" not in z or str(z["format"]) != FORMAT:
+                    raise InvalidParameter(f"no {FORMAT!r} marker")
+                version = int(z["format_version"])
+                if version > FORMAT_VERSION:
+                    raise InvalidParameter(f"format version {version}; this monkeybar_pin "
+                                           f"reads <= {FORMAT_VERSION}: upgrade it")
+                kw: dict[str, Any] = {n: z[n] for n in _ARRAYS if n in z.files}  # v1: no stages
+                kw["frames"] = {k[7:]: z[k] for k in z.files if k.startswith("frame__")}
+                kw |= {n: json.loads(str(z[n])) for n in _JSON}
+                kw |= {"scheme": str(z["scheme"]), "urdf": str(z["urdf"]),
+                       "grip_hand": tuple(json.loads(str(z["grip_hand"])))}
+            return cls(**kw)
+        except KeyError as err:
+            reason = f"missing entry {err.args[0]!r}" if err.args else "missing entry"
+        except (InvalidParameter, TypeError) as err:
+            reason = str(err)
+        except (ValueError, OSError, EOFError, zipfile.BadZipFile) as err:
+            if isinstance(err, FileNotFoundError):
+                raise
+            reason = ("not an .npz archive" if "pickled" in str(err) or isinstance(
+                err, (EOFError, zipfile.BadZipFile)) else str(err) or type(err).__name__)
+        raise InvalidParameter(f"not a valid trajectory file: {str(path)!r} ({reason})")
 
     def csv_header(self) -> list[str]:
         """CSV column names, with units."""
