@@ -171,13 +171,16 @@ def test_missing_and_malformed_files(tmp_path: Path) -> None:
 
 
 def test_forced_failure_exit_3(tmp_path: Path) -> None:
-    """--max-iter 1 fails: exit 3, summary.json with success false, last iterate saved."""
+    """--max-iter 1 fails: exit 3; OUT.failed/ holds summary.json (success false) and the
+    last iterate; OUT itself is not created."""
     out = tmp_path / "out"
     rc = cli.main(["plan", str(SCENARIOS / "default.toml"), "--max-iter", "1", "--quiet",
                    "--out", str(out)])
     assert rc == 3
-    summary = json.loads((out / "summary.json").read_text())
+    report = tmp_path / "out.failed"
+    summary = json.loads((report / "summary.json").read_text())
     assert summary["success"] is False
     assert summary["status"] == "Maximum_Iterations_Exceeded"
-    assert (out / "failed_iterate.npy").is_file()
-    assert not (out / "trajectory.npz").exists()
+    assert (report / "failed_iterate.npy").is_file()
+    assert not out.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.failed"]  # nothing partial

@@ -2,7 +2,8 @@
 
 Exit codes: 0 success, 1 verification failed (``verify``; ``track``: TVLQR
 misses a bar on the exact model), 2 bad input (one line on stderr), 3 planning
-failed (``plan``; the summary and the last iterate are still written).
+failed (``plan``; the report goes to OUT.failed/, OUT is left as it was),
+130 interrupted (Ctrl-C; nothing partial is left behind).
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from monkeybar_pin.cli import inspect, plan, track
+from monkeybar_pin.cli import _interrupt, inspect, plan, track
 from monkeybar_pin.cli._common import EXIT_BAD_INPUT, Parser, UsageError
 from monkeybar_pin.errors import MonkeybarError
 
@@ -34,11 +35,21 @@ def main(argv: Sequence[str] | None = None) -> int:
         argv: Arguments without the program name (default: ``sys.argv[1:]``).
 
     Returns:
-        The exit code (0 ok, 1 not verified, 2 bad input, 3 planning failed).
+        The exit code (0 ok, 1 not verified, 2 bad input, 3 planning failed,
+        130 interrupted).
     """
+    if argv is None:  # the command itself (not a call from Python): take over Ctrl-C
+        _interrupt.install()
     try:
-        args = build_parser().parse_args(argv)
+        parser = build_parser()
+        if not (sys.argv[1:] if argv is None else argv):
+            print(parser.format_help(), file=sys.stderr, end="")
+            return EXIT_BAD_INPUT
+        args = parser.parse_args(argv)
         return int(args.func(args))
+    except KeyboardInterrupt:
+        _interrupt.report()
+        return _interrupt.EXIT_INTERRUPTED
     except UsageError as err:
         print(err, file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -10,6 +10,7 @@ from typing import Any
 
 from monkeybar_pin._fields import FieldInfo, field_table, jsonable
 from monkeybar_pin.errors import MonkeybarError, ScenarioError
+from monkeybar_pin.io.outputs import write_text_atomic
 from monkeybar_pin.ocp.trajectory import Trajectory
 
 EXIT_OK, EXIT_UNVERIFIED, EXIT_BAD_INPUT, EXIT_FAILED = 0, 1, 2, 3
@@ -85,9 +86,8 @@ def _help(info: FieldInfo, defaults: bool) -> str:
 
 
 def write_json(path: Path, data: dict[str, Any]) -> None:
-    """Write ``data`` as indented JSON (numpy values and NaN made JSON-friendly)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(jsonable(data), indent=2) + "\n")
+    """Write ``data`` as indented JSON (numpy values and NaN made JSON-friendly), atomically."""
+    write_text_atomic(path, json.dumps(jsonable(data), indent=2) + "\n")
 
 
 def load_trajectory(path: str) -> Trajectory:

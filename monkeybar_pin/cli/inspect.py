@@ -12,6 +12,7 @@ import numpy as np
 
 from monkeybar_pin.cli._common import EXIT_OK, EXIT_UNVERIFIED, load_trajectory
 from monkeybar_pin.errors import ScenarioError
+from monkeybar_pin.io.outputs import write_text_atomic
 from monkeybar_pin.ocp.verify import verify_trajectory
 from monkeybar_pin.robot.editing import edit_robot
 from monkeybar_pin.robot.model import load_robot
@@ -125,6 +126,6 @@ def robot_cmd(args: argparse.Namespace) -> int:
         print(f"  arm {name}: length {length:.4f} m")
     print(f"reach {robot.reach:.4f} m")
     if args.out:
-        Path(args.out).write_text(robot.urdf)
+        write_text_atomic(Path(args.out), robot.urdf)
         print(f"wrote {args.out}")
     return EXIT_OK

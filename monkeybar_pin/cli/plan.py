@@ -6,6 +6,7 @@ import argparse
 import contextlib
 import io
 import math
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -13,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from monkeybar_pin.cli._interrupt import check_interrupt, partial, uninterruptible
 from monkeybar_pin.cli._common import (
     EXIT_FAILED,
     EXIT_OK,
@@ -21,14 +23,21 @@ from monkeybar_pin.cli._common import (
     write_json,
 )
 from monkeybar_pin.errors import PlanningFailed
-from monkeybar_pin.io.outputs import phase_line, summary
+from monkeybar_pin.io.outputs import (
+    check_output_dir,
+    failure_dir,
+    phase_line,
+    publish,
+    staging_dir,
+    summary,
+)
 from monkeybar_pin.io.scenario import default_scenario, read_scenario, scenario_from_dict
 from monkeybar_pin.ocp.edges import CATCH_EDGES
 from monkeybar_pin.ocp.graph import TraverseSpec
 from monkeybar_pin.ocp.planner import plan_traverse
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
 from monkeybar_pin.ocp.schemes import SCHEME_NAMES
-from monkeybar_pin.ocp.trajectory import package_versions
+from monkeybar_pin.ocp.trajectory import Trajectory, package_versions
 
 _PLAN_FIELDS = ("start", "catch", "mode", "swing_up_knots", "swing_knots", "max_impulse",
                 "guess", "seed", "graph_seed", "max_state_error", "refinements")
@@ -102,46 +111,73 @@ def scenario_dict(args: argparse.Namespace) -> tuple[dict[str, Any], Path]:
     return d, base
 
 
-def _failed(out: Path, spec: TraverseSpec, err: PlanningFailed, t0: float) -> int:
+def _failed(stage: Path, out: Path, spec: TraverseSpec, err: PlanningFailed, t0: float,
+            say: Any) -> int:
+    """Write the failure report into ``<out>.failed/``; ``out`` itself is left as it was."""
     if err.best_iterate is not None:
-        np.save(out / "failed_iterate.npy", np.asarray(err.best_iterate, dtype=float))
-    write_json(out / "summary.json", {
+        np.save(stage / "failed_iterate.npy", np.asarray(err.best_iterate, dtype=float))
+    write_json(stage / "summary.json", {
         "success": False, "mode": spec.mode, "status": err.status, "message": str(err),
         "scenario": spec.to_dict(), "stats": err.stats,
         "wall_time": time.perf_counter() - t0, "versions": package_versions()})
+    report = failure_dir(out)
+    with uninterruptible():
+        publish(stage, report)
+    say(f"failure report (summary.json, failed_iterate.npy) in {report}; {out} is unchanged")
     print(f"monkeybar plan: {err}", file=sys.stderr)
     return EXIT_FAILED
 
 
-def run(args: argparse.Namespace) -> int:
-    """Plan, then write the trajectory, summary, plots and animation into ``--out``."""
-    d, base = scenario_dict(args)
-    spec = scenario_from_dict(d, base)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    say = (lambda *_: None) if args.quiet else print
-    say(f"planning {len(spec.layout) - 1} phases over {len(spec.layout)} bars "
-        f"({spec.mode}, {spec.catch} catch, {spec.transcription.scheme})")
-    t0 = time.perf_counter()
-    try:
-        traj = plan_traverse(spec, progress=say)
-    except PlanningFailed as err:
-        return _failed(out, spec, err, t0)
-    traj.save(out / "trajectory.npz")
-    traj.to_csv(out / "trajectory.csv")
+def _write(stage: Path, traj: Trajectory, spec: TraverseSpec, html: bool) -> dict[str, Any]:
+    """Write every output of a successful plan into ``stage``; return the summary record."""
+    traj.save(stage / "trajectory.npz")
+    traj.to_csv(stage / "trajectory.csv")
     result = summary(traj, spec)
-    write_json(out / "summary.json", result)
+    write_json(stage / "summary.json", result)
     from monkeybar_pin.viz.plots import save_all  # matplotlib loads only when drawing
 
-    save_all(traj, out)
-    if not args.no_html:
+    save_all(traj, stage)
+    if html:
         from monkeybar_pin.viz.viewer import static_html  # meshcat, likewise
 
         with contextlib.redirect_stdout(io.StringIO()):  # MeshCat announces its URL
-            static_html(traj, out / "animation.html")
+            static_html(traj, stage / "animation.html")
+    return result
+
+
+def run(args: argparse.Namespace) -> int:
+    """Plan, then write the trajectory, summary, plots and animation into ``--out``.
+
+    Everything is written into a hidden sibling of ``--out`` and swapped in only
+    when complete; a failed or interrupted plan leaves ``--out`` as it was.
+    """
+    d, base = scenario_dict(args)
+    spec = scenario_from_dict(d, base)
+    out = Path(args.out).absolute()
+    check_output_dir(out)
+    say = (lambda *_: None) if args.quiet else print
+
+    def progress(line: str) -> None:
+        check_interrupt()  # a Ctrl-C that a library swallowed stops here
+        say(line)
+
+    say(f"planning {len(spec.layout) - 1} phases over {len(spec.layout)} bars "
+        f"({spec.mode}, {spec.catch} catch, {spec.transcription.scheme})")
+    t0 = time.perf_counter()
+    with partial(staging_dir(out)) as stage:
+        try:
+            traj = plan_traverse(spec, progress=progress)
+        except PlanningFailed as err:
+            check_interrupt()  # a solve stopped by Ctrl-C is an interruption, not a failure
+            return _failed(stage, out, spec, err, t0, say)
+        check_interrupt()
+        result = _write(stage, traj, spec, not args.no_html)
+        with uninterruptible():
+            publish(stage, out)
+            shutil.rmtree(failure_dir(out), ignore_errors=True)  # stale after a success
     for p in range(traj.n_phases):
         say(phase_line(traj, p))
-    _print_totals(say, traj, result, out)
+    _print_totals(say, traj, result, Path(args.out))
     return EXIT_OK
 
 

@@ -1,12 +1,18 @@
-"""What the command line writes about a plan: the summary record and the phase lines."""
+"""What the command line writes about a plan: the summary record, the phase lines, and
+the output directory, built beside its place and swapped in whole (:func:`publish`)."""
 
 from __future__ import annotations
 
 import math
+import os
+import shutil
+import tempfile
+from pathlib import Path
 from typing import Any
 
+from monkeybar_pin.errors import ScenarioError
 from monkeybar_pin.ocp.graph import TraverseSpec
-from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.trajectory import Trajectory, atomic_write
 
 
 def phase_line(traj: Trajectory, p: int) -> str:
@@ -48,3 +54,65 @@ def summary(traj: Trajectory, spec: TraverseSpec) -> dict[str, Any]:
             "wall_time": st.get("wall_time"),
             "verification": {k: v for k, v in ver.items() if k != "phases"},
             "versions": traj.versions}
+
+
+PLAN_OUTPUTS = ("trajectory.npz", "trajectory.csv", "summary.json", "plots", "animation.html",
+                "failed_iterate.npy")
+"""What ``monkeybar plan`` writes into its output directory (and nothing else)."""
+
+
+def failure_dir(out: Path) -> Path:
+    """Where a failed plan writes its report: ``<out>.failed/``, beside ``out``."""
+    return out.with_name(out.name + ".failed")
+
+
+def check_output_dir(out: Path) -> None:
+    """Refuse an output path that is not a directory, before any work is done.
+
+    Raises:
+        ScenarioError: ``out`` (or its ``.failed`` sibling) exists and is not a directory.
+    """
+    for path in (out, failure_dir(out)):
+        if path.exists() and not path.is_dir():
+            raise ScenarioError(f"output {str(path)!r} exists and is not a directory")
+
+
+def staging_dir(out: Path) -> Path:
+    """A new empty hidden directory beside ``out`` to build the output in."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    path = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.", suffix=".partial"))
+    umask = os.umask(0)
+    os.umask(umask)
+    path.chmod(0o777 & ~umask)  # mkdtemp makes it private; the output is an ordinary folder
+    return path
+
+
+def publish(staging: Path, out: Path) -> None:
+    """Swap the finished output in ``staging`` in as ``out``.
+
+    If ``out`` holds only plan outputs (:data:`PLAN_OUTPUTS`), the old directory is
+    renamed away and ``staging`` renamed in its place. If it also holds other files,
+    only the plan outputs are swapped, name by name (an old output that the new run
+    did not write goes too, so nothing stale stays beside the new plan). Each step
+    is a rename on one file system; the old output is deleted last.
+    """
+    if not out.exists():
+        os.replace(staging, out)
+        return
+    trash = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.", suffix=".old"))
+    if set(os.listdir(out)) <= set(PLAN_OUTPUTS):
+        os.replace(out, trash)  # onto the empty directory
+        os.replace(staging, out)
+    else:
+        for name in PLAN_OUTPUTS:
+            if (out / name).exists():
+                os.replace(out / name, trash / name)
+            if (staging / name).exists():
+                os.replace(staging / name, out / name)
+    shutil.rmtree(trash, ignore_errors=True)
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    """Write ``text`` (UTF-8) to ``path`` through a temporary sibling renamed onto it."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write(path, lambda fh: fh.write(text.encode("utf-8")))

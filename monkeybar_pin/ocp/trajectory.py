@@ -63,7 +63,7 @@ def _jsonable(name: str, value: Any) -> dict[str, Any]:
     return out  # type: ignore[no-any-return]
 
 
-def _atomic_write(path: str | os.PathLike[str], write: Callable[[IO[bytes]], None]) -> Path:
+def atomic_write(path: str | os.PathLike[str], write: Callable[[IO[bytes]], None]) -> Path:
     """Call ``write`` on a temp file next to ``path``, then rename it onto ``path``.
 
     A failure inside ``write`` removes the temp file and leaves ``path`` untouched.
@@ -314,7 +314,7 @@ class Trajectory:
             The path written.
         """
         payload = self._payload()
-        return _atomic_write(path, lambda fh: np.savez(fh, **payload))  # type: ignore[arg-type]
+        return atomic_write(path, lambda fh: np.savez(fh, **payload))  # type: ignore[arg-type]
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> Trajectory:
@@ -379,4 +379,4 @@ class Trajectory:
             text.flush()
             text.detach()
 
-        return _atomic_write(path, write)
+        return atomic_write(path, write)

@@ -61,7 +61,7 @@ def _number(what: str, value: Any, unit: str, *, positive: bool) -> float:
     except (TypeError, ValueError):
         number = math.nan
     if not (math.isfinite(number) and (number > 0.0 if positive else number >= 0.0)):
-        raise InvalidParameter(f"{what} must be a finite number {bound} {unit}, got {shown(value)}")
+        raise InvalidParameter(f"{what} must be {bound} {unit} and finite, got {shown(value)}")
     return number
 
 
@@ -74,7 +74,7 @@ def _inertia_matrix(link: str, value: float | ArrayLike) -> NDArray[np.float64]:
         return _number(f"inertia of link {link!r}", value, "kg m^2", positive=True) * np.eye(3)
     if arr.shape != (3, 3) or not np.all(np.isfinite(arr)) or not np.allclose(arr, arr.T):
         raise InvalidParameter(
-            f"inertia of link {link!r} must be a scalar or a finite symmetric 3x3 matrix"
+            f"inertia of link {link!r} must be a scalar or a symmetric 3x3 matrix of finite numbers"
         )
     return arr
 

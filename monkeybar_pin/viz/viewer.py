@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 from pinocchio.visualize import MeshcatVisualizer
 
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.ocp.trajectory import Trajectory, _atomic_write
+from monkeybar_pin.ocp.trajectory import Trajectory, atomic_write
 from monkeybar_pin.robot.dynamics import free_root_model, free_root_visuals
 from monkeybar_pin.robot.model import load_robot
 
@@ -254,4 +254,4 @@ def static_html(traj: Trajectory, path: str | os.PathLike[str], fps: float = 30.
     def write(fh: IO[bytes]) -> None:
         fh.write(html.encode("utf-8"))
 
-    return _atomic_write(path, write)
+    return atomic_write(path, write)
