@@ -187,7 +187,9 @@ def _print_totals(say: Any, traj: Any, result: dict[str, Any], out: Path) -> Non
             ("duration [s]", f"{result['duration']:.3f}"),
             ("total effort", f"{result['total_effort']:.3f}"),
             ("iterations", result["iterations"]),
-            ("solve time [s]", f"{result['solve_time']:.3f}"),
+            ("solve time [s]", f"{result['total_solve_time']:.3f} (seeding "
+             f"{result['seed_solve_time']:.3f} + {'graph NLP' if result['mode'] == 'graph' else 'phases'} "
+             f"{result['solve_time']:.3f})"),
             ("max state error", f"{ver.get('max_state_error', math.nan):.2e}"),
             ("max hand error [m]", f"{ver.get('max_hand_error', math.nan):.2e}"),
             ("min torque margin [N m]", f"{ver.get('min_torque_margin', math.nan):.3f}"),

@@ -51,6 +51,8 @@ def summary(traj: Trajectory, spec: TraverseSpec) -> dict[str, Any]:
             "scenario": spec.to_dict(), "phases": phases, "cost": cost,
             "total_effort": st.get("total_effort"), "duration": st.get("duration"),
             "iterations": st.get("iterations"), "solve_time": st.get("solve_time"),
+            "seed_solve_time": st.get("seed_solve_time", 0.0),
+            "total_solve_time": st.get("total_solve_time", st.get("solve_time")),
             "wall_time": st.get("wall_time"),
             "verification": {k: v for k, v in ver.items() if k != "phases"},
             "versions": traj.versions}

@@ -87,6 +87,8 @@ def assemble(spec: TraverseSpec, graph: PhaseGraph, results: list[PhaseResult],
         "duration": float(offset),
         "iterations": stats.iterations,
         "solve_time": stats.solve_time,
+        "seed_solve_time": stats.seed_solve_time,
+        "total_solve_time": stats.total_solve_time,
     })
     return Trajectory(
         time=cat["time"], q=cat["q"], v=cat["v"], a=cat["a"], tau=cat["tau"],

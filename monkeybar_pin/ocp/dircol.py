@@ -26,6 +26,18 @@ from monkeybar_pin.robot.dynamics import dynamics_of
 from monkeybar_pin.robot.model import Robot
 
 _REACH_MARGIN = 1e-6
+_BOUND_SLACK = 2e-8
+"""Torque bounds sit this far (relative, at least this far in N m) inside the limits:
+IPOPT may end up to ``bound_relax_factor`` (1e-8) x max(1, |bound|) outside a bound,
+so a planned torque could otherwise exceed its limit (by about 2e-7 N m) and show a
+negative torque margin."""
+
+
+def _torque_bounds(limits: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The NLP's torque bounds [N m]: the limits, tightened by :data:`_BOUND_SLACK`."""
+    finite = np.isfinite(limits)
+    return np.where(finite, limits - _BOUND_SLACK * np.maximum(1.0, np.where(finite, limits, 1.0)),
+                    limits)
 
 
 def _vec2(name: str, value: ArrayLike) -> tuple[float, float]:
@@ -247,7 +259,7 @@ def add_phase(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> Phas
     p_dt = nlp.parameter(f"{prefix}/dt_goal", 1, 1, dt)
     wv = tr.weights
     p_w = nlp.parameter(f"{prefix}/weights", 6, 1, [wv.q, wv.v, wv.tau, wv.dt, wv.qf, wv.vf])
-    limits = np.asarray(robot.torque_limits, dtype=float)
+    limits = _torque_bounds(np.asarray(robot.torque_limits, dtype=float))
 
     X = nlp.variable(f"{prefix}/x", n, nq + nv, *_state_bounds(spec, tr))
     U = nlp.variable(f"{prefix}/u", n, nu, -limits, limits)

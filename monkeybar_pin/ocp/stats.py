@@ -92,6 +92,16 @@ class PlanStats:
         return float(self.reports[0].solve_time
                      + sum(r.solve_time for r in self.earlier_reports))
 
+    @property
+    def seed_solve_time(self) -> float:
+        """Solver wall time of the phase-by-phase seeding of a graph plan (0 without) [s]."""
+        return 0.0 if self.seeding is None else self.seeding.solve_time
+
+    @property
+    def total_solve_time(self) -> float:
+        """All solver wall time behind the plan: :attr:`solve_time` plus the seeding [s]."""
+        return self.solve_time + self.seed_solve_time
+
     def to_dict(self) -> dict[str, Any]:
         """The ``stats`` mapping of a trajectory (before the plan's totals are added)."""
         out: dict[str, Any] = {"mode": self.mode}

@@ -22,8 +22,9 @@ import numpy as np  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from monkeybar_pin.errors import InvalidParameter  # noqa: E402
+from monkeybar_pin.errors import InvalidParameter, MonkeybarError  # noqa: E402
 from monkeybar_pin.ocp.trajectory import Trajectory  # noqa: E402
+from monkeybar_pin.robot.model import load_robot  # noqa: E402
 
 _QUANTITIES = {"q": ("joint angle", "rad"), "v": ("joint velocity", "rad/s"),
                "tau": ("torque", "N m")}
@@ -35,6 +36,32 @@ def _finish(fig: Figure, path: str | os.PathLike[str] | None) -> Figure:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(path, dpi=100)
     return fig
+
+
+def joint_labels(traj: Trajectory) -> tuple[list[str], list[str]]:
+    """Legend labels of the angle columns and of the torque columns of ``traj``.
+
+    Angles are phase-local (each phase uses the robot rooted at its grip hand):
+    ``θ1`` is the passive grip joint, the gripping arm's angle from the vertical;
+    the others are the relative angles of the actuated joints, named from the URDF
+    (e.g. ``["θ1 grip (gripping arm from vertical)", "θ2 shoulder_joint (relative)"]``).
+    A URDF that does not load on its own (it needed load options) falls back to
+    ``q_j`` and ``tau_j``.
+    """
+    nq, nu = traj.q.shape[1], traj.tau.shape[1]
+    try:
+        robot = load_robot(traj.urdf)
+    except MonkeybarError:
+        return [f"q_{j}" for j in range(nq)], [f"tau_{j}" for j in range(nu)]
+    model = robot.model
+    by_index = {model.joints[model.getJointId(n)].idx_q: n for n in robot.chain_joints}
+    angles = []
+    for j in range(nq):
+        name = by_index.get(j, f"q_{j}")
+        role = "gripping arm from vertical" if name == robot.grip_joint else "relative"
+        angles.append(f"θ{j + 1} {name} ({role})")
+    torques = [f"τ {name}" for name in robot.actuated_joints]
+    return angles, torques if len(torques) == nu else [f"tau_{j}" for j in range(nu)]
 
 
 def _phase_lines(ax: Axes, traj: Trajectory) -> None:
@@ -57,8 +84,9 @@ def plot_joint_angles(traj: Trajectory, path: str | os.PathLike[str] | None = No
     Lines are ordered joint-major: ``ax.lines[j * P + p]`` is joint ``j`` in phase ``p``.
     """
     fig, ax = plt.subplots(figsize=(8, 4))
+    labels, _ = joint_labels(traj)
     for j in range(traj.q.shape[1]):
-        _per_phase(ax, traj, traj.q[:, j], f"q_{j}", f"C{j}")
+        _per_phase(ax, traj, traj.q[:, j], labels[j], f"C{j}")
     _phase_lines(ax, traj)
     ax.set(xlabel="time [s]", ylabel="joint angle (phase-local) [rad]", title="Joint angles")
     ax.legend(loc="best")
@@ -73,14 +101,15 @@ def plot_torque(traj: Trajectory, path: str | os.PathLike[str] | None = None) ->
     """
     fig, ax = plt.subplots(figsize=(8, 4))
     nu = traj.tau.shape[1]
+    _, labels = joint_labels(traj)
     for j in range(nu):
-        _per_phase(ax, traj, traj.tau[:, j], f"tau_{j}", f"C{j}")
+        _per_phase(ax, traj, traj.tau[:, j], labels[j], f"C{j}")
     for j in range(nu):
         lim = traj.torque_limits[j]
         if np.isfinite(lim):
             for sign in (1.0, -1.0):
                 ax.axhline(sign * lim, color=f"C{j}", ls="--", lw=1,
-                           label=f"tau_{j} limit" if sign > 0 else None)
+                           label=f"{labels[j]} limit" if sign > 0 else None)
     _phase_lines(ax, traj)
     ax.set(xlabel="time [s]", ylabel="torque [N m]", title="Actuated torques")
     ax.legend(loc="best")
@@ -122,7 +151,7 @@ def plot_strobe(traj: Trajectory, path: str | os.PathLike[str] | None = None,
     ax.autoscale_view()
     ax.set(xlabel="x (plane horizontal) [m]", ylabel="z (vertical) [m]",
            title=f"Stroboscopic view (every {every} knots)")
-    ax.legend(loc="lower right")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)  # off the robot
     ax.grid(alpha=0.3)
     return _finish(fig, path)
 
