@@ -59,7 +59,7 @@ class FieldInfo:
     def type_name(self) -> str:
         """A phrase naming the accepted type, for error messages."""
         names = {int: "an integer", float: "a number", str: "a string", bool: "a boolean",
-                 dict: "a table", list: "an array"}
+                 dict: "a table", list: "an array", tuple: "an array"}
         kinds = [names.get(t, f"a {t.__name__}") for t in self.types
                  if not (t is int and float in self.types)]
         return " or ".join(dict.fromkeys(kinds))

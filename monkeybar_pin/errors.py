@@ -124,7 +124,7 @@ class UnreachableBar(MonkeybarError):
         self.distance = distance
         self.reach = reach
         self.inner = inner
-        if distance < inner:
+        if distance < 0.5 * (inner + reach):  # nearer the inner limit than the outer one
             advice = (f"but the robot's hands are at least {inner:.4f} m apart (inner "
                       "reach); the bar is too close: move it farther away or make the arms "
                       "closer in length")

@@ -134,3 +134,210 @@ def test_python_m_plan(tmp_path: Path) -> None:
     assert proc.stdout == ""
     assert (tmp_path / "out" / "trajectory.npz").is_file()
     assert (tmp_path / "out" / "animation.html").is_file()
+
+
+# --- bad input: exit 2 and one line on stderr ---------------------------------------
+
+
+def _bad(argv: list[str], capsys: pytest.CaptureFixture[str]) -> str:
+    """Run the command; assert exit 2 and exactly one stderr line, and return that line."""
+    rc = cli.main(argv)
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2, err
+    assert len(err) == 1, err
+    return err[0]
+
+
+def _scenario(tmp_path: Path, text: str, name: str = "s.toml") -> str:
+    path = tmp_path / name
+    path.write_text("[bars]\nspacing = 1.5\ncount = 3\n" + text)
+    return str(path)
+
+
+def _urdf(tmp_path: Path, old: str, new: str, name: str = "r.urdf") -> str:
+    text = URDF.read_text()
+    assert old in text
+    path = tmp_path / name
+    path.write_text(text.replace(old, new, 1))
+    return str(path)
+
+
+@pytest.mark.parametrize("table,expected", [
+    ("foo = 1", "unknown IPOPT option 'foo'"),
+    ("print_level = 99", "IPOPT option 'print_level' must be an integer with 0 <= print_level "
+                         "<= 12, got int 99"),
+    ("tol = 'small'", "IPOPT option 'tol' must be a number with 0 < tol, got str 'small'"),
+    ("mu_strategy = 'fast'", "IPOPT option 'mu_strategy' must be one of 'monotone', "
+                             "'adaptive', got str 'fast'"),
+    ("max_iter = 2.5", "IPOPT option 'max_iter' must be an integer"),
+])
+def test_bad_ipopt_option_exit_2(table: str, expected: str, tmp_path: Path,
+                                 capsys: pytest.CaptureFixture[str]) -> None:
+    """[solver.ipopt] is checked against IPOPT's own option list: exit 2 naming the option,
+    nothing written."""
+    line = _bad(["plan", _scenario(tmp_path, "[solver.ipopt]\n" + table + "\n"),
+                 "--out", str(tmp_path / "out")], capsys)
+    assert expected in line
+    assert not (tmp_path / "out").exists()
+
+
+def test_negative_seed_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A negative seed for the noise guess is bad input, not a numpy traceback."""
+    line = _bad(["plan", "--seed", "-5", "--guess", "noise", "--out", str(tmp_path)], capsys)
+    assert "seed must be an integer >= 0, got -5" in line
+
+
+def test_binary_urdf_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A binary file as URDF (robot command, --urdf, scenario robot.urdf) is one line."""
+    binary = tmp_path / "robot.urdf"
+    binary.write_bytes(bytes(range(256)) * 4)
+    for argv in (["robot", str(binary)], ["plan", "--urdf", str(binary), "--out", str(tmp_path)],
+                 ["plan", _scenario(tmp_path, f"[robot]\nurdf = '{binary}'\n"),
+                  "--out", str(tmp_path)]):
+        assert "is not a URDF text file (not UTF-8" in _bad(argv, capsys)
+
+
+@pytest.mark.parametrize("old,new,expected", [
+    ('ixx="0.2"', 'ixx="abc"', "link 'arm1' <inertia>: ixx='abc' is not a number"),
+    ('<limit effort="0" velocity', '<limit effort="abc" velocity',
+     "joint 'grip' <limit>: effort='abc' is not a number"),
+    ('<mass value="1"/>', '<mass value="nan"/>', "<mass>: value='nan' is not a finite number"),
+    ('ixx="0.2"', 'ixx="inf"', "ixx='inf' is not a finite number"),
+    ('<origin xyz="0 0 -1"', '<origin xyz="0 0 nan"', "has a non-finite number"),
+])
+def test_bad_urdf_value_exit_2(old: str, new: str, expected: str, tmp_path: Path,
+                               capsys: pytest.CaptureFixture[str]) -> None:
+    """Non-numeric or non-finite URDF numbers are refused (Pinocchio would drop a NaN mass)."""
+    assert expected in _bad(["robot", _urdf(tmp_path, old, new)], capsys)
+
+
+def test_non_finite_edits_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """--set and [robot.masses] refuse inf and NaN, and nothing is written."""
+    out = tmp_path / "edited.urdf"
+    line = _bad(["robot", str(URDF), "--set", "shoulder.mass=inf", "--out", str(out)], capsys)
+    assert "mass of link 'shoulder' must be >= 0 kg and finite, got inf" in line
+    assert not out.exists()
+    line = _bad(["robot", str(URDF), "--set", "arm1.length=nan"], capsys)
+    assert "arm length of link 'arm1' must be > 0 m and finite, got nan" in line
+    line = _bad(["plan", _scenario(tmp_path, "[robot.masses]\nshoulder = inf\n"),
+                 "--out", str(tmp_path / "o")], capsys)
+    assert "[robot]: mass of link 'shoulder' must be >= 0 kg and finite, got inf" in line
+
+
+@pytest.fixture(scope="module")
+def damaged(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """Trajectory files damaged in the ways a user meets: truncated, empty, CSV, no q, NaN."""
+    import zipfile
+
+    import numpy as np
+
+    from synthetic_trajectory import make_trajectory
+
+    d = tmp_path_factory.mktemp("damaged")
+    good = make_trajectory().save(d / "good.npz")
+    data = good.read_bytes()
+    (d / "truncated.npz").write_bytes(data[: len(data) // 2])
+    (d / "empty.npz").write_bytes(b"")
+    make_trajectory().to_csv(d / "plan.csv")
+    with np.load(good) as z:
+        entries = {k: z[k] for k in z.files}
+    np.savez(d / "no_q.npz", **{k: v for k, v in entries.items() if k != "q"})
+    q = entries["q"].copy()
+    q[3, 0] = np.nan
+    np.savez(d / "nan_q.npz", **{**entries, "q": q})
+    assert zipfile.is_zipfile(d / "nan_q.npz")
+    return {"truncated": d / "truncated.npz", "empty": d / "empty.npz",
+            "csv": d / "plan.csv", "no q": d / "no_q.npz", "nan q": d / "nan_q.npz"}
+
+
+@pytest.mark.parametrize("kind,reason", [("truncated", "not an .npz archive"),
+                                         ("empty", "not an .npz archive"),
+                                         ("csv", "not an .npz archive"),
+                                         ("no q", "missing entry 'q'"),
+                                         ("nan q", "q must be finite at every knot")])
+@pytest.mark.parametrize("command", [["verify"], ["view", "--html", "x.html"], ["track"]])
+def test_damaged_trajectory_exit_2(kind: str, reason: str, command: list[str],
+                                   damaged: dict[str, Path],
+                                   capsys: pytest.CaptureFixture[str]) -> None:
+    """verify, view and track say "not a valid trajectory file" with the reason, exit 2."""
+    argv = [command[0], str(damaged[kind]), *command[1:]]
+    line = _bad(argv, capsys)
+    assert f"not a valid trajectory file: {str(damaged[kind])!r} ({reason}" in line
+    assert "pickled" not in line
+
+
+def test_too_large_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """1000 bars or 100000 knots are refused up front with the estimated size."""
+    big = tmp_path / "big.toml"
+    big.write_text("[bars]\nspacing = 1.5\ncount = 1000\n")
+    line = _bad(["plan", str(big), "--quiet", "--out", str(tmp_path / "o")], capsys)
+    assert "about 137,932 decision variables (999 phases" in line and "limit is 50,000" in line
+    line = _bad(["plan", "--swing-knots", "100000", "--mode", "sequential", "--quiet",
+                 "--out", str(tmp_path / "o")], capsys)
+    assert "about 699,998 decision variables" in line
+    assert not (tmp_path / "o").exists()
+
+
+def test_bar_inside_inner_reach_exit_2(tmp_path: Path,
+                                       capsys: pytest.CaptureFixture[str]) -> None:
+    """Arms 1.0 and 0.5 m cannot bring the hands closer than 0.5 m: a bar 0.3 m away is
+    reported as too close, not as too far."""
+    path = tmp_path / "close.toml"
+    path.write_text("[robot.arm_lengths]\narm1 = 1.0\narm2 = 0.5\n"
+                    "[bars]\nspacing = 0.3\ncount = 3\n")
+    line = _bad(["plan", str(path), "--quiet", "--out", str(tmp_path / "o")], capsys)
+    assert "is 0.3000 m from the gripping hand" in line
+    assert "at least 0.5000 m apart" in line and "the bar is too close" in line
+    assert "move the bar closer" not in line
+
+
+def test_robot_without_frames_is_not_a_plan_error(tmp_path: Path,
+                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    """A robot without the recorded frames is refused as a robot problem (no "[plan]:")."""
+    urdf = _urdf(tmp_path, '<link name="shoulder">', '<link name="elbow">')
+    urdf_text = Path(urdf).read_text().replace('<child link="shoulder"/>', '<child link="elbow"/>')
+    Path(urdf).write_text(urdf_text)
+    line = _bad(["plan", "--urdf", urdf, "--quiet", "--out", str(tmp_path / "o")], capsys)
+    assert line.startswith("monkeybar: error: robot 'brachiator' has no link ['shoulder']")
+
+
+def test_no_arguments_prints_usage(capsys: pytest.CaptureFixture[str]) -> None:
+    """`monkeybar` alone prints the usage and the subcommands, exit 2."""
+    import sys as _sys
+
+    old = _sys.argv
+    _sys.argv = ["monkeybar"]
+    try:
+        rc = cli.main([])
+    finally:
+        _sys.argv = old
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert err.startswith("usage: monkeybar")
+    for name in ("plan", "view", "verify", "robot", "track"):
+        assert name in err
+
+
+def test_plan_options_have_help() -> None:
+    """--mode, --catch and --scheme (like every plan option) carry a help text, and
+    docs/usage.md counts the subcommands right."""
+    parser = cli.build_parser()
+    sub = next(a for a in parser._actions if a.dest == "command")
+    plan = sub.choices["plan"]
+    helps = {o: a.help for a in plan._actions for o in a.option_strings}
+    for option in ("--mode", "--catch", "--scheme"):
+        assert helps[option] and len(helps[option]) > 20, option
+    words = {4: "four", 5: "five", 6: "six"}
+    usage = (ROOT / "docs" / "usage.md").read_text()
+    assert f"has {words[len(sub.choices)]} subcommands" in usage
+
+
+def test_start_up_imports_no_urdf_editing() -> None:
+    """Importing the command line loads neither yourdfpy/trimesh nor scipy.integrate
+    (their import took 0.5 s of every call; scripts/startup_benchmark.py times it)."""
+    code = ("import sys, monkeybar_pin.cli; "
+            "print(sorted(m for m in ('yourdfpy', 'trimesh', 'scipy.integrate') "
+            "if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    assert out.strip() == "[]"

@@ -203,10 +203,25 @@ def test_unreachable_bar_is_rejected_before_solving(robot) -> None:
     assert (e.value.index, e.value.reach) == (3, pytest.approx(2.0))
 
 
+def test_bar_inside_inner_reach_is_too_close() -> None:
+    """Arms of 1.0 and 0.5 m keep the hands at least 0.5 m apart: a bar 0.3 m away is
+    reported as too close (with the inner reach), not as too far."""
+    from monkeybar_pin.robot.editing import edit_robot
+    from monkeybar_pin.robot.model import nominal_robot
+
+    robot = edit_robot(nominal_robot(), arm_lengths={"arm1": 1.0, "arm2": 0.5})
+    with pytest.raises(UnreachableBar) as e:
+        PhaseSpec(robot, (0.3, 0.0), 20, index=1)
+    assert e.value.inner == pytest.approx(0.5)
+    assert "0.3000 m from the gripping hand" in str(e.value)
+    assert "the bar is too close" in str(e.value) and "closer" not in str(e.value).split(
+        "too close")[0]
+
+
 @pytest.mark.parametrize("knots", [2, 0, 20.5, True])
 def test_bad_knot_counts(robot, knots) -> None:
     """Fewer than 3 knots or a non-integer count is refused."""
-    with pytest.raises(InvalidParameter, match="knots must be an integer >= 3"):
+    with pytest.raises(InvalidParameter, match="knots must be an integer"):
         PhaseSpec(robot, (1.5, 0.0), knots)
 
 

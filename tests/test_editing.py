@@ -222,3 +222,23 @@ def test_without_grip_makes_arm1_the_root() -> None:
     assert sum(i.mass for i in free.inertias) == pytest.approx(3.0)
     with pytest.raises(JointNotFound, match="unknown joint 'wrist'"):
         without_grip(text, "wrist")
+
+
+@pytest.mark.parametrize("edits,message", [
+    ({"masses": {"shoulder": float("inf")}}, "mass of link 'shoulder' must be >= 0 kg and "
+                                             "finite, got inf"),
+    ({"masses": {"shoulder": "heavy"}}, "mass of link 'shoulder' must be >= 0 kg and finite, "
+                                        "got 'heavy'"),
+    ({"inertias": {"arm1": float("nan")}}, "inertia of link 'arm1' must be > 0 kg m^2 and "
+                                           "finite, got nan"),
+    ({"inertias": {"arm1": np.full((3, 3), np.inf)}}, "symmetric 3x3 matrix of finite numbers"),
+    ({"arm_lengths": {"arm1": float("inf")}}, "arm length of link 'arm1' must be > 0 m and "
+                                              "finite, got inf"),
+    ({"efforts": {"shoulder_joint": float("nan")}}, "effort of joint 'shoulder_joint' must be "
+                                                    ">= 0 N m and finite, got nan"),
+])
+def test_non_finite_edits_are_refused(edits: dict, message: str) -> None:
+    """Every edited mass, inertia, length and effort must be a finite physical number."""
+    with pytest.raises(InvalidParameter) as err:
+        edit_robot(nominal_robot(), **edits)
+    assert message in str(err.value)

@@ -223,3 +223,30 @@ def test_failed_writes_leave_old_file_intact(tmp_path, monkeypatch) -> None:
     assert sorted(p.name for p in tmp_path.iterdir()) == ["plan.csv", "plan.npz"]
     monkeypatch.undo()
     _assert_same(tr, Trajectory.load(npz))
+
+
+def test_load_refuses_damaged_files(tmp_path) -> None:
+    """Truncated, empty, CSV, incomplete and NaN files raise InvalidParameter with
+    "not a valid trajectory file" and the reason, never a zip/pickle/KeyError message."""
+    good = make_trajectory().save(tmp_path / "good.npz")
+    data = good.read_bytes()
+    (tmp_path / "cut.npz").write_bytes(data[:200])
+    (tmp_path / "empty.npz").write_bytes(b"")
+    make_trajectory().to_csv(tmp_path / "plan.csv")
+    with np.load(good) as z:
+        entries = {k: z[k] for k in z.files}
+    np.savez(tmp_path / "no_stats.npz", **{k: v for k, v in entries.items() if k != "stats"})
+    v = entries["v"].copy()
+    v[0, 1] = np.inf
+    np.savez(tmp_path / "inf_v.npz", **{**entries, "v": v})
+    np.save(tmp_path / "array.npy", np.zeros(3))
+    cases = {"cut.npz": "not an .npz archive", "empty.npz": "not an .npz archive",
+             "plan.csv": "not an .npz archive", "no_stats.npz": "missing entry 'stats'",
+             "inf_v.npz": "v must be finite at every knot", "array.npy": "a single .npy array"}
+    for name, reason in cases.items():
+        with pytest.raises(InvalidParameter) as err:
+            Trajectory.load(tmp_path / name)
+        assert str(err.value).startswith(f"not a valid trajectory file: "
+                                         f"{str(tmp_path / name)!r} ({reason}"), name
+    with pytest.raises(FileNotFoundError):
+        Trajectory.load(tmp_path / "missing.npz")

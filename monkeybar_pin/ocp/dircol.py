@@ -99,7 +99,7 @@ class PhaseSpec:
         if distance > reach - _REACH_MARGIN:
             raise UnreachableBar(self.index, distance, reach)
         if distance < inner + _REACH_MARGIN:
-            raise UnreachableBar(self.index, distance, reach, inner + _REACH_MARGIN)
+            raise UnreachableBar(self.index, distance, reach, inner)
 
 
 @dataclass

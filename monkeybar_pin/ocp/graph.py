@@ -171,11 +171,13 @@ of memory after minutes.
 
 
 def nlp_size(spec: TraverseSpec, knots: Sequence[int]) -> int:
-    """Decision variables of the largest NLP the plan solves (estimate, edges left out).
+    """Decision variables of the largest NLP the plan solves.
 
     Graph mode solves every phase in one NLP, sequential mode one phase at a time.
-    Per phase of N knots: the knot states and torques, and per interval its time
-    step, the midpoint torque and the interior node states of the scheme.
+    Per phase of N knots: the knot states and torques, per interval the midpoint
+    torque and the interior node states of the scheme, and the time steps (one per
+    interval, or one duration with ``time_mode="shared"``). Implicit dynamics add
+    their acceleration variables, which this count leaves out.
 
     Args:
         spec: The traverse.
@@ -183,8 +185,9 @@ def nlp_size(spec: TraverseSpec, knots: Sequence[int]) -> int:
     """
     robot, scheme = spec.robot, get_scheme(spec.transcription.scheme)
     nx, nu = robot.nq + robot.nv, robot.nu
-    per_interval = 1 + (nu if scheme.uses_midpoint else 0) + nx * len(scheme.interior)
-    sizes = [n * (nx + nu) + (n - 1) * per_interval for n in knots]
+    per_interval = (nu if scheme.uses_midpoint else 0) + nx * len(scheme.interior)
+    shared = spec.transcription.time_mode == "shared"
+    sizes = [n * (nx + nu) + (n - 1) * per_interval + (1 if shared else n - 1) for n in knots]
     return sum(sizes) if spec.mode == "graph" else max(sizes, default=0)
 
 

@@ -335,7 +335,10 @@ class Trajectory:
                 if version > FORMAT_VERSION:
                     raise InvalidParameter(f"format version {version}; this monkeybar_pin "
                                            f"reads <= {FORMAT_VERSION}: upgrade it")
-                kw: dict[str, Any] = {n: z[n] for n in _ARRAYS if n in z.files}  # v1: no stages
+                missing = [n for n in (*_ARRAYS, *_JSON) if n not in z.files and n != "stages"]
+                if missing:  # (format version 1 has no stages)
+                    raise InvalidParameter(f"missing entry {missing[0]!r}")
+                kw: dict[str, Any] = {n: z[n] for n in _ARRAYS if n in z.files}
                 kw["frames"] = {k[7:]: z[k] for k in z.files if k.startswith("frame__")}
                 kw |= {n: json.loads(str(z[n])) for n in _JSON}
                 kw |= {"scheme": str(z["scheme"]), "urdf": str(z["urdf"]),
