@@ -55,6 +55,18 @@ def test_plan_prints_one_line_per_phase(planned: tuple[Path, int, str]) -> None:
     assert "total effort" in text and "max state error" in text
 
 
+def test_solve_time_counts_the_seeding(planned: tuple[Path, int, str]) -> None:
+    """The summary reports the phase-by-phase seeding, the graph NLP and their sum."""
+    out, _, text = planned
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["seed_solve_time"] > 0.0 and summary["solve_time"] > 0.0
+    assert summary["total_solve_time"] == pytest.approx(
+        summary["seed_solve_time"] + summary["solve_time"])
+    line = next(row for row in text.splitlines() if row.startswith("solve time"))
+    assert f"{summary['total_solve_time']:.3f} (seeding {summary['seed_solve_time']:.3f} + " \
+           f"graph NLP {summary['solve_time']:.3f})" in line
+
+
 def test_verify_saved_plan(planned: tuple[Path, int, str],
                            capsys: pytest.CaptureFixture[str]) -> None:
     """verify re-integrates every phase of a good plan and exits 0."""

@@ -238,3 +238,15 @@ def test_negative_weights_and_bad_names() -> None:
         CostWeights(tau=-1.0)
     with pytest.raises(InvalidParameter, match="scheme must be one of"):
         Transcription(scheme="euler")
+
+
+def test_saturated_torque_stays_within_its_limit() -> None:
+    """With an 8 N m shoulder the swing-up saturates the torque, yet IPOPT's bound
+    relaxation no longer pushes it past the limit: the verified margin is >= 0."""
+    from monkeybar_pin.robot.editing import edit_robot
+    from monkeybar_pin.robot.model import nominal_robot
+
+    robot = edit_robot(nominal_robot(), efforts={"shoulder_joint": 8.0})
+    res = solve_phase(PhaseSpec(robot, (1.5, 0.0), 30, (np.zeros(2), np.zeros(2))))
+    assert np.abs(res.tau).max() > 8.0 - 1e-6  # saturated
+    assert res.verification.torque_margin >= 0.0

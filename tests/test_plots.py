@@ -114,3 +114,21 @@ def test_package_import_does_not_load_matplotlib() -> None:
     code = ("import sys, monkeybar_pin, monkeybar_pin.ocp.trajectory; "
             "assert 'matplotlib' not in sys.modules and 'meshcat' not in sys.modules")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_joints_are_labelled_by_name_and_role(traj) -> None:
+    """The legends name the joints from the URDF and what the phase-local angles mean."""
+    angles = [t.get_text() for t in plots.plot_joint_angles(traj).axes[0].get_legend().get_texts()]
+    assert angles[:2] == ["θ1 grip (gripping arm from vertical)",
+                          "θ2 shoulder_joint (relative)"]
+    torques = [t.get_text() for t in plots.plot_torque(traj).axes[0].get_legend().get_texts()]
+    assert torques[0] == "τ shoulder_joint" and "τ shoulder_joint limit" in torques
+
+
+def test_strobe_legend_does_not_cover_the_robot(traj) -> None:
+    """The strobe's legend sits right of the axes, so no drawn robot lies under it."""
+    fig = plots.plot_strobe(traj)
+    fig.canvas.draw()
+    ax = fig.axes[0]
+    legend = ax.get_legend().get_window_extent()
+    assert legend.x0 >= ax.get_window_extent().x1
