@@ -180,8 +180,9 @@ def check_types(obj: Any) -> None:
         InvalidParameter: ``"<Class>.<field> must be <type>, got <type> <value>"``, or
             a ``Literal`` field's value that is not one of its choices.
     """
-    owner = type(obj).__name__
-    for info in field_table(type(obj)).values():
+    cls: type = type(obj)
+    owner = cls.__name__
+    for info in field_table(cls).values():
         value = getattr(obj, info.name)
         if not info.admits(value):
             expected = info.type_name + (" or None" if info.optional else "")

@@ -13,13 +13,14 @@ DOXYGEN = r"""
 \anchor OPT_tol
 <strong>tol</strong>: Desired convergence tolerance (relative).
 <blockquote>
- Determines ... The valid range for this real option is 0 < tol and its default value is 10<sup>-08</sup>.
+ The valid range for this real option is 0 < tol and its default value is 10<sup>-08</sup>.
 </blockquote>
 
 \anchor OPT_print_level
 <strong>print_level</strong>: Output verbosity level.
 <blockquote>
- Sets ... The valid range for this integer option is 0 &le; print_level &le; 12 and its default value is 5.
+ The valid range for this integer option is 0 &le; print_level &le; 12 and its default
+ value is 5.
 </blockquote>
 
 \anchor OPT_mu_strategy

@@ -14,7 +14,6 @@ from typing import Any
 
 import numpy as np
 
-from monkeybar_pin.cli._interrupt import check_interrupt, partial, uninterruptible
 from monkeybar_pin.cli._common import (
     EXIT_FAILED,
     EXIT_OK,
@@ -22,6 +21,7 @@ from monkeybar_pin.cli._common import (
     floats,
     write_json,
 )
+from monkeybar_pin.cli._interrupt import check_interrupt, partial, uninterruptible
 from monkeybar_pin.errors import PlanningFailed
 from monkeybar_pin.io.outputs import (
     check_output_dir,
@@ -183,13 +183,13 @@ def run(args: argparse.Namespace) -> int:
 
 def _print_totals(say: Any, traj: Any, result: dict[str, Any], out: Path) -> None:
     ver = result["verification"]
+    final = "graph NLP" if result["mode"] == "graph" else "phases"
     rows = [("mode", result["mode"]), ("phases", traj.n_phases),
             ("duration [s]", f"{result['duration']:.3f}"),
             ("total effort", f"{result['total_effort']:.3f}"),
             ("iterations", result["iterations"]),
             ("solve time [s]", f"{result['total_solve_time']:.3f} (seeding "
-             f"{result['seed_solve_time']:.3f} + {'graph NLP' if result['mode'] == 'graph' else 'phases'} "
-             f"{result['solve_time']:.3f})"),
+             f"{result['seed_solve_time']:.3f} + {final} {result['solve_time']:.3f})"),
             ("max state error", f"{ver.get('max_state_error', math.nan):.2e}"),
             ("max hand error [m]", f"{ver.get('max_hand_error', math.nan):.2e}"),
             ("min torque margin [N m]", f"{ver.get('min_torque_margin', math.nan):.3f}"),

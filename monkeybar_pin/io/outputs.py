@@ -1,5 +1,8 @@
-"""What the command line writes about a plan: the summary record, the phase lines, and
-the output directory, built beside its place and swapped in whole (:func:`publish`)."""
+"""What the command line writes about a plan.
+
+The summary record, the phase lines, and the output directory, built beside its
+place and swapped in whole (:func:`publish`).
+"""
 
 from __future__ import annotations
 
@@ -8,7 +11,7 @@ import os
 import shutil
 import tempfile
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 from monkeybar_pin.errors import ScenarioError
 from monkeybar_pin.ocp.graph import TraverseSpec
@@ -117,4 +120,9 @@ def publish(staging: Path, out: Path) -> None:
 def write_text_atomic(path: Path, text: str) -> None:
     """Write ``text`` (UTF-8) to ``path`` through a temporary sibling renamed onto it."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write(path, lambda fh: fh.write(text.encode("utf-8")))
+    data = text.encode("utf-8")
+
+    def write(fh: IO[bytes]) -> None:
+        fh.write(data)
+
+    atomic_write(path, write)

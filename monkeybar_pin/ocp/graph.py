@@ -94,8 +94,8 @@ class TraverseSpec:
         if not isinstance(self.layout, BarLayout):
             raise InvalidParameter("layout must be a BarLayout")
         if self.max_state_error is not None and not 0 < self.max_state_error < math.inf:
-            raise InvalidParameter(
-                f"max_state_error must be > 0 and finite, or None, got {shown(self.max_state_error)}")
+            raise InvalidParameter("max_state_error must be > 0 and finite, or None, got "
+                                   f"{shown(self.max_state_error)}")
         if self.max_impulse is not None and not 0 < self.max_impulse < math.inf:
             raise InvalidParameter(
                 f"max_impulse must be > 0 N s and finite, or None, got {shown(self.max_impulse)}")

@@ -31,7 +31,8 @@ _HIDDEN = {"sb": ("yes", "no")}
 _ANCHOR = re.compile(r"\\anchor OPT_(\w+)")
 _KIND = re.compile(r"this (real|integer|string) option")
 _BOUND = r"([-+]?(?:inf|\d[\w.+-]*))"
-_RANGE = re.compile(rf"option is (?:{_BOUND} (<|&le;) )?(\w+)(?: (<|&le;) {_BOUND})? and its default")
+_RANGE = re.compile(
+    rf"option is (?:{_BOUND} (<|&le;) )?(\w+)(?: (<|&le;) {_BOUND})? and its default")
 _VALUE = re.compile(r"^ - (\S+?):", re.MULTILINE)
 
 
@@ -129,8 +130,9 @@ def ipopt_options() -> dict[str, IpoptOption]:
         here and IPOPT itself reports a bad option at solve time).
     """
     x = ca.SX.sym("x")
-    settings = {"print_options_documentation": "yes", "print_options_mode": "doxygen",
-                "print_advanced_options": "yes", "print_level": 3, "sb": "yes", "max_iter": 0}
+    settings: dict[str, Any] = {
+        "print_options_documentation": "yes", "print_options_mode": "doxygen",
+        "print_advanced_options": "yes", "print_level": 3, "sb": "yes", "max_iter": 0}
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):  # CasADi prints IPOPT's output through Python
         solver = ca.nlpsol("ipopt_options", "ipopt", {"x": x, "f": x**2},

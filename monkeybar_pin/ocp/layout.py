@@ -32,8 +32,8 @@ class BarLayout:
         except (TypeError, ValueError):
             arr = np.zeros(0)
         if arr.ndim != 2 or arr.shape[1] != 2 or len(arr) < 2 or not np.all(np.isfinite(arr)):
-            raise InvalidParameter(
-                f"a bar layout needs at least two finite (x, z) positions [m], got {shown(self.bars)}")
+            raise InvalidParameter("a bar layout needs at least two finite (x, z) positions "
+                                   f"[m], got {shown(self.bars)}")
         if np.any(np.linalg.norm(np.diff(arr, axis=0), axis=1) < 1e-9):
             raise InvalidParameter("two consecutive bars are at the same position")
         object.__setattr__(self, "bars", tuple((float(x), float(z)) for x, z in arr))

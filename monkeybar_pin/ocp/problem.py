@@ -136,7 +136,8 @@ class SolverOptions:
             raise InvalidParameter(
                 f"print_level must be an integer from 0 (silent) to 12, got {self.print_level}")
         if self.ipopt:  # IPOPT's option list is read only when there is something to check
-            object.__setattr__(self, "ipopt", check_ipopt_options("SolverOptions.ipopt", self.ipopt))
+            checked = check_ipopt_options("SolverOptions.ipopt", self.ipopt)
+            object.__setattr__(self, "ipopt", checked)
 
     def nlpsol_options(self) -> dict[str, Any]:
         """Options dictionary for ``casadi.nlpsol("ipopt")``."""

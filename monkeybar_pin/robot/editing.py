@@ -31,7 +31,7 @@ if TYPE_CHECKING:
 
 
 def _load(urdf_text: str) -> yourdfpy.URDF:
-    """yourdfpy's model of ``urdf_text`` (no meshes, no scene graph).
+    """The yourdfpy model of ``urdf_text`` (no meshes, no scene graph).
 
     yourdfpy, and the trimesh it imports, load here on first use rather than with
     the package: they take about half a second and only URDF edits need them.
