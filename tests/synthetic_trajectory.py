@@ -12,6 +12,8 @@ shoulder) from the downward vertical, ``phi2`` = arm 1 relative to arm 2; then
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pinocchio as pin
 
@@ -94,3 +96,34 @@ def make_trajectory(scheme: str = "hermite_simpson", knots: int = 11) -> Traject
         stats={"iter_count": np.int64(0), "success": True},
         verification={"max_defect": 0.0},
     )
+
+
+DAMAGE_REASONS = {"truncated": "not an .npz archive", "empty": "not an .npz archive",
+                  "csv": "not an .npz archive", "no q": "missing entry 'q'",
+                  "no stats": "missing entry 'stats'", "nan q": "q must be finite at every knot",
+                  "inf v": "v must be finite at every knot", "npy": "a single .npy array"}
+"""What ``Trajectory.load`` says about each file of :func:`damaged_files`."""
+
+
+def damaged_files(folder: Path) -> dict[str, Path]:
+    """Trajectory files damaged as a user meets them, by the keys of :data:`DAMAGE_REASONS`:
+    truncated, empty, a CSV, an entry missing, a NaN or inf knot, a bare ``.npy``."""
+    good = make_trajectory().save(folder / "good.npz")
+    data = good.read_bytes()
+    (folder / "truncated.npz").write_bytes(data[: len(data) // 2])
+    (folder / "empty.npz").write_bytes(b"")
+    make_trajectory().to_csv(folder / "plan.csv")
+    np.save(folder / "array.npy", np.zeros(3))
+    with np.load(good) as z:
+        entries = {k: z[k] for k in z.files}
+    paths = {"truncated": folder / "truncated.npz", "empty": folder / "empty.npz",
+             "csv": folder / "plan.csv", "npy": folder / "array.npy"}
+    for kind, name in (("no q", "q"), ("no stats", "stats")):
+        paths[kind] = folder / f"no_{name}.npz"
+        np.savez(paths[kind], **{k: v for k, v in entries.items() if k != name})
+    for kind, name, value in (("nan q", "q", np.nan), ("inf v", "v", np.inf)):
+        array = entries[name].copy()
+        array[3, 0] = value
+        paths[kind] = folder / f"{kind.replace(' ', '_')}.npz"
+        np.savez(paths[kind], **{**entries, name: array})
+    return paths

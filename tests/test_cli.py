@@ -238,43 +238,23 @@ def test_non_finite_edits_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[s
 
 @pytest.fixture(scope="module")
 def damaged(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
-    """Trajectory files damaged in the ways a user meets: truncated, empty, CSV, no q, NaN."""
-    import zipfile
+    """Trajectory files damaged in the ways a user meets (tests/synthetic_trajectory.py)."""
+    from synthetic_trajectory import damaged_files
 
-    import numpy as np
-
-    from synthetic_trajectory import make_trajectory
-
-    d = tmp_path_factory.mktemp("damaged")
-    good = make_trajectory().save(d / "good.npz")
-    data = good.read_bytes()
-    (d / "truncated.npz").write_bytes(data[: len(data) // 2])
-    (d / "empty.npz").write_bytes(b"")
-    make_trajectory().to_csv(d / "plan.csv")
-    with np.load(good) as z:
-        entries = {k: z[k] for k in z.files}
-    np.savez(d / "no_q.npz", **{k: v for k, v in entries.items() if k != "q"})
-    q = entries["q"].copy()
-    q[3, 0] = np.nan
-    np.savez(d / "nan_q.npz", **{**entries, "q": q})
-    assert zipfile.is_zipfile(d / "nan_q.npz")
-    return {"truncated": d / "truncated.npz", "empty": d / "empty.npz",
-            "csv": d / "plan.csv", "no q": d / "no_q.npz", "nan q": d / "nan_q.npz"}
+    return damaged_files(tmp_path_factory.mktemp("damaged"))
 
 
-@pytest.mark.parametrize("kind,reason", [("truncated", "not an .npz archive"),
-                                         ("empty", "not an .npz archive"),
-                                         ("csv", "not an .npz archive"),
-                                         ("no q", "missing entry 'q'"),
-                                         ("nan q", "q must be finite at every knot")])
+@pytest.mark.parametrize("kind", ["truncated", "empty", "csv", "no q", "nan q"])
 @pytest.mark.parametrize("command", [["verify"], ["view", "--html", "x.html"], ["track"]])
-def test_damaged_trajectory_exit_2(kind: str, reason: str, command: list[str],
+def test_damaged_trajectory_exit_2(kind: str, command: list[str],
                                    damaged: dict[str, Path],
                                    capsys: pytest.CaptureFixture[str]) -> None:
     """verify, view and track say "not a valid trajectory file" with the reason, exit 2."""
+    from synthetic_trajectory import DAMAGE_REASONS
+
     argv = [command[0], str(damaged[kind]), *command[1:]]
     line = _bad(argv, capsys)
-    assert f"not a valid trajectory file: {str(damaged[kind])!r} ({reason}" in line
+    assert f"not a valid trajectory file: {str(damaged[kind])!r} ({DAMAGE_REASONS[kind]}" in line
     assert "pickled" not in line
 
 

@@ -7,7 +7,15 @@ import dataclasses
 
 import numpy as np
 import pytest
-from synthetic_trajectory import ALPHA, BETA, DURATIONS, SPACING, make_trajectory
+from synthetic_trajectory import (
+    ALPHA,
+    BETA,
+    DAMAGE_REASONS,
+    DURATIONS,
+    SPACING,
+    damaged_files,
+    make_trajectory,
+)
 
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.trajectory import FORMAT_VERSION, Trajectory, package_versions
@@ -226,27 +234,13 @@ def test_failed_writes_leave_old_file_intact(tmp_path, monkeypatch) -> None:
 
 
 def test_load_refuses_damaged_files(tmp_path) -> None:
-    """Truncated, empty, CSV, incomplete and NaN files raise InvalidParameter with
-    "not a valid trajectory file" and the reason, never a zip/pickle/KeyError message."""
-    good = make_trajectory().save(tmp_path / "good.npz")
-    data = good.read_bytes()
-    (tmp_path / "cut.npz").write_bytes(data[:200])
-    (tmp_path / "empty.npz").write_bytes(b"")
-    make_trajectory().to_csv(tmp_path / "plan.csv")
-    with np.load(good) as z:
-        entries = {k: z[k] for k in z.files}
-    np.savez(tmp_path / "no_stats.npz", **{k: v for k, v in entries.items() if k != "stats"})
-    v = entries["v"].copy()
-    v[0, 1] = np.inf
-    np.savez(tmp_path / "inf_v.npz", **{**entries, "v": v})
-    np.save(tmp_path / "array.npy", np.zeros(3))
-    cases = {"cut.npz": "not an .npz archive", "empty.npz": "not an .npz archive",
-             "plan.csv": "not an .npz archive", "no_stats.npz": "missing entry 'stats'",
-             "inf_v.npz": "v must be finite at every knot", "array.npy": "a single .npy array"}
-    for name, reason in cases.items():
+    """Truncated, empty, CSV, incomplete, NaN/inf and bare .npy files raise
+    InvalidParameter "not a valid trajectory file" with the reason, never a zip, pickle or
+    KeyError message; a missing file stays FileNotFoundError."""
+    for kind, path in damaged_files(tmp_path).items():
         with pytest.raises(InvalidParameter) as err:
-            Trajectory.load(tmp_path / name)
-        assert str(err.value).startswith(f"not a valid trajectory file: "
-                                         f"{str(tmp_path / name)!r} ({reason}"), name
+            Trajectory.load(path)
+        assert str(err.value).startswith(
+            f"not a valid trajectory file: {str(path)!r} ({DAMAGE_REASONS[kind]}"), kind
     with pytest.raises(FileNotFoundError):
         Trajectory.load(tmp_path / "missing.npz")

@@ -326,9 +326,10 @@ class Trajectory:
                 or damaged entry, non-finite knots, or a newer format version.
         """
         try:
-            with np.load(path, allow_pickle=False) as z:
-                if not isinstance(z, np.lib.npyio.NpzFile):
-                    raise InvalidParameter("a single .npy array, not a saved trajectory")
+            archive = np.load(path, allow_pickle=False)
+            if not isinstance(archive, np.lib.npyio.NpzFile):
+                raise InvalidParameter("a single .npy array, not a saved trajectory")
+            with archive as z:
                 if "format" not in z or str(z["format"]) != FORMAT:
                     raise InvalidParameter(f"no {FORMAT!r} marker")
                 version = int(z["format_version"])
