@@ -83,9 +83,19 @@ def check_output_dir(out: Path) -> None:
 
 
 def staging_dir(out: Path) -> Path:
-    """A new empty hidden directory beside ``out`` to build the output in."""
+    """A new empty hidden directory beside ``out`` to build the output in.
+
+    If the parent of an existing ``out`` is not writable (``--out .`` in a read-only
+    parent), the directory is made inside ``out``; :func:`publish` then swaps the
+    outputs name by name.
+    """
     out.parent.mkdir(parents=True, exist_ok=True)
-    path = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.", suffix=".partial"))
+    try:
+        path = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.", suffix=".partial"))
+    except PermissionError:
+        if not out.is_dir():
+            raise
+        path = Path(tempfile.mkdtemp(dir=out, prefix=".monkeybar.", suffix=".partial"))
     umask = os.umask(0)
     os.umask(umask)
     path.chmod(0o777 & ~umask)  # mkdtemp makes it private; the output is an ordinary folder
@@ -104,7 +114,7 @@ def publish(staging: Path, out: Path) -> None:
     if not out.exists():
         os.replace(staging, out)
         return
-    trash = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.", suffix=".old"))
+    trash = Path(tempfile.mkdtemp(dir=staging.parent, prefix=f".{out.name}.", suffix=".old"))
     if set(os.listdir(out)) <= set(PLAN_OUTPUTS):
         os.replace(out, trash)  # onto the empty directory
         os.replace(staging, out)
