@@ -179,10 +179,14 @@ def test_bad_traverse_options() -> None:
 
 def test_robot_without_the_recorded_frames_is_refused() -> None:
     """A URDF lacking the hand1/hand2/shoulder links is refused before any solve, with
-    the fix in the message (the double pendulum of example-robot-data has none)."""
+    the fix in the message (the double pendulum of example-robot-data has none). It is a
+    robot problem (ModelStructureError), not a bad plan option."""
     from test_dynamics import VARIANTS
 
-    with pytest.raises(InvalidParameter, match=r"no link \['hand1', 'hand2', 'shoulder'\]"):
+    from monkeybar_pin.errors import ModelStructureError
+
+    with pytest.raises(ModelStructureError,
+                       match=r"no link \['hand1', 'hand2', 'shoulder'\]"):
         TraverseSpec(VARIANTS["double_pendulum"], BarLayout.equal(0.5, 3))
 
 
