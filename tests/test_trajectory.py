@@ -7,7 +7,15 @@ import dataclasses
 
 import numpy as np
 import pytest
-from synthetic_trajectory import ALPHA, BETA, DURATIONS, SPACING, make_trajectory
+from synthetic_trajectory import (
+    ALPHA,
+    BETA,
+    DAMAGE_REASONS,
+    DURATIONS,
+    SPACING,
+    damaged_files,
+    make_trajectory,
+)
 
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.trajectory import FORMAT_VERSION, Trajectory, package_versions
@@ -223,3 +231,16 @@ def test_failed_writes_leave_old_file_intact(tmp_path, monkeypatch) -> None:
     assert sorted(p.name for p in tmp_path.iterdir()) == ["plan.csv", "plan.npz"]
     monkeypatch.undo()
     _assert_same(tr, Trajectory.load(npz))
+
+
+def test_load_refuses_damaged_files(tmp_path) -> None:
+    """Truncated, empty, CSV, incomplete, NaN/inf and bare .npy files raise
+    InvalidParameter "not a valid trajectory file" with the reason, never a zip, pickle or
+    KeyError message; a missing file stays FileNotFoundError."""
+    for kind, path in damaged_files(tmp_path).items():
+        with pytest.raises(InvalidParameter) as err:
+            Trajectory.load(path)
+        assert str(err.value).startswith(
+            f"not a valid trajectory file: {str(path)!r} ({DAMAGE_REASONS[kind]}"), kind
+    with pytest.raises(FileNotFoundError):
+        Trajectory.load(tmp_path / "missing.npz")

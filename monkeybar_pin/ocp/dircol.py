@@ -17,6 +17,7 @@ import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from monkeybar_pin._fields import check_types
 from monkeybar_pin.errors import InvalidParameter, UnreachableBar
 from monkeybar_pin.ocp.nlp import NLP
 from monkeybar_pin.ocp.problem import Transcription
@@ -25,6 +26,18 @@ from monkeybar_pin.robot.dynamics import dynamics_of
 from monkeybar_pin.robot.model import Robot
 
 _REACH_MARGIN = 1e-6
+_BOUND_SLACK = 2e-8
+"""Torque bounds sit this far (relative, at least this far in N m) inside the limits:
+IPOPT may end up to ``bound_relax_factor`` (1e-8) x max(1, |bound|) outside a bound,
+so a planned torque could otherwise exceed its limit (by about 2e-7 N m) and show a
+negative torque margin."""
+
+
+def _torque_bounds(limits: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The NLP's torque bounds [N m]: the limits, tightened by :data:`_BOUND_SLACK`."""
+    finite = np.isfinite(limits)
+    return np.where(finite, limits - _BOUND_SLACK * np.maximum(1.0, np.where(finite, limits, 1.0)),
+                    limits)
 
 
 def _vec2(name: str, value: ArrayLike) -> tuple[float, float]:
@@ -62,15 +75,17 @@ class PhaseSpec:
     dt_goal: float | None = None
 
     def __post_init__(self) -> None:
+        check_types(self)
         if self.dt_goal is not None and not (math.isfinite(self.dt_goal) and self.dt_goal > 0):
             raise InvalidParameter(
                 f"dt_goal must be a positive time step [s], got {self.dt_goal!r}")
         object.__setattr__(self, "target", _vec2("target", self.target))
         object.__setattr__(self, "other_bars",
                            tuple(_vec2("other bar", b) for b in self.other_bars))
-        if isinstance(self.knots, bool) or not isinstance(self.knots, int) or self.knots < 3:
+        if self.knots < 3:
             raise InvalidParameter(
-                f"knots must be an integer >= 3 (knots, not intervals), got {self.knots!r}")
+                f"knots must be an integer >= 3 (knots, not intervals), got {self.knots}")
+        object.__setattr__(self, "knots", int(self.knots))
         if self.start is not None:
             q0, v0 = (np.asarray(s, dtype=float).ravel() for s in self.start)
             if q0.shape != (self.robot.nq,) or v0.shape != (self.robot.nv,):
@@ -84,7 +99,7 @@ class PhaseSpec:
         if distance > reach - _REACH_MARGIN:
             raise UnreachableBar(self.index, distance, reach)
         if distance < inner + _REACH_MARGIN:
-            raise UnreachableBar(self.index, distance, reach)
+            raise UnreachableBar(self.index, distance, reach, inner)
 
 
 @dataclass
@@ -244,7 +259,7 @@ def add_phase(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> Phas
     p_dt = nlp.parameter(f"{prefix}/dt_goal", 1, 1, dt)
     wv = tr.weights
     p_w = nlp.parameter(f"{prefix}/weights", 6, 1, [wv.q, wv.v, wv.tau, wv.dt, wv.qf, wv.vf])
-    limits = np.asarray(robot.torque_limits, dtype=float)
+    limits = _torque_bounds(np.asarray(robot.torque_limits, dtype=float))
 
     X = nlp.variable(f"{prefix}/x", n, nq + nv, *_state_bounds(spec, tr))
     U = nlp.variable(f"{prefix}/u", n, nu, -limits, limits)

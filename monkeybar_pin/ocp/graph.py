@@ -10,6 +10,7 @@ out; :func:`build_traverse` writes all of it into one inspectable
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -18,14 +19,15 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
-from monkeybar_pin._fields import check_choice, field_table, jsonable, spec_dict
-from monkeybar_pin.errors import InvalidParameter
+from monkeybar_pin._fields import check_types, field_table, jsonable, shown, spec_dict
+from monkeybar_pin.errors import InvalidParameter, ModelStructureError, ProblemTooLarge
 from monkeybar_pin.ocp.dircol import PhaseBlock, PhaseSpec, add_phase
 from monkeybar_pin.ocp.edges import CATCH_EDGES, CatchEdge, catch_edge
 from monkeybar_pin.ocp.guess import WarmStart, goal_configuration, seed_guess, warm_guess
 from monkeybar_pin.ocp.layout import BarLayout
 from monkeybar_pin.ocp.nlp import NLP
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
+from monkeybar_pin.ocp.schemes import get_scheme
 from monkeybar_pin.ocp.trajectory import FRAME_NAMES
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.rerooting import RootSwap, reroot
@@ -85,25 +87,26 @@ class TraverseSpec:
     refinements: int = 3
 
     def __post_init__(self) -> None:
-        for info in field_table(TraverseSpec).values():
-            message = check_choice("TraverseSpec", info, getattr(self, info.name))
-            if message is not None:
-                raise InvalidParameter(message.replace("TraverseSpec.", ""))
+        check_types(self)
         if self.catch not in CATCH_EDGES:
             raise InvalidParameter(
                 f"catch must be one of {tuple(CATCH_EDGES)}, got {self.catch!r}")
         if not isinstance(self.layout, BarLayout):
             raise InvalidParameter("layout must be a BarLayout")
-        if self.max_state_error is not None and not self.max_state_error > 0:
+        if self.max_state_error is not None and not 0 < self.max_state_error < math.inf:
+            raise InvalidParameter("max_state_error must be > 0 and finite, or None, got "
+                                   f"{shown(self.max_state_error)}")
+        if self.max_impulse is not None and not 0 < self.max_impulse < math.inf:
             raise InvalidParameter(
-                f"max_state_error must be > 0 or None, got {self.max_state_error!r}")
-        if not isinstance(self.refinements, int) or self.refinements < 0:
-            raise InvalidParameter(f"refinements must be an integer >= 0, got {self.refinements!r}")
+                f"max_impulse must be > 0 N s and finite, or None, got {shown(self.max_impulse)}")
+        for name in ("refinements", "seed"):
+            if getattr(self, name) < 0:
+                raise InvalidParameter(f"{name} must be an integer >= 0, got {getattr(self, name)}")
         if self.start == "two_bars" and len(self.layout) < 3:
             raise InvalidParameter("starting on two bars needs at least three bars")
         missing = [n for n in FRAME_NAMES if n not in self.robot.frame_names]
-        if missing:
-            raise InvalidParameter(
+        if missing:  # a property of the robot, not of the plan options
+            raise ModelStructureError(
                 f"robot {self.robot.name!r} has no link {missing}: a traverse records the "
                 f"world positions of {list(FRAME_NAMES)}; add massless links of those names "
                 "fixed at the hands and the shoulder (see robots/acromonk.urdf)")
@@ -157,6 +160,48 @@ def _wrap_offset(q: NDArray[np.float64]) -> NDArray[np.float64]:
     return 2 * np.pi * np.round(np.asarray(q, dtype=float) / (2 * np.pi))
 
 
+MAX_NLP_VARIABLES = 50_000
+"""Largest NLP a plan may build [decision variables] (documented in ``docs/usage.md``).
+
+For scale: the default plan (6 bars, Hermite-Simpson) has 760 variables; a
+3-bar plan with 2000 knots per phase (28,000 variables) takes 1.2 s and 40 MB to
+transcribe before IPOPT starts, and the 1000-bar plan (140,000 variables) ran out
+of memory after minutes.
+"""
+
+
+def nlp_size(spec: TraverseSpec, knots: Sequence[int]) -> int:
+    """Decision variables of the largest NLP the plan solves.
+
+    Graph mode solves every phase in one NLP, sequential mode one phase at a time.
+    Per phase of N knots: the knot states and torques, per interval the midpoint
+    torque and the interior node states of the scheme, and the time steps (one per
+    interval, or one duration with ``time_mode="shared"``). Implicit dynamics add
+    their acceleration variables, which this count leaves out.
+
+    Args:
+        spec: The traverse.
+        knots: Knots of each phase.
+    """
+    robot, scheme = spec.robot, get_scheme(spec.transcription.scheme)
+    nx, nu = robot.nq + robot.nv, robot.nu
+    per_interval = (nu if scheme.uses_midpoint else 0) + nx * len(scheme.interior)
+    shared = spec.transcription.time_mode == "shared"
+    sizes = [n * (nx + nu) + (n - 1) * per_interval + (1 if shared else n - 1) for n in knots]
+    return sum(sizes) if spec.mode == "graph" else max(sizes, default=0)
+
+
+def check_size(spec: TraverseSpec, knots: Sequence[int]) -> None:
+    """Refuse a plan whose largest NLP exceeds :data:`MAX_NLP_VARIABLES`.
+
+    Raises:
+        ProblemTooLarge: Naming the estimated size and the limit.
+    """
+    size = nlp_size(spec, knots)
+    if size > MAX_NLP_VARIABLES:
+        raise ProblemTooLarge(size, MAX_NLP_VARIABLES, len(knots), max(knots), spec.mode)
+
+
 def build_graph(spec: TraverseSpec, knots: Sequence[int] | None = None,
                 dt_goals: Sequence[float | None] | None = None) -> PhaseGraph:
     """Lay out the phases and edges of ``spec`` (checks reachability of every step).
@@ -167,8 +212,15 @@ def build_graph(spec: TraverseSpec, knots: Sequence[int] | None = None,
         dt_goals: Nominal step per phase [s] (``None``: the transcription's).
 
     Raises:
+        ProblemTooLarge: The plan's NLP would exceed :data:`MAX_NLP_VARIABLES`.
         UnreachableBar: Naming the first step whose bar is out of reach.
     """
+    first = 0 if spec.start == "dead_hang" else 1
+    n_phases = len(spec.layout) - 1 - first
+    if knots is None:
+        knots = [spec.swing_up_knots if (p == 0 and first == 0) else spec.swing_knots
+                 for p in range(n_phases)]
+    check_size(spec, knots)
     a = spec.robot
     b = reroot(a)
     swap = RootSwap.between(a, b)
@@ -176,8 +228,6 @@ def build_graph(spec: TraverseSpec, knots: Sequence[int] | None = None,
     forward = edge_cls.build(a, b, swap, spec.max_impulse)
     backward = edge_cls.build(b, a, swap.inverse(), spec.max_impulse)
     bars = spec.layout.array
-    first = 0 if spec.start == "dead_hang" else 1
-    n_phases = len(bars) - 1 - first
     phases, edges, wraps, starts = [], [], [], []
     q_start = np.zeros(a.nq)
     if spec.start == "two_bars":
@@ -190,8 +240,7 @@ def build_graph(spec: TraverseSpec, knots: Sequence[int] | None = None,
                        if j not in (i - 1, i, i + 1))
         last = p == n_phases - 1
         fixed = (q_start, np.zeros(a.nv)) if p == 0 else None
-        n = spec.swing_up_knots if (p == 0 and first == 0) else spec.swing_knots
-        ph = PhaseSpec(robot, tuple(target), n if knots is None else int(knots[p]), fixed,
+        ph = PhaseSpec(robot, tuple(target), knots[p], fixed,
                        end_at_rest=edge_cls.rest_required or last,
                        other_bars=others, index=p,
                        dt_goal=None if dt_goals is None else dt_goals[p])

@@ -29,9 +29,9 @@ from typing import Protocol
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
-from scipy.integrate import solve_ivp
 
-from monkeybar_pin._checks import check_fields, check_nonneg, check_positive
+from monkeybar_pin._checks import check_fields, check_finite, check_nonneg, check_positive
+from monkeybar_pin._fields import check_types
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.edges import CATCH_EDGES
 from monkeybar_pin.ocp.trajectory import Trajectory
@@ -79,6 +79,9 @@ class SimOptions:
     max_step: float = 0.02
 
     def __post_init__(self) -> None:
+        check_types(self)
+        check_fields(self, ("capture_radius", "overrun", "rtol", "atol"), check_finite,
+                     "SimOptions")
         catch = "capture_radius must be > 0 m and overrun >= 0 s"
         check_fields(self, ("capture_radius",), check_positive, message=catch)
         check_fields(self, ("overrun",), check_nonneg, message=catch)
@@ -238,6 +241,8 @@ class _PhaseRun:
             active = None if events is None else (
                 [events["closest_approach"]] if b <= self.T
                 else [events["late"], events["passed_bar"]])
+            from scipy.integrate import solve_ivp  # 0.4 s to import: loaded on first use
+
             sol = solve_ivp(self.rhs, (a, b), x, method=self.opt.method, rtol=self.opt.rtol,
                             atol=self.opt.atol, max_step=self.opt.max_step, events=active)
             if sol.status == -1:
