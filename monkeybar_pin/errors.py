@@ -127,6 +127,10 @@ class UnreachableBar(MonkeybarError):
         )
 
 
+FAILED_ITERATE_FILE = "failed_iterate.npy"
+"""File (in the output directory) where ``monkeybar plan`` saves a failed plan's last iterate."""
+
+
 class PlanningFailed(MonkeybarError):
     """IPOPT did not return a solution; nothing is returned as success.
 
@@ -134,17 +138,36 @@ class PlanningFailed(MonkeybarError):
         status: IPOPT's return status string.
         stats: The solver statistics dictionary.
         best_iterate: The last iterate (decision vector) IPOPT reached.
+        step: Index of the failed phase, or ``None`` (a single solve).
+        bars: ``(i, j)``: the failed phase swings from bar i to bar j, or ``None``.
+        reason: The diagnosed physical reason (``"torque"``, ``"reach"``, ``"time"``,
+            ``"joint_limits"``) or ``None``.
+        diagnosis: One line explaining it (e.g. the torque the step needs).
+        tried: What the planner tried for the step, one entry per attempt.
     """
 
-    def __init__(self, status: str, stats: dict[str, Any], best_iterate: Any) -> None:
+    def __init__(self, status: str, stats: dict[str, Any], best_iterate: Any, *,
+                 step: int | None = None, bars: tuple[int, int] | None = None,
+                 reason: str | None = None, diagnosis: str | None = None,
+                 tried: tuple[str, ...] = ()) -> None:
         self.status = status
         self.stats = stats
         self.best_iterate = best_iterate
+        self.step = step
+        self.bars = bars
+        self.reason = reason
+        self.diagnosis = diagnosis
+        self.tried = tried
+        where = ""
+        if step is not None:
+            where = f"step {step}" + (f" (bar {bars[0]} -> {bars[1]})" if bars else "") + ": "
+        tries = f" after {len(tried)} attempts ({'; '.join(tried)})" if tried else ""
+        why = (f" Diagnosis: {diagnosis}." if diagnosis else
+               " Try another initial guess, more iterations (max_iter) or looser bounds.")
         super().__init__(
-            f"IPOPT failed with status {status!r} after {stats.get('iter_count', '?')} "
-            "iterations; try another initial guess, more iterations (max_iter) or "
-            "looser bounds. The last iterate is in .best_iterate."
-        )
+            f"{where}IPOPT failed with status {status!r} (last solve: "
+            f"{stats.get('iter_count', '?')} iterations){tries}.{why} The last iterate "
+            f"is .best_iterate (monkeybar plan saves it as {FAILED_ITERATE_FILE}).")
 
 
 class ScenarioError(MonkeybarError):

@@ -66,6 +66,10 @@ class TraverseSpec:
             phase in sequential mode; in graph mode the phase-by-phase seeds are
             refined up to this many times, then the whole graph up to this many
             rounds more.
+        retry_budget: Wall-time budget of each phase's retry ladder [s] (other
+            guesses, catch poses and wider horizons, tried only when the first
+            solve fails, ends in a flipped catch pose or uses its whole duration
+            window); 0 disables the ladder.
     """
 
     robot: Robot
@@ -83,6 +87,7 @@ class TraverseSpec:
     graph_seed: GraphSeed = "phases"
     max_state_error: float | None = 1e-3
     refinements: int = 3
+    retry_budget: float = 30.0
 
     def __post_init__(self) -> None:
         for info in field_table(TraverseSpec).values():
@@ -99,6 +104,9 @@ class TraverseSpec:
                 f"max_state_error must be > 0 or None, got {self.max_state_error!r}")
         if not isinstance(self.refinements, int) or self.refinements < 0:
             raise InvalidParameter(f"refinements must be an integer >= 0, got {self.refinements!r}")
+        if not (isinstance(self.retry_budget, (int, float)) and self.retry_budget >= 0):
+            raise InvalidParameter(
+                f"retry_budget must be a time >= 0 [s], got {self.retry_budget!r}")
         if self.start == "two_bars" and len(self.layout) < 3:
             raise InvalidParameter("starting on two bars needs at least three bars")
         missing = [n for n in FRAME_NAMES if n not in self.robot.frame_names]

@@ -15,7 +15,7 @@ from monkeybar_pin.ocp.nlp import NLP
 from monkeybar_pin.ocp.schemes import cubic_hermite
 from monkeybar_pin.robot.model import Robot
 
-GUESS_KINDS = ("auto", "noise", "linear")
+GUESS_KINDS = ("auto", "noise", "linear", "pump")
 
 
 @dataclass(frozen=True, eq=False)
@@ -44,17 +44,31 @@ def goal_configuration(robot: Robot, target: ArrayLike, *, iterations: int = 50,
                        ) -> NDArray[np.float64]:
     """A configuration putting the free hand at ``target`` (plane coords, rel. to grip) [rad].
 
-    Damped Gauss-Newton on numeric Pinocchio kinematics from a few starts; of the
-    solutions found, the one with the lowest shoulder (the natural hanging pose).
-    Results are memoised per robot and target.
+    Of the catch poses :func:`goal_configurations` finds, the one with the lowest
+    shoulder (the natural hanging pose).
+    """
+    return goal_configurations(robot, target, iterations=iterations)[0].copy()
+
+
+def goal_configurations(robot: Robot, target: ArrayLike, *, iterations: int = 50,
+                        ) -> tuple[NDArray[np.float64], ...]:
+    """Every distinct catch pose putting the free hand at ``target`` [rad], hanging first.
+
+    Damped Gauss-Newton on numeric Pinocchio kinematics from a few starts; the
+    solutions (angles wrapped to (-pi, pi]) are sorted by shoulder height, lowest
+    first: for a two-link robot, the hanging and the flipped elbow branch.
+    Results are memoised per robot and target (read-only arrays).
+
+    Raises:
+        InvalidParameter: If no start reaches the target.
     """
     t = np.asarray(target, dtype=float).ravel()
-    return _goal_configuration(robot, float(t[0]), float(t[1]), iterations).copy()
+    return _goal_configurations(robot, float(t[0]), float(t[1]), iterations)
 
 
 @lru_cache(maxsize=256)
-def _goal_configuration(robot: Robot, tx: float, tz: float, iterations: int,
-                        ) -> NDArray[np.float64]:
+def _goal_configurations(robot: Robot, tx: float, tz: float, iterations: int,
+                         ) -> tuple[NDArray[np.float64], ...]:
     model, data = robot.model, robot.model.createData()
     hand = robot.frame_id(robot.free_hand_frame)
     shoulder = robot.frame_id(robot.shoulder_frame) if robot.shoulder_frame else None
@@ -65,7 +79,7 @@ def _goal_configuration(robot: Robot, tx: float, tz: float, iterations: int,
         pin.framesForwardKinematics(model, data, q)
         return rows @ (data.oMf[hand].translation - robot.plane.origin) - target
 
-    best, best_height = None, np.inf
+    found: list[tuple[float, NDArray[np.float64]]] = []
     for seed in ([0.5, 1.0], [-0.5, -1.0], [1.0, -1.0], [-1.0, 1.0]):
         q = np.resize(np.asarray(seed, dtype=float), robot.nq)
         for _ in range(iterations):
@@ -81,16 +95,19 @@ def _goal_configuration(robot: Robot, tx: float, tz: float, iterations: int,
         pin.framesForwardKinematics(model, data, q)
         height = (float(data.oMf[shoulder].translation @ robot.plane.vertical)
                   if shoulder is not None else 0.0)
-        if height < best_height:
-            best, best_height = q, height
-    if best is None:
+        if all(np.max(np.abs(q - other)) > 1e-6 for _, other in found):
+            found.append((height, q))
+    if not found:
         raise InvalidParameter(f"no configuration reaches target {(tx, tz)}")
-    best.flags.writeable = False
-    return best
+    found.sort(key=lambda item: item[0])
+    for _, q in found:
+        q.flags.writeable = False
+    return tuple(q for _, q in found)
 
 
 def seed_guess(nlp: NLP, block: PhaseBlock, kind: str = "noise", seed: int = 0,
-               noise: float = 0.1, q0: ArrayLike | None = None) -> None:
+               noise: float = 0.1, q0: ArrayLike | None = None,
+               goal: ArrayLike | None = None, swings: int = 1) -> None:
     """Set the initial guess of ``block``'s variables in ``nlp``.
 
     Args:
@@ -100,11 +117,16 @@ def seed_guess(nlp: NLP, block: PhaseBlock, kind: str = "noise", seed: int = 0,
             line from the equilibrium converges slowly), ``"linear"`` otherwise;
             ``"noise"``: zeros plus seeded Gaussian noise (the paper);
             ``"linear"``: straight-line interpolation of the angles from the start to
-            a goal configuration, constant velocity.
+            a goal configuration, constant velocity; ``"pump"``: the straight line
+            with a growing oscillation of the grip angle superposed (``swings``
+            periods, an energy-pumping motion for a multi-swing step).
         seed: Random seed of the noise.
         noise: Standard deviation of the noise (rad, rad/s, N m).
         q0: Expected start angles [rad] when the phase's start is not fixed
             (a phase-graph edge supplies it).
+        goal: Catch pose of the linear and pump guesses [rad] (default: the
+            hanging pose, :func:`goal_configuration`).
+        swings: Oscillation periods of the pump guess.
     """
     spec, robot = block.spec, block.spec.robot
     n, nq, nv, nu = spec.knots, robot.nq, robot.nv, robot.nu
@@ -118,17 +140,22 @@ def seed_guess(nlp: NLP, block: PhaseBlock, kind: str = "noise", seed: int = 0,
     if kind == "noise":
         x = rng.normal(0.0, noise, (n, nq + nv))
         u = rng.normal(0.0, noise, (n, nu))
-    elif kind == "linear":
-        qg = goal_configuration(robot, spec.target)
+    elif kind in ("linear", "pump"):
+        qg = goal_configuration(robot, spec.target) if goal is None else np.asarray(goal)
         s = np.linspace(0.0, 1.0, n)[:, None]
-        duration = (n - 1) * 0.05
-        x = np.hstack([q0 + s * (qg - q0), np.repeat(((qg - q0) / duration)[None], n, 0)])
+        duration = (n - 1) * (0.05 if spec.dt_goal is None else spec.dt_goal)
+        q, qdot = q0 + s * (qg - q0), np.repeat(((qg - q0) / duration)[None], n, 0)
+        if kind == "pump":
+            phase = 2 * np.pi * swings * s[:, 0]
+            q[:, 0] += 0.6 * s[:, 0] * np.sin(phase)
+            qdot[:, 0] += 0.6 * (np.sin(phase) + phase * np.cos(phase)) / duration
+        x = np.hstack([q, qdot])
         u = np.zeros((n, nu))
     else:
         raise InvalidParameter(f"unknown guess kind {kind!r}; choose one of {GUESS_KINDS}")
     if spec.start is not None:
         x[0] = np.concatenate(spec.start)
-    elif kind == "linear":
+    elif kind in ("linear", "pump"):
         x[0, :nq] = q0
     nlp.set_guess(f"{block.prefix}/x", x)
     nlp.set_guess(f"{block.prefix}/u", u)

@@ -128,6 +128,16 @@ class NLP:
                 return
         raise KeyError(name)
 
+    def set_bounds(self, name: str, lb: ArrayLike, ub: ArrayLike) -> None:
+        """Overwrite the bounds of variable block ``name`` (scalars broadcast)."""
+        for i, block in enumerate(self.variables):
+            if block.name == name:
+                for store, value in ((self._lbw, lb), (self._ubw, ub)):
+                    arr = np.broadcast_to(np.asarray(value, dtype=float), block.shape)
+                    store[i] = arr.ravel().copy()
+                return
+        raise KeyError(name)
+
     def block(self, name: str) -> Block:
         """The variable block called ``name``."""
         for block in self.variables:

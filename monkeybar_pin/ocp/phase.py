@@ -157,7 +157,8 @@ def result_from(nlp: NLP, block: PhaseBlock, w: NDArray[np.float64], report: Sol
 
 def solve_phase(spec: PhaseSpec, transcription: Transcription = Transcription(),
                 solver: SolverOptions = SolverOptions(), *, guess: str = "auto",
-                seed: int = 0, warm: PhaseResult | None = None) -> PhaseResult:
+                seed: int = 0, warm: PhaseResult | None = None,
+                goal: NDArray[np.float64] | None = None, swings: int = 1) -> PhaseResult:
     """Plan one phase with IPOPT and verify the result.
 
     Args:
@@ -168,6 +169,8 @@ def solve_phase(spec: PhaseSpec, transcription: Transcription = Transcription(),
             ``"noise"`` (zeros + seeded noise, the paper) or ``"linear"``.
         seed: Seed of the noise.
         warm: A previous result with the same knot count to start from.
+        goal: Catch pose [rad] of the linear and pump guesses (default: hanging).
+        swings: Oscillation periods of the pump guess.
 
     Without a warm start, two objectives and one scheme are solved by continuation:
     the minimum-time problem starts from the quadratic cost's solution, and a scheme
@@ -187,18 +190,20 @@ def solve_phase(spec: PhaseSpec, transcription: Transcription = Transcription(),
     seed_scheme = get_scheme(transcription.scheme).continuation_from
     if seed_scheme is not None and warm is None:
         first = solve_phase(spec, replace(transcription, scheme=seed_scheme),
-                            replace(solver, verify=False), guess=guess, seed=seed)
+                            replace(solver, verify=False), guess=guess, seed=seed,
+                            goal=goal, swings=swings)
     elif transcription.objective == "min_time" and warm is None:
         # Continuation: the quadratic cost's solution is a feasible, smooth start
         # from which the minimum-time problem converges reliably.
         first = solve_phase(spec, replace(transcription, objective="quadratic"),
-                            replace(solver, verify=False), guess=guess, seed=seed)
+                            replace(solver, verify=False), guess=guess, seed=seed,
+                            goal=goal, swings=swings)
     warm = first if first is not None else warm
     nlp, block = build_phase(spec, transcription)
     if warm is not None:
         warm_guess(nlp, block, warm.warm_start())
     else:
-        seed_guess(nlp, block, guess, seed)
+        seed_guess(nlp, block, guess, seed, goal=goal, swings=swings)
     w, report = solve_nlp(nlp, solver)
     if first is not None:
         report = combined(report, first.report)

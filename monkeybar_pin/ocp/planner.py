@@ -9,14 +9,19 @@ exceeds the tolerance is re-planned with more knots.
 
 from __future__ import annotations
 
+import contextlib
 import time
 from collections.abc import Callable
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
-from monkeybar_pin.errors import InvalidParameter
+from monkeybar_pin.errors import InvalidParameter, PlanningFailed
 from monkeybar_pin.ocp.assemble import assemble
+from monkeybar_pin.ocp.branches import branch_index, catch_pose_count
+from monkeybar_pin.ocp.diagnose import TORQUE_SLACK, diagnosed_failure, relaxed_step, rescue
+from monkeybar_pin.ocp.dircol import PhaseSpec
 from monkeybar_pin.ocp.graph import PhaseGraph, TraverseSpec, build_graph, build_traverse
 from monkeybar_pin.ocp.guess import WarmStart, warm_guess
 from monkeybar_pin.ocp.phase import (
@@ -25,8 +30,8 @@ from monkeybar_pin.ocp.phase import (
     refine,
     resample,
     result_from,
-    solve_phase,
 )
+from monkeybar_pin.ocp.retry import Attempt, Rung, StepOutcome, solve_step
 from monkeybar_pin.ocp.solve import SolveReport, solve_nlp
 from monkeybar_pin.ocp.stats import PlanStats, SeedStats
 from monkeybar_pin.ocp.trajectory import Trajectory
@@ -63,23 +68,8 @@ def _report_phase(progress: Progress | None, label: str, p: int, graph: PhaseGra
              f"{res.spec.knots} knots{err}")
 
 
-def _solve_one(spec: TraverseSpec, graph: PhaseGraph, p: int, results: list[PhaseResult],
-               warm: list[WarmStart] | None) -> tuple[PhaseResult, int]:
-    """Solve phase ``p`` from the end of the previous one, refining it as needed."""
-    ph = graph.phases[p]
-    if p > 0:
-        prev, edge = results[-1], graph.edges[p - 1]
-        x_next = edge.apply(np.concatenate([prev.q[-1], prev.v[-1]]))
-        nq = ph.robot.nq
-        ph = replace(ph, start=(x_next[:nq] - graph.wraps[p - 1], x_next[nq:]))
-    if warm is None:
-        res = solve_phase(ph, spec.transcription, spec.solver, guess=spec.guess,
-                          seed=spec.seed + p)
-    else:
-        nlp, block = build_phase(ph, spec.transcription)
-        warm_guess(nlp, block, warm[p])
-        w, report = solve_nlp(nlp, spec.solver)
-        res = result_from(nlp, block, w, report, spec.solver.verify)
+def _refined(spec: TraverseSpec, res: PhaseResult) -> tuple[PhaseResult, int]:
+    """``res`` re-planned with more knots until it verifies (up to ``spec.refinements``)."""
     done = 0
     while done < spec.refinements and _needs_refinement(spec, res):
         done += 1
@@ -87,18 +77,117 @@ def _solve_one(spec: TraverseSpec, graph: PhaseGraph, p: int, results: list[Phas
     return res, done
 
 
+def _phase_start(graph: PhaseGraph, p: int, results: list[PhaseResult]) -> PhaseSpec:
+    """Phase ``p`` with its start taken from the end of the previous one through the edge."""
+    ph = graph.phases[p]
+    if p > 0:
+        prev, edge = results[-1], graph.edges[p - 1]
+        x_next = edge.apply(np.concatenate([prev.q[-1], prev.v[-1]]))
+        nq = ph.robot.nq
+        ph = replace(ph, start=(x_next[:nq] - graph.wraps[p - 1], x_next[nq:]))
+    return ph
+
+
+def _solve_one(spec: TraverseSpec, graph: PhaseGraph, p: int, results: list[PhaseResult],
+               warm: list[WarmStart] | None, pose: int | None = None,
+               ) -> tuple[PhaseResult | None, int, StepOutcome | None]:
+    """Solve phase ``p`` from the end of the previous one, refining it as needed.
+
+    Without a warm start the phase goes through the retry ladder
+    (:func:`~monkeybar_pin.ocp.retry.solve_step`), ending in catch pose ``pose`` if
+    given. Returns the result (``None`` if the ladder kept nothing), the refinement
+    rounds and the ladder's outcome (``None`` for a warm start that converged).
+    """
+    ph = _phase_start(graph, p, results)
+    outcome = None
+    res: PhaseResult | None = None
+    if warm is not None:
+        nlp, block = build_phase(ph, spec.transcription)
+        warm_guess(nlp, block, warm[p])
+        with contextlib.suppress(PlanningFailed):
+            w, report = solve_nlp(nlp, spec.solver)
+            res = result_from(nlp, block, w, report, spec.solver.verify)
+    if res is None:
+        outcome = solve_step(ph, spec.transcription, spec.solver, guess=spec.guess,
+                             seed=spec.seed + p, budget=spec.retry_budget, pose=pose)
+        res = outcome.result
+        if res is None:
+            return None, 0, outcome
+    return (*_refined(spec, res), outcome)
+
+
+def _backtrack(graph: PhaseGraph, p: int, results: list[PhaseResult],
+               forced: dict[int, list[int]]) -> int | None:
+    """The phase to re-solve in another catch pose when phase ``p`` cannot start, or ``None``.
+
+    The previous phase ends in one of its target's catch poses; each pose it has
+    not yet been asked for is tried once (``forced`` records them).
+    """
+    if p == 0:
+        return None
+    prev = results[p - 1]
+    done = forced.setdefault(p - 1, [branch_index(prev.spec, prev.q[-1])])
+    left = [b for b in range(catch_pose_count(prev.spec)) if b not in done]
+    if not left:
+        return None
+    done.append(left[0])
+    return p - 1
+
+
+def _last_resort(spec: TraverseSpec, graph: PhaseGraph, p: int, results: list[PhaseResult],
+                 tried: list[Attempt], outcome: StepOutcome | None) -> tuple[PhaseResult, int]:
+    """Phase ``p`` rescued from its relaxed-torque solve, else its diagnosed failure.
+
+    Raises:
+        PlanningFailed: Naming the step, what was tried and the diagnosis.
+    """
+    ph = _phase_start(graph, p, results)
+    tr, solver = spec.transcription, spec.solver
+    relaxed = relaxed_step(ph, tr, solver)
+    limits = np.asarray(ph.robot.torque_limits, dtype=float)
+    res = None
+    if relaxed is not None and np.all(relaxed[0] <= limits * (1 + TORQUE_SLACK)):
+        res = rescue(ph, tr, solver, relaxed[1])
+    if res is None:
+        i = graph.grip_bars[p]
+        raise diagnosed_failure(ph, tr, solver, (i, i + 1), tuple(tried),
+                                outcome.error if outcome is not None else None, relaxed)
+    tried.append(Attempt(Rung("relaxed", spec.seed + p, None, res.spec.dt_goal),
+                         res.report.status, True, branch_index(ph, res.q[-1]), False,
+                         res.effort, res.duration, res.report.solve_time))
+    return _refined(spec, res)
+
+
 def _solve_sequential(spec: TraverseSpec, graph: PhaseGraph,
                       warm: list[WarmStart] | None = None,
                       progress: Progress | None = None, label: str = "solved",
                       ) -> tuple[list[PhaseResult], PlanStats]:
     results: list[PhaseResult] = []
-    refinements = []
-    for p in range(len(graph.phases)):
-        res, done = _solve_one(spec, graph, p, results, warm)
+    refinements: list[int] = []
+    tried: list[list[Attempt]] = [[] for _ in graph.phases]
+    ladder_time = [0.0 for _ in graph.phases]
+    forced: dict[int, list[int]] = {}
+    p = 0
+    while p < len(graph.phases):
+        pose = forced[p][-1] if p in forced else None
+        res, done, outcome = _solve_one(spec, graph, p, results, warm, pose)
+        if outcome is not None:
+            tried[p] += outcome.attempts
+            ladder_time[p] += outcome.wall_time
+        if res is None:
+            back = _backtrack(graph, p, results, forced)
+            if back is not None:
+                del results[back:], refinements[back:]
+                p = back
+                continue
+            res, done = _last_resort(spec, graph, p, results, tried[p], outcome)
         refinements.append(done)
         results.append(res)
         _report_phase(progress, label, p, graph, res)
-    return results, PlanStats.sequential([r.report for r in results], refinements)
+        p += 1
+    stats = PlanStats.sequential([r.report for r in results], refinements)
+    return results, replace(stats, attempts=tuple(tuple(t) for t in tried),
+                            ladder_times=tuple(ladder_time))
 
 
 def _warm_arrays(spec: TraverseSpec, warm: Trajectory,
@@ -164,6 +253,7 @@ def _plan_graph(spec: TraverseSpec, graph: PhaseGraph, arrays: list[WarmStart] |
                 progress: Progress | None,
                 ) -> tuple[PhaseGraph, list[PhaseResult], PlanStats]:
     seeding = None
+    tried: dict[str, Any] = {}
     if arrays is None and spec.graph_seed == "phases":
         # Seeds are verified and refined like a sequential plan, so the graph
         # starts from (and stays in) the sequential plan's basin.
@@ -171,6 +261,7 @@ def _plan_graph(spec: TraverseSpec, graph: PhaseGraph, arrays: list[WarmStart] |
         seeds, seed_stats = _solve_sequential(rest, build_graph(rest), progress=progress,
                                               label="seeded")
         seeding = SeedStats(seed_stats.reports, seed_stats.refinements)
+        tried = {"attempts": seed_stats.attempts, "ladder_times": seed_stats.ladder_times}
         graph = build_graph(spec, [r.spec.knots for r in seeds],
                             [r.spec.dt_goal for r in seeds])
         arrays = [r.warm_start() for r in seeds]
@@ -185,7 +276,7 @@ def _plan_graph(spec: TraverseSpec, graph: PhaseGraph, arrays: list[WarmStart] |
                  f"{rep.status}, {rep.iterations} iterations, "
                  f"{1e3 * rep.solve_time:.0f} ms, {stats.refinement_rounds} "
                  f"refinement rounds, verified error {worst:.1e}")
-    return refined or graph, results, replace(stats, seeding=seeding)
+    return refined or graph, results, replace(stats, seeding=seeding, **tried)
 
 
 def plan_traverse(spec: TraverseSpec, warm: Trajectory | None = None,

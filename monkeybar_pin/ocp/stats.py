@@ -48,6 +48,12 @@ class PlanStats:
             ``graph_seed="direct"``).
         warm_start: Whether the plan started from an earlier trajectory.
         wall_time: Wall time of the whole plan [s] (set last).
+        attempts: Per phase, every solve of its retry ladder
+            (:class:`~monkeybar_pin.ocp.retry.Attempt`), in order (sequential
+            mode; graph mode: of its phase-by-phase seeding).
+        ladder_times: Per phase, wall time of its retry ladder [s].
+        fallback: Graph mode: how the whole-graph NLP was finally solved when its
+            first solve failed (``None``: it did not fail).
     """
 
     mode: Literal["graph", "sequential"]
@@ -58,6 +64,9 @@ class PlanStats:
     seeding: SeedStats | None = None
     warm_start: bool = False
     wall_time: float = float("nan")
+    attempts: tuple[tuple[Any, ...], ...] = ()
+    ladder_times: tuple[float, ...] = ()
+    fallback: str | None = None
 
     @classmethod
     def sequential(cls, reports: Sequence[SolveReport], refinements: Sequence[int]) -> PlanStats:
@@ -108,5 +117,15 @@ class PlanStats:
                 out["seed_refinements"] = list(self.seeding.refinements)
         out["warm_start"] = self.warm_start
         out["wall_time"] = self.wall_time
+        out["phase_attempts"] = [[a.to_dict() for a in phase] for phase in self.attempts]
+        out["ladder"] = self.ladder_summary()
         return out
+
+    def ladder_summary(self) -> dict[str, Any]:
+        """What the retry ladders spent: solves beyond one per phase and their time [s]."""
+        extra = [max(len(phase) - 1, 0) for phase in self.attempts]
+        spent = [sum(a.solve_time for a in phase[1:]) for phase in self.attempts]
+        return {"extra_solves": int(sum(extra)), "extra_time": float(sum(spent)),
+                "extra_solves_per_phase": extra, "wall_time_per_phase": list(self.ladder_times),
+                "fallback": self.fallback}
 

@@ -1,0 +1,173 @@
+"""Why a step cannot be planned: reach, torque, time or joint limits.
+
+When every rung of a phase's retry ladder (:mod:`monkeybar_pin.ocp.retry`) fails,
+:func:`relaxed_step` solves the same phase over the widest horizon of the ladder
+with the torque limit as a variable: ``|tau_j| <= s_j limit_j``, ``s_j`` minimised
+(a large weight over the phase's own cost). If the smallest ``s`` exceeds one,
+the step needs more torque than the robot has: the diagnosis says how much. If
+it does not, the relaxed solution satisfies the real limits and seeds a last
+solve of the real phase (a rescue); should that fail too, the active bounds of
+the relaxed solution name the reason (the duration window: time; joint limits).
+Reach is geometric (:func:`reach_problem`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import casadi as ca
+import numpy as np
+from numpy.typing import NDArray
+
+from monkeybar_pin.errors import PlanningFailed
+from monkeybar_pin.ocp.dircol import PhaseSpec
+from monkeybar_pin.ocp.guess import goal_configurations, seed_guess, warm_guess
+from monkeybar_pin.ocp.horizon import at_bound, pendulum_period
+from monkeybar_pin.ocp.phase import PhaseResult, build_phase, result_from
+from monkeybar_pin.ocp.problem import SolverOptions, Transcription
+from monkeybar_pin.ocp.retry import HORIZON_PERIODS, Attempt
+from monkeybar_pin.ocp.solve import solve_nlp
+
+RELAXED_WEIGHT = 1e4
+"""Weight of the torque-limit scale ``sum_j s_j`` in the relaxed problem."""
+TORQUE_SLACK = 1e-3
+"""A relaxed scale above ``1 + TORQUE_SLACK`` is a torque diagnosis."""
+
+
+@dataclass(frozen=True)
+class Diagnosis:
+    """The physical reason a step failed, where one was found.
+
+    Attributes:
+        reason: ``"torque"``, ``"reach"``, ``"time"``, ``"joint_limits"`` or ``None``.
+        text: One line for the error message.
+        needed_torque: Torque per actuated joint the relaxed problem needed [N m],
+            or ``None`` (not solved).
+        torque_limits: The robot's limits [N m].
+        horizon: Largest duration of the relaxed problem [s], or ``None``.
+    """
+
+    reason: str | None
+    text: str
+    needed_torque: tuple[float, ...] | None = None
+    torque_limits: tuple[float, ...] | None = None
+    horizon: float | None = None
+
+
+def widest_step(spec: PhaseSpec) -> float:
+    """Nominal step [s] at which the phase may last ``HORIZON_PERIODS`` pendulum periods."""
+    return HORIZON_PERIODS * pendulum_period(spec.robot) / (2 * (spec.knots - 1))
+
+
+def reach_problem(spec: PhaseSpec, tr: Transcription) -> str | None:
+    """Why no catch pose can be held (geometry, joint limits), or ``None``."""
+    robot = spec.robot
+    try:
+        poses = goal_configurations(robot, spec.target)
+    except Exception:  # noqa: BLE001  (no IK solution: the bar is not reachable)
+        return (f"no arm pose reaches the bar at {spec.target} m from the gripping hand "
+                f"(reach {robot.reach:.3f} m)")
+    if tr.joint_limits:
+        lo, hi = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
+        if not any(np.all(q >= lo - 1e-9) and np.all(q <= hi + 1e-9) for q in poses):
+            return "every catch pose of the bar violates the joint limits"
+    return None
+
+
+def relaxed_step(spec: PhaseSpec, tr: Transcription, solver: SolverOptions,
+                 ) -> tuple[NDArray[np.float64], PhaseResult] | None:
+    """Solve ``spec`` over the widest horizon with the torque limits scaled by variables.
+
+    Returns:
+        The torque each actuated joint needed [N m] and the relaxed solution, or
+        ``None`` if the relaxed problem did not converge from any guess.
+    """
+    ph = replace(spec, dt_goal=widest_step(spec))
+    limits = np.asarray(spec.robot.torque_limits, dtype=float)
+    for kind in ("linear", "noise", "pump"):
+        nlp, block = build_phase(ph, tr)
+        nu = spec.robot.nu
+        scale = nlp.variable("phase0/torque_scale", nu, 1, 0.0, np.inf, 1.0)
+        torques = [block.U] + ([block.Um] if block.Um is not None else [])
+        for name in ("phase0/u", "phase0/um")[: len(torques)]:
+            nlp.set_bounds(name, -np.inf, np.inf)
+        for i, u in enumerate(torques):
+            rows = u.shape[0]
+            cap = ca.repmat((scale * ca.DM(limits)).T, rows, 1)
+            nlp.constrain(f"phase0/torque_cap{i}", ca.vec(ca.vertcat(cap - u, cap + u)),
+                          0.0, np.inf)
+        nlp.minimize(RELAXED_WEIGHT * ca.sum1(scale))
+        nlp.structure.append(("relaxed_torque", nu))
+        seed_guess(nlp, block, kind, spec.index, goal=goal_configurations(
+            spec.robot, spec.target)[0], swings=2)
+        try:
+            w, report = solve_nlp(nlp, solver, name="relaxed")
+        except PlanningFailed:
+            continue
+        s = np.asarray(ca.Function("s", [nlp.problem()["x"]], [scale])(w)).ravel()
+        return s * limits, result_from(nlp, block, w, report, verify=False)
+    return None
+
+
+def rescue(spec: PhaseSpec, tr: Transcription, solver: SolverOptions,
+           relaxed: PhaseResult) -> PhaseResult | None:
+    """The real phase solved from a relaxed solution that keeps the torque limits."""
+    nlp, block = build_phase(relaxed.spec, tr)
+    warm_guess(nlp, block, relaxed.warm_start())
+    try:
+        w, report = solve_nlp(nlp, solver)
+    except PlanningFailed:
+        return None
+    return result_from(nlp, block, w, report, solver.verify)
+
+
+def diagnose(spec: PhaseSpec, tr: Transcription, solver: SolverOptions,
+             relaxed: tuple[NDArray[np.float64], PhaseResult] | None) -> Diagnosis:
+    """The reason ``spec`` failed, from geometry and the relaxed solve (see the module)."""
+    reach = reach_problem(spec, tr)
+    limits = tuple(float(x) for x in spec.robot.torque_limits)
+    if reach is not None:
+        return Diagnosis("reach", reach, torque_limits=limits)
+    if relaxed is None:
+        return Diagnosis(None, "even with the torque limit free over "
+                         f"{HORIZON_PERIODS:g} pendulum periods the solver found no motion",
+                         torque_limits=limits)
+    needed, res = relaxed
+    horizon = 2 * (res.spec.knots - 1) * float(res.spec.dt_goal or tr.dt_goal)
+    joints = spec.robot.actuated_joints
+    if np.any(needed > np.asarray(limits) * (1 + TORQUE_SLACK)):
+        j = int(np.argmax(needed / np.asarray(limits)))
+        return Diagnosis("torque", f"needs {needed[j]:.1f} N m at joint {joints[j]!r}, "
+                         f"limit {limits[j]:.1f} N m (over up to {horizon:.1f} s, "
+                         f"{HORIZON_PERIODS:g} pendulum periods)",
+                         tuple(float(x) for x in needed), limits, horizon)
+    if at_bound(res.duration, res.spec, float(res.spec.dt_goal or tr.dt_goal)):
+        return Diagnosis("time", f"the motion needs more than {horizon:.1f} s "
+                         f"({HORIZON_PERIODS:g} pendulum periods)", tuple(needed), limits,
+                         horizon)
+    lo, hi = spec.robot.model.lowerPositionLimit, spec.robot.model.upperPositionLimit
+    if tr.joint_limits and np.any((res.q <= lo + 1e-6) | (res.q >= hi - 1e-6)):
+        return Diagnosis("joint_limits", "the motion presses against the joint limits",
+                         tuple(needed), limits, horizon)
+    return Diagnosis(None, f"a motion within the limits exists (needs {max(needed):.1f} "
+                     "N m) but the solver did not converge to it", tuple(needed), limits,
+                     horizon)
+
+
+def diagnosed_failure(spec: PhaseSpec, tr: Transcription, solver: SolverOptions,
+                      bars: tuple[int, int], attempts: tuple[Attempt, ...],
+                      error: PlanningFailed | None,
+                      relaxed: tuple[NDArray[np.float64], PhaseResult] | None,
+                      ) -> PlanningFailed:
+    """The :class:`PlanningFailed` of a step: its bars, what was tried and the diagnosis."""
+    found = diagnose(spec, tr, solver, relaxed)
+    status = error.status if error is not None else "No_Acceptable_Solution"
+    stats = dict(error.stats) if error is not None else {}
+    stats["diagnosis"] = {"reason": found.reason, "text": found.text,
+                          "needed_torque": found.needed_torque,
+                          "torque_limits": found.torque_limits, "horizon": found.horizon}
+    stats["attempts"] = [a.to_dict() for a in attempts]
+    iterate = error.best_iterate if error is not None else None
+    return PlanningFailed(status, stats, iterate, step=spec.index, bars=bars,
+                          reason=found.reason, diagnosis=found.text,
+                          tried=tuple(a.label() for a in attempts))

@@ -1,0 +1,81 @@
+"""Phase horizons from the physics: the robot's pendulum period and a ladder of durations.
+
+A DIRCOL phase of ``N`` knots with nominal step ``dt`` lasts between
+``(N - 1) dt / 2`` and ``(N - 1) 2 dt`` (:func:`~monkeybar_pin.ocp.dircol.add_phase`).
+The retry ladder (:mod:`monkeybar_pin.ocp.retry`) widens that window when a phase
+fails or uses all of it, by raising the nominal step with the knots kept (the
+step is an NLP parameter, so the built solver is reused) up to a few pendulum
+periods of the hanging robot; verified refinement then restores the accuracy.
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+import pinocchio as pin
+
+from monkeybar_pin.errors import InvalidParameter
+from monkeybar_pin.ocp.dircol import PhaseSpec
+from monkeybar_pin.robot.model import Robot
+
+AT_BOUND = 0.99
+"""A phase whose duration is at least this fraction of its largest one sits at its bound."""
+
+
+@lru_cache(maxsize=64)
+def pendulum_period(robot: Robot) -> float:
+    """Small-oscillation period of the robot hanging straight down, joints locked [s].
+
+    The rigid body turning about the grip: ``2 pi sqrt(1^T M 1 / 1^T K 1)`` with the
+    joint-space inertia ``M`` (Pinocchio's CRBA) and the gravity stiffness ``K``
+    (derivative of the generalized gravity, Pinocchio) at the dead hang.
+
+    Raises:
+        InvalidParameter: If the robot has no restoring gravity torque when hanging.
+    """
+    model, data = robot.model, robot.model.createData()
+    q0 = np.zeros(robot.nq)
+    M = pin.crba(model, data, q0)
+    M = np.triu(M) + np.triu(M, 1).T
+    K = np.asarray(pin.computeGeneralizedGravityDerivatives(model, data, q0))
+    ones = np.ones(robot.nq)
+    stiffness = float(ones @ K @ ones)
+    if not stiffness > 0:
+        raise InvalidParameter(f"robot {robot.name!r} has no restoring gravity when hanging")
+    return 2 * math.pi * math.sqrt(float(ones @ M @ ones) / stiffness)
+
+
+def max_duration(spec: PhaseSpec, dt_goal: float) -> float:
+    """Largest duration of ``spec`` at the nominal step ``dt_goal`` [s]."""
+    return 2 * dt_goal * (spec.knots - 1)
+
+
+def at_bound(duration: float, spec: PhaseSpec, dt_goal: float) -> bool:
+    """Whether a phase of ``duration`` [s] uses (all but 1% of) its largest duration."""
+    return duration >= AT_BOUND * max_duration(spec, dt_goal)
+
+
+def horizon_steps(spec: PhaseSpec, dt_goal: float, periods: float,
+                  factor: float = 2.0) -> tuple[float, ...]:
+    """Nominal steps [s] of the widened horizons to try, the given ``dt_goal`` excluded.
+
+    Each is ``factor`` times the last, until the largest duration
+    (:func:`max_duration`) reaches ``periods`` pendulum periods of the robot; the
+    last one is clipped to exactly that.
+    """
+    limit = periods * pendulum_period(spec.robot)
+    steps: list[float] = []
+    dt = dt_goal
+    while max_duration(spec, dt) < limit * (1 - 1e-9):
+        dt = min(dt * factor, limit / (2 * (spec.knots - 1)))
+        steps.append(dt)
+    return tuple(steps)
+
+
+def swing_count(grip_velocity: np.ndarray) -> int:
+    """Swings of a phase: the sign changes of the grip joint's velocity, plus one."""
+    v = np.asarray(grip_velocity, dtype=float)
+    v = v[np.abs(v) > 1e-3 * max(float(np.max(np.abs(v), initial=0.0)), 1e-12)]
+    return int(np.count_nonzero(np.diff(np.sign(v)) != 0)) + 1

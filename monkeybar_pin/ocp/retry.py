@@ -1,0 +1,220 @@
+"""The retry ladder of one phase: deterministic second tries when the first one is not good.
+
+The first rung is the plain solve (:func:`~monkeybar_pin.ocp.phase.solve_phase` with
+the traverse's guess and seed), so a phase that succeeds there, in the hanging
+catch pose and inside its time window, is planned exactly as without the ladder.
+The ladder climbs only when that solve fails, ends in a flipped catch pose
+(:mod:`~monkeybar_pin.ocp.branches`) or uses all of its duration window
+(:mod:`~monkeybar_pin.ocp.horizon`). Each later rung is one solve:
+
+* for each horizon (the given one, then wider ones up to a few pendulum periods),
+* a straight-line guess to each catch pose (hanging first),
+* noise guesses with derived seeds,
+* on a horizon longer than one pendulum period, an energy-pumping guess
+  (a multi-swing step).
+
+It stops at the first good result (hanging, or the required pose, and inside
+its window) or when the phase's time budget is spent, and keeps the cheapest
+success. Every solve is recorded as an :class:`Attempt`.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+from dataclasses import asdict, dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from monkeybar_pin.errors import PlanningFailed
+from monkeybar_pin.ocp.branches import HANGING, branch_index, catch_pose_count
+from monkeybar_pin.ocp.dircol import PhaseSpec
+from monkeybar_pin.ocp.guess import goal_configurations
+from monkeybar_pin.ocp.horizon import at_bound, horizon_steps, pendulum_period
+from monkeybar_pin.ocp.phase import PhaseResult, solve_phase
+from monkeybar_pin.ocp.problem import SolverOptions, Transcription
+
+HORIZON_PERIODS = 3.0
+"""Widest horizon of the ladder, in pendulum periods of the hanging robot."""
+NOISE_SEEDS = 2
+"""Noise guesses per horizon."""
+SEED_STRIDE = 1000
+"""Offset between the derived noise seeds of a phase."""
+
+
+@dataclass(frozen=True)
+class Rung:
+    """One solve of the ladder.
+
+    Attributes:
+        guess: Guess kind (``"auto"``, ``"linear"``, ``"noise"``, ``"pump"``).
+        seed: Noise seed.
+        goal: Index of the catch pose the guess aims at (``None``: the guess's own).
+        dt_goal: Nominal step [s] (``None``: the phase's own).
+        swings: Oscillation periods of a pump guess.
+    """
+
+    guess: str
+    seed: int
+    goal: int | None = None
+    dt_goal: float | None = None
+    swings: int = 1
+
+    def label(self) -> str:
+        """Short description, e.g. ``"linear to pose 1, dt 0.1 s"``."""
+        what = {"noise": f"noise seed {self.seed}", "auto": f"{self.guess} seed {self.seed}",
+                "pump": f"pump {self.swings} swings"}.get(self.guess, self.guess)
+        if self.goal is not None:
+            what += f" to pose {self.goal}"
+        return what + ("" if self.dt_goal is None else f", dt {self.dt_goal:.3g} s")
+
+
+@dataclass(frozen=True)
+class Attempt:
+    """What one rung gave.
+
+    Attributes:
+        rung: The rung.
+        status: IPOPT's return status.
+        success: Whether IPOPT converged.
+        pose: Catch pose the phase ended in (0: hanging), or ``None`` on failure.
+        at_bound: Whether it used its whole duration window.
+        effort: Its effort [N^2 m^2 s], or ``None``.
+        duration: Its duration [s], or ``None``.
+        solve_time: Solver wall time [s].
+    """
+
+    rung: Rung
+    status: str
+    success: bool
+    pose: int | None = None
+    at_bound: bool = False
+    effort: float | None = None
+    duration: float | None = None
+    solve_time: float = 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-serialisable form (the rung inlined, with its label)."""
+        out = asdict(self)
+        out["rung"] = {**asdict(self.rung), "label": self.rung.label()}
+        return out
+
+    def label(self) -> str:
+        """One line: the rung and its outcome."""
+        if not self.success:
+            return f"{self.rung.label()}: {self.status}"
+        return f"{self.rung.label()}: pose {self.pose}, effort {self.effort:.4g}"
+
+
+@dataclass(frozen=True, eq=False)
+class StepOutcome:
+    """The ladder's result for one phase.
+
+    Attributes:
+        result: The chosen solution, or ``None`` if every rung failed.
+        attempts: Every solve, in order.
+        error: The first rung's failure, or ``None``.
+        wall_time: Wall time of the ladder [s].
+    """
+
+    result: PhaseResult | None
+    attempts: tuple[Attempt, ...]
+    error: PlanningFailed | None
+    wall_time: float
+
+
+def rungs(spec: PhaseSpec, tr: Transcription, guess: str, seed: int,
+          pose: int | None = None) -> Iterator[Rung]:
+    """The ladder of ``spec`` after its first (plain) rung.
+
+    Args:
+        spec: The phase.
+        tr: Transcription (its ``dt_goal`` is the phase's unless the spec sets one).
+        guess: The traverse's guess kind.
+        seed: The phase's seed.
+        pose: Required catch pose, or ``None`` (hanging preferred).
+    """
+    dt0 = tr.dt_goal if spec.dt_goal is None else spec.dt_goal
+    goals = [pose] if pose is not None else list(range(catch_pose_count(spec)))
+    period = pendulum_period(spec.robot)
+    for k, dt in enumerate((None, *horizon_steps(spec, dt0, HORIZON_PERIODS))):
+        for goal in goals:
+            yield Rung("linear", seed, goal, dt)
+        for j in range(1, NOISE_SEEDS + 1):
+            yield Rung("noise", seed + SEED_STRIDE * (j + NOISE_SEEDS * k), None, dt)
+        duration = (spec.knots - 1) * (dt0 if dt is None else dt)
+        if duration > period:
+            yield Rung("pump", seed, goals[0], dt, max(1, round(duration / period)))
+
+
+def merit(result: PhaseResult, tr: Transcription) -> float:
+    """What the ladder minimises among successes.
+
+    The duration [s] for ``min_time``, else the effort [N^2 m^2 s].
+    """
+    return result.duration if tr.objective == "min_time" else result.effort
+
+
+def _solve(spec: PhaseSpec, tr: Transcription, solver: SolverOptions,
+           rung: Rung) -> PhaseResult:
+    ph = spec if rung.dt_goal is None else replace(spec, dt_goal=rung.dt_goal)
+    goal = None if rung.goal is None else goal_configurations(spec.robot, spec.target)[rung.goal]
+    return solve_phase(ph, tr, solver, guess=rung.guess, seed=rung.seed, goal=goal,
+                       swings=rung.swings)
+
+
+def _attempt(spec: PhaseSpec, tr: Transcription, solver: SolverOptions, rung: Rung,
+             ) -> tuple[PhaseResult | None, Attempt, PlanningFailed | None]:
+    t0 = time.perf_counter()
+    try:
+        res = _solve(spec, tr, solver, rung)
+    except PlanningFailed as err:
+        return None, Attempt(rung, err.status, False, solve_time=time.perf_counter() - t0), err
+    dt = res.spec.dt_goal if res.spec.dt_goal is not None else tr.dt_goal
+    return res, Attempt(rung, res.report.status, True, branch_index(spec, res.q[-1]),
+                        at_bound(res.duration, res.spec, dt), res.effort, res.duration,
+                        time.perf_counter() - t0), None
+
+
+def solve_step(spec: PhaseSpec, tr: Transcription, solver: SolverOptions, *,
+               guess: str, seed: int, budget: float, pose: int | None = None,
+               ) -> StepOutcome:
+    """Solve one phase, climbing the ladder when the plain solve is not good.
+
+    Args:
+        spec: The phase (with its start).
+        tr: Transcription.
+        solver: IPOPT options.
+        guess: The traverse's guess kind (first rung).
+        seed: The phase's seed.
+        budget: Wall-time budget of the ladder [s]; 0 runs the first rung only.
+        pose: Required catch pose (a result ending in another is not kept), or
+            ``None``: the hanging pose is preferred, another is kept only when cheaper.
+    """
+    t0 = time.perf_counter()
+    wanted = HANGING if pose is None else pose
+    first = Rung(guess, seed) if pose is None else Rung("linear", seed, pose)
+    res, att, error = _attempt(spec, tr, solver, first)
+    attempts, kept = [att], []
+    ladder = iter(rungs(spec, tr, guess, seed, pose))
+    while True:
+        if res is not None and (pose is None or att.pose == pose):
+            kept.append(res)
+            if att.pose == wanted and not att.at_bound:
+                break
+        rung = next(ladder, None)
+        if rung is None or budget <= 0 or time.perf_counter() - t0 > budget:
+            break
+        res, att, _ = _attempt(spec, tr, solver, rung)
+        attempts.append(att)
+    best = min(kept, key=lambda r: merit(r, tr)) if kept else None
+    return StepOutcome(best, tuple(attempts), error if best is None else None,
+                       time.perf_counter() - t0)
+
+
+def first_failure(outcome: StepOutcome) -> PlanningFailed:
+    """The failure to report for a step whose ladder kept nothing."""
+    if outcome.error is not None:
+        return outcome.error
+    return PlanningFailed("No_Acceptable_Solution", {}, np.zeros(0))
