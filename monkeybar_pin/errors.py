@@ -144,12 +144,13 @@ class PlanningFailed(MonkeybarError):
             ``"joint_limits"``) or ``None``.
         diagnosis: One line explaining it (e.g. the torque the step needs).
         tried: What the planner tried for the step, one entry per attempt.
+        phase: The failed phase's spec (with its start state), or ``None``.
     """
 
     def __init__(self, status: str, stats: dict[str, Any], best_iterate: Any, *,
                  step: int | None = None, bars: tuple[int, int] | None = None,
                  reason: str | None = None, diagnosis: str | None = None,
-                 tried: tuple[str, ...] = ()) -> None:
+                 tried: tuple[str, ...] = (), phase: Any = None) -> None:
         self.status = status
         self.stats = stats
         self.best_iterate = best_iterate
@@ -158,10 +159,12 @@ class PlanningFailed(MonkeybarError):
         self.reason = reason
         self.diagnosis = diagnosis
         self.tried = tried
+        self.phase = phase
         where = ""
         if step is not None:
             where = f"step {step}" + (f" (bar {bars[0]} -> {bars[1]})" if bars else "") + ": "
-        tries = f" after {len(tried)} attempts ({'; '.join(tried)})" if tried else ""
+        shown = "; ".join(tried[:4]) + ("; ..." if len(tried) > 4 else "")
+        tries = f" after {len(tried)} attempts ({shown})" if tried else ""
         why = (f" Diagnosis: {diagnosis}." if diagnosis else
                " Try another initial guess, more iterations (max_iter) or looser bounds.")
         super().__init__(

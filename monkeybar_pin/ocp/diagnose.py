@@ -170,4 +170,4 @@ def diagnosed_failure(spec: PhaseSpec, tr: Transcription, solver: SolverOptions,
     iterate = error.best_iterate if error is not None else None
     return PlanningFailed(status, stats, iterate, step=spec.index, bars=bars,
                           reason=found.reason, diagnosis=found.text,
-                          tried=tuple(a.label() for a in attempts))
+                          tried=tuple(a.label() for a in attempts), phase=spec)

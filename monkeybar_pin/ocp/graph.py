@@ -68,8 +68,7 @@ class TraverseSpec:
             rounds more.
         retry_budget: Wall-time budget of each phase's retry ladder [s] (other
             guesses, catch poses and wider horizons, tried only when the first
-            solve fails, ends in a flipped catch pose or uses its whole duration
-            window); 0 disables the ladder.
+            solve fails or ends in a flipped catch pose); 0 disables the ladder.
     """
 
     robot: Robot

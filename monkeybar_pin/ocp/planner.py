@@ -254,6 +254,7 @@ def _plan_graph(spec: TraverseSpec, graph: PhaseGraph, arrays: list[WarmStart] |
                 ) -> tuple[PhaseGraph, list[PhaseResult], PlanStats]:
     seeding = None
     tried: dict[str, Any] = {}
+    given, given_arrays = spec, arrays
     if arrays is None and spec.graph_seed == "phases":
         # Seeds are verified and refined like a sequential plan, so the graph
         # starts from (and stays in) the sequential plan's basin.
@@ -266,8 +267,13 @@ def _plan_graph(spec: TraverseSpec, graph: PhaseGraph, arrays: list[WarmStart] |
                             [r.spec.dt_goal for r in seeds])
         arrays = [r.warm_start() for r in seeds]
         spec = _warm_solver(spec)  # the seeds solve every phase; start IPOPT close to them
-    results, report = _solve_graph(spec, graph, arrays)
-    refined, results, stats = _refine_graph(spec, results, PlanStats.graph(report))
+    try:
+        results, report = _solve_graph(spec, graph, arrays)
+        refined, results, stats = _refine_graph(spec, results, PlanStats.graph(report))
+    except PlanningFailed:
+        if given.retry_budget <= 0 or given_arrays is not None:
+            raise
+        return _graph_fallback(given, progress)
     if progress is not None:
         rep = results[0].report
         worst = max((r.verification.max_state_error for r in results
@@ -277,6 +283,33 @@ def _plan_graph(spec: TraverseSpec, graph: PhaseGraph, arrays: list[WarmStart] |
                  f"{1e3 * rep.solve_time:.0f} ms, {stats.refinement_rounds} "
                  f"refinement rounds, verified error {worst:.1e}")
     return refined or graph, results, replace(stats, seeding=seeding, **tried)
+
+
+def _graph_fallback(spec: TraverseSpec, progress: Progress | None,
+                    ) -> tuple[PhaseGraph, list[PhaseResult], PlanStats]:
+    """The plan after a failed whole-graph solve.
+
+    The graph is re-seeded phase by phase with the traverse's own catch (impact
+    seeds for impact catches); if it fails again, that phase-by-phase plan is kept.
+
+    Raises:
+        PlanningFailed: The diagnosed failure of the phase-by-phase plan.
+    """
+    seq = replace(spec, mode="sequential")
+    base = build_graph(seq)
+    seeds, seed_stats = _solve_sequential(seq, base, progress=progress, label="re-seeded")
+    tried: dict[str, Any] = {"attempts": seed_stats.attempts,
+                             "ladder_times": seed_stats.ladder_times}
+    graph = build_graph(spec, [r.spec.knots for r in seeds], [r.spec.dt_goal for r in seeds])
+    warm = _warm_solver(spec)
+    try:
+        results, report = _solve_graph(warm, graph, [r.warm_start() for r in seeds])
+        refined, results, stats = _refine_graph(warm, results, PlanStats.graph(report))
+    except PlanningFailed:
+        return base, seeds, replace(seed_stats, fallback="sequential", **tried)
+    seeding = SeedStats(seed_stats.reports, seed_stats.refinements)
+    return refined or graph, results, replace(stats, seeding=seeding,
+                                              fallback=f"{spec.catch} seeds", **tried)
 
 
 def plan_traverse(spec: TraverseSpec, warm: Trajectory | None = None,

@@ -3,9 +3,11 @@
 The first rung is the plain solve (:func:`~monkeybar_pin.ocp.phase.solve_phase` with
 the traverse's guess and seed), so a phase that succeeds there, in the hanging
 catch pose and inside its time window, is planned exactly as without the ladder.
-The ladder climbs only when that solve fails, ends in a flipped catch pose
-(:mod:`~monkeybar_pin.ocp.branches`) or uses all of its duration window
-(:mod:`~monkeybar_pin.ocp.horizon`). Each later rung is one solve:
+The ladder climbs only when that solve fails or ends in a flipped catch pose
+(:mod:`~monkeybar_pin.ocp.branches`); whether a result uses all of its duration
+window (:mod:`~monkeybar_pin.ocp.horizon`) is recorded but kept: the paper's
+swing-up always does, and a wider horizon there cost time without a cheaper
+plan. Each later rung is one solve:
 
 * for each horizon (the given one, then wider ones up to a few pendulum periods),
 * a straight-line guess to each catch pose (hanging first),
@@ -13,9 +15,9 @@ The ladder climbs only when that solve fails, ends in a flipped catch pose
 * on a horizon longer than one pendulum period, an energy-pumping guess
   (a multi-swing step).
 
-It stops at the first good result (hanging, or the required pose, and inside
-its window) or when the phase's time budget is spent, and keeps the cheapest
-success. Every solve is recorded as an :class:`Attempt`.
+It stops at the first good result (hanging, or the required pose) or when the
+phase's time budget is spent, and keeps the cheapest success. Every solve is
+recorded as an :class:`Attempt`.
 """
 
 from __future__ import annotations
@@ -201,7 +203,7 @@ def solve_step(spec: PhaseSpec, tr: Transcription, solver: SolverOptions, *,
     while True:
         if res is not None and (pose is None or att.pose == pose):
             kept.append(res)
-            if att.pose == wanted and not att.at_bound:
+            if att.pose == wanted:
                 break
         rung = next(ladder, None)
         if rung is None or budget <= 0 or time.perf_counter() - t0 > budget:
