@@ -167,10 +167,11 @@ class PlanningFailed(MonkeybarError):
         tries = f" after {len(tried)} attempts ({shown})" if tried else ""
         why = (f" Diagnosis: {diagnosis}." if diagnosis else
                " Try another initial guess, more iterations (max_iter) or looser bounds.")
+        kept = (f" The last iterate is .best_iterate (monkeybar plan saves it as "
+                f"{FAILED_ITERATE_FILE})." if best_iterate is not None else "")
         super().__init__(
             f"{where}IPOPT failed with status {status!r} (last solve: "
-            f"{stats.get('iter_count', '?')} iterations){tries}.{why} The last iterate "
-            f"is .best_iterate (monkeybar plan saves it as {FAILED_ITERATE_FILE}).")
+            f"{stats.get('iter_count', '?')} iterations){tries}.{why}{kept}")
 
 
 class ScenarioError(MonkeybarError):

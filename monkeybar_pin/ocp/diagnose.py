@@ -161,7 +161,8 @@ def diagnosed_failure(spec: PhaseSpec, tr: Transcription, solver: SolverOptions,
                       ) -> PlanningFailed:
     """The :class:`PlanningFailed` of a step: its bars, what was tried and the diagnosis."""
     found = diagnose(spec, tr, solver, relaxed)
-    status = error.status if error is not None else "No_Acceptable_Solution"
+    status = error.status if error is not None else (
+        "Not_Solved" if found.reason == "reach" else "No_Acceptable_Solution")
     stats = dict(error.stats) if error is not None else {}
     stats["diagnosis"] = {"reason": found.reason, "text": found.text,
                           "needed_torque": found.needed_torque,

@@ -28,23 +28,22 @@ AT_BOUND = 0.99
 def pendulum_period(robot: Robot) -> float:
     """Small-oscillation period of the robot hanging straight down, joints locked [s].
 
-    The rigid body turning about the grip: ``2 pi sqrt(1^T M 1 / 1^T K 1)`` with the
-    joint-space inertia ``M`` (Pinocchio's CRBA) and the gravity stiffness ``K``
-    (derivative of the generalized gravity, Pinocchio) at the dead hang.
+    The rigid body turning about the grip (only the grip joint moves, the relative
+    joints locked): ``2 pi sqrt(M_gg / K_gg)`` with the grip's entry of the
+    joint-space inertia ``M`` (Pinocchio's CRBA) and of the gravity stiffness
+    ``K`` (derivative of the generalized gravity, Pinocchio) at the dead hang.
 
     Raises:
         InvalidParameter: If the robot has no restoring gravity torque when hanging.
     """
     model, data = robot.model, robot.model.createData()
     q0 = np.zeros(robot.nq)
-    M = pin.crba(model, data, q0)
-    M = np.triu(M) + np.triu(M, 1).T
-    K = np.asarray(pin.computeGeneralizedGravityDerivatives(model, data, q0))
-    ones = np.ones(robot.nq)
-    stiffness = float(ones @ K @ ones)
+    g = model.joints[model.getJointId(robot.grip_joint)].idx_v
+    inertia = float(pin.crba(model, data, q0)[g, g])
+    stiffness = float(np.asarray(pin.computeGeneralizedGravityDerivatives(model, data, q0))[g, g])
     if not stiffness > 0:
         raise InvalidParameter(f"robot {robot.name!r} has no restoring gravity when hanging")
-    return 2 * math.pi * math.sqrt(float(ones @ M @ ones) / stiffness)
+    return 2 * math.pi * math.sqrt(inertia / stiffness)
 
 
 def max_duration(spec: PhaseSpec, dt_goal: float) -> float:

@@ -20,7 +20,13 @@ import numpy as np
 from monkeybar_pin.errors import InvalidParameter, PlanningFailed
 from monkeybar_pin.ocp.assemble import assemble
 from monkeybar_pin.ocp.branches import branch_index, catch_pose_count
-from monkeybar_pin.ocp.diagnose import TORQUE_SLACK, diagnosed_failure, relaxed_step, rescue
+from monkeybar_pin.ocp.diagnose import (
+    TORQUE_SLACK,
+    diagnosed_failure,
+    reach_problem,
+    relaxed_step,
+    rescue,
+)
 from monkeybar_pin.ocp.dircol import PhaseSpec
 from monkeybar_pin.ocp.graph import PhaseGraph, TraverseSpec, build_graph, build_traverse
 from monkeybar_pin.ocp.guess import WarmStart, warm_guess
@@ -134,6 +140,15 @@ def _backtrack(graph: PhaseGraph, p: int, results: list[PhaseResult],
     return p - 1
 
 
+def _check_reach(spec: TraverseSpec, graph: PhaseGraph, p: int,
+                 results: list[PhaseResult]) -> None:
+    """Fail phase ``p`` at once, diagnosed, if no catch pose of its bar can be held."""
+    ph = _phase_start(graph, p, results)
+    if reach_problem(ph, spec.transcription) is not None:
+        i = graph.grip_bars[p]
+        raise diagnosed_failure(ph, spec.transcription, spec.solver, (i, i + 1), (), None, None)
+
+
 def _last_resort(spec: TraverseSpec, graph: PhaseGraph, p: int, results: list[PhaseResult],
                  tried: list[Attempt], outcome: StepOutcome | None) -> tuple[PhaseResult, int]:
     """Phase ``p`` rescued from its relaxed-torque solve, else its diagnosed failure.
@@ -170,6 +185,7 @@ def _solve_sequential(spec: TraverseSpec, graph: PhaseGraph,
     p = 0
     while p < len(graph.phases):
         pose = forced[p][-1] if p in forced else None
+        _check_reach(spec, graph, p, results)
         res, done, outcome = _solve_one(spec, graph, p, results, warm, pose)
         if outcome is not None:
             tried[p] += outcome.attempts

@@ -1,0 +1,295 @@
+"""Robustness benchmark: random bar layouts and robots, several seeds, both catches.
+
+A seeded generator draws layouts of 4-8 bars (spacing 0.8-1.95 m, height steps up
+to +-0.4 m) and robots (shoulder 0.5-6 kg, each hand 0.5-2 kg, nominal 1 m arms).
+Each layout is planned with ``monkeybar plan``'s defaults (``plan_traverse`` of a
+default ``TraverseSpec``) for each catch and several seeds (the layout's own seed
+and the next ones). Printed: the share of (layout, seed, catch) runs that plan and
+verify below 1e-3, median and p90 wall time (6-bar layouts and all), failure
+reasons, and what the retry ladder spent. A sample of the diagnosed failures is
+re-solved with a long horizon (six pendulum periods) from many starts, to check
+that a step called infeasible is. Quality: how often a plan lands within 1% of the
+best effort over many seeds, on the paper's nine traverses and on random layouts.
+
+    python scripts/robustness.py --json out/robustness.json --markdown docs/robustness.md
+    python scripts/robustness.py --from-json out/robustness.json --markdown docs/robustness.md
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+import time
+from collections import Counter
+from dataclasses import asdict, dataclass, replace
+from typing import Any
+
+import numpy as np
+from paper.cases import traverse_cases  # scripts/paper, next to this script
+
+from monkeybar_pin.errors import PlanningFailed, UnreachableBar
+from monkeybar_pin.ocp.graph import TraverseSpec
+from monkeybar_pin.ocp.guess import goal_configurations
+from monkeybar_pin.ocp.horizon import pendulum_period
+from monkeybar_pin.ocp.layout import BarLayout
+from monkeybar_pin.ocp.phase import solve_phase
+from monkeybar_pin.ocp.planner import plan_traverse
+from monkeybar_pin.ocp.problem import SolverOptions, Transcription
+from monkeybar_pin.robot.editing import edit_robot
+from monkeybar_pin.robot.model import Robot, nominal_robot
+
+TOLERANCE = 1e-3
+"""A plan counts when it verifies below this state error [rad, rad/s]."""
+
+
+@dataclass(frozen=True)
+class LayoutCase:
+    """One generated layout and robot.
+
+    Attributes:
+        index: Position in the generated set.
+        seed: The layout's own plan seed.
+        spacings: Horizontal bar spacings [m].
+        heights: Bar heights [m].
+        masses: Shoulder and hand masses [kg].
+    """
+
+    index: int
+    seed: int
+    spacings: tuple[float, ...]
+    heights: tuple[float, ...]
+    masses: dict[str, float]
+
+    def robot(self, nominal: Robot) -> Robot:
+        """The nominal robot with this case's masses."""
+        return edit_robot(nominal, masses=self.masses)
+
+    def layout(self) -> BarLayout:
+        """The bars."""
+        return BarLayout.from_spacings(self.spacings, self.heights)
+
+
+def generate(count: int, base_seed: int = 2026) -> list[LayoutCase]:
+    """``count`` layouts, each drawn from its own generator seeded by (base_seed, index)."""
+    cases = []
+    for i in range(count):
+        rng = np.random.default_rng([base_seed, i])
+        bars = int(rng.integers(4, 9))
+        spacings = rng.uniform(0.8, 1.95, bars - 1)
+        heights = np.concatenate([[0.0], np.cumsum(rng.uniform(-0.4, 0.4, bars - 1))])
+        masses = {"shoulder": float(rng.uniform(0.5, 6.0)),
+                  "hand1": float(rng.uniform(0.5, 2.0)), "hand2": float(rng.uniform(0.5, 2.0))}
+        cases.append(LayoutCase(i, int(rng.integers(0, 10_000)),
+                                tuple(round(float(s), 3) for s in spacings),
+                                tuple(round(float(h), 3) for h in heights), masses))
+    return cases
+
+
+def run_one(robot: Robot, layout: BarLayout, catch: str, seed: int) -> dict[str, Any]:
+    """Plan once with the defaults; the outcome as a row."""
+    spec = TraverseSpec(robot, layout, catch=catch, seed=seed)
+    t0 = time.perf_counter()
+    row: dict[str, Any] = {"catch": catch, "seed": seed, "bars": len(layout)}
+    try:
+        traj = plan_traverse(spec)
+    except (PlanningFailed, UnreachableBar) as err:
+        reason = "reach" if isinstance(err, UnreachableBar) else (err.reason or "solver")
+        row.update(success=False, verified=False, reason=reason, message=str(err))
+        row["wall"] = time.perf_counter() - t0
+        row["error"] = err
+        return row
+    ladder = traj.stats["ladder"]
+    error = traj.verification["max_state_error"]
+    row.update(success=True, verified=bool(error < TOLERANCE), max_state_error=error,
+               effort=traj.stats["total_effort"], wall=time.perf_counter() - t0,
+               extra_solves=ladder["extra_solves"], extra_time=ladder["extra_time"],
+               fallback=ladder["fallback"], reason=None if error < TOLERANCE else "accuracy")
+    return row
+
+
+def feasible_after_all(err: PlanningFailed, starts: int = 12) -> bool:
+    """Whether the failed step solves with a six-period horizon from many starts."""
+    ph = err.phase
+    if ph is None:
+        return False
+    period = pendulum_period(ph.robot)
+    solver = SolverOptions(max_iter=3000, verify=False)
+    poses = goal_configurations(ph.robot, ph.target)
+    for periods in (3.0, 6.0):
+        knots = max(ph.knots, int(np.ceil(periods * period / 0.1)) + 1)
+        spec = replace(ph, knots=knots, dt_goal=periods * period / (2 * (knots - 1)))
+        guesses = [("linear", 0, pose, 1) for pose in poses]
+        guesses += [("pump", 0, poses[0], k) for k in (1, 2, 3, 4)]
+        guesses += [("noise", s, None, 1) for s in range(starts)]
+        for kind, seed, goal, swings in guesses:
+            try:
+                solve_phase(spec, Transcription(), solver, guess=kind, seed=seed, goal=goal,
+                            swings=swings)
+                return True
+            except PlanningFailed:
+                continue
+    return False
+
+
+def robustness(cases: list[LayoutCase], seeds: int, catches: tuple[str, ...],
+               check: int) -> dict[str, Any]:
+    """Every case for every catch and seed; a sample of failures re-checked."""
+    nominal, rows, checked = nominal_robot(), [], []
+    for case in cases:
+        robot, layout = case.robot(nominal), case.layout()
+        for catch in catches:
+            for k in range(seeds):
+                row = run_one(robot, layout, catch, case.seed + k)
+                row["layout"] = case.index
+                err = row.pop("error", None)
+                if isinstance(err, PlanningFailed) and len(checked) < check:
+                    feasible = feasible_after_all(err)
+                    checked.append({"layout": case.index, "catch": catch,
+                                    "seed": row["seed"], "reason": row["reason"],
+                                    "feasible_after_all": feasible})
+                rows.append(row)
+                print(f"layout {case.index:3d} ({len(layout)} bars) {catch:6s} seed "
+                      f"{row['seed']:5d}: {'ok' if row.get('verified') else row['reason']} "
+                      f"{row['wall']:.2f} s", flush=True)
+    return {"cases": [asdict(c) for c in cases], "rows": rows, "checked": checked}
+
+
+def quality(named: dict[str, tuple[Robot, BarLayout]], seeds: int) -> list[dict[str, Any]]:
+    """Per case: efforts over ``seeds`` seeds, and how many land within 1% of the best."""
+    out = []
+    for name, (robot, layout) in named.items():
+        efforts = []
+        for seed in range(seeds):
+            try:
+                efforts.append(plan_traverse(TraverseSpec(robot, layout, seed=seed))
+                               .stats["total_effort"])
+            except (PlanningFailed, UnreachableBar):
+                efforts.append(float("nan"))
+        ok = [e for e in efforts if np.isfinite(e)]
+        best = min(ok) if ok else float("nan")
+        out.append({"case": name, "seeds": seeds, "best": best, "default": efforts[0],
+                    "default_within": bool(efforts[0] <= 1.01 * best),
+                    "within": sum(e <= 1.01 * best for e in ok), "failed": seeds - len(ok)})
+        print(f"quality {name}: {out[-1]['within']}/{seeds} within 1% of {best:.2f}",
+              flush=True)
+    return out
+
+
+def _pct(values: list[float], q: float) -> float:
+    return float(np.percentile(values, q)) if values else float("nan")
+
+
+def summarise(data: dict[str, Any]) -> dict[str, Any]:
+    """Success rate, wall-time percentiles, reasons and ladder spending."""
+    rows = data["rows"]
+    ok = [r for r in rows if r.get("verified")]
+    six = [r["wall"] for r in rows if r["bars"] == 6]
+    catches = sorted({r["catch"] for r in rows})
+    per_catch = {c: (sum(r.get("verified", False) for r in rows if r["catch"] == c),
+                     sum(r["catch"] == c for r in rows)) for c in catches}
+    return {"runs": len(rows), "planned": len(ok), "rate": len(ok) / max(len(rows), 1),
+            "per_catch": per_catch, "layouts": len(data["cases"]),
+            "median_6": statistics.median(six) if six else float("nan"), "p90_6": _pct(six, 90),
+            "median_all": statistics.median(r["wall"] for r in rows), "p90_all":
+                _pct([r["wall"] for r in rows], 90),
+            "reasons": dict(Counter(r["reason"] for r in rows if not r.get("verified"))),
+            "laddered": sum(r.get("extra_solves", 0) > 0 for r in ok),
+            "extra_solves": sum(r.get("extra_solves", 0) for r in ok),
+            "extra_time": sum(r.get("extra_time", 0.0) for r in ok),
+            "fallbacks": dict(Counter(r.get("fallback") for r in ok if r.get("fallback"))),
+            "total_wall": sum(r["wall"] for r in rows)}
+
+
+def markdown(data: dict[str, Any], command: str) -> str:
+    """The ``docs/robustness.md`` report."""
+    s = summarise(data)
+    lines = ["# Robustness", "", f"Generated by `{command}`; do not edit by hand.", "",
+             "Random layouts from the seeded generator of `scripts/robustness.py`: 4-8 bars, "
+             "spacing 0.8-1.95 m, height steps up to +-0.4 m, shoulder 0.5-6 kg, each hand "
+             "0.5-2 kg, nominal 1 m arms. Every layout is planned with the defaults for each "
+             "catch and each seed (the layout's own seed and the next ones); a run counts "
+             f"when it plans and verifies below {TOLERANCE:g}. Wall time per plan on "
+             "this machine, solver builds included (the first seed of a layout builds the "
+             "solvers of its robot).", "",
+             "| quantity | value |", "|---|---|",
+             f"| layouts | {s['layouts']} |", f"| runs (layout, seed, catch) | {s['runs']} |",
+             f"| planned and verified | {s['planned']} ({100 * s['rate']:.1f} %) |"]
+    for catch, (good, n) in s["per_catch"].items():
+        lines.append(f"| {catch} catch | {good} of {n} |")
+    lines += [f"| median / p90 wall, 6-bar layouts [s] | {s['median_6']:.2f} / {s['p90_6']:.2f} |",
+              f"| median / p90 wall, all [s] | {s['median_all']:.2f} / {s['p90_all']:.2f} |",
+              f"| runs where the retry ladder climbed | {s['laddered']} |",
+              f"| ladder: extra solves, their solver time [s] | {s['extra_solves']}, "
+              f"{s['extra_time']:.1f} |",
+              f"| graph fallbacks | {s['fallbacks'] or 'none'} |",
+              f"| total wall [s] | {s['total_wall']:.0f} |", "",
+              "## Failures", ""]
+    failed = [r for r in data["rows"] if not r.get("verified")]
+    if not failed:
+        lines.append("None.")
+    for r in failed:
+        lines.append(f"- layout {r['layout']}, {r['catch']}, seed {r['seed']}: "
+                     f"{r['reason']}: {r.get('message', '')[:400]}")
+    lines += ["", "## Infeasibility check", "",
+              "Failures re-solved over six pendulum periods from many starts:", ""]
+    if not data["checked"]:
+        lines.append("No diagnosed failure to check.")
+    for c in data["checked"]:
+        verdict = "solved: the diagnosis was wrong" if c["feasible_after_all"] else "no solution"
+        lines.append(f"- layout {c['layout']}, {c['catch']}, seed {c['seed']} "
+                     f"({c['reason']}): {verdict}")
+    lines += ["", "## Quality over seeds", "",
+              "Efforts of plans over many seeds; `within` counts the seeds whose plan is "
+              "within 1% of the best effort found, `default` whether seed 0 is.", "",
+              "| case | seeds | best effort | seed 0 | default within 1% | within 1% | failed |",
+              "|---|---|---|---|---|---|---|"]
+    for q in data.get("quality", []):
+        lines.append(f"| {q['case']} | {q['seeds']} | {q['best']:.2f} | {q['default']:.2f} | "
+                     f"{'yes' if q['default_within'] else 'no'} | {q['within']} | {q['failed']} |")
+    return "\n".join(lines) + "\n"
+
+
+def main() -> int:
+    """Run the benchmark (or report saved results) and print the summary."""
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--layouts", type=int, default=100)
+    ap.add_argument("--seeds", type=int, default=3, help="seeds per layout and catch")
+    ap.add_argument("--catches", default="rest,impact")
+    ap.add_argument("--check", type=int, default=5, help="diagnosed failures to re-check")
+    ap.add_argument("--quality-seeds", type=int, default=50)
+    ap.add_argument("--quality-layouts", type=int, default=6)
+    ap.add_argument("--quick", action="store_true", help="two layouts, tiny quality study")
+    ap.add_argument("--json", help="write the raw results here")
+    ap.add_argument("--from-json", help="report results saved by --json (no planning)")
+    ap.add_argument("--markdown", help="write the report here")
+    args = ap.parse_args()
+    if args.quick:
+        args.layouts, args.seeds, args.quality_seeds, args.quality_layouts = 2, 1, 2, 1
+    if args.from_json:
+        with open(args.from_json) as f:
+            data = json.load(f)
+    else:
+        cases = generate(args.layouts)
+        data = robustness(cases, args.seeds, tuple(args.catches.split(",")), args.check)
+        paper = traverse_cases()
+        if args.quick:
+            paper = dict(list(paper.items())[:1])
+        nominal = nominal_robot()
+        named = {**paper, **{f"random {c.index}": (c.robot(nominal), c.layout())
+                             for c in cases[: args.quality_layouts]}}
+        data["quality"] = quality(named, args.quality_seeds)
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(data, f, indent=1, default=float)
+    print(json.dumps(summarise(data), indent=1, default=str))
+    if args.markdown:
+        command = "python scripts/robustness.py " + " ".join(sys.argv[1:])
+        with open(args.markdown, "w") as f:
+            f.write(markdown(data, command))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
