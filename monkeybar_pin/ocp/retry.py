@@ -10,8 +10,9 @@ swing-up always does, and a wider horizon there cost time without a cheaper
 plan. Each later rung is one solve:
 
 * for each horizon (the given one, then wider ones up to a few pendulum periods),
-* a straight-line guess to each catch pose (hanging first),
 * noise guesses with derived seeds,
+* a straight-line guess to each catch pose (hanging first; the first rung's own
+  guess is not repeated),
 * on a horizon longer than one pendulum period, an energy-pumping guess
   (a multi-swing step).
 
@@ -140,14 +141,27 @@ def rungs(spec: PhaseSpec, tr: Transcription, guess: str, seed: int,
     dt0 = tr.dt_goal if spec.dt_goal is None else spec.dt_goal
     goals = [pose] if pose is not None else list(range(catch_pose_count(spec)))
     period = pendulum_period(spec.robot)
+    first = resolved_guess(spec, guess) if pose is None else "linear"
     for k, dt in enumerate((None, *horizon_steps(spec, dt0, HORIZON_PERIODS))):
-        for goal in goals:
-            yield Rung("linear", seed, goal, dt)
         for j in range(1, NOISE_SEEDS + 1):
             yield Rung("noise", seed + SEED_STRIDE * (j + NOISE_SEEDS * k), None, dt)
+        for goal in goals:
+            if not (dt is None and first == "linear" and goal == goals[0]):  # the first rung
+                yield Rung("linear", seed, goal, dt)
         duration = (spec.knots - 1) * (dt0 if dt is None else dt)
         if duration > period:
             yield Rung("pump", seed, goals[0], dt, max(1, round(duration / period)))
+
+
+def resolved_guess(spec: PhaseSpec, guess: str) -> str:
+    """The guess kind ``guess`` stands for in ``spec``.
+
+    ``"auto"`` is resolved as :func:`~monkeybar_pin.ocp.guess.seed_guess` does.
+    """
+    if guess != "auto":
+        return guess
+    dead_hang = spec.start is not None and not np.any(np.concatenate(spec.start))
+    return "noise" if dead_hang else "linear"
 
 
 def merit(result: PhaseResult, tr: Transcription) -> float:
