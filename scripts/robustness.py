@@ -262,14 +262,18 @@ def main() -> int:
     ap.add_argument("--quality-layouts", type=int, default=6)
     ap.add_argument("--quick", action="store_true", help="two layouts, tiny quality study")
     ap.add_argument("--json", help="write the raw results here")
-    ap.add_argument("--from-json", help="report results saved by --json (no planning)")
+    ap.add_argument("--from-json", help="report results saved by --json, comma-separated "
+                    "files merged (no planning)")
     ap.add_argument("--markdown", help="write the report here")
     args = ap.parse_args()
     if args.quick:
         args.layouts, args.seeds, args.quality_seeds, args.quality_layouts = 2, 1, 2, 1
     if args.from_json:
-        with open(args.from_json) as f:
-            data = json.load(f)
+        data = {"cases": [], "rows": [], "checked": [], "quality": []}
+        for path in args.from_json.split(","):  # several runs (e.g. robustness, quality)
+            with open(path) as f:
+                for key, value in json.load(f).items():
+                    data[key] += value
     else:
         cases = generate(args.layouts)
         data = robustness(cases, args.seeds, tuple(args.catches.split(",")), args.check)
@@ -279,7 +283,7 @@ def main() -> int:
         nominal = nominal_robot()
         named = {**paper, **{f"random {c.index}": (c.robot(nominal), c.layout())
                              for c in cases[: args.quality_layouts]}}
-        data["quality"] = quality(named, args.quality_seeds)
+        data["quality"] = quality(named, args.quality_seeds) if args.quality_seeds else []
     if args.json:
         with open(args.json, "w") as f:
             json.dump(data, f, indent=1, default=float)

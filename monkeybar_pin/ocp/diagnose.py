@@ -13,7 +13,7 @@ Reach is geometric (:func:`reach_problem`).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 from monkeybar_pin.errors import PlanningFailed
 from monkeybar_pin.ocp.dircol import PhaseSpec
 from monkeybar_pin.ocp.guess import goal_configurations, seed_guess, warm_guess
-from monkeybar_pin.ocp.horizon import at_bound, pendulum_period
+from monkeybar_pin.ocp.horizon import at_bound, max_duration, pendulum_period, widened
 from monkeybar_pin.ocp.phase import PhaseResult, build_phase, result_from
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
 from monkeybar_pin.ocp.retry import HORIZON_PERIODS, Attempt
@@ -54,9 +54,11 @@ class Diagnosis:
     horizon: float | None = None
 
 
-def widest_step(spec: PhaseSpec) -> float:
-    """Nominal step [s] at which the phase may last ``HORIZON_PERIODS`` pendulum periods."""
-    return HORIZON_PERIODS * pendulum_period(spec.robot) / (2 * (spec.knots - 1))
+def widest(spec: PhaseSpec, tr: Transcription) -> PhaseSpec:
+    """``spec`` widened to last up to ``HORIZON_PERIODS`` pendulum periods."""
+    dt = tr.dt_goal if spec.dt_goal is None else spec.dt_goal
+    scale = HORIZON_PERIODS * pendulum_period(spec.robot) / max_duration(spec, dt)
+    return widened(spec, dt, max(scale, 1.0))
 
 
 def reach_problem(spec: PhaseSpec, tr: Transcription) -> str | None:
@@ -82,7 +84,7 @@ def relaxed_step(spec: PhaseSpec, tr: Transcription, solver: SolverOptions,
         The torque each actuated joint needed [N m] and the relaxed solution, or
         ``None`` if the relaxed problem did not converge from any guess.
     """
-    ph = replace(spec, dt_goal=widest_step(spec))
+    ph = widest(spec, tr)
     limits = np.asarray(spec.robot.torque_limits, dtype=float)
     for kind in ("linear", "noise", "pump"):
         nlp, block = build_phase(ph, tr)

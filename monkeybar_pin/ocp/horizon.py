@@ -3,14 +3,14 @@
 A DIRCOL phase of ``N`` knots with nominal step ``dt`` lasts between
 ``(N - 1) dt / 2`` and ``(N - 1) 2 dt`` (:func:`~monkeybar_pin.ocp.dircol.add_phase`).
 The retry ladder (:mod:`monkeybar_pin.ocp.retry`) widens that window when a phase
-fails or uses all of it, by raising the nominal step with the knots kept (the
-step is an NLP parameter, so the built solver is reused) up to a few pendulum
-periods of the hanging robot; verified refinement then restores the accuracy.
+fails, by scaling its knots with the nominal step kept (so the accuracy stays
+that of the given phase), up to a few pendulum periods of the hanging robot.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from functools import lru_cache
 
 import numpy as np
@@ -56,21 +56,34 @@ def at_bound(duration: float, spec: PhaseSpec, dt_goal: float) -> bool:
     return duration >= AT_BOUND * max_duration(spec, dt_goal)
 
 
-def horizon_steps(spec: PhaseSpec, dt_goal: float, periods: float,
-                  factor: float = 2.0) -> tuple[float, ...]:
-    """Nominal steps [s] of the widened horizons to try, the given ``dt_goal`` excluded.
+def horizon_scales(spec: PhaseSpec, dt_goal: float, periods: float,
+                   factor: float = 2.0) -> tuple[float, ...]:
+    """Factors by which to widen the horizon of ``spec`` (1 excluded).
 
     Each is ``factor`` times the last, until the largest duration
     (:func:`max_duration`) reaches ``periods`` pendulum periods of the robot; the
     last one is clipped to exactly that.
     """
-    limit = periods * pendulum_period(spec.robot)
-    steps: list[float] = []
-    dt = dt_goal
-    while max_duration(spec, dt) < limit * (1 - 1e-9):
-        dt = min(dt * factor, limit / (2 * (spec.knots - 1)))
-        steps.append(dt)
-    return tuple(steps)
+    limit = periods * pendulum_period(spec.robot) / max_duration(spec, dt_goal)
+    scales: list[float] = []
+    scale = 1.0
+    while scale < limit * (1 - 1e-9):
+        scale = min(scale * factor, limit)
+        scales.append(scale)
+    return tuple(scales)
+
+
+def widened(spec: PhaseSpec, dt_goal: float, scale: float) -> PhaseSpec:
+    """``spec`` with its horizon ``scale`` times longer: the knots scaled, the step kept.
+
+    Keeping the nominal step ``dt_goal`` [s] keeps the accuracy of the widened phase
+    that of the given one.
+    """
+    if scale == 1.0:
+        return spec
+    intervals = int(np.ceil(scale * (spec.knots - 1)))
+    return replace(spec, knots=intervals + 1,
+                   dt_goal=dt_goal * scale * (spec.knots - 1) / intervals)
 
 
 def swing_count(grip_velocity: np.ndarray) -> int:

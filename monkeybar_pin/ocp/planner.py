@@ -167,7 +167,7 @@ def _last_resort(spec: TraverseSpec, graph: PhaseGraph, p: int, results: list[Ph
         i = graph.grip_bars[p]
         raise diagnosed_failure(ph, tr, solver, (i, i + 1), tuple(tried),
                                 outcome.error if outcome is not None else None, relaxed)
-    tried.append(Attempt(Rung("relaxed", spec.seed + p, None, res.spec.dt_goal),
+    tried.append(Attempt(Rung("relaxed", spec.seed + p, None, res.spec.knots / ph.knots),
                          res.report.status, True, branch_index(ph, res.q[-1]), False,
                          res.effort, res.duration, res.report.solve_time))
     return _refined(spec, res)

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Iterator
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
@@ -34,7 +34,7 @@ from monkeybar_pin.errors import PlanningFailed
 from monkeybar_pin.ocp.branches import HANGING, branch_index, catch_pose_count
 from monkeybar_pin.ocp.dircol import PhaseSpec
 from monkeybar_pin.ocp.guess import goal_configurations
-from monkeybar_pin.ocp.horizon import at_bound, horizon_steps, pendulum_period
+from monkeybar_pin.ocp.horizon import at_bound, horizon_scales, pendulum_period, widened
 from monkeybar_pin.ocp.phase import PhaseResult, solve_phase
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
 
@@ -54,23 +54,23 @@ class Rung:
         guess: Guess kind (``"auto"``, ``"linear"``, ``"noise"``, ``"pump"``).
         seed: Noise seed.
         goal: Index of the catch pose the guess aims at (``None``: the guess's own).
-        dt_goal: Nominal step [s] (``None``: the phase's own).
+        scale: Horizon factor (:func:`~monkeybar_pin.ocp.horizon.widened`).
         swings: Oscillation periods of a pump guess.
     """
 
     guess: str
     seed: int
     goal: int | None = None
-    dt_goal: float | None = None
+    scale: float = 1.0
     swings: int = 1
 
     def label(self) -> str:
-        """Short description, e.g. ``"linear to pose 1, dt 0.1 s"``."""
+        """Short description, e.g. ``"linear to pose 1, horizon x2"``."""
         what = {"noise": f"noise seed {self.seed}", "auto": f"{self.guess} seed {self.seed}",
                 "pump": f"pump {self.swings} swings"}.get(self.guess, self.guess)
         if self.goal is not None:
             what += f" to pose {self.goal}"
-        return what + ("" if self.dt_goal is None else f", dt {self.dt_goal:.3g} s")
+        return what + ("" if self.scale == 1.0 else f", horizon x{self.scale:.3g}")
 
 
 @dataclass(frozen=True)
@@ -142,15 +142,15 @@ def rungs(spec: PhaseSpec, tr: Transcription, guess: str, seed: int,
     goals = [pose] if pose is not None else list(range(catch_pose_count(spec)))
     period = pendulum_period(spec.robot)
     first = resolved_guess(spec, guess) if pose is None else "linear"
-    for k, dt in enumerate((None, *horizon_steps(spec, dt0, HORIZON_PERIODS))):
+    for k, scale in enumerate((1.0, *horizon_scales(spec, dt0, HORIZON_PERIODS))):
         for j in range(1, NOISE_SEEDS + 1):
-            yield Rung("noise", seed + SEED_STRIDE * (j + NOISE_SEEDS * k), None, dt)
+            yield Rung("noise", seed + SEED_STRIDE * (j + NOISE_SEEDS * k), None, scale)
         for goal in goals:
-            if not (dt is None and first == "linear" and goal == goals[0]):  # the first rung
-                yield Rung("linear", seed, goal, dt)
-        duration = (spec.knots - 1) * (dt0 if dt is None else dt)
+            if not (scale == 1.0 and first == "linear" and goal == goals[0]):  # the first rung
+                yield Rung("linear", seed, goal, scale)
+        duration = (spec.knots - 1) * dt0 * scale
         if duration > period:
-            yield Rung("pump", seed, goals[0], dt, max(1, round(duration / period)))
+            yield Rung("pump", seed, goals[0], scale, max(1, round(duration / period)))
 
 
 def resolved_guess(spec: PhaseSpec, guess: str) -> str:
@@ -174,7 +174,7 @@ def merit(result: PhaseResult, tr: Transcription) -> float:
 
 def _solve(spec: PhaseSpec, tr: Transcription, solver: SolverOptions,
            rung: Rung) -> PhaseResult:
-    ph = spec if rung.dt_goal is None else replace(spec, dt_goal=rung.dt_goal)
+    ph = widened(spec, tr.dt_goal if spec.dt_goal is None else spec.dt_goal, rung.scale)
     goal = None if rung.goal is None else goal_configurations(spec.robot, spec.target)[rung.goal]
     return solve_phase(ph, tr, solver, guess=rung.guess, seed=rung.seed, goal=goal,
                        swings=rung.swings)
