@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import statistics
 import sys
 import time
 from collections import Counter
@@ -90,20 +89,21 @@ def generate(count: int, base_seed: int = 2026) -> list[LayoutCase]:
 def run_one(robot: Robot, layout: BarLayout, catch: str, seed: int) -> dict[str, Any]:
     """Plan once with the defaults; the outcome as a row."""
     spec = TraverseSpec(robot, layout, catch=catch, seed=seed)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     row: dict[str, Any] = {"catch": catch, "seed": seed, "bars": len(layout)}
     try:
         traj = plan_traverse(spec)
     except (PlanningFailed, UnreachableBar) as err:
         reason = "reach" if isinstance(err, UnreachableBar) else (err.reason or "solver")
         row.update(success=False, verified=False, reason=reason, message=str(err))
-        row["wall"] = time.perf_counter() - t0
+        row["wall"], row["cpu"] = time.perf_counter() - t0, time.process_time() - c0
         row["error"] = err
         return row
     ladder = traj.stats["ladder"]
     error = traj.verification["max_state_error"]
     row.update(success=True, verified=bool(error < TOLERANCE), max_state_error=error,
                effort=traj.stats["total_effort"], wall=time.perf_counter() - t0,
+               cpu=time.process_time() - c0,
                extra_solves=ladder["extra_solves"], extra_time=ladder["extra_time"],
                fallback=ladder["fallback"], reason=None if error < TOLERANCE else "accuracy")
     return row
@@ -142,7 +142,7 @@ def robustness(cases: list[LayoutCase], seeds: int, catches: tuple[str, ...],
         for catch in catches:
             for k in range(seeds):
                 row = run_one(robot, layout, catch, case.seed + k)
-                row["layout"] = case.index
+                row["layout"], row["warm"] = case.index, k > 0
                 err = row.pop("error", None)
                 if isinstance(err, PlanningFailed) and len(checked) < check:
                     feasible = feasible_after_all(err)
@@ -186,13 +186,17 @@ def summarise(data: dict[str, Any]) -> dict[str, Any]:
     rows = data["rows"]
     ok = [r for r in rows if r.get("verified")]
     six = [r["wall"] for r in rows if r["bars"] == 6]
+    six_cpu = [r["cpu"] for r in rows if r["bars"] == 6]
+    six_warm = [r["cpu"] for r in rows if r["bars"] == 6 and r["warm"]]
     catches = sorted({r["catch"] for r in rows})
     per_catch = {c: (sum(r.get("verified", False) for r in rows if r["catch"] == c),
                      sum(r["catch"] == c for r in rows)) for c in catches}
     return {"runs": len(rows), "planned": len(ok), "rate": len(ok) / max(len(rows), 1),
             "per_catch": per_catch, "layouts": len(data["cases"]),
-            "median_6": statistics.median(six) if six else float("nan"), "p90_6": _pct(six, 90),
-            "median_all": statistics.median(r["wall"] for r in rows), "p90_all":
+            "median_6": _pct(six, 50), "p90_6": _pct(six, 90),
+            "median_6_cpu": _pct(six_cpu, 50), "p90_6_cpu": _pct(six_cpu, 90),
+            "median_6_warm": _pct(six_warm, 50), "p90_6_warm": _pct(six_warm, 90),
+            "median_all": _pct([r["wall"] for r in rows], 50), "p90_all":
                 _pct([r["wall"] for r in rows], 90),
             "reasons": dict(Counter(r["reason"] for r in rows if not r.get("verified"))),
             "laddered": sum(r.get("extra_solves", 0) > 0 for r in ok),
@@ -210,15 +214,21 @@ def markdown(data: dict[str, Any], command: str) -> str:
              "spacing 0.8-1.95 m, height steps up to +-0.4 m, shoulder 0.5-6 kg, each hand "
              "0.5-2 kg, nominal 1 m arms. Every layout is planned with the defaults for each "
              "catch and each seed (the layout's own seed and the next ones); a run counts "
-             f"when it plans and verifies below {TOLERANCE:g}. Wall time per plan on "
-             "this machine, solver builds included (the first seed of a layout builds the "
-             "solvers of its robot).", "",
+             f"when it plans and verifies below {TOLERANCE:g}. Times per plan: wall time "
+             "on a shared two-core machine (other jobs ran alongside, so wall time is "
+             "inflated) and the process's CPU time, solver builds included (the first "
+             "seed of a layout and catch builds the solvers of its robot; the later seeds "
+             "reuse them).", "",
              "| quantity | value |", "|---|---|",
              f"| layouts | {s['layouts']} |", f"| runs (layout, seed, catch) | {s['runs']} |",
              f"| planned and verified | {s['planned']} ({100 * s['rate']:.1f} %) |"]
     for catch, (good, n) in s["per_catch"].items():
         lines.append(f"| {catch} catch | {good} of {n} |")
     lines += [f"| median / p90 wall, 6-bar layouts [s] | {s['median_6']:.2f} / {s['p90_6']:.2f} |",
+              f"| median / p90 CPU, 6-bar layouts [s] | {s['median_6_cpu']:.2f} / "
+              f"{s['p90_6_cpu']:.2f} |",
+              f"| median / p90 CPU, 6-bar layouts, solvers already built [s] | "
+              f"{s['median_6_warm']:.2f} / {s['p90_6_warm']:.2f} |",
               f"| median / p90 wall, all [s] | {s['median_all']:.2f} / {s['p90_all']:.2f} |",
               f"| runs where the retry ladder climbed | {s['laddered']} |",
               f"| ladder: extra solves, their solver time [s] | {s['extra_solves']}, "

@@ -2,9 +2,11 @@
 
 When every rung of a phase's retry ladder (:mod:`monkeybar_pin.ocp.retry`) fails,
 :func:`relaxed_step` solves the same phase over the widest horizon of the ladder
-with the torque limit as a variable: ``|tau_j| <= s_j limit_j``, ``s_j`` minimised
-(a large weight over the phase's own cost). If the smallest ``s`` exceeds one,
-the step needs more torque than the robot has: the diagnosis says how much. If
+with the torque limit as a variable: ``|tau_j| <= c_j`` [N m], ``sum_j c_j``
+minimised (a large weight over the phase's own cost; the robot's own limits play
+no part, so the answer does not depend on them). If a ``c_j`` exceeds its limit,
+the step needs more torque than the robot has: the diagnosis says how much (a
+local optimum of the relaxed problem: a torque that suffices, not a proven least). If
 it does not, the relaxed solution satisfies the real limits and seeds a last
 solve of the real phase (a rescue); should that fail too, the active bounds of
 the relaxed solution name the reason (the duration window: time; joint limits).
@@ -28,10 +30,10 @@ from monkeybar_pin.ocp.problem import SolverOptions, Transcription
 from monkeybar_pin.ocp.retry import HORIZON_PERIODS, Attempt
 from monkeybar_pin.ocp.solve import solve_nlp
 
-RELAXED_WEIGHT = 1e4
-"""Weight of the torque-limit scale ``sum_j s_j`` in the relaxed problem."""
+RELAXED_WEIGHT = 1e3
+"""Weight [1/(N m)] of the torque caps ``sum_j c_j`` in the relaxed problem."""
 TORQUE_SLACK = 1e-3
-"""A relaxed scale above ``1 + TORQUE_SLACK`` is a torque diagnosis."""
+"""A relaxed cap above ``(1 + TORQUE_SLACK)`` times the limit is a torque diagnosis."""
 
 
 @dataclass(frozen=True)
@@ -78,27 +80,25 @@ def reach_problem(spec: PhaseSpec, tr: Transcription) -> str | None:
 
 def relaxed_step(spec: PhaseSpec, tr: Transcription, solver: SolverOptions,
                  ) -> tuple[NDArray[np.float64], PhaseResult] | None:
-    """Solve ``spec`` over the widest horizon with the torque limits scaled by variables.
+    """Solve ``spec`` over the widest horizon with the torque limits as variables.
 
     Returns:
         The torque each actuated joint needed [N m] and the relaxed solution, or
         ``None`` if the relaxed problem did not converge from any guess.
     """
     ph = widest(spec, tr)
-    limits = np.asarray(spec.robot.torque_limits, dtype=float)
     for kind in ("linear", "noise", "pump"):
         nlp, block = build_phase(ph, tr)
         nu = spec.robot.nu
-        scale = nlp.variable("phase0/torque_scale", nu, 1, 0.0, np.inf, 1.0)
+        caps = nlp.variable("phase0/torque_cap", nu, 1, 0.0, np.inf, 1.0)
         torques = [block.U] + ([block.Um] if block.Um is not None else [])
         for name in ("phase0/u", "phase0/um")[: len(torques)]:
             nlp.set_bounds(name, -np.inf, np.inf)
         for i, u in enumerate(torques):
-            rows = u.shape[0]
-            cap = ca.repmat((scale * ca.DM(limits)).T, rows, 1)
+            cap = ca.repmat(caps.T, u.shape[0], 1)
             nlp.constrain(f"phase0/torque_cap{i}", ca.vec(ca.vertcat(cap - u, cap + u)),
                           0.0, np.inf)
-        nlp.minimize(RELAXED_WEIGHT * ca.sum1(scale))
+        nlp.minimize(RELAXED_WEIGHT * ca.sum1(caps))
         nlp.structure.append(("relaxed_torque", nu))
         seed_guess(nlp, block, kind, spec.index, goal=goal_configurations(
             spec.robot, spec.target)[0], swings=2)
@@ -106,8 +106,8 @@ def relaxed_step(spec: PhaseSpec, tr: Transcription, solver: SolverOptions,
             w, report = solve_nlp(nlp, solver, name="relaxed")
         except PlanningFailed:
             continue
-        s = np.asarray(ca.Function("s", [nlp.problem()["x"]], [scale])(w)).ravel()
-        return s * limits, result_from(nlp, block, w, report, verify=False)
+        needed = np.asarray(ca.Function("caps", [nlp.problem()["x"]], [caps])(w)).ravel()
+        return needed, result_from(nlp, block, w, report, verify=False)
     return None
 
 
