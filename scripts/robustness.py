@@ -134,8 +134,11 @@ def feasible_after_all(err: PlanningFailed, starts: int = 12) -> bool:
 
 
 def robustness(cases: list[LayoutCase], seeds: int, catches: tuple[str, ...],
-               check: int) -> dict[str, Any]:
-    """Every case for every catch and seed; a sample of failures re-checked."""
+               check: int, log: str | None = None) -> dict[str, Any]:
+    """Every case for every catch and seed; a sample of failures re-checked.
+
+    With ``log``, each row is also appended to that JSON-lines file as it is done.
+    """
     nominal, rows, checked = nominal_robot(), [], []
     for case in cases:
         robot, layout = case.robot(nominal), case.layout()
@@ -150,6 +153,11 @@ def robustness(cases: list[LayoutCase], seeds: int, catches: tuple[str, ...],
                                     "seed": row["seed"], "reason": row["reason"],
                                     "feasible_after_all": feasible})
                 rows.append(row)
+                if log:
+                    with open(log, "a") as f:
+                        f.write(json.dumps({"row": row, "checked": checked[-1:]
+                                            if err is not None and checked else []},
+                                           default=float) + "\n")
                 print(f"layout {case.index:3d} ({len(layout)} bars) {catch:6s} seed "
                       f"{row['seed']:5d}: {'ok' if row.get('verified') else row['reason']} "
                       f"{row['wall']:.2f} s", flush=True)
@@ -271,6 +279,8 @@ def main() -> int:
     ap.add_argument("--quality-seeds", type=int, default=50)
     ap.add_argument("--quality-layouts", type=int, default=6)
     ap.add_argument("--quick", action="store_true", help="two layouts, tiny quality study")
+    ap.add_argument("--shard", default="0/1", help="i/n: run the layouts with index %% n == i")
+    ap.add_argument("--log", help="append each run to this JSON-lines file as it is done")
     ap.add_argument("--json", help="write the raw results here")
     ap.add_argument("--from-json", help="report results saved by --json, comma-separated "
                     "files merged (no planning)")
@@ -282,11 +292,21 @@ def main() -> int:
         data = {"cases": [], "rows": [], "checked": [], "quality": []}
         for path in args.from_json.split(","):  # several runs (e.g. robustness, quality)
             with open(path) as f:
+                if path.endswith(".jsonl"):  # rows logged by --log
+                    for line in f:
+                        entry = json.loads(line)
+                        data["rows"].append(entry["row"])
+                        data["checked"] += entry["checked"]
+                    continue
                 for key, value in json.load(f).items():
                     data[key] += value
+        data["cases"] = data["cases"] or [{"index": i} for i in
+                                          sorted({r["layout"] for r in data["rows"]})]
     else:
         cases = generate(args.layouts)
-        data = robustness(cases, args.seeds, tuple(args.catches.split(",")), args.check)
+        shard, shards = (int(x) for x in args.shard.split("/"))
+        data = robustness([c for c in cases if c.index % shards == shard], args.seeds,
+                          tuple(args.catches.split(",")), args.check, args.log)
         paper = traverse_cases()
         if args.quick:
             paper = dict(list(paper.items())[:1])

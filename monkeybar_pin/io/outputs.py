@@ -46,5 +46,6 @@ def summary(traj: Trajectory, spec: TraverseSpec) -> dict[str, Any]:
             "total_effort": st.get("total_effort"), "duration": st.get("duration"),
             "iterations": st.get("iterations"), "solve_time": st.get("solve_time"),
             "wall_time": st.get("wall_time"),
+            "ladder": st.get("ladder"), "phase_attempts": st.get("phase_attempts"),
             "verification": {k: v for k, v in ver.items() if k != "phases"},
             "versions": traj.versions}

@@ -115,10 +115,9 @@ def _solve_one(spec: TraverseSpec, graph: PhaseGraph, p: int, results: list[Phas
             res = result_from(nlp, block, w, report, spec.solver.verify)
     if res is None:
         outcome = solve_step(ph, spec.transcription, spec.solver, guess=spec.guess,
-                             seed=spec.seed + p, budget=spec.retry_budget, pose=pose)
-        res = outcome.result
-        if res is None:
-            return None, 0, outcome
+                             seed=spec.seed + p, budget=spec.retry_budget, pose=pose,
+                             finish=lambda r: _refined(spec, r))
+        return outcome.result, outcome.refinements, outcome
     return (*_refined(spec, res), outcome)
 
 
@@ -160,9 +159,14 @@ def _last_resort(spec: TraverseSpec, graph: PhaseGraph, p: int, results: list[Ph
     tr, solver = spec.transcription, spec.solver
     relaxed = relaxed_step(ph, tr, solver)
     limits = np.asarray(ph.robot.torque_limits, dtype=float)
-    res = None
+    res, done = None, 0
     if relaxed is not None and np.all(relaxed[0] <= limits * (1 + TORQUE_SLACK)):
         res = rescue(ph, tr, solver, relaxed[1])
+    if res is not None:
+        try:
+            res, done = _refined(spec, res)
+        except PlanningFailed:
+            res = None
     if res is None:
         i = graph.grip_bars[p]
         raise diagnosed_failure(ph, tr, solver, (i, i + 1), tuple(tried),
@@ -170,7 +174,7 @@ def _last_resort(spec: TraverseSpec, graph: PhaseGraph, p: int, results: list[Ph
     tried.append(Attempt(Rung("relaxed", spec.seed + p, None, res.spec.knots / ph.knots),
                          res.report.status, True, branch_index(ph, res.q[-1]), False,
                          res.effort, res.duration, res.report.solve_time))
-    return _refined(spec, res)
+    return res, done
 
 
 def _solve_sequential(spec: TraverseSpec, graph: PhaseGraph,

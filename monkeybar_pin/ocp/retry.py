@@ -24,8 +24,8 @@ recorded as an :class:`Attempt`.
 from __future__ import annotations
 
 import time
-from collections.abc import Iterator
-from dataclasses import asdict, dataclass
+from collections.abc import Callable, Iterator
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -37,6 +37,9 @@ from monkeybar_pin.ocp.guess import goal_configurations
 from monkeybar_pin.ocp.horizon import at_bound, horizon_scales, pendulum_period, widened
 from monkeybar_pin.ocp.phase import PhaseResult, solve_phase
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
+
+Finish = Callable[[PhaseResult], tuple[PhaseResult, int]]
+"""Turns a solved phase into the kept one (and its refinement rounds)."""
 
 HORIZON_PERIODS = 3.0
 """Widest horizon of the ladder, in pendulum periods of the hanging robot."""
@@ -119,12 +122,14 @@ class StepOutcome:
         attempts: Every solve, in order.
         error: The first rung's failure, or ``None``.
         wall_time: Wall time of the ladder [s].
+        refinements: Refinement rounds of the chosen result (by ``finish``).
     """
 
     result: PhaseResult | None
     attempts: tuple[Attempt, ...]
     error: PlanningFailed | None
     wall_time: float
+    refinements: int = 0
 
 
 def rungs(spec: PhaseSpec, tr: Transcription, guess: str, seed: int,
@@ -195,7 +200,7 @@ def _attempt(spec: PhaseSpec, tr: Transcription, solver: SolverOptions, rung: Ru
 
 def solve_step(spec: PhaseSpec, tr: Transcription, solver: SolverOptions, *,
                guess: str, seed: int, budget: float, pose: int | None = None,
-               ) -> StepOutcome:
+               finish: Finish | None = None) -> StepOutcome:
     """Solve one phase, climbing the ladder when the plain solve is not good.
 
     Args:
@@ -207,6 +212,9 @@ def solve_step(spec: PhaseSpec, tr: Transcription, solver: SolverOptions, *,
         budget: Wall-time budget of the ladder [s]; 0 runs the first rung only.
         pose: Required catch pose (a result ending in another is not kept), or
             ``None``: the hanging pose is preferred, another is kept only when cheaper.
+        finish: Applied to each result before it is kept (verified refinement);
+            returns the finished result and its refinement rounds. A result whose
+            finishing fails counts as a failed rung.
     """
     t0 = time.perf_counter()
     wanted = HANGING if pose is None else pose
@@ -216,17 +224,22 @@ def solve_step(spec: PhaseSpec, tr: Transcription, solver: SolverOptions, *,
     ladder = iter(rungs(spec, tr, guess, seed, pose))
     while True:
         if res is not None and (pose is None or att.pose == pose):
-            kept.append(res)
-            if att.pose == wanted:
-                break
+            try:
+                kept.append(finish(res) if finish is not None else (res, 0))
+            except PlanningFailed as err:
+                attempts[-1] = replace(att, status=f"refinement: {err.status}", success=False)
+            else:
+                if att.pose == wanted:
+                    break
         rung = next(ladder, None)
         if rung is None or budget <= 0 or time.perf_counter() - t0 > budget:
             break
         res, att, _ = _attempt(spec, tr, solver, rung)
         attempts.append(att)
-    best = min(kept, key=lambda r: merit(r, tr)) if kept else None
-    return StepOutcome(best, tuple(attempts), error if best is None else None,
-                       time.perf_counter() - t0)
+    best = min(kept, key=lambda r: merit(r[0], tr)) if kept else None
+    return StepOutcome(None if best is None else best[0], tuple(attempts),
+                       error if best is None else None, time.perf_counter() - t0,
+                       0 if best is None else best[1])
 
 
 def first_failure(outcome: StepOutcome) -> PlanningFailed:
