@@ -164,8 +164,12 @@ def robustness(cases: list[LayoutCase], seeds: int, catches: tuple[str, ...],
     return {"cases": [asdict(c) for c in cases], "rows": rows, "checked": checked}
 
 
-def quality(named: dict[str, tuple[Robot, BarLayout]], seeds: int) -> list[dict[str, Any]]:
-    """Per case: efforts over ``seeds`` seeds, and how many land within 1% of the best."""
+def quality(named: dict[str, tuple[Robot, BarLayout]], seeds: int,
+            log: str | None = None) -> list[dict[str, Any]]:
+    """Per case: efforts over ``seeds`` seeds, and how many land within 1% of the best.
+
+    With ``log``, each case is also appended to that JSON-lines file as it is done.
+    """
     out = []
     for name, (robot, layout) in named.items():
         efforts = []
@@ -182,6 +186,9 @@ def quality(named: dict[str, tuple[Robot, BarLayout]], seeds: int) -> list[dict[
                     "within": sum(e <= 1.01 * best for e in ok), "failed": seeds - len(ok)})
         print(f"quality {name}: {out[-1]['within']}/{seeds} within 1% of {best:.2f}",
               flush=True)
+        if log:
+            with open(log, "a") as f:
+                f.write(json.dumps({"quality": out[-1]}) + "\n")
     return out
 
 
@@ -297,6 +304,9 @@ def main() -> int:
                 if path.endswith(".jsonl"):  # rows logged by --log
                     for line in f:
                         entry = json.loads(line)
+                        if "quality" in entry:
+                            data["quality"].append(entry["quality"])
+                            continue
                         data["rows"].append(entry["row"])
                         data["checked"] += entry["checked"]
                     continue
@@ -315,7 +325,8 @@ def main() -> int:
         nominal = nominal_robot()
         named = {**paper, **{f"random {c.index}": (c.robot(nominal), c.layout())
                              for c in cases[: args.quality_layouts]}}
-        data["quality"] = quality(named, args.quality_seeds) if args.quality_seeds else []
+        data["quality"] = (quality(named, args.quality_seeds, args.log)
+                           if args.quality_seeds else [])
     if args.json:
         with open(args.json, "w") as f:
             json.dump(data, f, indent=1, default=float)
