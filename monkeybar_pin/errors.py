@@ -153,6 +153,10 @@ class ProblemTooLarge(MonkeybarError):
             + (", or mode = 'sequential' (one phase per NLP)" if mode == "graph" else ""))
 
 
+FAILED_ITERATE_FILE = "failed_iterate.npy"
+"""File (in the output directory) where ``monkeybar plan`` saves a failed plan's last iterate."""
+
+
 class PlanningFailed(MonkeybarError):
     """IPOPT did not return a solution; nothing is returned as success.
 
@@ -160,17 +164,41 @@ class PlanningFailed(MonkeybarError):
         status: IPOPT's return status string.
         stats: The solver statistics dictionary.
         best_iterate: The last iterate (decision vector) IPOPT reached.
+        step: Index of the failed phase, or ``None`` (a single solve).
+        bars: ``(i, j)``: the failed phase swings from bar i to bar j, or ``None``.
+        reason: The diagnosed physical reason (``"torque"``, ``"reach"``, ``"time"``,
+            ``"joint_limits"``) or ``None``.
+        diagnosis: One line explaining it (e.g. the torque the step needs).
+        tried: What the planner tried for the step, one entry per attempt.
+        phase: The failed phase's spec (with its start state), or ``None``.
     """
 
-    def __init__(self, status: str, stats: dict[str, Any], best_iterate: Any) -> None:
+    def __init__(self, status: str, stats: dict[str, Any], best_iterate: Any, *,
+                 step: int | None = None, bars: tuple[int, int] | None = None,
+                 reason: str | None = None, diagnosis: str | None = None,
+                 tried: tuple[str, ...] = (), phase: Any = None) -> None:
         self.status = status
         self.stats = stats
         self.best_iterate = best_iterate
+        self.step = step
+        self.bars = bars
+        self.reason = reason
+        self.diagnosis = diagnosis
+        self.tried = tried
+        self.phase = phase
+        where = ""
+        if step is not None:
+            where = f"step {step}" + (f" (bar {bars[0]} -> {bars[1]})" if bars else "") + ": "
+        shown = "; ".join(tried[:4]) + ("; ..." if len(tried) > 4 else "")
+        tries = f" after {len(tried)} attempts ({shown})" if tried else ""
+        why = (f" Diagnosis: {diagnosis}." if diagnosis else
+               " Try another initial guess, more iterations (max_iter) or looser bounds.")
+        kept = (f" The last iterate is .best_iterate (monkeybar plan saves it as "
+                f"OUT.failed/{FAILED_ITERATE_FILE}, beside the output folder OUT)."
+                if best_iterate is not None else "")
         super().__init__(
-            f"IPOPT failed with status {status!r} after {stats.get('iter_count', '?')} "
-            "iterations; try another initial guess, more iterations (max_iter) or "
-            "looser bounds. The last iterate is in .best_iterate."
-        )
+            f"{where}IPOPT failed with status {status!r} (last solve: "
+            f"{stats.get('iter_count', '?')} iterations){tries}.{why}{kept}")
 
 
 class ScenarioError(MonkeybarError):

@@ -22,7 +22,7 @@ from monkeybar_pin.cli._common import (
     write_json,
 )
 from monkeybar_pin.cli._interrupt import check_interrupt, partial, uninterruptible
-from monkeybar_pin.errors import PlanningFailed
+from monkeybar_pin.errors import FAILED_ITERATE_FILE, PlanningFailed
 from monkeybar_pin.io.outputs import (
     check_output_dir,
     failure_dir,
@@ -115,7 +115,7 @@ def _failed(stage: Path, out: Path, spec: TraverseSpec, err: PlanningFailed, t0:
             say: Any) -> int:
     """Write the failure report into ``<out>.failed/``; ``out`` itself is left as it was."""
     if err.best_iterate is not None:
-        np.save(stage / "failed_iterate.npy", np.asarray(err.best_iterate, dtype=float))
+        np.save(stage / FAILED_ITERATE_FILE, np.asarray(err.best_iterate, dtype=float))
     write_json(stage / "summary.json", {
         "success": False, "mode": spec.mode, "status": err.status, "message": str(err),
         "scenario": spec.to_dict(), "stats": err.stats,
@@ -123,7 +123,7 @@ def _failed(stage: Path, out: Path, spec: TraverseSpec, err: PlanningFailed, t0:
     report = failure_dir(out)
     with uninterruptible():
         publish(stage, report)
-    say(f"failure report (summary.json, failed_iterate.npy) in {report}; {out} is unchanged")
+    say(f"failure report (summary.json, {FAILED_ITERATE_FILE}) in {report}; {out} is unchanged")
     print(f"monkeybar plan: {err}", file=sys.stderr)
     return EXIT_FAILED
 

@@ -57,6 +57,7 @@ def summary(traj: Trajectory, spec: TraverseSpec) -> dict[str, Any]:
             "seed_solve_time": st.get("seed_solve_time", 0.0),
             "total_solve_time": st.get("total_solve_time", st.get("solve_time")),
             "wall_time": st.get("wall_time"),
+            "ladder": st.get("ladder"), "phase_attempts": st.get("phase_attempts"),
             "verification": {k: v for k, v in ver.items() if k != "phases"},
             "versions": traj.versions}
 

@@ -68,6 +68,9 @@ class TraverseSpec:
             phase in sequential mode; in graph mode the phase-by-phase seeds are
             refined up to this many times, then the whole graph up to this many
             rounds more.
+        retry_budget: Wall-time budget of each phase's retry ladder [s] (other
+            guesses, catch poses and wider horizons, tried only when the first
+            solve fails or ends in a flipped catch pose); 0 disables the ladder.
     """
 
     robot: Robot
@@ -85,6 +88,7 @@ class TraverseSpec:
     graph_seed: GraphSeed = "phases"
     max_state_error: float | None = 1e-3
     refinements: int = 3
+    retry_budget: float = 30.0
 
     def __post_init__(self) -> None:
         check_types(self)
@@ -102,6 +106,9 @@ class TraverseSpec:
         for name in ("refinements", "seed"):
             if getattr(self, name) < 0:
                 raise InvalidParameter(f"{name} must be an integer >= 0, got {getattr(self, name)}")
+        if not (isinstance(self.retry_budget, (int, float)) and 0 <= self.retry_budget < math.inf):
+            raise InvalidParameter(
+                f"retry_budget must be a finite time >= 0 [s], got {shown(self.retry_budget)}")
         if self.start == "two_bars" and len(self.layout) < 3:
             raise InvalidParameter("starting on two bars needs at least three bars")
         missing = [n for n in FRAME_NAMES if n not in self.robot.frame_names]
