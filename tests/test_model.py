@@ -233,7 +233,7 @@ def _three_joints() -> str:
         (_three_joints(), r"more than one passive joint \['grip', 'hand2_fixed'\]"),
         (
             NOMINAL.replace(GRIP_LIMIT, "<limit effort='5'").replace(SHOULDER_LIMIT, GRIP_LIMIT),
-            "passive joint 'shoulder_joint' must attach to the root link 'bar'",
+            "passive joint 'shoulder_joint' must hang from the root link 'bar'",
         ),
         (
             NOMINAL.replace(
@@ -244,18 +244,14 @@ def _three_joints() -> str:
         ),
         (NOMINAL.replace('<axis xyz="0 -1 0"/>', '<axis xyz="0 0 1"/>'), "not horizontal"),
         (
-            NOMINAL.replace('name="grip" type="revolute"', 'name="grip" type="continuous"'),
-            "'continuous'.*wide limits",
-        ),
-        (
             NOMINAL.replace(
                 'name="shoulder_joint" type="revolute"', 'name="shoulder_joint" type="prismatic"'
             ),
-            "'prismatic'",
+            "'shoulder_joint' has type 'prismatic'.*make it fixed",
         ),
         (
             NOMINAL.replace('name="grip" type="revolute"', 'name="grip" type="floating"'),
-            "'floating'",
+            "'grip' has type 'floating'.*root the URDF at the bar",
         ),
     ],
 )

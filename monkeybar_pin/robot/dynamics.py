@@ -21,6 +21,7 @@ cache still applies).
 from __future__ import annotations
 
 import weakref
+import xml.etree.ElementTree as ET
 from collections.abc import Mapping
 from dataclasses import dataclass
 
@@ -32,7 +33,7 @@ from monkeybar_pin.errors import FrameNotFound
 from monkeybar_pin.robot import bridge as _bridge
 from monkeybar_pin.robot.editing import without_grip
 from monkeybar_pin.robot.model import Robot
-from monkeybar_pin.robot.urdf import parse_urdf
+from monkeybar_pin.robot.urdf import parse_urdf, rpy_matrix
 
 
 @dataclass(frozen=True)
@@ -96,9 +97,48 @@ def planar_root_axes(robot: Robot) -> np.ndarray:
     return np.concatenate([plane.horizontal, plane.vertical, plane.normal])
 
 
+def _grip_child_rotation(robot: Robot) -> np.ndarray:
+    """World rotation of the grip joint's child link frame at dead hang (3x3)."""
+    child = parse_urdf(robot.urdf).joints[robot.grip_joint].child
+    data = robot.data()
+    pinocchio.framesForwardKinematics(robot.model, data, np.zeros(robot.nq))
+    return np.asarray(data.oMf[robot.frame_id(child)].rotation)
+
+
+def _turn_origin(elem: ET.Element, rotation: np.ndarray) -> None:
+    """Pre-multiply the ``<origin>`` of ``elem`` (identity if absent) by ``rotation``."""
+    origin = elem.find("origin")
+    if origin is None:
+        origin = ET.SubElement(elem, "origin")
+    xyz = np.array([float(v) for v in origin.get("xyz", "0 0 0").split()])
+    rpy = np.array([float(v) for v in origin.get("rpy", "0 0 0").split()])
+    pose = rotation @ rpy_matrix(rpy)
+    origin.set("xyz", " ".join(repr(float(v)) for v in rotation @ xyz))
+    origin.set("rpy", " ".join(repr(float(v)) for v in pinocchio.rpy.matrixToRpy(pose)))
+
+
 def _free_root_urdf(robot: Robot) -> str:
-    """The URDF of ``robot`` without its bar side (the grip joint's child is the root)."""
-    return without_grip(robot.urdf, robot.grip_joint)
+    """The URDF of ``robot`` without its bar side (the grip joint's child is the root).
+
+    The new root link is re-expressed in a world-aligned frame (its inertial, visuals,
+    collisions and child joint origins turned by the world rotation of its frame at
+    dead hang), so the free planar root at ``theta1 = 0`` is the fixed robot at
+    ``q = 0``, whatever rotation the grip joint's origin carries.
+    """
+    text = without_grip(robot.urdf, robot.grip_joint)
+    rotation = _grip_child_rotation(robot)
+    if np.allclose(rotation, np.eye(3), atol=1e-12):
+        return text
+    tree, root = parse_urdf(text), ET.fromstring(text)
+    for elem in root:
+        if elem.tag == "link" and elem.get("name") == tree.root:
+            for part in [*elem.findall("inertial"), *elem.findall("visual"),
+                         *elem.findall("collision")]:
+                _turn_origin(part, rotation)
+        parent = elem.find("parent")
+        if elem.tag == "joint" and parent is not None and parent.get("link") == tree.root:
+            _turn_origin(elem, rotation)
+    return ET.tostring(root, encoding="unicode")
 
 
 def _planar_root_joint(robot: Robot) -> pinocchio.JointModelComposite:

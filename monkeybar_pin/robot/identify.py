@@ -19,16 +19,37 @@ from monkeybar_pin.robot.urdf import UrdfTree
 
 _SUPPORTED = ("revolute", "fixed")
 _AXIS_TOL = 1e-9
+_HAND_WORDS = ("hand", "hook", "grip")
+_TYPE_HINTS = {
+    "prismatic": "a brachiator's joints rotate: make it fixed, or model the slide as a "
+                 "revolute joint",
+    "floating": "the bar holds the robot: remove the floating joint and root the URDF at "
+                "the bar (or at a 'world' link welded to it)",
+    "planar": "the bar holds the robot: remove the planar joint and root the URDF at the bar",
+    "continuous": "load the URDF through load_robot, which reads continuous joints as "
+                  "unbounded revolute joints",
+}
 
 
 def _check_types(tree: UrdfTree) -> None:
     for j in tree.joints.values():
         if j.type not in _SUPPORTED:
-            hint = " (use revolute with wide limits)" if j.type == "continuous" else ""
+            hint = _TYPE_HINTS.get(j.type, "use revolute, continuous or fixed")
             raise ModelStructureError(
-                f"joint {j.name!r} has type {j.type!r}; only revolute and fixed joints "
-                f"are supported{hint}"
+                f"joint {j.name!r} has type {j.type!r}; only revolute (or continuous) and "
+                f"fixed joints are supported: {hint}"
             )
+
+
+def fixed_to_root(tree: UrdfTree, link: str) -> bool:
+    """Whether ``link`` is the root link or welded to it through fixed joints only."""
+    by_child = {j.child: j for j in tree.joints.values()}
+    while link != tree.root:
+        joint = by_child[link]
+        if joint.type != "fixed":
+            return False
+        link = joint.parent
+    return True
 
 
 def identify_joints(
@@ -37,14 +58,17 @@ def identify_joints(
     """Find the passive grip joint and the actuated joints.
 
     Without overrides a revolute joint is actuated if its ``<limit effort>`` is > 0
-    and passive if it is 0.
+    and passive if it is 0. ``grip_joint`` makes a joint passive whatever its effort
+    (a hook joint whose URDF gives it the motor's effort). The grip joint hangs from
+    the root link, or from a link welded to it by fixed joints (a ``world`` root,
+    then the ladder's frame).
 
     Returns:
         ``(grip_joint, actuated_joints)``, actuated in file order.
 
     Raises:
         ModelStructureError: Unsupported joint type, no actuated joint, no passive
-            joint or more than one, a grip joint not on the root link, or an
+            joint or more than one, a grip joint not welded to the root link, or an
             actuated joint not carried by the grip joint.
         JointNotFound: An override names an unknown joint.
     """
@@ -80,10 +104,11 @@ def identify_joints(
         raise ModelStructureError(
             f"grip joint {grip_joint!r} is actuated; the passive joint is {grip!r}"
         )
-    if tree.joints[grip].parent != tree.root:
+    if not fixed_to_root(tree, tree.joints[grip].parent):
         raise ModelStructureError(
-            f"passive joint {grip!r} must attach to the root link {tree.root!r} (the bar), "
-            f"not to {tree.joints[grip].parent!r}"
+            f"passive joint {grip!r} must hang from the root link {tree.root!r} (the bar) "
+            f"or a link welded to it by fixed joints, not from the moving link "
+            f"{tree.joints[grip].parent!r}; pass grip_joint=... to name the hook joint"
         )
     carried = set(tree.subtree_links(tree.joints[grip].child))
     for name in act:
@@ -186,11 +211,13 @@ def check_moving_mass(tree: UrdfTree, grip: str, model: pinocchio.Model) -> None
 
 
 def default_grip_frame(tree: UrdfTree, grip: str) -> str:
-    """The grip joint's child link, or a fixed ``*hand*`` child sitting on the grip axis."""
+    """The grip joint's child link, or a fixed ``*hand*`` (``*hook*``, ``*grip*``) child
+    sitting on the grip axis."""
     child = tree.joints[grip].child
     for j in tree.child_joints(child):
         at_joint = np.linalg.norm(j.origin[:3, 3]) < 1e-9
-        if j.type == "fixed" and at_joint and "hand" in j.child.lower():
+        named = any(word in j.child.lower() for word in _HAND_WORDS)
+        if j.type == "fixed" and at_joint and named:
             return j.child
     return child
 
@@ -198,11 +225,16 @@ def default_grip_frame(tree: UrdfTree, grip: str) -> str:
 def default_free_hand(tree: UrdfTree, grip: str, plane: Any) -> str:
     """The leaf link farthest (in the plane) from the grip joint at dead hang.
 
+    Leaves named ``*hand*``, ``*hook*`` or ``*grip*`` are preferred, so a sensor link
+    sticking out further does not pass for the hand.
+
     Raises:
         ModelStructureError: Several leaves are equally far.
     """
     poses = tree.link_poses()
     leaves = [n for n in tree.subtree_links(tree.joints[grip].child) if not tree.child_joints(n)]
+    named = [n for n in leaves if any(word in n.lower() for word in _HAND_WORDS)]
+    leaves = named or leaves
     dist = {n: float(np.linalg.norm(plane.to_plane(poses[n][:3, 3]))) for n in leaves}
     best = max(dist.values())
     farthest = [n for n in leaves if dist[n] > best - 1e-9]
@@ -230,3 +262,18 @@ def chain_to(tree: UrdfTree, grip: str, tip: str) -> tuple[str, ...]:
             path.append(joint.name)
         link = joint.parent
     return (grip, *reversed(path))
+
+
+def check_serial(tree: UrdfTree, grip: str, chain: Sequence[str]) -> None:
+    """Check that every moving joint lies on the chain from the grip to the free hand.
+
+    Raises:
+        ModelStructureError: A moving joint off that chain (a branching tree).
+    """
+    moving = [j.name for j in tree.joints.values() if j.type != "fixed"]
+    off = [n for n in moving if n not in chain]
+    if off:
+        raise ModelStructureError(
+            f"joints {off} are off the chain {list(chain)} from the grip joint {grip!r} "
+            "to the free hand: branching trees are not supported; make them fixed, or "
+            "remove the branch")

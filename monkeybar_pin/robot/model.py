@@ -23,13 +23,20 @@ from monkeybar_pin.errors import FrameNotFound, MalformedURDF, URDFNotFound
 from monkeybar_pin.robot.identify import (
     chain_to,
     check_moving_mass,
+    check_serial,
     default_free_hand,
     default_grip_frame,
     identify_joints,
     plane_of_motion,
     torque_limits_of,
 )
-from monkeybar_pin.robot.urdf import UrdfTree, check_inertias, parse_urdf, read_source
+from monkeybar_pin.robot.urdf import (
+    UrdfTree,
+    check_inertias,
+    normalize_urdf,
+    parse_urdf,
+    read_source,
+)
 
 _EZ = np.array([0.0, 0.0, 1.0])
 
@@ -253,8 +260,17 @@ def _hand_frames(tree: UrdfTree, grip: str, plane: Plane, grip_frame: str | None
 
 
 def _shoulder_frame(tree: UrdfTree, grip_frame: str, chain: Sequence[str],
-                    actuated: Sequence[str]) -> str | None:
-    """A link named ``*shoulder*`` (not the grip frame), else the first actuated chain link."""
+                    actuated: Sequence[str], given: str | None) -> str | None:
+    """The given frame, a link named ``*shoulder*`` (not the grip frame), else the first
+    actuated chain link (a tail, for an arm-tail-arm robot).
+
+    Raises:
+        FrameNotFound: ``given`` is not a link of the URDF.
+    """
+    if given is not None:
+        if given not in tree.links:
+            raise FrameNotFound(given, tuple(tree.links))
+        return given
     shoulders = [n for n in tree.links if "shoulder" in n.lower() and n != grip_frame]
     on_chain = [tree.joints[j].child for j in chain if j in actuated]
     return shoulders[0] if shoulders else (on_chain[0] if on_chain else None)
@@ -265,6 +281,7 @@ def load_robot(
     *,
     grip_frame: str | None = None,
     free_hand_frame: str | None = None,
+    shoulder_frame: str | None = None,
     grip_joint: str | None = None,
     actuated: Sequence[str] | None = None,
     torque_limits: Mapping[str, float] | Sequence[float] | None = None,
@@ -276,13 +293,23 @@ def load_robot(
         grip_frame: Frame of the hand on the bar; default: the grip joint's child
             link, or a fixed child link named ``*hand*`` sitting on the grip axis.
         free_hand_frame: Frame of the swinging hand; default: the leaf link farthest
-            from the grip joint at dead hang.
-        grip_joint: Name of the passive grip joint; default: the one revolute joint
-            that is not actuated.
+            from the grip joint at dead hang (among leaves named ``*hand*``,
+            ``*hook*`` or ``*grip*`` if there are any).
+        shoulder_frame: Frame recorded as the shoulder (or tail) in traverses and
+            used to pick the hanging goal pose; default: a link named
+            ``*shoulder*``, else the child link of the first actuated chain joint.
+        grip_joint: Name of the passive grip joint, passive whatever its URDF
+            effort; default: the one revolute joint that is not actuated.
         actuated: Actuated joint names, overriding the URDF rule (``effort > 0``);
             for third-party URDFs whose efforts are all 0.
         torque_limits: Torque limits [N m] of the actuated joints (by name, or in
             the order of ``actuated``); default: the URDF efforts (``inf`` if 0).
+
+    The file is read as shipped: a root link the file never declares (``world``),
+    fixed joints above the grip joint, ``continuous`` joints (unbounded revolute),
+    transmissions, ``<gazebo>`` and other tags, and fixed sensor links are accepted
+    (:func:`~monkeybar_pin.robot.urdf.normalize_urdf`; :attr:`Robot.urdf` is the
+    normalised text).
 
     Returns:
         The validated robot.
@@ -293,20 +320,22 @@ def load_robot(
         ModelStructureError: Not a planar brachiator (see :class:`ModelStructureError`).
         InertiaError: Non-physical masses or inertias, or nothing to move.
         JointNotFound: An override names an unknown joint.
-        FrameNotFound: ``grip_frame`` or ``free_hand_frame`` is unknown.
+        FrameNotFound: ``grip_frame``, ``free_hand_frame`` or ``shoulder_frame`` is
+            unknown.
     """
     options = {
         k: v
         for k, v in dict(
             grip_frame=grip_frame,
             free_hand_frame=free_hand_frame,
+            shoulder_frame=shoulder_frame,
             grip_joint=grip_joint,
             actuated=None if actuated is None else tuple(actuated),
             torque_limits=torque_limits,
         ).items()
         if v is not None
     }
-    text = read_source(source)
+    text = normalize_urdf(read_source(source))
     tree = parse_urdf(text)
     check_inertias(tree)
     grip, act = identify_joints(tree, grip_joint, actuated)
@@ -318,6 +347,7 @@ def load_robot(
     actuation = _selection_matrix(model, act)
     grip_frame, free_hand_frame = _hand_frames(tree, grip, plane, grip_frame, free_hand_frame)
     chain = chain_to(tree, grip, free_hand_frame)
+    check_serial(tree, grip, chain)
     return Robot(
         urdf=text,
         name=tree.name,
@@ -329,7 +359,7 @@ def load_robot(
         actuation=actuation,
         grip_frame=grip_frame,
         free_hand_frame=free_hand_frame,
-        shoulder_frame=_shoulder_frame(tree, grip_frame, chain, act),
+        shoulder_frame=_shoulder_frame(tree, grip_frame, chain, act, shoulder_frame),
         chain_joints=chain,
         load_options=options,
     )

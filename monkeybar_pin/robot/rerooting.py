@@ -171,24 +171,40 @@ def _chain_points(robot: Robot, q: ArrayLike) -> NDArray[np.float64]:
     return np.array([robot.plane.to_plane(p) for p in [hands[0], *joints, hands[1]]])
 
 
-def _segment_angles(robot: Robot, q: ArrayLike) -> NDArray[np.float64]:
-    """Angle [rad] of each chain segment from the downward vertical (toward horizontal)."""
-    d = np.diff(_chain_points(robot, q), axis=0)
-    if np.any(np.linalg.norm(d, axis=1) < _TOL):
-        raise ModelStructureError(f"robot {robot.name!r} has a zero-length chain segment")
-    return np.arctan2(d[:, 0], -d[:, 1])
+def _chain_links(robot: Robot) -> list[str]:
+    """Names of the links moved by each chain joint (the joint's child links), sorted."""
+    tree = parse_urdf(robot.urdf)
+    return sorted(tree.joints[j].child for j in robot.chain_joints)
 
 
-def _affine_angles(robot: Robot) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """``(P, c)`` with segment angles ``= P q + c`` (mod 2 pi)."""
+def _link_angles(robot: Robot, q: ArrayLike, links: list[str]) -> NDArray[np.float64]:
+    """World rotation angle [rad] of each link frame about the plane normal, at ``q``.
+
+    Measured as the angle turning the plane's horizontal into the link frame's image of
+    it, so a chain of any link lengths (zero included: a tail on the shoulder axis)
+    has angles affine in ``q``.
+    """
+    data = robot.data()
+    pinocchio.framesForwardKinematics(robot.model, data, np.asarray(q, dtype=float))
+    n, h = robot.plane.normal, robot.plane.horizontal
+    out = []
+    for name in links:
+        r = data.oMf[robot.frame_id(name)].rotation @ h
+        out.append(np.arctan2(n @ np.cross(h, r), h @ r))
+    return np.array(out)
+
+
+def _affine_angles(robot: Robot, links: list[str]) -> NDArray[np.float64]:
+    """``P`` with link angles ``= P q + const`` (mod 2 pi)."""
     if len(robot.chain_joints) != robot.nq:
         raise ModelStructureError(
             f"robot {robot.name!r} has joints off the grip-to-hand chain; a root swap "
             "needs a single serial chain"
         )
-    c = _segment_angles(robot, np.zeros(robot.nq))
-    P = np.column_stack([_wrap(_segment_angles(robot, e) - c) for e in np.eye(robot.nq)])
-    return P, c
+    c = _link_angles(robot, np.zeros(robot.nq), links)
+    P = np.column_stack([_wrap(_link_angles(robot, 0.5 * e, links) - c) / 0.5
+                         for e in np.eye(robot.nq)])
+    return P
 
 
 @dataclass(frozen=True)
@@ -215,24 +231,32 @@ class RootSwap:
     def between(cls, source: Robot, target: Robot, *, seed: int = 0) -> RootSwap:
         """Identify the swap from ``source`` to ``target`` (e.g. ``reroot(source)``).
 
-        Each chain segment's angle is affine in ``q`` in both models; B's chain is A's
-        reversed, so B's segment angles equal A's plus pi. The fit is checked at
-        random configurations: all chain points (hands and joints) must coincide.
+        Each moving link's world angle about the plane normal is affine in ``q`` in
+        both models, and a catch keeps every link where it is: in B's coordinates
+        (rooted with its dead hang a half turn from A's) each angle is A's plus pi. The
+        fit is checked at random configurations: all chain points (hands and joints)
+        must coincide.
 
         Raises:
             ModelStructureError: The chains do not match or the map is not affine.
         """
-        Pa, ca_ = _affine_angles(source)
-        Pb, cb = _affine_angles(target)
+        links = _chain_links(source)
+        if not set(links) <= set(target.frame_names):
+            raise ModelStructureError(
+                f"robots {source.name!r} and {target.name!r} do not share one serial chain"
+            )
+        Pa, Pb = _affine_angles(source, links), _affine_angles(target, links)
         if Pa.shape != Pb.shape or abs(np.linalg.det(Pb)) < _TOL:
             raise ModelStructureError(
                 f"robots {source.name!r} and {target.name!r} do not share one serial chain"
             )
-        E = np.linalg.solve(Pb, Pa[::-1])
+        E = np.linalg.solve(Pb, Pa)
         if np.abs(E - np.round(E)).max() > 1e-7:
             raise ModelStructureError(f"root swap matrix is not integer-valued: {E}")
-        swap = cls(np.round(E) + 0.0, _wrap(np.linalg.solve(Pb, _wrap(ca_[::-1] + np.pi - cb))),
-                   source, target)
+        # Same pose: each link of B is A's link turned by a fixed body rotation, and B's
+        # dead hang is A's turned a half turn, so Pb q_B = Pa q_A + pi (mod 2 pi).
+        e0 = _wrap(np.linalg.solve(Pb, np.full(source.nq, np.pi)))
+        swap = cls(np.round(E) + 0.0, e0, source, target)
         rng = np.random.default_rng(seed)
         for q in rng.uniform(-np.pi, np.pi, (5, source.nq)):
             before = _chain_points(source, q)

@@ -1,7 +1,10 @@
 """Minimal URDF reader used to validate a robot before Pinocchio builds it.
 
 Only what the brachiator checks need is read: the kinematic tree (joint types,
-origins, axes, limits) and each link's inertial block. Geometry is ignored.
+origins, axes, limits) and each link's inertial block. Geometry, transmissions,
+``<gazebo>`` and any other tag are ignored. :func:`normalize_urdf` turns a file as
+shipped into the text Pinocchio and the bridge build: an undeclared root link
+(``world``) is declared, and ``continuous`` joints become unbounded revolute joints.
 """
 
 from __future__ import annotations
@@ -15,6 +18,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from monkeybar_pin.errors import InertiaError, MalformedURDF, URDFNotFound
+
+UNBOUNDED = 1e6  # [rad] position limit written for a continuous joint
 
 
 @dataclass(frozen=True)
@@ -63,7 +68,8 @@ class UrdfTree:
         name: Robot name.
         links: Links by name, in file order.
         joints: Joints by name, in file order.
-        root: Name of the root link (the one that is no joint's child).
+        root: Name of the root link (the one that is no joint's child); it may be
+            a link the file names as a parent without declaring it (``world``).
     """
 
     name: str
@@ -193,8 +199,28 @@ def read_source(source: str | os.PathLike[str]) -> str:
     return path.read_text(encoding="utf-8")
 
 
+def _undeclared_root(names: list[str], joints: list[JointInfo]) -> str | None:
+    """The one parent link that is never declared nor a child (e.g. ``world``), if any.
+
+    Raises:
+        MalformedURDF: A joint names an unknown child, or more than one unknown parent.
+    """
+    unknown = sorted({j.parent for j in joints if j.parent not in names})
+    children = {j.child for j in joints}
+    for j in joints:
+        if j.child not in names:
+            raise MalformedURDF(f"joint {j.name!r} refers to unknown link {j.child!r}")
+    if len(unknown) > 1 or (unknown and unknown[0] in children):
+        raise MalformedURDF(f"joints refer to unknown links {unknown}; declare them with "
+                            "<link name=...>")
+    return unknown[0] if unknown else None
+
+
 def parse_urdf(text: str) -> UrdfTree:
     """Parse URDF text into a :class:`UrdfTree`.
+
+    A root link that joints name as their parent but the file never declares
+    (a ``world`` link, as in many ROS and Drake files) is accepted as a massless link.
 
     Raises:
         MalformedURDF: Not well-formed XML, no ``<robot>`` root, unnamed or
@@ -211,10 +237,10 @@ def parse_urdf(text: str) -> UrdfTree:
     names = [lk.name for lk in links]
     if not names or "" in names or len(set(names)) != len(names):
         raise MalformedURDF("URDF links must exist and have unique, non-empty names")
-    for j in joints:
-        for end in (j.parent, j.child):
-            if end not in names:
-                raise MalformedURDF(f"joint {j.name!r} refers to unknown link {end!r}")
+    implicit = _undeclared_root(names, joints)
+    if implicit is not None:
+        links.insert(0, LinkInfo(implicit, 0.0, np.zeros((3, 3))))
+        names.insert(0, implicit)
     roots = sorted(set(names) - {j.child for j in joints})
     if len(roots) != 1:
         raise MalformedURDF(f"URDF must have exactly one root link, found {roots}")
@@ -224,6 +250,36 @@ def parse_urdf(text: str) -> UrdfTree:
         joints={j.name: j for j in joints},
         root=roots[0],
     )
+
+
+def normalize_urdf(text: str) -> str:
+    """The URDF text Pinocchio builds: ``text`` itself unless a file as shipped needs more.
+
+    An undeclared root link (``world``) is declared as an empty ``<link>``, and a
+    ``continuous`` joint becomes a ``revolute`` joint with position limits
+    +-:data:`UNBOUNDED` rad, keeping its effort and velocity (so its angle is one
+    coordinate, as for every other joint). Everything else, transmissions and
+    ``<gazebo>`` included, is kept.
+
+    Raises:
+        MalformedURDF: As :func:`parse_urdf`.
+    """
+    tree = parse_urdf(text)
+    root = ET.fromstring(text)
+    declared = {e.get("name") for e in root.findall("link")}
+    continuous = [e for e in root.findall("joint") if e.get("type") == "continuous"]
+    if tree.root in declared and not continuous:
+        return text
+    if tree.root not in declared:
+        root.insert(0, ET.Element("link", {"name": tree.root}))
+    for elem in continuous:
+        elem.set("type", "revolute")
+        limit = elem.find("limit")
+        if limit is None:
+            limit = ET.SubElement(elem, "limit", {"effort": "0", "velocity": "0"})
+        limit.set("lower", repr(-UNBOUNDED))
+        limit.set("upper", repr(UNBOUNDED))
+    return ET.tostring(root, encoding="unicode")
 
 
 def check_inertias(tree: UrdfTree, *, tol: float = 1e-12) -> None:
