@@ -37,7 +37,9 @@ DEFAULT_SCENARIO: dict[str, Any] = {
 
 _NUM = (int, float)
 _ROBOT_TABLES = ("masses", "inertias", "arm_lengths", "efforts")
-_ROBOT_KEYS = ("urdf", *_ROBOT_TABLES)
+_ROBOT_FRAMES = ("grip_frame", "free_hand_frame", "shoulder_frame", "grip_joint")
+_ROBOT_KEYS = ("urdf", *_ROBOT_FRAMES, "actuated", "torque_limits", "position_limits",
+               *_ROBOT_TABLES)
 _BARS_KEYS = ("spacing", "count", "spacings", "positions", "heights")
 
 
@@ -96,8 +98,35 @@ def _numbers(value: Any, key: str) -> list[float]:
     return [_typed(x, _NUM, f"{key}[{i}]") for i, x in enumerate(value)]
 
 
+def _load_options(table: dict[str, Any]) -> dict[str, Any]:
+    """The :func:`load_robot` options of a ``[robot]`` table (frames, joints, limits)."""
+    options: dict[str, Any] = {k: _typed(table[k], (str,), f"robot.{k}")
+                               for k in _ROBOT_FRAMES if k in table}
+    if "actuated" in table:
+        names = table["actuated"]
+        if not isinstance(names, list):
+            raise ScenarioError(f"robot.actuated must be an array of joint names, got {names!r}")
+        options["actuated"] = tuple(_typed(n, (str,), f"robot.actuated[{i}]")
+                                    for i, n in enumerate(names))
+    if "torque_limits" in table:
+        options["torque_limits"] = _numbers(table["torque_limits"], "robot.torque_limits")
+    if "position_limits" in table:
+        ranges = _table(table, "position_limits", "robot.")
+        options["position_limits"] = {}
+        for name, pair in ranges.items():
+            values = _numbers(pair, f"robot.position_limits.{name}")
+            if len(values) != 2:
+                raise ScenarioError(f"robot.position_limits.{name} must be [lower, upper] "
+                                    f"[rad], got {pair!r}")
+            options["position_limits"][name] = (values[0], values[1])
+    return options
+
+
 def _robot(table: dict[str, Any], base_dir: Path) -> Robot:
     _check_keys(table, _ROBOT_KEYS, "robot.")
+    options = _load_options(table)
+    if options and "urdf" not in table:
+        raise ScenarioError(f"robot.{next(iter(options))} needs robot.urdf")
     edits: dict[str, dict[str, float]] = {}
     for name in _ROBOT_TABLES:
         sub = _table(table, name, "robot.")
@@ -108,7 +137,7 @@ def _robot(table: dict[str, Any], base_dir: Path) -> Robot:
             path = path if path.is_absolute() else base_dir / path
             if not path.is_file():
                 raise ScenarioError(f"robot.urdf: URDF file not found: {str(path)!r}")
-            robot = load_robot(path)
+            robot = load_robot(path, **options)
         else:
             robot = nominal_robot()
         if any(edits.values()):

@@ -8,20 +8,36 @@ import pinocchio as pin
 from monkeybar_pin.ocp.graph import PhaseGraph, TraverseSpec
 from monkeybar_pin.ocp.phase import PhaseResult
 from monkeybar_pin.ocp.stats import PlanStats
-from monkeybar_pin.ocp.trajectory import FRAME_NAMES, Trajectory
+from monkeybar_pin.ocp.trajectory import ROLES, Trajectory
 from monkeybar_pin.robot.model import Robot
 
 
-def _world_frames(spec: TraverseSpec, robot: Robot, bar_xz: np.ndarray,
-                  q: np.ndarray) -> dict[str, np.ndarray]:
-    model, data = robot.model, robot.model.createData()
-    anchor = spec.robot.plane.to_world(bar_xz) - robot.plane.origin
-    out: dict[str, list[np.ndarray]] = {name: [] for name in FRAME_NAMES}
-    for qk in q:
+def role_frames(robot: Robot) -> dict[str, str]:
+    """The frame of each role (:data:`~monkeybar_pin.ocp.trajectory.ROLES`) of ``robot``."""
+    shoulder = robot.shoulder_frame or robot.free_hand_frame
+    return dict(zip(ROLES, (robot.grip_frame, robot.free_hand_frame, shoulder), strict=True))
+
+
+def _world_frames(spec: TraverseSpec, gripping: str, bar_xz: np.ndarray,
+                  q_src: np.ndarray) -> dict[str, np.ndarray]:
+    """World positions [m] of the source robot's role frames at source angles ``q_src``.
+
+    The source model places the frames; the whole robot is then shifted in the plane
+    so that the frame ``gripping`` (the hand holding the bar in this phase) is on the
+    bar at ``bar_xz``. A catch keeps every link's orientation, so the same source
+    angles describe the robot in either rooting.
+    """
+    source = spec.robot
+    names = list(dict.fromkeys([*role_frames(source).values(), gripping]))
+    model, data = source.model, source.model.createData()
+    plane = source.plane
+    out: dict[str, list[np.ndarray]] = {name: [] for name in names}
+    for qk in q_src:
         pin.framesForwardKinematics(model, data, qk)
-        for name in FRAME_NAMES:
-            fid = model.getFrameId(name, pin.FrameType.BODY)
-            out[name].append(anchor + data.oMf[fid].translation)
+        pos = {n: data.oMf[model.getFrameId(n, pin.FrameType.BODY)].translation for n in names}
+        shift = plane.to_world(bar_xz) - plane.to_world(plane.to_plane(pos[gripping]))
+        for name in names:
+            out[name].append(pos[name] + shift)
     return {k: np.array(v) for k, v in out.items()}
 
 
@@ -34,7 +50,9 @@ def assemble(spec: TraverseSpec, graph: PhaseGraph, results: list[PhaseResult],
     cols: dict[str, list[np.ndarray]] = {k: [] for k in
                                          ("time", "q", "v", "a", "tau", "tau_mid", "phase",
                                           "q_world", "stages")}
-    frames: dict[str, list[np.ndarray]] = {name: [] for name in FRAME_NAMES}
+    roles = role_frames(source)
+    names = list(dict.fromkeys(roles.values()))
+    frames: dict[str, list[np.ndarray]] = {name: [] for name in names}
     offset = 0.0
     for p, res in enumerate(results):
         robot = res.spec.robot
@@ -53,23 +71,24 @@ def assemble(spec: TraverseSpec, graph: PhaseGraph, results: list[PhaseResult],
             stages[:-1] = res.stages
         cols["stages"].append(stages)
         cols["phase"].append(np.full(n, p))
-        world = _world_frames(spec, robot, bars[graph.grip_bars[p]], res.q)
-        for name in FRAME_NAMES:
-            frames[name].append(world[name])
         if robot is source:
             q_src = res.q
         else:
             assert back is not None  # a second rooting exists only after an edge
             q_src = np.array([np.asarray(back.apply(qk, np.zeros(robot.nv))[0],
                                          dtype=float).ravel() for qk in res.q])
-        hand1 = np.array([source.plane.to_plane(x) for x in world["hand1"]])
-        cols["q_world"].append(np.hstack([hand1, q_src]))
+        gripping = roles["grip_hand"] if robot is source else roles["free_hand"]
+        world = _world_frames(spec, gripping, bars[graph.grip_bars[p]], q_src)
+        for name in names:
+            frames[name].append(world[name])
+        grip_xz = np.array([source.plane.to_plane(x) for x in world[roles["grip_hand"]]])
+        cols["q_world"].append(np.hstack([grip_xz, q_src]))
     cat = {k: np.concatenate(v) for k, v in cols.items()}
     world = {k: np.concatenate(v) for k, v in frames.items()}
     reports = [r.verification for r in results if r.verification is not None]
     jumps = [max(float(np.linalg.norm(world[f][results_end(results, p)] -
                                       world[f][results_end(results, p) + 1]))
-                 for f in FRAME_NAMES) for p in range(len(results) - 1)]
+                 for f in names) for p in range(len(results) - 1)]
     verification = {
         "phases": [r.to_dict() for r in reports],
         "max_state_error": max((r.max_state_error for r in reports), default=float("nan")),
@@ -96,7 +115,8 @@ def assemble(spec: TraverseSpec, graph: PhaseGraph, results: list[PhaseResult],
         grip_hand=tuple(r.spec.robot.grip_frame for r in results),
         q_world=cat["q_world"], frames=world, torque_limits=np.asarray(source.torque_limits),
         urdf=source.urdf, plane_normal=source.plane.normal, scenario=spec.to_dict(),
-        stats=totals, verification=verification, stages=cat["stages"])
+        stats=totals, verification=verification, stages=cat["stages"], roles=roles,
+        robot_options=dict(source.load_options))
 
 
 def results_end(results: list[PhaseResult], p: int) -> int:

@@ -146,6 +146,17 @@ def hand_in_plane(robot: Robot, q: ca.SX) -> ca.SX:
                       ca.dot(ca.DM(robot.plane.vertical), p))
 
 
+def speed_limits(robot: Robot, tr: Transcription) -> NDArray[np.float64]:
+    """Bound on each joint speed [rad/s] under ``tr`` (``inf`` where there is none)."""
+    speed = np.full(robot.nv, np.inf)
+    if tr.velocity_limits:
+        urdf = np.asarray(robot.model.velocityLimit, dtype=float)
+        speed = np.where(urdf > 0.0, urdf, speed)
+    if tr.max_speed is not None:
+        speed = np.minimum(speed, float(tr.max_speed))
+    return speed
+
+
 def _state_bounds(spec: PhaseSpec, tr: Transcription) -> tuple[NDArray[np.float64], ...]:
     """Bounds and guess of the knot states: joint limits, fixed start, rest at the end."""
     robot, n = spec.robot, spec.knots
@@ -155,6 +166,8 @@ def _state_bounds(spec: PhaseSpec, tr: Transcription) -> tuple[NDArray[np.float6
     if tr.joint_limits:
         lbx[:, :nq] = robot.model.lowerPositionLimit
         ubx[:, :nq] = robot.model.upperPositionLimit
+    speed = speed_limits(robot, tr)
+    lbx[:, nq:], ubx[:, nq:] = -speed, speed
     guess_x = np.zeros((n, nq + nv))
     if spec.start is not None:
         x0 = np.concatenate(spec.start)

@@ -26,7 +26,6 @@ from monkeybar_pin.ocp.guess import WarmStart, goal_configuration, seed_guess, w
 from monkeybar_pin.ocp.layout import BarLayout
 from monkeybar_pin.ocp.nlp import NLP
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
-from monkeybar_pin.ocp.trajectory import FRAME_NAMES
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.rerooting import RootSwap, reroot
 
@@ -101,12 +100,6 @@ class TraverseSpec:
             raise InvalidParameter(f"refinements must be an integer >= 0, got {self.refinements!r}")
         if self.start == "two_bars" and len(self.layout) < 3:
             raise InvalidParameter("starting on two bars needs at least three bars")
-        missing = [n for n in FRAME_NAMES if n not in self.robot.frame_names]
-        if missing:
-            raise InvalidParameter(
-                f"robot {self.robot.name!r} has no link {missing}: a traverse records the "
-                f"world positions of {list(FRAME_NAMES)}; add massless links of those names "
-                "fixed at the hands and the shoulder (see robots/acromonk.urdf)")
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-serialisable summary (stored with the trajectory), one entry per field.

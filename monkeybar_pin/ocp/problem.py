@@ -69,6 +69,10 @@ class Transcription:
         dt_goal: Nominal time step [s]; steps are bounded to [dt_goal/2, 2 dt_goal].
         weights: Cost weights.
         joint_limits: Enforce the URDF joint position limits.
+        velocity_limits: Enforce the URDF joint velocity limits (``<limit velocity>``
+            [rad/s]; a limit of 0 means none).
+        max_speed: Bound on every joint speed [rad/s] (e.g. a motor's safe speed),
+            or ``None``; with ``velocity_limits`` the tighter bound holds.
         clearance: Minimum distance between the moving hand and every bar except
             the target [m]; 0 disables the constraint.
     """
@@ -80,6 +84,8 @@ class Transcription:
     dt_goal: float = 0.05
     weights: CostWeights = field(default_factory=CostWeights)
     joint_limits: bool = False
+    velocity_limits: bool = False
+    max_speed: float | None = None
     clearance: float = 0.0
 
     def __post_init__(self) -> None:
@@ -98,6 +104,10 @@ class Transcription:
         if not isinstance(self.weights, CostWeights):
             raise InvalidParameter("Transcription.weights must be a CostWeights")
         check_finite_nonneg("", "clearance", self.clearance)
+        if self.max_speed is not None and not (isinstance(self.max_speed, (int, float))
+                                               and self.max_speed > 0):
+            raise InvalidParameter(
+                f"max_speed must be a positive speed [rad/s] or None, got {self.max_speed!r}")
 
 
 @dataclass(frozen=True)

@@ -26,13 +26,15 @@ from numpy.typing import NDArray
 
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.schemes import SCHEMES
+from monkeybar_pin.robot.model import Robot, load_robot
 
 FORMAT = "monkeybar_pin.trajectory"
-FORMAT_VERSION = 2  # 2: interior node states (``stages``) of the Lobatto IIIA scheme
-FRAME_NAMES = ("hand1", "hand2", "shoulder")
+FORMAT_VERSION = 3  # 2: Lobatto interior node states (``stages``); 3: ``roles``, ``robot_options``
+ROLES = ("grip_hand", "free_hand", "shoulder")
+FRAME_NAMES = ("hand1", "hand2", "shoulder")  # the roles' frames in files without ``roles``
 _ARRAYS = ("time", "q", "v", "a", "tau", "tau_mid", "phase", "bars", "phase_bars",
            "q_world", "torque_limits", "plane_normal", "stages")
-_JSON = ("scenario", "stats", "verification", "versions")
+_JSON = ("scenario", "stats", "verification", "versions", "roles", "robot_options")
 _TIME_TOL = 1e-9  # [s] catch times of consecutive phases must agree to this
 
 
@@ -103,11 +105,11 @@ class Trajectory:
         phase_bars: (P, 2) indices into ``bars``: (grip bar, target bar) per phase.
         grip_hand: Frame name of the gripping hand per phase (P,).
         q_world: (K, nq + 2) source-robot configuration with a free planar root,
-            ``[x, z, theta1, theta2]``: hand1 position (x, z) [m] in plane
-            coordinates, absolute angle of arm 1 and the shoulder angle [rad].
-        frames: World positions (K, 3) [m] of ``hand1``, ``hand2``, ``shoulder``.
+            ``[x, z, theta1, theta2, ...]``: the source grip hand's position (x, z)
+            [m] in plane coordinates, then the source robot's joint angles [rad].
+        frames: World positions (K, 3) [m] of the frames named in :attr:`roles`.
         torque_limits: Torque limits (nu,) [N m].
-        urdf: The source robot URDF text (rooted at hand1's bar).
+        urdf: The source robot URDF text (rooted at its first grip hand's bar).
         plane_normal: Normal (3,) of the plane of motion (world).
         scenario: The scenario that was planned (JSON-serialisable).
         stats: Solver statistics (JSON-serialisable).
@@ -117,6 +119,13 @@ class Trajectory:
             knot, (K, m, nq + 2 nv) [rad, rad/s, rad/s^2], m = 3 for ``"lobatto5"``
             (NaN at the last knot of a phase) and m = 0 for the other schemes
             (the default, an empty array, means m = 0).
+        roles: Frame of each role of the source robot: ``grip_hand`` (its first
+            grip), ``free_hand`` and ``shoulder`` (or tail), as detected by
+            :func:`~monkeybar_pin.robot.model.load_robot` or chosen there; files
+            written before roles were recorded read as ``hand1``, ``hand2``,
+            ``shoulder``.
+        robot_options: The keyword options :func:`~monkeybar_pin.robot.model.load_robot`
+            needs to rebuild the source robot from :attr:`urdf` (see :meth:`robot`).
 
     Raises:
         InvalidParameter: Inconsistent shapes, phases, times or non-JSON dicts.
@@ -143,6 +152,9 @@ class Trajectory:
     verification: dict[str, Any] = field(default_factory=dict)
     versions: dict[str, str] = field(default_factory=package_versions)
     stages: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 0, 0)))
+    roles: dict[str, str] = field(default_factory=lambda: dict(zip(ROLES, FRAME_NAMES,
+                                                                  strict=True)))
+    robot_options: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         def put(name: str, value: Any) -> None:
@@ -182,7 +194,10 @@ class Trajectory:
             if got[name] != shape or -1 in shape:
                 raise InvalidParameter(f"{name} has shape {got[name]}, expected {shape} "
                                        "(K knots, nq = nv joints, nu actuated)")
-        missing = set(FRAME_NAMES) - set(self.frames)
+        if sorted(self.roles) != sorted(ROLES):
+            raise InvalidParameter(f"roles must name a frame for each of {ROLES}, got "
+                                   f"{sorted(self.roles)}")
+        missing = set(self.roles.values()) - set(self.frames)
         if missing:
             raise InvalidParameter(f"frames lacks {sorted(missing)}; give (K, 3) positions [m]")
         ph = self.phase
@@ -213,6 +228,16 @@ class Trajectory:
             if inner[mid_expected].any() or not np.isnan(self.stages[~mid_expected]).all():
                 raise InvalidParameter("stages must be finite on every interval and NaN at "
                                        "the last knot of each phase")
+
+    def robot(self) -> Robot:
+        """The source robot, rebuilt from :attr:`urdf` with :attr:`robot_options`."""
+        return load_robot(self.urdf, **self.robot_options)
+
+    @property
+    def free_hands(self) -> tuple[str, ...]:
+        """Frame name of the swinging hand per phase (P,): the other hand of each grip."""
+        grip, free = self.roles["grip_hand"], self.roles["free_hand"]
+        return tuple(free if g == grip else grip for g in self.grip_hand)
 
     @property
     def duration(self) -> float:
@@ -277,7 +302,7 @@ class Trajectory:
         return x[:nq], x[nq:], tau, p
 
     def sample_world(self, t: float) -> NDArray[np.float64]:
-        """Source-robot configuration ``[x, z, theta1, theta2]`` at ``t`` [s].
+        """Source-robot configuration ``[x, z, theta1, theta2, ...]`` at ``t`` [s].
 
         Linear interpolation of :attr:`q_world` between the knots of the phase
         containing ``t`` (the later phase at a catch), so between knots the
@@ -327,7 +352,7 @@ class Trajectory:
                                        f"monkeybar_pin reads <= {FORMAT_VERSION}: upgrade it")
             kw: dict[str, Any] = {n: z[n] for n in _ARRAYS if n in z.files}  # v1: no stages
             kw["frames"] = {k[7:]: z[k] for k in z.files if k.startswith("frame__")}
-            kw |= {n: json.loads(str(z[n])) for n in _JSON}
+            kw |= {n: json.loads(str(z[n])) for n in _JSON if n in z.files}  # v2: no roles
             kw |= {"scheme": str(z["scheme"]), "urdf": str(z["urdf"]),
                    "grip_hand": tuple(json.loads(str(z["grip_hand"])))}
         return cls(**kw)

@@ -17,7 +17,7 @@ from scipy.integrate import solve_ivp
 
 from monkeybar_pin.ocp.schemes import get_scheme
 from monkeybar_pin.ocp.trajectory import Trajectory
-from monkeybar_pin.robot.model import Robot, load_robot
+from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.rerooting import rooted_at
 
 
@@ -102,13 +102,13 @@ def verify_phase(robot: Robot, scheme: str, q: ArrayLike, v: ArrayLike, tau: Arr
 def verify_trajectory(traj: Trajectory) -> list[VerificationReport]:
     """Re-run :func:`verify_phase` on every phase of a saved ``traj``.
 
-    Phase p uses the source robot (from the trajectory's URDF) rooted at the hand
+    Phase p uses the source robot (from the trajectory's URDF and load options) rooted at the hand
     that grips in that phase.
 
     Returns:
         One :class:`VerificationReport` per phase.
     """
-    source = load_robot(traj.urdf)
+    source = traj.robot()
     scheme = get_scheme(traj.scheme)
     reports = []
     for p in range(traj.n_phases):

@@ -211,8 +211,10 @@ def check_moving_mass(tree: UrdfTree, grip: str, model: pinocchio.Model) -> None
 
 
 def default_grip_frame(tree: UrdfTree, grip: str) -> str:
-    """The grip joint's child link, or a fixed ``*hand*`` (``*hook*``, ``*grip*``) child
-    sitting on the grip axis."""
+    """The grip joint's child link, or a fixed ``*hand*`` (``*hook*``, ``*grip*``) child on it.
+
+    The child must sit on the grip axis.
+    """
     child = tree.joints[grip].child
     for j in tree.child_joints(child):
         at_joint = np.linalg.norm(j.origin[:3, 3]) < 1e-9

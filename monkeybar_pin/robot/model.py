@@ -36,6 +36,7 @@ from monkeybar_pin.robot.urdf import (
     normalize_urdf,
     parse_urdf,
     read_source,
+    with_position_limits,
 )
 
 _EZ = np.array([0.0, 0.0, 1.0])
@@ -261,8 +262,9 @@ def _hand_frames(tree: UrdfTree, grip: str, plane: Plane, grip_frame: str | None
 
 def _shoulder_frame(tree: UrdfTree, grip_frame: str, chain: Sequence[str],
                     actuated: Sequence[str], given: str | None) -> str | None:
-    """The given frame, a link named ``*shoulder*`` (not the grip frame), else the first
-    actuated chain link (a tail, for an arm-tail-arm robot).
+    """The given frame, a ``*shoulder*`` link (not the grip frame), else the first actuated link.
+
+    The first actuated chain link is a tail, for an arm-tail-arm robot.
 
     Raises:
         FrameNotFound: ``given`` is not a link of the URDF.
@@ -285,6 +287,7 @@ def load_robot(
     grip_joint: str | None = None,
     actuated: Sequence[str] | None = None,
     torque_limits: Mapping[str, float] | Sequence[float] | None = None,
+    position_limits: Mapping[str, tuple[float, float]] | None = None,
 ) -> Robot:
     """Load and validate a planar brachiator from a URDF.
 
@@ -304,6 +307,9 @@ def load_robot(
             for third-party URDFs whose efforts are all 0.
         torque_limits: Torque limits [N m] of the actuated joints (by name, or in
             the order of ``actuated``); default: the URDF efforts (``inf`` if 0).
+        position_limits: ``(lower, upper)`` [rad] by joint name, replacing the URDF's
+            ``<limit>`` range (written into :attr:`Robot.urdf`, so a re-rooted
+            robot keeps them); enforced by ``Transcription(joint_limits=True)``.
 
     The file is read as shipped: a root link the file never declares (``world``),
     fixed joints above the grip joint, ``continuous`` joints (unbounded revolute),
@@ -323,19 +329,13 @@ def load_robot(
         FrameNotFound: ``grip_frame``, ``free_hand_frame`` or ``shoulder_frame`` is
             unknown.
     """
-    options = {
-        k: v
-        for k, v in dict(
-            grip_frame=grip_frame,
-            free_hand_frame=free_hand_frame,
-            shoulder_frame=shoulder_frame,
-            grip_joint=grip_joint,
-            actuated=None if actuated is None else tuple(actuated),
-            torque_limits=torque_limits,
-        ).items()
-        if v is not None
-    }
-    text = normalize_urdf(read_source(source))
+    options = {k: v for k, v in dict(
+        grip_frame=grip_frame, free_hand_frame=free_hand_frame, shoulder_frame=shoulder_frame,
+        grip_joint=grip_joint, actuated=None if actuated is None else tuple(actuated),
+        torque_limits=torque_limits,
+        position_limits=None if position_limits is None else dict(position_limits),
+    ).items() if v is not None}
+    text = with_position_limits(normalize_urdf(read_source(source)), position_limits or {})
     tree = parse_urdf(text)
     check_inertias(tree)
     grip, act = identify_joints(tree, grip_joint, actuated)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import xml.etree.ElementTree as ET
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -279,6 +280,32 @@ def normalize_urdf(text: str) -> str:
             limit = ET.SubElement(elem, "limit", {"effort": "0", "velocity": "0"})
         limit.set("lower", repr(-UNBOUNDED))
         limit.set("upper", repr(UNBOUNDED))
+    return ET.tostring(root, encoding="unicode")
+
+
+def with_position_limits(text: str, limits: Mapping[str, tuple[float, float]]) -> str:
+    """``text`` with the ``<limit lower upper>`` [rad] of the named joints replaced.
+
+    Raises:
+        MalformedURDF: A named joint is not a revolute joint of the URDF, or a range
+            is empty.
+    """
+    if not limits:
+        return text
+    root = ET.fromstring(text)
+    joints = {e.get("name"): e for e in root.findall("joint")}
+    for name, (lower, upper) in limits.items():
+        elem = joints.get(name)
+        if elem is None or elem.get("type") != "revolute" or elem.find("limit") is None:
+            raise MalformedURDF(f"position_limits names {name!r}, which is not a revolute "
+                                f"joint of the URDF (joints: {', '.join(map(str, joints))})")
+        if not float(lower) < float(upper):
+            raise MalformedURDF(f"position_limits of {name!r}: lower {lower} must be < "
+                                f"upper {upper} [rad]")
+        limit = elem.find("limit")
+        assert limit is not None
+        limit.set("lower", repr(float(lower)))
+        limit.set("upper", repr(float(upper)))
     return ET.tostring(root, encoding="unicode")
 
 

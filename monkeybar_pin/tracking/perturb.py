@@ -25,7 +25,7 @@ from monkeybar_pin._checks import check_fields, check_nonneg, check_relative
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.editing import edit_robot
-from monkeybar_pin.robot.model import Robot, load_robot
+from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.urdf import parse_urdf
 from monkeybar_pin.tracking.noise import Noise
 from monkeybar_pin.tracking.results import SimResult
@@ -276,7 +276,7 @@ def monte_carlo(traj: Trajectory, spec: PerturbationSpec | None = None, *, trial
         weights: TVLQR weights.
         options: Simulator settings (capture radius, tolerances).
         modes: Controllers to run: ``"tvlqr"`` and/or ``"open_loop"``.
-        model: The planning model (default ``load_robot(traj.urdf)``).
+        model: The planning model (default ``traj.robot()``).
 
     Raises:
         InvalidParameter: ``trials < 1`` or an unknown mode.
@@ -289,7 +289,7 @@ def monte_carlo(traj: Trajectory, spec: PerturbationSpec | None = None, *, trial
     t0 = time.perf_counter()
     spec = spec or PerturbationSpec()
     options = options or SimOptions()
-    source = model or load_robot(traj.urdf)
+    source = model or traj.robot()
     controllers = {m: TVLQRController.from_trajectory(traj, weights, model=source,
                                                       open_loop=m == "open_loop")
                    for m in modes}

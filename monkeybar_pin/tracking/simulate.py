@@ -35,7 +35,7 @@ from monkeybar_pin._checks import check_fields, check_nonneg, check_positive
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.edges import CATCH_EDGES
 from monkeybar_pin.ocp.trajectory import Trajectory
-from monkeybar_pin.robot.model import Robot, load_robot
+from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.rerooting import RootSwap, rooted_at
 from monkeybar_pin.tracking.noise import Noise
 from monkeybar_pin.tracking.results import PhaseOutcome, SimResult
@@ -101,7 +101,7 @@ class Plant:
     @classmethod
     def of(cls, traj: Trajectory) -> Plant:
         """The exact planning model of ``traj``."""
-        return cls(load_robot(traj.urdf))
+        return cls(traj.robot())
 
     def rooted(self, grip_frame: str) -> Robot:
         """The plant rooted at the hand ``grip_frame``.

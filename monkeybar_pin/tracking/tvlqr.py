@@ -28,7 +28,7 @@ from scipy.integrate import solve_ivp
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.schemes import SCHEMES
 from monkeybar_pin.ocp.trajectory import Trajectory
-from monkeybar_pin.robot.model import Robot, load_robot
+from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.rerooting import rooted_at
 
 
@@ -263,7 +263,7 @@ class TVLQRController:
         Args:
             traj: The plan.
             weights: LQR weights (default :class:`TrackingWeights`).
-            model: The planning model (source rooting); default ``load_robot(traj.urdf)``.
+            model: The planning model (source rooting); default ``traj.robot()``.
             open_loop: Feedforward only.
             gain_dt: Spacing of the tabulated gains [s] (linearly interpolated).
             rtol: Relative tolerance of the backward Riccati integration.
@@ -271,7 +271,7 @@ class TVLQRController:
         Raises:
             InvalidParameter: Weights of the wrong size, or a failed sweep.
         """
-        source = model or load_robot(traj.urdf)
+        source = model or traj.robot()
         phases = [PhaseReference.from_trajectory(traj, p, rooted_at(source, traj.grip_hand[p]))
                   for p in range(traj.n_phases)]
         weights = weights or TrackingWeights()

@@ -90,10 +90,10 @@ def plot_torque(traj: Trajectory, path: str | os.PathLike[str] | None = None) ->
 
 def plot_strobe(traj: Trajectory, path: str | os.PathLike[str] | None = None,
                 every: int = 2) -> Figure:
-    """Stroboscopic side view: hand1-shoulder-hand2 every ``every`` knots, bars as circles.
+    """Stroboscopic side view: grip hand, shoulder, free hand every ``every`` knots; bars.
 
-    Plane coordinates: x along the plane's horizontal, z up [m], anchored at
-    hand1's plane position from ``q_world``. ``ax.lines[i]`` is
+    Plane coordinates: x along the plane's horizontal, z up [m], anchored at the
+    source grip hand's plane position from ``q_world``. ``ax.lines[i]`` is
     the robot at knot ``i * every`` (then the final knot if not already drawn).
 
     Raises:
@@ -109,8 +109,9 @@ def plot_strobe(traj: Trajectory, path: str | os.PathLike[str] | None = None,
         knots.append(len(traj.time) - 1)
     cmap = plt.get_cmap("viridis")
     for n, k in enumerate(knots):
-        rel = np.array([traj.frames[f][k] - traj.frames["hand1"][k]
-                        for f in ("hand1", "shoulder", "hand2")])
+        grip = traj.roles["grip_hand"]
+        rel = np.array([traj.frames[traj.roles[r]][k] - traj.frames[grip][k]
+                        for r in ("grip_hand", "shoulder", "free_hand")])
         ax.plot(traj.q_world[k, 0] + rel @ horizontal, traj.q_world[k, 1] + rel[:, 2], "-o",
                 ms=3, lw=1.5,
                 color=cmap(n / max(len(knots) - 1, 1)), alpha=0.8,

@@ -1,6 +1,7 @@
 """MeshCat playback of a planned traverse through Pinocchio's ``MeshcatVisualizer``.
 
-The robot is the source URDF (hand1-rooted) with a free planar root ``[x, z, theta1]``
+The robot is the source URDF (rooted at its first grip hand) with a free planar root
+``[x, z, theta1]``
 (:func:`~monkeybar_pin.robot.dynamics.free_root_model`), drawn with the URDF's own
 visuals; the bars are cylinders along the plane normal. :class:`TrajectoryViewer`
 streams the scene to a MeshCat server on loopback; :func:`static_html` writes a
@@ -31,7 +32,6 @@ from pinocchio.visualize import MeshcatVisualizer
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.trajectory import Trajectory, _atomic_write
 from monkeybar_pin.robot.dynamics import free_root_model, free_root_visuals
-from monkeybar_pin.robot.model import load_robot
 
 BAR_RADIUS = 0.02  # [m]
 BAR_LENGTH = 0.3  # [m]
@@ -81,7 +81,7 @@ class TrajectoryViewer:
         if not fps > 0.0:
             raise InvalidParameter(f"fps must be > 0 frames/s, got {fps}")
         self.traj, self.fps = traj, float(fps)
-        self.robot = load_robot(traj.urdf)
+        self.robot = traj.robot()
         self.model = free_root_model(self.robot)
         self.visual_model = free_root_visuals(self.robot, self.model)
         self._data = self.model.createData()
@@ -131,7 +131,7 @@ class TrajectoryViewer:
         data = self.model.createData()
         times = self.frame_times()
         for p in range(self.traj.n_phases):
-            free = "hand2" if self.traj.grip_hand[p] == "hand1" else "hand1"
+            free = self.traj.free_hands[p]
             fid = self.model.getFrameId(free, pin.FrameType.BODY)
             s = self.traj.phase_slice(p)
             t0, t1 = self.traj.time[s.start], self.traj.time[s.stop - 1]
@@ -170,7 +170,7 @@ class TrajectoryViewer:
         return np.unique(np.r_[t0 + np.arange(n + 1) / self.fps, t1])
 
     def configuration(self, t: float) -> NDArray[np.float64]:
-        """Source configuration ``[x, z, theta1, theta2]`` to draw at ``t`` [s].
+        """Source configuration ``[x, z, theta1, theta2, ...]`` to draw at ``t`` [s].
 
         :meth:`Trajectory.sample_world` interpolated linearly, then the root
         ``(x, z)`` shifted so that the gripping hand sits exactly where
