@@ -28,7 +28,13 @@ from monkeybar_pin.ocp.problem import CostWeights, SolverOptions, Transcription
 from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.ocp.verify import VerificationReport, verify_phase, verify_trajectory
 from monkeybar_pin.robot.editing import edit_robot, edit_urdf
-from monkeybar_pin.robot.model import Robot, acromonk_robot, load_robot, nominal_robot
+from monkeybar_pin.robot.model import (
+    Robot,
+    acromonk_robot,
+    load_robot,
+    nominal_robot,
+    ricmonk_robot,
+)
 from monkeybar_pin.robot.rerooting import RootSwap, reroot
 from monkeybar_pin.tracking.perturb import PerturbationSpec, RobustnessReport, monte_carlo
 from monkeybar_pin.tracking.simulate import Plant, SimOptions, SimResult, simulate
@@ -67,6 +73,7 @@ __all__ = [
     "VerificationReport",
     "__version__",
     "acromonk_robot",
+    "ricmonk_robot",
     "build_graph",
     "build_traverse",
     "edit_robot",

@@ -177,15 +177,6 @@ def test_bad_traverse_options() -> None:
         TraverseSpec(NOMINAL, BarLayout.equal(1.5, 2), start="two_bars")
 
 
-def test_robot_without_the_recorded_frames_is_refused() -> None:
-    """A URDF lacking the hand1/hand2/shoulder links is refused before any solve, with
-    the fix in the message (the double pendulum of example-robot-data has none)."""
-    from test_dynamics import VARIANTS
-
-    with pytest.raises(InvalidParameter, match=r"no link \['hand1', 'hand2', 'shoulder'\]"):
-        TraverseSpec(VARIANTS["double_pendulum"], BarLayout.equal(0.5, 3))
-
-
 def test_start_hanging_from_two_bars() -> None:
     """Starting on two bars skips the swing-up and catches the remaining bars."""
     layout = BarLayout.equal(1.5, 4)

@@ -20,6 +20,7 @@ cache still applies).
 
 from __future__ import annotations
 
+import warnings
 import weakref
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping
@@ -177,11 +178,36 @@ def free_root_visuals(robot: Robot, model: pinocchio.Model) -> pinocchio.Geometr
         robot: The robot.
         model: Its :func:`free_root_model`.
 
+    A URDF shipped without its mesh files (a CAD export copied on its own) is drawn
+    with simple shapes instead: each mesh becomes a sphere of
+    :data:`FALLBACK_RADIUS` at the visual's origin, with one warning.
+
     Returns:
         A new visual geometry model.
     """
-    return pinocchio.buildGeomFromUrdfString(model, _free_root_urdf(robot),
+    text = _free_root_urdf(robot)
+    try:
+        return pinocchio.buildGeomFromUrdfString(model, text, pinocchio.GeometryType.VISUAL)
+    except ValueError as err:
+        if "could not be found" not in str(err):
+            raise
+        warnings.warn(f"{err} Drawing robot {robot.name!r} with simple shapes instead of its "
+                      "meshes.", stacklevel=2)
+    return pinocchio.buildGeomFromUrdfString(model, without_meshes(text),
                                              pinocchio.GeometryType.VISUAL)
+
+
+FALLBACK_RADIUS = 0.02  # [m] sphere drawn for a mesh whose file is missing
+
+
+def without_meshes(text: str) -> str:
+    """``text`` with every ``<mesh>`` geometry replaced by a sphere of :data:`FALLBACK_RADIUS`."""
+    root = ET.fromstring(text)
+    for geometry in root.iter("geometry"):
+        for mesh in geometry.findall("mesh"):
+            geometry.remove(mesh)
+            ET.SubElement(geometry, "sphere", {"radius": repr(FALLBACK_RADIUS)})
+    return ET.tostring(root, encoding="unicode")
 
 
 def symbolic_dynamics(robot: Robot, *, free_root: bool = False) -> SymbolicDynamics:

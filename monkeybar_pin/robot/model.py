@@ -230,6 +230,31 @@ def acromonk_robot() -> Robot:
     return load_robot(robots_dir() / "acromonk.urdf")
 
 
+RICMONK_OPTIONS: dict[str, Any] = {
+    "grip_joint": "virtul_joint_hook_1",
+    "torque_limits": (6.0, 6.0),
+    "position_limits": {"virtul_joint_hook_1": (-2.0943951023931953, 2.0943951023931953),
+                        "Joint1": (-0.9, 0.9),
+                        "Joint3": (-2.8797932657906435, 2.8797932657906435)},
+}
+"""RicMonk's load options: the hook is passive (the file gives it effort 16), its QDD
+motors' 6 N m and the joint limits of its published direct-collocation plans."""
+
+
+def ricmonk_robot() -> Robot:
+    """RicMonk (``robots/ricmonk.urdf``), a real three-link arm-tail-arm brachiator.
+
+    The DFKI RIC Underactuated Lab's URDF as shipped (BSD-3-Clause,
+    ``robots/LICENSE.ricmonk``, ``robots/PROVENANCE.ricmonk.txt``), loaded with
+    :data:`RICMONK_OPTIONS` only: an undeclared ``world`` root welded to the
+    ladder frame, the passive hook ``virtul_joint_hook_1``, actuated ``Joint1``
+    (arm 1 to tail) and ``Joint3`` (tail to arm 2), two 0.315 m arms, a 2.6 kg
+    tail on the shoulder axis. Its bars are 0.34 m apart; its motors' safe speed is
+    12 rad/s (``Transcription(max_speed=12)``).
+    """
+    return load_robot(robots_dir() / "ricmonk.urdf", **RICMONK_OPTIONS)
+
+
 def _build_model(text: str) -> pinocchio.Model:
     try:
         return pinocchio.buildModelFromXML(text)
