@@ -9,10 +9,10 @@ from cases import traverse_cases
 
 from monkeybar_pin.errors import InvalidParameter, UnreachableBar
 from monkeybar_pin.ocp.layout import BarLayout
-from monkeybar_pin.robot.model import nominal_robot
 from monkeybar_pin.ocp.planner import TraverseSpec, build_graph, plan_traverse
 from monkeybar_pin.ocp.problem import Transcription
 from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.robot.model import nominal_robot
 
 NOMINAL = nominal_robot()
 ALL_CASES = traverse_cases(NOMINAL)
