@@ -92,7 +92,8 @@ def identify_joints(
     passive = [n for n in revolute if n not in act]
     if not passive:
         raise ModelStructureError(
-            'no passive grip joint: the joint on the bar must have <limit effort="0">'
+            'no passive grip joint: the joint on the bar must have <limit effort="0">, '
+            "or name it with grip_joint=... (passive whatever its effort)"
         )
     if len(passive) > 1:
         raise ModelStructureError(

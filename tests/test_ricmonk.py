@@ -1,0 +1,138 @@
+"""RicMonk, a real three-link brachiator: its URDF loads as shipped and its plans obey our model.
+
+``robots/ricmonk.urdf`` is the DFKI RIC Underactuated Lab's file, verbatim
+(BSD-3-Clause, ``robots/LICENSE.ricmonk``, ``robots/PROVENANCE.ricmonk.txt``);
+``tests/data/ricmonk/`` holds their published direct-collocation maneuvers (every
+10th row of the 1 kHz files) with their hyperparameters and the same license.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from monkeybar_pin import (
+    BarLayout,
+    TraverseSpec,
+    edit_robot,
+    load_robot,
+    plan_traverse,
+    ricmonk_robot,
+)
+from monkeybar_pin.errors import ModelStructureError
+from monkeybar_pin.ocp.problem import CostWeights, Transcription
+from monkeybar_pin.robot.model import Robot, robots_dir
+from monkeybar_pin.robot.rerooting import RootSwap, reroot
+
+DATA = Path(__file__).parent / "data" / "ricmonk"
+SHIPPED = Path("/work/shared/thirdparty/ricmonk/finalRicMonkCurrent.urdf")
+MANEUVERS = ("ZB", "ZF", "BF", "FB")
+TAIL_MASS = 2.63096785521702  # [kg], from the URDF
+
+
+@pytest.fixture(scope="module")
+def ricmonk() -> Robot:
+    return ricmonk_robot()
+
+
+def published(maneuver: str) -> dict[str, np.ndarray]:
+    """A published maneuver in our coordinates: q = (hook, Joint1, Joint3)."""
+    d = np.genfromtxt(DATA / f"{maneuver}_traj_100Hz_decimated.csv", delimiter=",", names=True)
+    cols = ("arm1_Ang", "tail_Ang", "phi")
+    return {"t": d["time"],
+            "q": np.column_stack([d[f"{c}_pos"] for c in cols]),
+            "v": np.column_stack([d[f"{c}_vel"] for c in cols]),
+            "a": np.column_stack([d[f"{c}_acc"] for c in cols]),
+            "tau": np.column_stack([d["tail_torque"], d["phi_torque"]])}
+
+
+def torque_residual(robot: Robot, rows: dict[str, np.ndarray]) -> np.ndarray:
+    """|M a + b - S tau| at every row (rows x nv) [N m]: zero where the plan obeys ``robot``."""
+    data = robot.model.createData()
+    return np.array([np.abs(pin.rnea(robot.model, data, q, v, a) - robot.actuation @ u)
+                     for q, v, a, u in zip(rows["q"], rows["v"], rows["a"], rows["tau"],
+                                           strict=True)])
+
+
+def test_the_repository_copy_is_the_file_as_shipped() -> None:
+    """``robots/ricmonk.urdf`` is byte for byte the lab's file (no derived copy)."""
+    if not SHIPPED.is_file():
+        pytest.skip("the shared third-party folder is not mounted")
+    assert (robots_dir() / "ricmonk.urdf").read_bytes() == SHIPPED.read_bytes()
+
+
+def test_loads_as_shipped_with_options_only(ricmonk) -> None:
+    """The export (undeclared world root, a 5.9 kg ladder frame welded to it, a hook
+    joint with effort 16, transmissions) is a brachiator once the hook is named: two
+    actuated joints at 6 N m, motion in the world y-z plane, 0.315 m arms with the tail
+    on the shoulder axis, hook_1 gripping and hook_2 free."""
+    assert ricmonk.grip_joint == "virtul_joint_hook_1"
+    assert ricmonk.actuated_joints == ("Joint1", "Joint3")
+    np.testing.assert_allclose(ricmonk.torque_limits, [6.0, 6.0])
+    np.testing.assert_allclose(ricmonk.plane.normal, [1.0, 0.0, 0.0])
+    assert (ricmonk.grip_frame, ricmonk.free_hand_frame, ricmonk.shoulder_frame) == (
+        "hook_1", "hook_2", "tail")
+    np.testing.assert_allclose(list(ricmonk.link_lengths.values()),
+                               [np.hypot(0.31401, 0.02), 0.0, np.hypot(0.31401, 0.02)], atol=1e-4)
+    # The ladder frame is welded to the world; Pinocchio counts the moving links only.
+    assert pin.computeTotalMass(ricmonk.model) == pytest.approx(
+        0.31253 + TAIL_MASS + 0.140647941711974 + 0.171894025592926)
+    np.testing.assert_allclose(ricmonk.model.upperPositionLimit, [2.0943951, 0.9, 2.8797933])
+
+
+def test_without_the_grip_option_the_message_names_it() -> None:
+    """As shipped every joint has effort 16; the refusal says how to name the hook."""
+    with pytest.raises(ModelStructureError, match="no passive grip joint.*grip_joint="):
+        load_robot(robots_dir() / "ricmonk.urdf")
+
+
+def test_root_swap_with_the_tail_on_the_shoulder_axis(ricmonk) -> None:
+    """The rerooted RicMonk grips with hook_2; the swap keeps every chain point where it
+    is although the tail segment has zero length in the plane."""
+    other = reroot(ricmonk)
+    assert (other.grip_frame, other.actuated_joints) == ("hook_2", ("Joint3", "Joint1"))
+    swap = RootSwap.of(ricmonk)
+    q = np.array([0.4, -0.3, 1.1])
+    a = ricmonk.frame_positions(q)
+    b = other.frame_positions(swap.apply(q, np.zeros(3))[0])
+    offset = a["hook_2"] - b["hook_2"]
+    for name in ("hook_2", "tail", "link2"):
+        np.testing.assert_allclose(ricmonk.plane.to_plane(b[name] + offset),
+                                   ricmonk.plane.to_plane(a[name]), atol=1e-9)
+
+
+@pytest.mark.parametrize("maneuver", MANEUVERS)
+def test_published_maneuvers_satisfy_our_dynamics(ricmonk, maneuver: str) -> None:
+    """At the rows of each published maneuver (samples of the Drake plan, between its
+    knots), M a + b - S tau of the URDF has a median below 3e-3 N m and stays below
+    0.1 N m (1 N m for ZF, whose accelerations reach 540 rad/s^2)."""
+    res = torque_residual(ricmonk, published(maneuver))
+    assert np.median(res) < 3e-3
+    assert res.max() < (1.0 if maneuver == "ZF" else 0.1)
+
+
+def test_the_residual_resolves_a_five_percent_mass_error(ricmonk) -> None:
+    """A 5 % heavier tail raises the back-to-front maneuver's median residual 10-fold."""
+    rows = published("BF")
+    heavier = edit_robot(ricmonk, masses={"tail": 1.05 * TAIL_MASS})
+    assert np.median(torque_residual(heavier, rows)) > 10 * np.median(
+        torque_residual(ricmonk, rows))
+
+
+@pytest.mark.slow
+def test_ricmonk_swing_along_its_ladder_verifies(ricmonk) -> None:
+    """From hanging on two bars 0.34 m apart, one swing to the next bar within 6 N m,
+    12 rad/s and RicMonk's joint limits (Lobatto, torque weight 100, 40 knots refined
+    as needed): the catch on the bar and the re-integrated error below 1e-3."""
+    tr = Transcription(scheme="lobatto5", dt_goal=0.02, max_speed=12.0, joint_limits=True,
+                       weights=CostWeights(tau=100.0))
+    spec = TraverseSpec(ricmonk, BarLayout.equal(0.34, 3), start="two_bars", mode="sequential",
+                        swing_knots=40, transcription=tr)
+    traj = plan_traverse(spec)
+    assert traj.verification["max_state_error"] < 1e-3
+    assert traj.verification["max_hand_error"] < 1e-6
+    assert np.abs(traj.tau).max() <= 6.0 + 1e-6 and np.abs(traj.v).max() <= 12.0 + 1e-6
+    assert traj.roles == {"grip_hand": "hook_1", "free_hand": "hook_2", "shoulder": "tail"}
