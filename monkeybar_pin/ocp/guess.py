@@ -45,7 +45,8 @@ def goal_configuration(robot: Robot, target: ArrayLike, *, iterations: int = 50,
     """A configuration putting the free hand at ``target`` (plane coords, rel. to grip) [rad].
 
     Damped Gauss-Newton on numeric Pinocchio kinematics from a few starts; of the
-    solutions found, the one with the lowest shoulder (the natural hanging pose).
+    solutions found within the model's position limits, the one with the lowest
+    shoulder (the natural hanging pose).
     Results are memoised per robot and target.
     """
     t = np.asarray(target, dtype=float).ravel()
@@ -66,8 +67,8 @@ def _goal_configuration(robot: Robot, tx: float, tz: float, iterations: int,
         return rows @ (data.oMf[hand].translation - robot.plane.origin) - target
 
     best, best_height = None, np.inf
-    for seed in ([0.5, 1.0], [-0.5, -1.0], [1.0, -1.0], [-1.0, 1.0]):
-        q = np.resize(np.asarray(seed, dtype=float), robot.nq)
+    lower, upper = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
+    for q in _ik_seeds(robot.nq):
         for _ in range(iterations):
             err = error(q)
             if np.linalg.norm(err) < 1e-14:
@@ -78,6 +79,8 @@ def _goal_configuration(robot: Robot, tx: float, tz: float, iterations: int,
         if np.linalg.norm(error(q)) > 1e-8:
             continue
         q = (q + np.pi) % (2 * np.pi) - np.pi
+        if np.any(q < lower) or np.any(q > upper):
+            continue
         pin.framesForwardKinematics(model, data, q)
         height = (float(data.oMf[shoulder].translation @ robot.plane.vertical)
                   if shoulder is not None else 0.0)
@@ -87,6 +90,19 @@ def _goal_configuration(robot: Robot, tx: float, tz: float, iterations: int,
         raise InvalidParameter(f"no configuration reaches target {(tx, tz)}")
     best.flags.writeable = False
     return best
+
+
+def _ik_seeds(nq: int) -> list[NDArray[np.float64]]:
+    """Starts of the goal search: the two-link elbow-up and elbow-down pairs.
+
+    With three or more joints, also the same with the middle joints straight (a tail
+    or a third arm hanging).
+    """
+    pairs = ([0.5, 1.0], [-0.5, -1.0], [1.0, -1.0], [-1.0, 1.0])
+    seeds = [np.resize(np.asarray(p, dtype=float), nq) for p in pairs]
+    if nq > 2:
+        seeds += [np.r_[a, np.zeros(nq - 2), b] for a, b in pairs]
+    return seeds
 
 
 def seed_guess(nlp: NLP, block: PhaseBlock, kind: str = "noise", seed: int = 0,
