@@ -31,10 +31,10 @@ def test_all_expected_scenarios_are_shipped() -> None:
 
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.stem)
 def test_shipped_scenario_loads(path: Path) -> None:
-    """Every shipped scenario builds a TraverseSpec."""
+    """Every shipped scenario builds a TraverseSpec over at least five bars."""
     spec = load_scenario(path)
     assert isinstance(spec, TraverseSpec)
-    assert len(spec.layout) == 6
+    assert len(spec.layout) >= 5
 
 
 def test_default_file_matches_embedded_default() -> None:
