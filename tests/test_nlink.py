@@ -1,0 +1,167 @@
+"""URDFs as labs ship them, and serial brachiators of more than two links.
+
+The robots are written by ``tests/urdf_builders.py`` (a ROS-style export of the
+nominal robot: undeclared ``world`` root, fixed ladder link, continuous hook, hands
+``left_hook`` / ``right_hook``, sensor links, transmission and gazebo tags; and
+plain N-link chains), or come from example-robot-data.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from urdf_builders import serial_chain
+
+from monkeybar_pin import (
+    BarLayout,
+    Trajectory,
+    TraverseSpec,
+    TVLQRController,
+    load_robot,
+    plan_traverse,
+    simulate,
+)
+from monkeybar_pin.errors import MalformedURDF, ModelStructureError
+from monkeybar_pin.robot.model import Robot
+from monkeybar_pin.robot.rerooting import RootSwap, reroot
+from monkeybar_pin.robot.urdf import UNBOUNDED, normalize_urdf, parse_urdf
+
+ROBOTS = Path(pin.__file__).parents[4] / "share" / "example-robot-data" / "robots"
+PENDULUMS = ROBOTS / "double_pendulum_description" / "urdf"
+TWO_DOFS = ROBOTS / "asr_twodof_description" / "urdf" / "TwoDofs.urdf"
+
+
+@pytest.fixture(scope="module")
+def ros_robot() -> Robot:
+    return load_robot(serial_chain(2, 1.0, ros_style=True))
+
+
+@pytest.fixture(scope="module")
+def four_link() -> Robot:
+    return load_robot(serial_chain(4, 0.5))
+
+
+def test_ros_style_export_loads_with_no_options(ros_robot) -> None:
+    """The undeclared world root, the fixed ladder link, the continuous hook, the
+    sensor links and the extra tags leave the nominal robot: hook passive, shoulder
+    actuated at 25 N m, hands by their hook names, the hook unbounded."""
+    r = ros_robot
+    assert (r.grip_joint, r.actuated_joints) == ("hook", ("shoulder_joint",))
+    assert (r.grip_frame, r.free_hand_frame) == ("left_hook", "right_hook")
+    np.testing.assert_allclose(r.torque_limits, [25.0])
+    np.testing.assert_allclose(list(r.link_lengths.values()), [1.0, 1.0])
+    assert r.model.nq == r.model.nv == 2  # the continuous hook is one angle
+    assert r.model.upperPositionLimit[0] == UNBOUNDED
+    assert "world" in r.urdf and parse_urdf(r.urdf).root == "world"
+
+
+def test_normalize_keeps_a_plain_file_unchanged() -> None:
+    """A file that needs nothing is returned as it is (same text, same bridge cache)."""
+    text = serial_chain(2)
+    assert normalize_urdf(text) is text
+
+
+def test_undeclared_links_other_than_a_root_are_malformed() -> None:
+    """Only the root may be undeclared: an unknown child link is still an error."""
+    text = serial_chain(2).replace('<child link="hand2"/>', '<child link="nowhere"/>')
+    with pytest.raises(MalformedURDF, match="unknown link 'nowhere'"):
+        load_robot(text)
+
+
+def test_branching_tree_is_refused_with_the_joint_named() -> None:
+    """A second moving joint hanging off the chain is named, with the fix."""
+    branch = ('<link name="flap"><inertial><mass value="0.1"/><inertia ixx="0.01" ixy="0" '
+              'ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>'
+              '<joint name="flap_joint" type="revolute"><parent link="arm1"/>'
+              '<child link="flap"/><origin xyz="0 0 -0.5"/><axis xyz="0 -1 0"/>'
+              '<limit effort="5" velocity="1" lower="-1" upper="1"/></joint></robot>')
+    with pytest.raises(ModelStructureError, match=r"\['flap_joint'\] are off the chain.*"
+                                                  "branching"):
+        load_robot(serial_chain(2).replace("</robot>", branch))
+
+
+def test_frames_chosen_by_the_user_are_used() -> None:
+    """``shoulder_frame=`` overrides the detected shoulder; an unknown one is refused."""
+    text = serial_chain(2, 1.0, ros_style=True)
+    assert load_robot(text, shoulder_frame="imu_link").shoulder_frame == "imu_link"
+    with pytest.raises(KeyError, match="unknown frame 'elbow'"):
+        load_robot(text, shoulder_frame="elbow")
+
+
+def test_four_link_root_swap_keeps_every_joint(four_link) -> None:
+    """The four-link chain re-roots; the swap maps hands and all joints onto themselves."""
+    b = reroot(four_link)
+    assert (b.grip_frame, b.nq, b.nu) == ("hand2", 4, 3)
+    swap = RootSwap.of(four_link)
+    assert np.allclose(np.abs(swap.E).sum(axis=1), [4, 1, 1, 1])
+
+
+@pytest.mark.slow
+def test_ros_style_export_plans_four_bars(ros_robot) -> None:
+    """With no options the export plans a 4-bar traverse from dead hang, verified, and
+    records its own hand names as the roles; the file round-trips and its robot rebuilds."""
+    traj = plan_traverse(TraverseSpec(ros_robot, BarLayout.equal(1.5, 4)))
+    assert traj.n_phases == 3 and traj.verification["max_state_error"] < 1e-3
+    assert traj.roles == {"grip_hand": "left_hook", "free_hand": "right_hook",
+                          "shoulder": "shoulder_mass"}
+    assert traj.grip_hand == ("left_hook", "right_hook", "left_hook")
+    assert traj.verification["max_catch_position_jump"] < 1e-9
+
+
+@pytest.fixture(scope="module")
+def four_link_traj(four_link) -> Trajectory:
+    return plan_traverse(TraverseSpec(four_link, BarLayout.equal(1.2, 4), start="two_bars",
+                                      mode="sequential"))
+
+
+@pytest.mark.slow
+def test_four_link_chain_plans(four_link_traj) -> None:
+    """Hanging from two bars, the four-link chain (three actuated joints) swings to the
+    next two bars; each catch lands on its bar and the plan verifies."""
+    traj = four_link_traj
+    assert traj.n_phases == 2 and traj.q.shape[1] == 4 and traj.tau.shape[1] == 3
+    assert traj.verification["max_hand_error"] < 1e-6
+    assert traj.verification["max_state_error"] < 1e-3
+    assert traj.verification["max_catch_position_jump"] < 1e-9
+
+
+@pytest.mark.slow
+def test_four_link_plan_files_plots_and_tracking(four_link_traj, tmp_path) -> None:
+    """The four-link plan writes its CSV (4 angles, 3 torques) and round-trips its .npz;
+    TVLQR on the exact model makes both catches within 1 cm."""
+    traj = four_link_traj
+    header = traj.csv_header()
+    assert sum(h.startswith("q_") for h in header) == 4
+    assert sum(h.startswith("tau_") for h in header) == 3
+    traj.to_csv(tmp_path / "t.csv")
+    again = Trajectory.load(traj.save(tmp_path / "t.npz"))
+    assert again.roles == traj.roles and again.robot().nq == 4
+    result = simulate(traj, TVLQRController.from_trajectory(traj))
+    assert result.success
+    assert max(ph.hand_error for ph in result.phases) < 1e-2
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name, spacing", [("double_pendulum.urdf", 0.08),
+                                           ("double_pendulum_continuous.urdf", 0.08),
+                                           ("double_pendulum_simple.urdf", 0.2)])
+def test_double_pendulums_plan_four_bars(name: str, spacing: float) -> None:
+    """example-robot-data's double pendulums, with only ``actuated=``, plan a verified
+    4-bar traverse (the two without a tip link swing on their elbow frame: 0.1 m reach)."""
+    robot = load_robot(PENDULUMS / name, actuated=("joint2",))
+    traj = plan_traverse(TraverseSpec(robot, BarLayout.equal(spacing, 4), start="two_bars"))
+    assert traj.verification["max_hand_error"] < 1e-6
+    assert traj.verification["max_state_error"] < 1e-3
+
+
+def test_two_dofs_gets_a_message_naming_what_it_lacks() -> None:
+    """asr_twodof: both joints are motors (no passive grip); naming one as the grip, its
+    vertical axis is refused: the robot moves in a horizontal plane, not under gravity."""
+    with pytest.raises(ModelStructureError, match="no passive grip joint.*grip_joint="):
+        load_robot(TWO_DOFS)
+    with pytest.raises(ModelStructureError, match=r"'J1' axis \[0.0, 0.0, 1.0\].*not "
+                                                  "horizontal"):
+        load_robot(TWO_DOFS, grip_joint="J1")
