@@ -71,6 +71,29 @@ def test_reads_version_1_files(tmp_path) -> None:
     _assert_same(tr, Trajectory.load(tmp_path / "old.npz"))
 
 
+def test_reads_version_2_files_with_the_old_frame_names(tmp_path) -> None:
+    """A version 2 file (no roles, no robot options) loads with the roles hand1, hand2,
+    shoulder and rebuilds its robot from the URDF alone."""
+    tr = make_trajectory()
+    payload = tr._payload()
+    del payload["roles"], payload["robot_options"]
+    payload["format_version"] = np.array(2)
+    np.savez(tmp_path / "old.npz", **payload)
+    old = Trajectory.load(tmp_path / "old.npz")
+    assert old.roles == {"grip_hand": "hand1", "free_hand": "hand2", "shoulder": "shoulder"}
+    assert old.robot_options == {} and old.robot().grip_frame == "hand1"
+    assert old.free_hands == ("hand2", "hand1")
+
+
+def test_roles_name_recorded_frames() -> None:
+    """Roles must cover grip hand, free hand and shoulder, each a recorded frame."""
+    tr = make_trajectory()
+    with pytest.raises(InvalidParameter, match="roles must name"):
+        dataclasses.replace(tr, roles={"grip_hand": "hand1"})
+    with pytest.raises(InvalidParameter, match="lacks"):
+        dataclasses.replace(tr, roles={**tr.roles, "shoulder": "elbow"})
+
+
 def test_sample_at_catch_uses_later_phase_and_knots_are_hit() -> None:
     """At the catch time sample() gives phase 1's first knot; at every knot, the knot values."""
     tr = make_trajectory()
