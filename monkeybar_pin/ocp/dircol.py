@@ -163,9 +163,10 @@ def _state_bounds(spec: PhaseSpec, tr: Transcription) -> tuple[NDArray[np.float6
     nq, nv = robot.nq, robot.nv
     lbx = np.full((n, nq + nv), -np.inf)
     ubx = np.full((n, nq + nv), np.inf)
-    if tr.joint_limits:
-        lbx[:, :nq] = robot.model.lowerPositionLimit
-        ubx[:, :nq] = robot.model.upperPositionLimit
+    if tr.joint_limits:  # where the URDF gives a range (lower = upper = 0 means none)
+        lower, upper = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
+        lbx[:, :nq] = np.where(lower < upper, lower, -np.inf)
+        ubx[:, :nq] = np.where(lower < upper, upper, np.inf)
     speed = speed_limits(robot, tr)
     lbx[:, nq:], ubx[:, nq:] = -speed, speed
     guess_x = np.zeros((n, nq + nv))

@@ -45,8 +45,8 @@ def goal_configuration(robot: Robot, target: ArrayLike, *, iterations: int = 50,
     """A configuration putting the free hand at ``target`` (plane coords, rel. to grip) [rad].
 
     Damped Gauss-Newton on numeric Pinocchio kinematics from a few starts; of the
-    solutions found within the model's position limits, the one with the lowest
-    shoulder (the natural hanging pose).
+    solutions found within the model's position limits (where a joint has a range),
+    the one with the lowest shoulder (the natural hanging pose).
     Results are memoised per robot and target.
     """
     t = np.asarray(target, dtype=float).ravel()
@@ -79,7 +79,8 @@ def _goal_configuration(robot: Robot, tx: float, tz: float, iterations: int,
         if np.linalg.norm(error(q)) > 1e-8:
             continue
         q = (q + np.pi) % (2 * np.pi) - np.pi
-        if np.any(q < lower) or np.any(q > upper):
+        bounded = lower < upper  # lower = upper = 0 is how many files leave limits unset
+        if np.any(bounded & ((q < lower) | (q > upper))):
             continue
         pin.framesForwardKinematics(model, data, q)
         height = (float(data.oMf[shoulder].translation @ robot.plane.vertical)

@@ -68,7 +68,8 @@ class Transcription:
             (accelerations as variables with ``M(q) a + b(q, v) = S tau``).
         dt_goal: Nominal time step [s]; steps are bounded to [dt_goal/2, 2 dt_goal].
         weights: Cost weights.
-        joint_limits: Enforce the URDF joint position limits.
+        joint_limits: Enforce the URDF joint position limits (of the joints that have
+            a range: ``lower = upper = 0`` reads as no limit).
         velocity_limits: Enforce the URDF joint velocity limits (``<limit velocity>``
             [rad/s]; a limit of 0 means none).
         max_speed: Bound on every joint speed [rad/s] (e.g. a motor's safe speed),
