@@ -8,6 +8,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -27,7 +28,9 @@ from monkeybar_pin.ocp.problem import CostWeights, Transcription
 from monkeybar_pin.robot.model import Robot, robots_dir
 from monkeybar_pin.robot.rerooting import RootSwap, reroot
 
-DATA = Path(__file__).parent / "data" / "ricmonk"
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # repo root: ``scripts``
+from scripts.ricmonk_study import published, residual  # noqa: E402  (the study's reader)
+
 SHIPPED = Path("/work/shared/thirdparty/ricmonk/finalRicMonkCurrent.urdf")
 MANEUVERS = ("ZB", "ZF", "BF", "FB")
 TAIL_MASS = 2.63096785521702  # [kg], from the URDF
@@ -36,25 +39,6 @@ TAIL_MASS = 2.63096785521702  # [kg], from the URDF
 @pytest.fixture(scope="module")
 def ricmonk() -> Robot:
     return ricmonk_robot()
-
-
-def published(maneuver: str) -> dict[str, np.ndarray]:
-    """A published maneuver in our coordinates: q = (hook, Joint1, Joint3)."""
-    d = np.genfromtxt(DATA / f"{maneuver}_traj_100Hz_decimated.csv", delimiter=",", names=True)
-    cols = ("arm1_Ang", "tail_Ang", "phi")
-    return {"t": d["time"],
-            "q": np.column_stack([d[f"{c}_pos"] for c in cols]),
-            "v": np.column_stack([d[f"{c}_vel"] for c in cols]),
-            "a": np.column_stack([d[f"{c}_acc"] for c in cols]),
-            "tau": np.column_stack([d["tail_torque"], d["phi_torque"]])}
-
-
-def torque_residual(robot: Robot, rows: dict[str, np.ndarray]) -> np.ndarray:
-    """|M a + b - S tau| at every row (rows x nv) [N m]: zero where the plan obeys ``robot``."""
-    data = robot.model.createData()
-    return np.array([np.abs(pin.rnea(robot.model, data, q, v, a) - robot.actuation @ u)
-                     for q, v, a, u in zip(rows["q"], rows["v"], rows["a"], rows["tau"],
-                                           strict=True)])
 
 
 def test_the_repository_copy_is_the_file_as_shipped() -> None:
@@ -109,7 +93,7 @@ def test_published_maneuvers_satisfy_our_dynamics(ricmonk, maneuver: str) -> Non
     """At the rows of each published maneuver (samples of the Drake plan, between its
     knots), M a + b - S tau of the URDF has a median below 3e-3 N m and stays below
     0.1 N m (1 N m for ZF, whose accelerations reach 540 rad/s^2)."""
-    res = torque_residual(ricmonk, published(maneuver))
+    res = residual(ricmonk, published(maneuver))
     assert np.median(res) < 3e-3
     assert res.max() < (1.0 if maneuver == "ZF" else 0.1)
 
@@ -118,8 +102,8 @@ def test_the_residual_resolves_a_five_percent_mass_error(ricmonk) -> None:
     """A 5 % heavier tail raises the back-to-front maneuver's median residual 10-fold."""
     rows = published("BF")
     heavier = edit_robot(ricmonk, masses={"tail": 1.05 * TAIL_MASS})
-    assert np.median(torque_residual(heavier, rows)) > 10 * np.median(
-        torque_residual(ricmonk, rows))
+    assert np.median(residual(heavier, rows)) > 10 * np.median(
+        residual(ricmonk, rows))
 
 
 @pytest.mark.slow
