@@ -25,6 +25,7 @@ from monkeybar_pin import (
 )
 from monkeybar_pin.errors import ModelStructureError
 from monkeybar_pin.ocp.problem import CostWeights, Transcription
+from monkeybar_pin.robot.dynamics import free_root_model, free_root_visuals
 from monkeybar_pin.robot.model import Robot, robots_dir
 from monkeybar_pin.robot.rerooting import RootSwap, reroot
 
@@ -120,3 +121,31 @@ def test_ricmonk_swing_along_its_ladder_verifies(ricmonk) -> None:
     assert traj.verification["max_hand_error"] < 1e-6
     assert np.abs(traj.tau).max() <= 6.0 + 1e-6 and np.abs(traj.v).max() <= 12.0 + 1e-6
     assert traj.roles == {"grip_hand": "hook_1", "free_hand": "hook_2", "shoulder": "tail"}
+
+
+def test_free_root_model_matches_the_hanging_robot(ricmonk) -> None:
+    """The free planar root (viewer, impact maps) puts every frame where the welded
+    model does, for RicMonk (its hook frame turned a quarter turn by the grip origin)
+    and its re-rooted twin: the root is re-expressed world-aligned."""
+    rng = np.random.default_rng(3)
+    for robot in (ricmonk, reroot(ricmonk)):
+        model = free_root_model(robot)
+        data = model.createData()
+        for _ in range(3):
+            q, xz = rng.uniform(-1.0, 1.0, robot.nq), rng.uniform(-1.0, 1.0, 2)
+            pin.framesForwardKinematics(model, data, np.r_[xz, q])
+            fixed = robot.frame_positions(q)
+            shift = xz[0] * robot.plane.horizontal + xz[1] * robot.plane.vertical
+            for frame in model.frames:
+                if frame.type == pin.FrameType.BODY:
+                    np.testing.assert_allclose(
+                        data.oMf[model.getFrameId(frame.name)].translation + robot.plane.origin,
+                        fixed[frame.name] + shift, atol=1e-12)
+
+
+def test_missing_meshes_fall_back_to_simple_shapes(ricmonk) -> None:
+    """The shipped URDF names meshes that did not come with it: the viewer's geometry is
+    one sphere per visual, with a warning that names the missing file."""
+    with pytest.warns(UserWarning, match="meshes/hook_1.obj could not be found"):
+        geometry = free_root_visuals(ricmonk, free_root_model(ricmonk))
+    assert geometry.ngeoms == 4
