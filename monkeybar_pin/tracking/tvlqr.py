@@ -110,6 +110,10 @@ def linearize(robot: Robot, x: ArrayLike, u: ArrayLike,
 class TrackingWeights:
     """Diagonal LQR weights (state ``[q, v]``, torques ``u``).
 
+    The defaults are written for two joints and one motor; a robot with more joints
+    repeats the last angle and the last velocity weight of ``q`` and ``qf``, and the
+    last torque weight of ``r`` (:meth:`matrices`).
+
     Attributes:
         q: State weights, one per state coordinate [1/rad^2, s^2/rad^2].
         r: Torque weights [1/(N m)^2].
@@ -137,15 +141,25 @@ class TrackingWeights:
             raise InvalidParameter(f"hand weight must be >= 0 1/m^2, got {self.hand}")
 
     def matrices(self, nx: int, nu: int) -> tuple[NDArray[np.float64], ...]:
-        """``(Q, R, Qf)`` as diagonal matrices.
+        """``(Q, R, Qf)`` as diagonal matrices for ``nx`` states and ``nu`` torques.
+
+        Weights written for fewer joints are extended: each half of ``q`` and ``qf``
+        (angles, velocities) repeats its last entry, ``r`` its last entry.
 
         Raises:
-            InvalidParameter: The lengths do not match the state and control sizes.
+            InvalidParameter: More weights than states or torques, or an odd ``q``.
         """
-        if len(self.q) != nx or len(self.r) != nu:
+        if len(self.q) > nx or len(self.r) > nu or (len(self.q) != nx and len(self.q) % 2):
             raise InvalidParameter(f"weights need {nx} state and {nu} torque entries, got "
                                    f"{len(self.q)} and {len(self.r)}")
-        return np.diag(self.q), np.diag(self.r), np.diag(self.qf)
+
+        def states(w: tuple[float, ...]) -> NDArray[np.float64]:
+            half, n = len(w) // 2, nx // 2
+            return np.r_[w[:half], np.full(n - half, w[half - 1]),
+                         w[half:], np.full(n - half, w[-1])]
+
+        r = np.r_[self.r, np.full(nu - len(self.r), self.r[-1])]
+        return np.diag(states(self.q)), np.diag(r), np.diag(states(self.qf))
 
 
 @dataclass(frozen=True, eq=False)
