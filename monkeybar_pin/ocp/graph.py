@@ -100,6 +100,14 @@ class TraverseSpec:
             raise InvalidParameter(f"refinements must be an integer >= 0, got {self.refinements!r}")
         if self.start == "two_bars" and len(self.layout) < 3:
             raise InvalidParameter("starting on two bars needs at least three bars")
+        last, length = list(self.robot.link_lengths.items())[-1]
+        if length < 1e-9:
+            raise InvalidParameter(
+                f"robot {self.robot.name!r} has no hand past its last joint: the free hand "
+                f"{self.robot.free_hand_frame!r} sits on the axis of "
+                f"{self.robot.chain_joints[-1]!r} (link {last!r} has no tip link), so it "
+                "reaches only a circle round the grip; add a fixed tip link at the hand "
+                "and name it with free_hand_frame=...")
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-serialisable summary (stored with the trajectory), one entry per field.
