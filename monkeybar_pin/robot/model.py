@@ -374,17 +374,9 @@ def load_robot(
     chain = chain_to(tree, grip, free_hand_frame)
     check_serial(tree, grip, chain)
     return Robot(
-        urdf=text,
-        name=tree.name,
-        model=model,
-        plane=plane,
-        grip_joint=grip,
-        actuated_joints=act,
-        torque_limits=limits,
-        actuation=actuation,
-        grip_frame=grip_frame,
-        free_hand_frame=free_hand_frame,
+        urdf=text, name=tree.name, model=model, plane=plane, grip_joint=grip,
+        actuated_joints=act, torque_limits=limits, actuation=actuation,
+        grip_frame=grip_frame, free_hand_frame=free_hand_frame,
         shoulder_frame=_shoulder_frame(tree, grip_frame, chain, act, shoulder_frame),
-        chain_joints=chain,
-        load_options=options,
+        chain_joints=chain, load_options=options,
     )
