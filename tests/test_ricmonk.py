@@ -24,6 +24,7 @@ from monkeybar_pin import (
     ricmonk_robot,
 )
 from monkeybar_pin.errors import ModelStructureError
+from monkeybar_pin.ocp.edges import ImpactCatch
 from monkeybar_pin.ocp.problem import CostWeights, Transcription
 from monkeybar_pin.robot.dynamics import free_root_model, free_root_visuals
 from monkeybar_pin.robot.model import Robot, robots_dir
@@ -149,3 +150,26 @@ def test_missing_meshes_fall_back_to_simple_shapes(ricmonk) -> None:
     with pytest.warns(UserWarning, match="meshes/hook_1.obj could not be found"):
         geometry = free_root_visuals(ricmonk, free_root_model(ricmonk))
     assert geometry.ngeoms == 4
+
+
+def test_impact_catch_stops_the_hand_and_loses_energy(ricmonk) -> None:
+    """An impact catch of RicMonk (either rooting) leaves the catching hook at rest and
+    never adds kinetic energy; the next rooting carries the same kinetic energy."""
+    rng = np.random.default_rng(5)
+    for robot in (ricmonk, reroot(ricmonk)):
+        edge, model = ImpactCatch.from_robot(robot), free_root_model(robot)
+        data = model.createData()
+        fid = model.getFrameId(robot.free_hand_frame)
+        for _ in range(5):
+            q, v = rng.uniform(-1.5, 1.5, 3), rng.uniform(-4.0, 4.0, 3)
+            qf, v_plus = np.r_[0.0, 0.0, q], np.asarray(edge.impulse_function()(q, v)[1]).ravel()
+            pin.forwardKinematics(model, data, qf, v_plus)
+            hand = pin.getFrameVelocity(model, data, fid, pin.LOCAL_WORLD_ALIGNED).linear
+            np.testing.assert_allclose(hand, 0.0, atol=1e-10)
+            before = 0.5 * np.r_[0, 0, v] @ pin.crba(model, data, qf) @ np.r_[0, 0, v]
+            after = 0.5 * v_plus @ pin.crba(model, data, qf) @ v_plus
+            assert after <= before + 1e-12
+            x = edge.apply(np.r_[q, v])
+            target = edge.target
+            kin = 0.5 * x[3:] @ pin.crba(target.model, target.data(), x[:3]) @ x[3:]
+            assert kin == pytest.approx(after, abs=1e-9)
