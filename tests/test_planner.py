@@ -9,10 +9,10 @@ from cases import traverse_cases
 
 from monkeybar_pin.errors import InvalidParameter, UnreachableBar
 from monkeybar_pin.ocp.layout import BarLayout
-from monkeybar_pin.robot.model import nominal_robot
 from monkeybar_pin.ocp.planner import TraverseSpec, build_graph, plan_traverse
 from monkeybar_pin.ocp.problem import Transcription
 from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.robot.model import nominal_robot
 
 NOMINAL = nominal_robot()
 ALL_CASES = traverse_cases(NOMINAL)
@@ -175,19 +175,6 @@ def test_bad_traverse_options() -> None:
         BarLayout(((0.0, 0.0),))
     with pytest.raises(InvalidParameter, match="needs at least three bars"):
         TraverseSpec(NOMINAL, BarLayout.equal(1.5, 2), start="two_bars")
-
-
-def test_robot_without_the_recorded_frames_is_refused() -> None:
-    """A URDF lacking the hand1/hand2/shoulder links is refused before any solve, with
-    the fix in the message (the double pendulum of example-robot-data has none). It is a
-    robot problem (ModelStructureError), not a bad plan option."""
-    from test_dynamics import VARIANTS
-
-    from monkeybar_pin.errors import ModelStructureError
-
-    with pytest.raises(ModelStructureError,
-                       match=r"no link \['hand1', 'hand2', 'shoulder'\]"):
-        TraverseSpec(VARIANTS["double_pendulum"], BarLayout.equal(0.5, 3))
 
 
 def test_start_hanging_from_two_bars() -> None:

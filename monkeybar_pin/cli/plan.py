@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from monkeybar_pin._files import package_versions
 from monkeybar_pin.cli._common import (
     EXIT_FAILED,
     EXIT_OK,
@@ -37,7 +38,7 @@ from monkeybar_pin.ocp.graph import TraverseSpec
 from monkeybar_pin.ocp.planner import plan_traverse
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
 from monkeybar_pin.ocp.schemes import SCHEME_NAMES
-from monkeybar_pin.ocp.trajectory import Trajectory, package_versions
+from monkeybar_pin.ocp.trajectory import Trajectory
 
 _PLAN_FIELDS = ("start", "catch", "mode", "swing_up_knots", "swing_knots", "max_impulse",
                 "guess", "seed", "graph_seed", "max_state_error", "refinements")

@@ -13,9 +13,10 @@ import tempfile
 from pathlib import Path
 from typing import IO, Any
 
+from monkeybar_pin._files import atomic_write
 from monkeybar_pin.errors import ScenarioError
 from monkeybar_pin.ocp.graph import TraverseSpec
-from monkeybar_pin.ocp.trajectory import Trajectory, atomic_write
+from monkeybar_pin.ocp.trajectory import Trajectory
 
 
 def phase_line(traj: Trajectory, p: int) -> str:

@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from monkeybar_pin._fields import check_types, field_table, jsonable, shown, spec_dict
-from monkeybar_pin.errors import InvalidParameter, ModelStructureError, ProblemTooLarge
+from monkeybar_pin.errors import InvalidParameter, ProblemTooLarge
 from monkeybar_pin.ocp.dircol import PhaseBlock, PhaseSpec, add_phase
 from monkeybar_pin.ocp.edges import CATCH_EDGES, CatchEdge, catch_edge
 from monkeybar_pin.ocp.guess import WarmStart, goal_configuration, seed_guess, warm_guess
@@ -28,7 +28,6 @@ from monkeybar_pin.ocp.layout import BarLayout
 from monkeybar_pin.ocp.nlp import NLP
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
 from monkeybar_pin.ocp.schemes import get_scheme
-from monkeybar_pin.ocp.trajectory import FRAME_NAMES
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.rerooting import RootSwap, reroot
 
@@ -111,12 +110,14 @@ class TraverseSpec:
                 f"retry_budget must be a finite time >= 0 [s], got {shown(self.retry_budget)}")
         if self.start == "two_bars" and len(self.layout) < 3:
             raise InvalidParameter("starting on two bars needs at least three bars")
-        missing = [n for n in FRAME_NAMES if n not in self.robot.frame_names]
-        if missing:  # a property of the robot, not of the plan options
-            raise ModelStructureError(
-                f"robot {self.robot.name!r} has no link {missing}: a traverse records the "
-                f"world positions of {list(FRAME_NAMES)}; add massless links of those names "
-                "fixed at the hands and the shoulder (see robots/acromonk.urdf)")
+        last, length = list(self.robot.link_lengths.items())[-1]
+        if length < 1e-9:
+            raise InvalidParameter(
+                f"robot {self.robot.name!r} has no hand past its last joint: the free hand "
+                f"{self.robot.free_hand_frame!r} sits on the axis of "
+                f"{self.robot.chain_joints[-1]!r} (link {last!r} has no tip link), so it "
+                "reaches only a circle round the grip; add a fixed tip link at the hand "
+                "and name it with free_hand_frame=...")
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-serialisable summary (stored with the trajectory), one entry per field.

@@ -55,8 +55,9 @@ def goal_configurations(robot: Robot, target: ArrayLike, *, iterations: int = 50
     """Every distinct catch pose putting the free hand at ``target`` [rad], hanging first.
 
     Damped Gauss-Newton on numeric Pinocchio kinematics from a few starts; the
-    solutions (angles wrapped to (-pi, pi]) are sorted by shoulder height, lowest
-    first: for a two-link robot, the hanging and the flipped elbow branch.
+    solutions within the model's position limits (where a joint has a range; angles
+    wrapped to (-pi, pi]) are sorted by shoulder height, lowest first: for a two-link
+    robot, the hanging and the flipped elbow branch.
     Results are memoised per robot and target (read-only arrays).
 
     Raises:
@@ -80,8 +81,8 @@ def _goal_configurations(robot: Robot, tx: float, tz: float, iterations: int,
         return rows @ (data.oMf[hand].translation - robot.plane.origin) - target
 
     found: list[tuple[float, NDArray[np.float64]]] = []
-    for seed in ([0.5, 1.0], [-0.5, -1.0], [1.0, -1.0], [-1.0, 1.0]):
-        q = np.resize(np.asarray(seed, dtype=float), robot.nq)
+    lower, upper = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
+    for q in _ik_seeds(robot.nq):
         for _ in range(iterations):
             err = error(q)
             if np.linalg.norm(err) < 1e-14:
@@ -92,6 +93,9 @@ def _goal_configurations(robot: Robot, tx: float, tz: float, iterations: int,
         if np.linalg.norm(error(q)) > 1e-8:
             continue
         q = (q + np.pi) % (2 * np.pi) - np.pi
+        bounded = lower < upper  # lower = upper = 0 is how many files leave limits unset
+        if np.any(bounded & ((q < lower) | (q > upper))):
+            continue
         pin.framesForwardKinematics(model, data, q)
         height = (float(data.oMf[shoulder].translation @ robot.plane.vertical)
                   if shoulder is not None else 0.0)
@@ -103,6 +107,19 @@ def _goal_configurations(robot: Robot, tx: float, tz: float, iterations: int,
     for _, q in found:
         q.flags.writeable = False
     return tuple(q for _, q in found)
+
+
+def _ik_seeds(nq: int) -> list[NDArray[np.float64]]:
+    """Starts of the goal search: the two-link elbow-up and elbow-down pairs.
+
+    With three or more joints, also the same with the middle joints straight (a tail
+    or a third arm hanging).
+    """
+    pairs = ([0.5, 1.0], [-0.5, -1.0], [1.0, -1.0], [-1.0, 1.0])
+    seeds = [np.resize(np.asarray(p, dtype=float), nq) for p in pairs]
+    if nq > 2:
+        seeds += [np.r_[a, np.zeros(nq - 2), b] for a, b in pairs]
+    return seeds
 
 
 def seed_guess(nlp: NLP, block: PhaseBlock, kind: str = "noise", seed: int = 0,

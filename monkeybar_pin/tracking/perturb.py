@@ -26,7 +26,7 @@ from monkeybar_pin._fields import check_types
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.editing import edit_robot
-from monkeybar_pin.robot.model import Robot, load_robot
+from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.urdf import parse_urdf
 from monkeybar_pin.tracking.noise import Noise
 from monkeybar_pin.tracking.results import SimResult
@@ -279,7 +279,7 @@ def monte_carlo(traj: Trajectory, spec: PerturbationSpec | None = None, *, trial
         weights: TVLQR weights.
         options: Simulator settings (capture radius, tolerances).
         modes: Controllers to run: ``"tvlqr"`` and/or ``"open_loop"``.
-        model: The planning model (default ``load_robot(traj.urdf)``).
+        model: The planning model (default ``traj.robot()``).
 
     Raises:
         InvalidParameter: ``trials < 1`` or an unknown mode.
@@ -292,7 +292,7 @@ def monte_carlo(traj: Trajectory, spec: PerturbationSpec | None = None, *, trial
     t0 = time.perf_counter()
     spec = spec or PerturbationSpec()
     options = options or SimOptions()
-    source = model or load_robot(traj.urdf)
+    source = model or traj.robot()
     controllers = {m: TVLQRController.from_trajectory(traj, weights, model=source,
                                                       open_loop=m == "open_loop")
                    for m in modes}

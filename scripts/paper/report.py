@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from monkeybar_pin.ocp.trajectory import package_versions
+from monkeybar_pin._files import package_versions
 from monkeybar_pin.robot.model import nominal_robot
 
 from .cases import BISECTION_GUESSES, FULL, QUICK, Config, cost_cases
