@@ -128,6 +128,17 @@ class NLP:
                 return
         raise KeyError(name)
 
+    def set_bounds(self, name: str, lb: ArrayLike, ub: ArrayLike) -> None:
+        """Overwrite the bounds of variable block ``name`` (same structure, same solver)."""
+        i = [b.name for b in self.variables].index(name)
+        shape = self.variables[i].shape
+        self._lbw[i], self._ubw[i] = _shaped(lb, shape), _shaped(ub, shape)
+
+    def set_parameter(self, name: str, value: ArrayLike) -> None:
+        """Overwrite the value of parameter block ``name``."""
+        i = [b.name for b in self.parameters].index(name)
+        self._p0[i] = _shaped(value, self.parameters[i].shape)
+
     def block(self, name: str) -> Block:
         """The variable block called ``name``."""
         for block in self.variables:

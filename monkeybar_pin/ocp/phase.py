@@ -70,24 +70,34 @@ class PhaseResult:
                          self.stages)
 
 
-def resample(result: PhaseResult, knots: int) -> WarmStart:
-    """The result on ``knots`` equally spaced knots, by the scheme's own interpolants.
+def sample_result(result: PhaseResult, t: float,
+                  ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """``(q, v, tau)`` of a solved phase at phase time ``t`` [s], by its own interpolants.
 
     States by cubic Hermite interpolation (q with slopes v, v with slopes a), torques
-    by the scheme's torque interpolant. Used to warm-start a refined phase.
+    by the scheme's torque interpolant; ``t`` outside the phase extrapolates its
+    first or last interval.
     """
     scheme = get_scheme(result.scheme)
+    k = int(np.clip(np.searchsorted(result.time, t, side="right") - 1, 0, len(result.h) - 1))
+    h, s = result.h[k], t - result.time[k]
+    r = s / h
+    q = cubic_hermite(r, h, result.q[k], result.q[k + 1], result.v[k], result.v[k + 1])
+    v = cubic_hermite(r, h, result.v[k], result.v[k + 1], result.a[k], result.a[k + 1])
+    um = result.tau_mid[k] if result.tau_mid is not None else None
+    return q, v, scheme.torque(s, h, result.tau[k], result.tau[k + 1], um)
+
+
+def resample(result: PhaseResult, knots: int) -> WarmStart:
+    """The result on ``knots`` equally spaced knots, by :func:`sample_result`.
+
+    Used to warm-start a refined phase.
+    """
     t_new = np.linspace(0.0, result.duration, knots)
     h_new = np.diff(t_new)
 
     def at(t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        k = int(np.clip(np.searchsorted(result.time, t, side="right") - 1, 0, len(result.h) - 1))
-        h, s = result.h[k], t - result.time[k]
-        r = s / h
-        q = cubic_hermite(r, h, result.q[k], result.q[k + 1], result.v[k], result.v[k + 1])
-        v = cubic_hermite(r, h, result.v[k], result.v[k + 1], result.a[k], result.a[k + 1])
-        um = result.tau_mid[k] if result.tau_mid is not None else None
-        return q, v, scheme.torque(s, h, result.tau[k], result.tau[k + 1], um)
+        return sample_result(result, t)
 
     knots_vals = [at(t) for t in t_new]
     x = np.array([np.concatenate([q, v]) for q, v, _ in knots_vals])

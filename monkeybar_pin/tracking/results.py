@@ -63,12 +63,20 @@ class SimResult:
     Attributes:
         phases: One :class:`PhaseOutcome` per phase that was run (the run stops at a miss).
         n_planned: Number of phases in the plan.
-        start_times: Global start time of each phase run [s].
+        start_times: Global start time of each phase run [s] (after its missed attempts).
+        missed: Missed attempts that were retried by a recovery swing.
     """
 
     phases: tuple[PhaseOutcome, ...]
     n_planned: int
     start_times: tuple[float, ...]
+    missed: tuple[PhaseOutcome, ...] = ()
+
+    @property
+    def recovered(self) -> int:
+        """Number of phases whose missed catch a recovery swing turned into a catch."""
+        return len({m.phase for m in self.missed} & {ph.phase for ph in self.phases
+                                                     if ph.caught})
 
     @property
     def caught(self) -> tuple[bool, ...]:
@@ -97,4 +105,5 @@ class SimResult:
         """JSON-serialisable summary."""
         return {"success": self.success, "caught": list(self.caught),
                 "peak_torque": self.peak_torque, "start_times": list(self.start_times),
+                "recovered": self.recovered, "missed": [m.to_dict() for m in self.missed],
                 "phases": [ph.to_dict() for ph in self.phases]}

@@ -23,8 +23,8 @@ the controller's clock re-indexed to zero.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
-from typing import Protocol
+from dataclasses import dataclass, field, replace
+from functools import partial
 
 import numpy as np
 import pinocchio as pin
@@ -38,24 +38,10 @@ from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.model import Robot, load_robot
 from monkeybar_pin.robot.rerooting import RootSwap, rooted_at
 from monkeybar_pin.tracking.noise import Noise
+from monkeybar_pin.tracking.protocols import Control, Controller, Recoverer
 from monkeybar_pin.tracking.results import PhaseOutcome, SimResult
+from monkeybar_pin.tracking.sampling import SampledLoop
 from monkeybar_pin.tracking.tvlqr import damping_vector, wrap_angle
-
-Control = Callable[[float, NDArray[np.float64]], NDArray[np.float64]]
-
-
-class Controller(Protocol):
-    """What the simulator needs from a controller (e.g. ``tvlqr.TVLQRController``)."""
-
-    @property
-    def n_phases(self) -> int:  # noqa: D102
-        ...
-
-    def control(self, p: int, s: float, x: ArrayLike) -> NDArray[np.float64]:  # noqa: D102
-        ...
-
-    def start_state(self, p: int = 0) -> NDArray[np.float64]:  # noqa: D102
-        ...
 
 
 @dataclass(frozen=True)
@@ -69,6 +55,12 @@ class SimOptions:
         rtol: Relative tolerance of the integrator.
         atol: Absolute tolerance of the integrator [rad, rad/s].
         max_step: Largest integrator step [s] (keeps the catch events resolved).
+        control_dt: Zero-order-hold control period [s]; 0 evaluates the controller
+            continuously (at every integrator stage).
+        delay: Sensor delay [s]: each sample sees the state this long before it
+            (needs ``control_dt > 0``).
+        torque_lag: Time constant of a first-order torque response [s] (needs
+            ``control_dt > 0``).
     """
 
     capture_radius: float = 0.02
@@ -77,6 +69,9 @@ class SimOptions:
     rtol: float = 1e-9
     atol: float = 1e-9
     max_step: float = 0.02
+    control_dt: float = 0.0
+    delay: float = 0.0
+    torque_lag: float = 0.0
 
     def __post_init__(self) -> None:
         catch = "capture_radius must be > 0 m and overrun >= 0 s"
@@ -84,6 +79,10 @@ class SimOptions:
         check_fields(self, ("overrun",), check_nonneg, message=catch)
         check_fields(self, ("rtol", "atol", "max_step"), check_positive,
                      message="rtol, atol and max_step must be > 0")
+        check_fields(self, ("control_dt", "delay", "torque_lag"), check_nonneg)
+        if self.control_dt == 0.0 and max(self.delay, self.torque_lag) > 0.0:
+            raise InvalidParameter("a sensor delay or torque lag needs sampled control: "
+                                   "set control_dt > 0 s")
 
 
 @dataclass(frozen=True, eq=False)
@@ -198,12 +197,18 @@ class _PhaseRun:
         self.draws = noise.draw(self.end, robot.nu, robot.nq)
         self.events = (_catch_events(self.hand, options.capture_radius)
                        if target is not None else None)
+        self.loop = (SampledLoop(control, self.limits, options.control_dt, options.delay,
+                                 options.torque_lag, self.draws)
+                     if options.control_dt > 0.0 else None)
 
     def applied(self, s: float, x: NDArray[np.float64]) -> NDArray[np.float64]:
         """Torques [N m] the plant gets at ``s`` [s]: measured, saturated, noisy."""
         i = self.draws.row(s)
-        xm = x + self.draws.sense[i] if self.draws.sense is not None else x
-        u = np.clip(self.control(s, xm), -self.limits, self.limits)
+        if self.loop is not None:
+            u = self.loop.held(s)
+        else:
+            xm = x + self.draws.sense[i] if self.draws.sense is not None else x
+            u = np.clip(self.control(s, xm), -self.limits, self.limits)
         return u + self.draws.torque[i] if self.draws.torque is not None else u
 
     def rhs(self, s: float, x: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -217,8 +222,9 @@ class _PhaseRun:
 
     def cuts(self, breaks: ArrayLike) -> NDArray[np.float64]:
         """Segment ends [s]: the breaks, the noise periods, T and the end of the run."""
-        cuts = np.unique(np.r_[0.0, np.asarray(breaks, dtype=float), self.draws.grid, self.T,
-                               self.end])
+        grid = self.loop.grid(self.end) if self.loop is not None else ()
+        cuts = np.unique(np.r_[0.0, np.asarray(breaks, dtype=float), self.draws.grid, grid,
+                               self.T, self.end])
         return cuts[(cuts >= 0.0) & (cuts <= self.end)]
 
     def integrate(self, x0: ArrayLike, breaks: ArrayLike, index: int,
@@ -234,15 +240,23 @@ class _PhaseRun:
         ending = _Ending(False, "no_target" if events is None else "overrun", self.end,
                          float("nan"))
         cuts = self.cuts(breaks)
+        loop = self.loop
+        if loop is not None:
+            loop.start(x)
         for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+            if loop is not None:
+                loop.sample(a, x)
             active = None if events is None else (
                 [events["closest_approach"]] if b <= self.T
                 else [events["late"], events["passed_bar"]])
             sol = solve_ivp(self.rhs, (a, b), x, method=self.opt.method, rtol=self.opt.rtol,
-                            atol=self.opt.atol, max_step=self.opt.max_step, events=active)
+                            atol=self.opt.atol, max_step=self.opt.max_step, events=active,
+                            dense_output=loop is not None and loop.needs_history)
             if sol.status == -1:
                 raise InvalidParameter(f"integration failed in phase {index} at s = "
                                        f"{a:.4f} s: {sol.message}")
+            if loop is not None:
+                loop.record(a, sol.sol)
             ts.extend(sol.t[1:])
             xs.extend(sol.y.T[1:])
             x = sol.y[:, -1]
@@ -311,7 +325,8 @@ def simulate_phase(robot: Robot, x0: ArrayLike, control: Control, duration: floa
 
 def simulate(traj: Trajectory, controller: Controller, plant: Plant | None = None, *,
              x0: ArrayLike | None = None, options: SimOptions | None = None,
-             noise: Noise | None = None, catch: str | None = None) -> SimResult:
+             noise: Noise | None = None, catch: str | None = None,
+             recovery: Recoverer | None = None) -> SimResult:
     """Run the whole traverse of ``traj`` on ``plant`` under ``controller``.
 
     Args:
@@ -325,9 +340,12 @@ def simulate(traj: Trajectory, controller: Controller, plant: Plant | None = Non
         catch: Reset edge at a catch, ``"rest"`` (:class:`~monkeybar_pin.RestCatch`:
             the gripper stops the robot) or ``"impact"``
             (:class:`~monkeybar_pin.ImpactCatch` on the plant); default: the plan's.
+        recovery: On a miss, asked for a new swing to the same bar from the state
+            at the miss (the grip is kept), up to ``recovery.attempts`` times.
 
     Returns:
-        The outcome of every phase run (the run stops at the first miss).
+        The outcome of every phase run (the run stops at the first unrecovered
+        miss); the missed attempts that were retried in ``SimResult.missed``.
 
     Raises:
         InvalidParameter: The controller and the plan disagree on the phases, or an
@@ -345,6 +363,7 @@ def simulate(traj: Trajectory, controller: Controller, plant: Plant | None = Non
     noise = noise or Noise()
     x = np.asarray(controller.start_state(0) if x0 is None else x0, dtype=float).copy()
     outcomes, starts, t_global = [], [], float(traj.time[0])
+    missed: list[PhaseOutcome] = []
     for p in range(traj.n_phases):
         robot = plant.rooted(traj.grip_hand[p])
         s = traj.phase_slice(p)
@@ -353,12 +372,20 @@ def simulate(traj: Trajectory, controller: Controller, plant: Plant | None = Non
         def control(t: float, xm: NDArray[np.float64], p: int = p) -> NDArray[np.float64]:
             return controller.control(p, t, xm)
 
-        out = simulate_phase(
-            robot, x, control, float(knots[-1]),
-            traj.bars[target] - traj.bars[grip], index=p,
-            damping=damping_vector(robot, dict(plant.damping)), options=options,
-            noise=Noise(noise.torque, noise.angle, noise.velocity, noise.dt, noise.seed + p),
-            breaks=knots)
+        run = partial(simulate_phase, robot, target=traj.bars[target] - traj.bars[grip],
+                      index=p, damping=damping_vector(robot, dict(plant.damping)),
+                      options=options)
+        out = run(x, control, float(knots[-1]), breaks=knots,
+                  noise=replace(noise, seed=noise.seed + p))
+        for k in range(recovery.attempts if recovery is not None else 0):
+            retry = None if out.caught or recovery is None else recovery.retry(
+                p, traj.grip_hand[p], out.x[-1], traj.bars[target] - traj.bars[grip])
+            if retry is None:
+                break
+            missed.append(out)
+            t_global += out.end_time
+            out = run(out.x[-1], retry[0], retry[1], breaks=retry[2],
+                      noise=replace(noise, seed=noise.seed + p + 1000 * (k + 1)))
         outcomes.append(out)
         starts.append(t_global)
         t_global += out.end_time
@@ -368,4 +395,4 @@ def simulate(traj: Trajectory, controller: Controller, plant: Plant | None = Non
             nxt = plant.rooted(traj.grip_hand[p + 1])
             x = edge_cls(robot, nxt, RootSwap.between(robot, nxt)).apply(out.x[-1])
             x[: nxt.nq] = wrap_angle(x[: nxt.nq])
-    return SimResult(tuple(outcomes), traj.n_phases, tuple(starts))
+    return SimResult(tuple(outcomes), traj.n_phases, tuple(starts), tuple(missed))
