@@ -35,7 +35,6 @@ from monkeybar_pin.ocp.problem import CostWeights, SolverOptions, Transcription
 from monkeybar_pin.ocp.solve import SolveReport, solve_nlp
 from monkeybar_pin.tracking.tvlqr import TVLQRController, wrap_angle
 
-
 _NO_COST = CostWeights(q=0.0, v=0.0, tau=0.0, dt=0.0)
 
 
@@ -53,6 +52,8 @@ class MPCOptions:
         budget: A re-plan taking longer than this wall time [s] is discarded and the
             controller falls back to TVLQR; None disables the check (reproducible runs).
         min_horizon: No re-plan when less than this time [s] remains to the catch.
+        window: Re-plan only when at most this time [s] remains to the catch (the
+            approach to the bar); TVLQR before. None: over the whole swing.
         codegen: Compile the re-plan NLP to C (cached on disk).
         catch: The plan's catch edge (``"rest"``: the swing ends at rest).
     """
@@ -64,6 +65,7 @@ class MPCOptions:
     max_violation: float = 1e-4
     budget: float | None = 0.02
     min_horizon: float = 0.1
+    window: float | None = 0.5
     codegen: bool = True
     catch: str = "rest"
 
@@ -210,7 +212,8 @@ class MPCController:
         ref = self.tvlqr.phases[p]
         end = self._t0 + self.plan.duration if self.plan is not None else ref.duration
         remaining = end - s
-        if remaining < self.opt.min_horizon:
+        if remaining < self.opt.min_horizon or (self.opt.window is not None
+                                                  and remaining > self.opt.window):
             return False
         nlp, block, lb, ub = self._problem(p)
         n, pre = self._knots(p), block.prefix
@@ -218,7 +221,7 @@ class MPCController:
         lb, ub = lb.copy(), ub.copy()
         lb[0] = ub[0] = x
         nlp.set_bounds(f"{pre}/x", lb, ub)
-        nlp.set_bounds(f"{pre}/h", dt, dt)
+        nlp.set_bounds(f"{pre}/h", dt / 2, 2 * dt)
         nlp.set_parameter(f"{pre}/dt_goal", dt)
         warm = self._guess(p, s, x, remaining)
         warm_guess(nlp, block, warm)

@@ -18,6 +18,7 @@ values. With ``open_loop=True`` the controller is the feedforward alone.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -171,17 +172,27 @@ class PhaseReference:
         """Phase ``p`` of ``traj`` on ``robot`` (its rooting of that phase)."""
         s = traj.phase_slice(p)
         t = traj.time[s]
-        degree = SCHEMES[traj.scheme].reference_degree
+        grip, target = (int(i) for i in traj.phase_bars[p])
+        return cls.fit(robot, t, lambda tk: np.concatenate(traj.sample(tk)[:3]),
+                       SCHEMES[traj.scheme].reference_degree,
+                       traj.bars[target] - traj.bars[grip])
+
+    @classmethod
+    def fit(cls, robot: Robot, t: NDArray[np.float64],
+            sample: Callable[[float], NDArray[np.float64]], degree: int,
+            target: ArrayLike) -> PhaseReference:
+        """Pieces of degree ``degree`` through ``sample(t) = [q, v, u]`` on each knot interval.
+
+        Exact when ``sample`` is itself a polynomial of that degree on each interval.
+        """
         fractions = np.arange(1, degree + 2) / (degree + 2)  # interior points fix each piece
         coeffs = []
         for k in range(len(t) - 1):
-            h = t[k + 1] - t[k]
-            d = fractions * h
-            vals = [np.concatenate(traj.sample(t[k] + dk)[:3]) for dk in d]
+            d = fractions * (t[k + 1] - t[k])
+            vals = [sample(t[k] + dk) for dk in d]
             coeffs.append(np.linalg.solve(np.vander(d, degree + 1, increasing=True),
                                           np.array(vals)))
-        grip, target = (int(i) for i in traj.phase_bars[p])
-        return cls(robot, t - t[0], np.array(coeffs), traj.bars[target] - traj.bars[grip])
+        return cls(robot, t - t[0], np.array(coeffs), np.asarray(target, dtype=float))
 
     @property
     def duration(self) -> float:
@@ -274,8 +285,20 @@ class TVLQRController:
         source = model or load_robot(traj.urdf)
         phases = [PhaseReference.from_trajectory(traj, p, rooted_at(source, traj.grip_hand[p]))
                   for p in range(traj.n_phases)]
+        return cls.from_references(tuple(phases), weights, open_loop=open_loop,
+                                   gain_dt=gain_dt, rtol=rtol)
+
+    @classmethod
+    def from_references(cls, phases: tuple[PhaseReference, ...],
+                        weights: TrackingWeights | None = None, *, open_loop: bool = False,
+                        gain_dt: float = 2e-3, rtol: float = 1e-8) -> TVLQRController:
+        """The controller of given phase references (Riccati sweeps unless ``open_loop``).
+
+        Raises:
+            InvalidParameter: Weights of the wrong size, or a failed sweep.
+        """
         weights = weights or TrackingWeights()
-        nx, nu = source.nq + source.nv, source.nu
+        nx, nu = phases[0].robot.nq + phases[0].robot.nv, phases[0].robot.nu
         Q, R, Qf = weights.matrices(nx, nu)
         grids, gains = [], []
         for ref in phases:

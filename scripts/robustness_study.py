@@ -1,0 +1,205 @@
+"""Robustness scores of open loop, TVLQR and MPC; writes ``docs/robustness_control.md``.
+
+Plans the default traverse (6 bars 1.5 m apart) and an uneven-height one, scores
+each controller on the six standard sweeps (``monkeybar_pin.tracking.robustness``),
+runs the velocity-noise row (0.2 rad/s + 1 deg) with the state filter, counts the
+recovered misses of the model-error and delay sweeps and times the MPC re-plans.
+Generated; do not edit the Markdown by hand. ``--quick`` is a smoke run (3 bars,
+3 levels, 1 trial, no file unless ``--output``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import pickle
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from monkeybar_pin import BarLayout, TraverseSpec, nominal_robot, plan_traverse
+from monkeybar_pin.ocp.trajectory import Trajectory, package_versions
+from monkeybar_pin.robot.model import load_robot
+from monkeybar_pin.tracking.estimation import Filtered, FilterOptions
+from monkeybar_pin.tracking.mpc import MPCController, MPCOptions
+from monkeybar_pin.tracking.perturb import PerturbationSpec
+from monkeybar_pin.tracking.robustness import SWEEPS, RobustnessScores, ScoreOptions, score
+from monkeybar_pin.tracking.simulate import SimOptions, simulate
+from monkeybar_pin.tracking.tvlqr import TVLQRController
+
+ROOT = Path(__file__).resolve().parents[1]
+HEIGHTS = [0.0, 0.2, -0.1, 0.3, 0.0, 0.1]
+
+
+def plans(quick: bool) -> dict[str, Trajectory]:
+    """The default plan and the uneven-height plan."""
+    n = 3 if quick else 6
+    robot = nominal_robot()
+    return {f"{n} bars 1.5 m apart, level": plan_traverse(
+                TraverseSpec(robot, BarLayout.equal(1.5, n))),
+            f"{n} bars 1.5 m apart, heights {HEIGHTS[:n]} m": plan_traverse(
+                TraverseSpec(robot, BarLayout.equal(1.5, n, HEIGHTS[:n])))}
+
+
+def noise_row(traj: Trajectory, trials: int, dt: float) -> dict[str, float]:
+    """Fraction of traverses completed under 0.2 rad/s + 1 deg noise, per controller."""
+    model = load_robot(traj.urdf)
+    tvlqr = TVLQRController.from_trajectory(traj, model=model)
+    robots = tuple(ph.robot for ph in tvlqr.phases)
+    spec = PerturbationSpec(velocity_noise=0.2, angle_noise_deg=1.0, noise_dt=dt)
+    fo = FilterOptions(period=dt, angle_std=float(np.deg2rad(1.0)), velocity_std=0.2,
+                       accel_std=1.0)
+    ctls = {"tvlqr (raw measurement)": lambda: tvlqr,
+            "tvlqr + EKF": lambda: Filtered(tvlqr, robots, fo),
+            "mpc + EKF": lambda: Filtered(MPCController(tvlqr, MPCOptions(budget=None)),
+                                          robots, fo)}
+    out = {}
+    for name, make in ctls.items():
+        ok = 0
+        for i in range(trials):
+            pert = spec.sample(model, np.random.default_rng([0, i]))
+            res = simulate(traj, make(), pert.plant(model),
+                           x0=tvlqr.start_state(0) + np.asarray(pert.initial_error),
+                           options=SimOptions(control_dt=dt, rtol=1e-7, atol=1e-7),
+                           noise=pert.noise)
+            ok += res.success
+        out[name] = ok / trials
+        print(f"velocity-noise row, {name}: {100 * out[name]:.0f}%")
+    return out
+
+
+def mpc_timing(traj: Trajectory, dt: float) -> dict[str, float]:
+    """Re-plan wall times of one exact-model run over whole swings (compiled IPOPT)."""
+    tvlqr = TVLQRController.from_trajectory(traj)
+    mpc = MPCController(tvlqr, MPCOptions(budget=None, window=None, knots=20))
+    simulate(traj, mpc, options=SimOptions(control_dt=dt, rtol=1e-7, atol=1e-7))
+    mpc.stats.solve_times.clear()
+    mpc.stats.iterations.clear()
+    res = simulate(traj, mpc, options=SimOptions(control_dt=dt, rtol=1e-7, atol=1e-7))
+    st = np.array(mpc.stats.solve_times)
+    return {"n": float(len(st)), "median": float(np.median(st)),
+            "p99": float(np.quantile(st, 0.99)), "max": float(st.max()),
+            "iterations": float(np.median(mpc.stats.iterations)),
+            "failures": float(mpc.stats.failures), "caught": float(sum(res.caught))}
+
+
+def _score_table(scores: RobustnessScores) -> list[str]:
+    rows = scores.rows()
+    return (["| " + " | ".join(rows[0]) + " |", "|" + "---|" * len(rows[0])]
+            + ["| " + " | ".join(r) + " |" for r in rows[1:]])
+
+
+def _recovery(all_scores: dict[str, RobustnessScores]) -> tuple[int, int]:
+    missed = recovered = 0
+    for sc in all_scores.values():
+        for c, res in sc.results.items():
+            for name in ("model_error", "delay"):
+                if c != "open_loop" and name in res:
+                    missed += res[name].missed
+                    recovered += res[name].recovered
+    return missed, recovered
+
+
+def markdown(args: argparse.Namespace, all_scores: dict[str, RobustnessScores],
+             row: dict[str, float], timing: dict[str, float], wall: float) -> str:
+    """The generated report."""
+    opt = next(iter(all_scores.values())).options
+    lines = ["# Robustness of the controllers", "",
+             "Generated by `scripts/robustness_study.py" + (" --quick" if args.quick else "")
+             + "`; do not edit by hand. Method: [tracking.md](tracking.md) (robustness "
+             "scores, state filter, MPC, recovery).", "",
+             f"{opt.levels} levels per sweep from none to the maximum; {opt.trials} seeded "
+             f"trials per level of a random sweep (one for the deterministic sweeps); a "
+             f"level passes when every catch succeeds, without a miss, in >= "
+             f"{100 * opt.threshold:.0f}% of its trials. The trial count is small so that "
+             "the whole study fits in about half an hour of CPU on two cores: with "
+             f"{opt.trials} trials a level passes only if all of them succeed. Control "
+             f"sampled every {1e3 * opt.control_dt:g} ms (zero-order hold); TVLQR and MPC "
+             "see the state through the EKF; MPC re-plans at 50 Hz in the last 0.5 s "
+             "before each catch (no wall-clock budget here, so that the scores are "
+             "reproducible).", "", "| sweep | varied | maximum |", "|---|---|---|"]
+    lines += [f"| {s.name} | {s.label} | {s.maximum:g} {s.unit} |" for s in SWEEPS]
+    for name, sc in all_scores.items():
+        lines += ["", f"## {name}", "", *_score_table(sc), "",
+                  f"Wall time {sc.wall_time:.0f} s."]
+    missed, recovered = _recovery(all_scores)
+    lines += ["", "## Velocity-measurement noise 0.2 rad/s + 1 deg", "",
+              f"{args.noise_trials} trials on the first plan, noise independent per "
+              "sample; traverses with every catch made:", "",
+              "| controller | all caught |", "|---|---|"]
+    lines += [f"| {k} | {100 * v:.0f}% |" for k, v in row.items()]
+    lines += ["", "## Recovery", "",
+              f"Runs of TVLQR and MPC with a missed catch in the model-error and delay "
+              f"sweeps (both plans): {missed}; completed by the recovery swing: "
+              f"{recovered} ({100 * recovered / max(missed, 1):.0f}%).", "",
+              "## MPC re-plan time", "",
+              f"Exact-model run on the first plan, re-planning over the whole swing with "
+              f"20 knots, compiled IPOPT (C code, {timing['n']:.0f} re-plans, median "
+              f"{timing['iterations']:.0f} iterations, {timing['failures']:.0f} failed):", "",
+              "| solver | median [ms] | p99 [ms] | max [ms] |", "|---|---|---|---|",
+              f"| IPOPT (codegen) | {1e3 * timing['median']:.1f} | {1e3 * timing['p99']:.1f} "
+              f"| {1e3 * timing['max']:.1f} |", "",
+              f"Wall time {wall:.0f} s. Versions: "
+              + ", ".join(f"{k} {v}" for k, v in package_versions().items()) + ".", ""]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Plan, score, print and write the report."""
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--quick", action="store_true", help="smoke run")
+    parser.add_argument("--trials", type=int, default=2, help="trials per random level")
+    parser.add_argument("--noise-trials", type=int, default=10, help="velocity-noise row")
+    parser.add_argument("--plan", type=int, default=None, help="only this plan (0 or 1)")
+    parser.add_argument("--output", type=Path, default=None, help="Markdown file")
+    parser.add_argument("--save", type=Path, default=None,
+                        help="pickle the results here (to --merge runs of --plan 0 and 1)")
+    parser.add_argument("--merge", type=Path, nargs="+", default=None,
+                        help="write the report from the pickles of --save runs")
+    args = parser.parse_args(argv)
+    t0 = time.perf_counter()
+    if args.merge:
+        parts = [pickle.loads(p.read_bytes()) for p in args.merge]
+        merged = {k: v for part in parts for k, v in part["scores"].items()}
+        first = next(part for part in parts if part["row"])
+        args.noise_trials = first["noise_trials"]
+        text = markdown(args, merged, first["row"], first["timing"],
+                        sum(part["wall"] for part in parts))
+        (args.output or ROOT / "docs" / "robustness_control.md").write_text(text)
+        return 0
+    opt = (ScoreOptions(levels=3, trials=1, sweeps=("model_error", "delay")) if args.quick
+           else ScoreOptions(trials=args.trials))
+    if args.quick:
+        args.noise_trials = 1
+    trajs = plans(args.quick)
+    if args.plan is not None:
+        trajs = dict([list(trajs.items())[args.plan]])
+    controllers = ("open_loop", "tvlqr") if args.quick else ("open_loop", "tvlqr", "mpc")
+    all_scores = {}
+    for name, traj in trajs.items():
+        all_scores[name] = score(traj, controllers, opt, progress=print,
+                                 mpc=MPCOptions(budget=None, codegen=not args.quick))
+        print(name, all_scores[name].rows())
+    first = next(iter(trajs.values()))
+    row, timing = {}, {k: float("nan") for k in ("n", "median", "p99", "max", "iterations",
+                                                 "failures")}
+    if args.plan in (None, 0):
+        row = noise_row(first, args.noise_trials, opt.control_dt)
+        if not args.quick:
+            timing = mpc_timing(first, opt.control_dt)
+    print("mpc timing", timing)
+    if args.save is not None:
+        args.save.write_bytes(pickle.dumps({"scores": all_scores, "row": row, "timing": timing,
+                                            "noise_trials": args.noise_trials,
+                                            "wall": time.perf_counter() - t0}))
+        return 0
+    output = args.output or (None if args.quick else ROOT / "docs" / "robustness_control.md")
+    if output is not None:
+        output.write_text(markdown(args, all_scores, row, timing, time.perf_counter() - t0))
+        print(f"wrote {output}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
