@@ -26,10 +26,11 @@ from monkeybar_pin.tracking.mpc import MPCController, MPCOptions
 from monkeybar_pin.tracking.perturb import PerturbationSpec
 from monkeybar_pin.tracking.robustness import SWEEPS, RobustnessScores, ScoreOptions, score
 from monkeybar_pin.tracking.simulate import SimOptions, simulate
-from monkeybar_pin.tracking.tvlqr import TVLQRController
+from monkeybar_pin.tracking.tvlqr import TrackingWeights, TVLQRController
 
 ROOT = Path(__file__).resolve().parents[1]
 HEIGHTS = [0.0, 0.2, -0.1, 0.3, 0.0, 0.1]
+NOISY_WEIGHTS = TrackingWeights(q=(1e3, 1e3, 10.0, 10.0), qf=(10.0,) * 4, hand=1e3)
 
 
 def plans(quick: bool) -> dict[str, Trajectory]:
@@ -50,10 +51,14 @@ def noise_row(traj: Trajectory, trials: int, dt: float) -> dict[str, float]:
     spec = PerturbationSpec(velocity_noise=0.2, angle_noise_deg=1.0, noise_dt=dt)
     fo = FilterOptions(period=dt, angle_std=float(np.deg2rad(1.0)), velocity_std=0.2,
                        accel_std=1.0)
+    noisy = TVLQRController.from_trajectory(traj, NOISY_WEIGHTS, model=model)
     ctls = {"tvlqr (raw measurement)": lambda: tvlqr,
             "tvlqr + EKF": lambda: Filtered(tvlqr, robots, fo),
+            "tvlqr, noise weights + EKF": lambda: Filtered(noisy, robots, fo),
             "mpc + EKF": lambda: Filtered(MPCController(tvlqr, MPCOptions(budget=None)),
-                                          robots, fo)}
+                                          robots, fo),
+            "mpc, noise weights + EKF": lambda: Filtered(
+                MPCController(noisy, MPCOptions(budget=None, codegen=False)), robots, fo)}
     out = {}
     for name, make in ctls.items():
         ok = 0
@@ -125,8 +130,12 @@ def markdown(args: argparse.Namespace, all_scores: dict[str, RobustnessScores],
                   f"Wall time {sc.wall_time:.0f} s."]
     missed, recovered = _recovery(all_scores)
     lines += ["", "## Velocity-measurement noise 0.2 rad/s + 1 deg", "",
-              f"{args.noise_trials} trials on the first plan, noise independent per "
-              "sample; traverses with every catch made:", "",
+              f"{args.noise_trials} trials on the first plan, with the default +-10% mass "
+              "and inertia error and 1 deg initial error of `monkeybar track`; noise "
+              "independent per sample. Noise weights: q = "
+              f"{NOISY_WEIGHTS.q}, qf = {NOISY_WEIGHTS.qf}, hand = {NOISY_WEIGHTS.hand:g} "
+              "(lower final gains, which amplify the estimate's error less). Traverses "
+              "with every catch made:", "",
               "| controller | all caught |", "|---|---|"]
     lines += [f"| {k} | {100 * v:.0f}% |" for k, v in row.items()]
     lines += ["", "## Recovery", "",

@@ -14,8 +14,10 @@ from monkeybar_pin.cli._common import (
     load_trajectory,
     write_json,
 )
-from monkeybar_pin.errors import ScenarioError
+from monkeybar_pin.errors import InvalidParameter, ScenarioError
+from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.tracking.perturb import PerturbationSpec, exact_model_runs, monte_carlo
+from monkeybar_pin.tracking.robustness import ScoreOptions, score
 from monkeybar_pin.tracking.simulate import SimOptions
 
 
@@ -30,6 +32,12 @@ def add_parser(sub: Any) -> None:
     sim = track.add_argument_group("simulation (SimOptions)")
     add_field_options(sim, SimOptions, ("capture_radius",), defaults=True, dest_prefix="sim.")
     track.add_argument("--seed", type=int, default=0, help="Monte-Carlo seed")
+    track.add_argument("--robustness", action="store_true",
+                       help="robustness scores instead: 21 levels of six perturbations, "
+                       "--trials per level; writes robustness.json and robustness.png")
+    track.add_argument("--levels", type=int, default=21, help="levels per sweep (--robustness)")
+    track.add_argument("--controllers", default="open_loop,tvlqr,mpc",
+                       help="controllers to score, comma-separated (--robustness)")
     track.add_argument("--out", default="out/track", help="output directory")
     track.add_argument("--quiet", action="store_true", help="print nothing but errors")
     track.set_defaults(func=run)
@@ -41,11 +49,35 @@ def _spec(args: argparse.Namespace, cls: type, prefix: str) -> Any:
     return cls(**{k: v for k, v in given.items() if k in names})
 
 
+def run_robustness(args: argparse.Namespace, traj: Trajectory) -> int:
+    """Score the controllers; print the table, write ``robustness.json`` and the plot."""
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    say = (lambda *_: None) if args.quiet else print
+    try:
+        options = ScoreOptions(levels=args.levels, trials=args.trials, seed=args.seed)
+        controllers = tuple(c.strip() for c in args.controllers.split(",") if c.strip())
+        scores = score(traj, controllers, options, progress=say)
+    except InvalidParameter as err:
+        raise ScenarioError(str(err)) from err
+    rows = scores.rows()
+    for row in rows:
+        say("  ".join(cell.ljust(14) for cell in row))
+    write_json(out / "robustness.json", scores.to_dict())
+    from monkeybar_pin.tracking.plots import plot_robustness  # matplotlib loads only here
+
+    plot_robustness(scores, out / "robustness.png")
+    say(f"wrote {out / 'robustness.json'} and {out / 'robustness.png'}")
+    return EXIT_OK
+
+
 def run(args: argparse.Namespace) -> int:
     """Exact-model runs, then the Monte-Carlo report; exit 1 if TVLQR misses on the exact model."""
     traj = load_trajectory(args.trajectory)
     if args.trials < 1:
         raise ScenarioError(f"--trials must be >= 1, got {args.trials}")
+    if args.robustness:
+        return run_robustness(args, traj)
     spec = _spec(args, PerturbationSpec, "perturb.")
     options = _spec(args, SimOptions, "sim.")
     out = Path(args.out)

@@ -41,6 +41,9 @@ class FilterOptions:
             [rad/s^2] (model error).
         initial_std: ``(angle [rad], velocity [rad/s])`` standard deviations of the
             prior at the start of a phase.
+        disturbance_std: Intensity of the random walk of the acceleration
+            disturbance states [rad/s^2/sqrt(s)]; 0: no disturbance states.
+        disturbance_prior: Standard deviation of the disturbance at a reset [rad/s^2].
     """
 
     period: float = 0.005
@@ -48,17 +51,24 @@ class FilterOptions:
     velocity_std: float = 0.2
     accel_std: float = 5.0
     initial_std: tuple[float, float] = (float(np.deg2rad(5.0)), 0.1)
+    disturbance_std: float = 0.0
+    disturbance_prior: float = 1.0
 
     def __post_init__(self) -> None:
         check_fields(self, ("period", "angle_std", "velocity_std"), check_positive)
-        check_fields(self, ("accel_std",), check_nonneg)
+        check_fields(self, ("accel_std", "disturbance_std", "disturbance_prior"), check_nonneg)
         object.__setattr__(self, "initial_std", tuple(float(v) for v in self.initial_std))
         for v in self.initial_std:
             check_positive("FilterOptions", "initial_std", v)
 
 
 class EKF:
-    """Extended Kalman filter of one rooted model.
+    """Extended Kalman filter of one rooted model, optionally with disturbance states.
+
+    With ``options.disturbance_std > 0`` the state is augmented with one constant
+    acceleration disturbance per joint (a random walk), ``vdot = aba(...) + d``,
+    which absorbs a systematic model error so that the white process noise can stay
+    small.
 
     Args:
         robot: The planning model rooted at the phase's grip hand.
@@ -69,48 +79,68 @@ class EKF:
         self.robot, self.opt = robot, options
         self.data = robot.model.createData()
         nq, nv = robot.nq, robot.nv
+        self.nx, self.nd = nq + nv, (nv if options.disturbance_std > 0 else 0)
         self.R = np.diag([options.angle_std**2] * nq + [options.velocity_std**2] * nv)
         dt, sa2 = options.period, options.accel_std**2
-        self.Qd = np.kron(np.array([[dt**3 / 3, dt**2 / 2], [dt**2 / 2, dt]]) * sa2,
-                          np.eye(nv))
+        n = self.nx + self.nd
+        self.Qd = np.zeros((n, n))
+        self.Qd[: self.nx, : self.nx] = np.kron(
+            np.array([[dt**3 / 3, dt**2 / 2], [dt**2 / 2, dt]]) * sa2, np.eye(nv))
+        self.Qd[self.nx:, self.nx:] = np.eye(self.nd) * options.disturbance_std**2 * dt
+        self.G = np.vstack([0.5 * dt**2 * np.eye(nv), dt * np.eye(nv)])[:, : self.nd]
         self.limits = np.asarray(robot.torque_limits, dtype=float)
-        self.x = np.zeros(nq + nv)
-        self.P = np.eye(nq + nv)
+        self.z = np.zeros(n)
+        self.P = np.eye(n)
+
+    @property
+    def x(self) -> NDArray[np.float64]:
+        """The state estimate ``[q, v]``."""
+        return self.z[: self.nx]
 
     def reset(self, prior: ArrayLike) -> None:
-        """Restart from ``prior`` ``[q, v]`` with the options' initial deviations."""
+        """Restart from ``prior`` ``[q, v]`` (no disturbance) with the initial deviations."""
         nq, nv = self.robot.nq, self.robot.nv
         sq, sv = self.opt.initial_std
-        self.x = np.asarray(prior, dtype=float).copy()
-        self.P = np.diag([sq**2] * nq + [sv**2] * nv)
+        self.z = np.concatenate([np.asarray(prior, dtype=float), np.zeros(self.nd)])
+        self.P = np.diag([sq**2] * nq + [sv**2] * nv
+                         + [self.opt.disturbance_prior**2] * self.nd)
+
+    def _f(self, x: NDArray[np.float64], u: NDArray[np.float64]) -> NDArray[np.float64]:
+        xdot = dynamics(self.robot, x, u, data=self.data)
+        if self.nd:
+            xdot[self.robot.nq:] += self.z[self.nx:]
+        return xdot
 
     def predict(self, u: ArrayLike) -> None:
         """Propagate over one period under the torque ``u`` [N m] (saturated here)."""
-        dt = self.opt.period
-        u = np.clip(np.asarray(u, dtype=float), -self.limits, self.limits)
-        x, data = self.x, self.data
-        k1 = dynamics(self.robot, x, u, data=data)
-        k2 = dynamics(self.robot, x + 0.5 * dt * k1, u, data=data)
-        k3 = dynamics(self.robot, x + 0.5 * dt * k2, u, data=data)
-        k4 = dynamics(self.robot, x + dt * k3, u, data=data)
-        A, _ = linearize(self.robot, x, u, data=data)
+        dt, nx = self.opt.period, self.nx
+        uc: NDArray[np.float64] = np.clip(np.asarray(u, dtype=float), -self.limits, self.limits)
+        x = self.z[:nx].copy()
+        k1 = self._f(x, uc)
+        k2 = self._f(x + 0.5 * dt * k1, uc)
+        k3 = self._f(x + 0.5 * dt * k2, uc)
+        k4 = self._f(x + dt * k3, uc)
+        A, _ = linearize(self.robot, x, uc, data=self.data)
         Ad = A * dt
-        F = np.eye(len(x)) + Ad + 0.5 * Ad @ Ad
-        self.x = x + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        F = np.eye(nx + self.nd)
+        F[:nx, :nx] += Ad + 0.5 * Ad @ Ad
+        F[:nx, nx:] = self.G
+        self.z[:nx] = x + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
         self.P = F @ self.P @ F.T + self.Qd
 
     def update(self, y: ArrayLike) -> NDArray[np.float64]:
-        """Correct with the measurement ``y = [q, v]``; returns the estimate."""
-        nq = self.robot.nq
-        r = np.asarray(y, dtype=float) - self.x
+        """Correct with the measurement ``y = [q, v]``; returns the estimate ``[q, v]``."""
+        nq, nx = self.robot.nq, self.nx
+        r = np.asarray(y, dtype=float) - self.z[:nx]
         r[:nq] = wrap_angle(r[:nq])
-        S = self.P + self.R
-        K = np.linalg.solve(S.T, self.P.T).T
-        self.x = self.x + K @ r
-        self.x[:nq] = wrap_angle(self.x[:nq])
-        IK = np.eye(len(r)) - K
+        S = self.P[:nx, :nx] + self.R
+        K = np.linalg.solve(S, self.P[:nx, :]).T
+        self.z = self.z + K @ r
+        self.z[:nq] = wrap_angle(self.z[:nq])
+        IK = np.eye(len(self.z))
+        IK[:, :nx] -= K
         self.P = IK @ self.P @ IK.T + K @ self.R @ K.T
-        return self.x.copy()
+        return self.z[:nx].copy()
 
 
 class Filtered:

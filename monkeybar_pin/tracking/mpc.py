@@ -174,9 +174,11 @@ class MPCController:
         n = self._knots(p)
         t = np.linspace(0.0, remaining, n)
         mid = 0.5 * (t[:-1] + t[1:])
-        if self.plan is not None:
+        plan = self.plan
+        if plan is not None:
             def at(tau: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-                q, v, u = sample_result(self.plan, min(s - self._t0 + tau, self.plan.duration))
+                assert plan is not None
+                q, v, u = sample_result(plan, min(s - self._t0 + tau, plan.duration))
                 return np.concatenate([q, v]), u
         else:
             def at(tau: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:

@@ -25,8 +25,9 @@ from monkeybar_pin.tracking.results import SimResult  # noqa: E402
 
 if TYPE_CHECKING:
     from monkeybar_pin.tracking.perturb import RobustnessReport
+    from monkeybar_pin.tracking.robustness import RobustnessScores
 
-_COLORS = {"tvlqr": "tab:blue", "open_loop": "tab:orange"}
+_COLORS = {"tvlqr": "tab:blue", "open_loop": "tab:orange", "mpc": "tab:green"}
 
 
 def plot_tracking(runs: Mapping[str, SimResult], report: RobustnessReport | None = None,
@@ -76,6 +77,31 @@ def plot_tracking(runs: Mapping[str, SimResult], report: RobustnessReport | None
         ax.set_ylabel("catch / miss distance [m]")
         ax.set_title(f"{report.trials} perturbed trials")
         ax.legend(loc="upper right")
+    fig.tight_layout()
+    if path is not None:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=100)
+    return fig
+
+
+def plot_robustness(scores: RobustnessScores,
+                    path: str | os.PathLike[str] | None = None) -> Figure:
+    """Bar plot of the robustness score of each controller per sweep and overall.
+
+    Returns:
+        The figure; its one axis holds one bar group per sweep (and ``overall``).
+    """
+    names = [*scores.options.sweeps, "overall"]
+    fig, ax = plt.subplots(figsize=(9, 3.5))
+    width = 0.8 / max(len(scores.results), 1)
+    for j, (ctl, res) in enumerate(scores.results.items()):
+        vals = [res[n].score for n in scores.options.sweeps] + [scores.overall(ctl)]
+        ax.bar(np.arange(len(names)) + (j - (len(scores.results) - 1) / 2) * width, vals,
+               width, label=ctl, color=_COLORS.get(ctl))
+    ax.set_xticks(np.arange(len(names)), names, rotation=20)
+    ax.set_ylim(0.0, 1.05)
+    ax.set_ylabel("fraction of levels passed")
+    ax.legend(loc="upper right")
     fig.tight_layout()
     if path is not None:
         Path(path).parent.mkdir(parents=True, exist_ok=True)

@@ -52,7 +52,7 @@ class Sweep:
     maximum: float
     random: bool
 
-    def setup(self, value: float, control_dt: float) -> tuple[PerturbationSpec, dict[str, float]]:
+    def setup(self, value: float, control_dt: float) -> tuple[PerturbationSpec, dict[str, Any]]:
         """The perturbation and the simulator settings of one level ``value``."""
         none = PerturbationSpec(mass_error=0.0, inertia_error=0.0, initial_error_deg=0.0)
         specs = {
@@ -211,7 +211,8 @@ def _level(traj: Trajectory, make: Factory, sweep: Sweep, value: float, model: R
            options: ScoreOptions, recovery: Recovery | None, out: SweepResult) -> None:
     """Run the trials of one level into ``out`` (stops once the level cannot pass)."""
     spec, sim = sweep.setup(value, options.control_dt)
-    sim_options = SimOptions(control_dt=options.control_dt, rtol=1e-7, atol=1e-7, **sim)
+    sim_options = replace(SimOptions(control_dt=options.control_dt, rtol=1e-7, atol=1e-7),
+                          **sim)
     trials = options.trials if sweep.random else 1
     allowed = int(np.floor((1.0 - options.threshold) * trials + 1e-9))
     done, good = 0, 0

@@ -50,7 +50,7 @@ class SampledLoop:
 
     def grid(self, end: float) -> NDArray[np.float64]:
         """The sample instants in ``[0, end)`` [s]."""
-        return np.arange(int(np.ceil(end / self.period))) * self.period
+        return np.arange(int(np.ceil(end / self.period)), dtype=float) * self.period
 
     @property
     def needs_history(self) -> bool:

@@ -1,0 +1,214 @@
+"""MPC re-plan times: IPOPT (interpreted and compiled C) against FATROP.
+
+Runs the MPC on the exact model of a 3-bar plan, re-planning each 20-knot swing
+over its whole duration at 50 Hz, and records every re-plan problem (bounds,
+parameters, warm start). Each recorded problem is then solved again, with the same
+iteration cap and tolerance, by
+
+* IPOPT on the MPC's NLP (the solver the controller uses), interpreted and compiled;
+* FATROP on the same NLP in stage-wise form: per knot ``k`` the state is
+  ``[x_k, u_k]`` and the controls ``[um_k, h_k, y_k]``, with ``y_k`` a copy of
+  the next knot's ``[x, u]`` (the gap-closing constraint ``[x, u]_{k+1} = y_k``),
+  the Hermite-Simpson defect of interval ``k`` written with ``y_k`` as a stage
+  constraint, and the cost with every next-knot term written with ``y_k``, so that
+  the Jacobian and the Hessian are stage-wise as FATROP's structure detection needs.
+
+Prints median, p99 and max wall time per solver, successes, and the largest
+difference of the solutions from IPOPT's; ``--markdown FILE`` writes them as a table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from monkeybar_pin import BarLayout, TraverseSpec, nominal_robot, plan_traverse
+from monkeybar_pin.errors import PlanningFailed
+from monkeybar_pin.ocp.nlp import NLP
+from monkeybar_pin.ocp.solve import solve_nlp
+from monkeybar_pin.tracking import mpc as mpc_module
+from monkeybar_pin.tracking.mpc import MPCController, MPCOptions
+from monkeybar_pin.tracking.simulate import SimOptions, simulate
+from monkeybar_pin.tracking.tvlqr import TVLQRController
+
+
+def record(n_bars: int, options: MPCOptions) -> list[tuple[NLP, dict[str, np.ndarray]]]:
+    """Every re-plan problem of one exact-model MPC run (swings only, not the swing-up)."""
+    traj = plan_traverse(TraverseSpec(nominal_robot(), BarLayout.equal(1.5, n_bars)))
+    mpc = MPCController(TVLQRController.from_trajectory(traj), options)
+    seen: list[tuple[NLP, dict[str, np.ndarray]]] = []
+    solve = mpc_module.solve_nlp
+
+    def spy(nlp: NLP, opts: Any, name: str = "dircol") -> Any:
+        if nlp.n_variables < 200:  # the 20-knot swings, not the 30-knot swing-up
+            seen.append((nlp, {k: v.copy() for k, v in nlp.bounds().items()}))
+        return solve(nlp, opts, name)
+
+    mpc_module.solve_nlp = spy  # type: ignore[assignment]
+    try:
+        simulate(traj, mpc, options=SimOptions(control_dt=0.005, rtol=1e-7, atol=1e-7))
+    finally:
+        mpc_module.solve_nlp = solve  # type: ignore[assignment]
+    return seen
+
+
+def stagewise(nlp: NLP, fixed: set[int],
+              ) -> tuple[dict[str, ca.SX], np.ndarray, np.ndarray, list[bool]]:
+    """The NLP in FATROP's stage-wise form: problem, variable map, constraint map, equality.
+
+    ``fixed`` are the variables with equal bounds (written as equality constraints).
+    Returns the problem dictionary, for each new variable the index of the original
+    variable it copies, for each new constraint the index of the original constraint
+    (-1 for the gap-closing ones, ``-2 - i`` for a bound of variable ``i`` written as
+    a constraint) and the equality flags.
+    """
+    prob = nlp.problem()
+    w = prob["x"]
+    block = {b.name.split("/")[-1]: b for b in nlp.variables}
+    n = block["x"].shape[0]
+    nx, nu = block["x"].shape[1], block["u"].shape[1]
+    idx_x = lambda k: [block["x"].start + k * nx + j for j in range(nx)]  # noqa: E731
+    idx_u = lambda k: [block["u"].start + k * nu + j for j in range(nu)]  # noqa: E731
+    idx_um = lambda k: [block["um"].start + k * nu + j for j in range(nu)]  # noqa: E731
+    idx_h = lambda k: [block["h"].start + k]  # noqa: E731
+    ys = [ca.SX.sym(f"y{k}", nx + nu) for k in range(n - 1)]
+    nxt = [w[idx_x(k + 1) + idx_u(k + 1)] for k in range(n - 1)]
+    g_blocks = {b.name.split("/")[-1]: b for b in nlp.constraints}
+    g = prob["g"]
+    defect = g_blocks["defect"]
+    catch = g_blocks["catch"]
+    f = ca.substitute(prob["f"], ca.vertcat(*nxt), ca.vertcat(*ys))
+    new_w, var_map, new_g, con_map = [], [], [], []
+    for k in range(n):
+        state = idx_x(k) + idx_u(k)
+        new_w.append(w[state])
+        var_map += state
+        pinned = [i for i in idx_x(k) if i in fixed]  # start, rest end: equalities
+        if pinned:
+            new_g.append(w[pinned])
+            con_map += [-2 - i for i in pinned]
+        if k == n - 1:
+            rows = list(range(catch.start, catch.stop))
+            new_g.append(g[rows])
+            con_map += rows
+            break
+        new_w += [w[idx_um(k) + idx_h(k)], ys[k]]
+        var_map += idx_um(k) + idx_h(k) + idx_x(k + 1) + idx_u(k + 1)
+        new_g.append(w[idx_x(k + 1) + idx_u(k + 1)] - ys[k])
+        con_map += [-1] * (nx + nu)
+        rows = list(range(defect.start + k * nx, defect.start + (k + 1) * nx))
+        new_g.append(ca.substitute(g[rows], nxt[k], ys[k]))
+        con_map += rows
+    problem = {"x": ca.vertcat(*new_w), "f": f, "g": ca.vertcat(*new_g), "p": prob["p"]}
+    return problem, np.array(var_map), np.array(con_map), [True] * len(con_map)
+
+
+def fatrop_solver(nlp: NLP, options: MPCOptions, bounds: dict[str, np.ndarray],
+                  ) -> tuple[ca.Function, np.ndarray, np.ndarray]:
+    """A FATROP solver of the stage-wise form of ``nlp`` (fixed variables of ``bounds``)."""
+    fixed = set(np.flatnonzero(bounds["lbx"] == bounds["ubx"]).tolist())
+    problem, var_map, con_map, equality = stagewise(nlp, fixed)
+    solver = ca.nlpsol("mpc_fatrop", "fatrop", problem, {
+        "structure_detection": "auto", "equality": equality, "expand": True,
+        "print_time": False, "error_on_fail": False,
+        "fatrop": {"max_iter": options.max_iter, "tol": options.tol, "print_level": 0,
+                   "mu_init": 1e-3}})
+    return solver, var_map, con_map
+
+
+def time_ipopt(problems: list[tuple[NLP, dict[str, np.ndarray]]], options: MPCOptions,
+               ) -> tuple[list[float], list[bool], list[np.ndarray]]:
+    """Wall time, success and solution of IPOPT on each recorded problem."""
+    times, ok, sols = [], [], []
+    for nlp, b in problems:
+        for blk in nlp.variables:
+            nlp.set_bounds(blk.name, blk.take(b["lbx"]), blk.take(b["ubx"]))
+            nlp.set_guess(blk.name, blk.take(b["x0"]))
+        for blk in nlp.parameters:
+            nlp.set_parameter(blk.name, blk.take(b["p"]))
+        t0 = time.perf_counter()
+        try:
+            w, _ = solve_nlp(nlp, options.solver(), name="mpc")
+            ok.append(True)
+        except PlanningFailed as err:
+            w = np.asarray(err.best_iterate)
+            ok.append(bool(err.stats["report"]["max_violation"] <= options.max_violation))
+        times.append(time.perf_counter() - t0)
+        sols.append(w)
+    return times, ok, sols
+
+
+def _constraint_bounds(b: dict[str, np.ndarray], con_map: np.ndarray,
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds of the stage-wise constraints from the original bounds."""
+    lbg, ubg = np.zeros(len(con_map)), np.zeros(len(con_map))
+    own, moved = con_map >= 0, con_map <= -2
+    lbg[own], ubg[own] = b["lbg"][con_map[own]], b["ubg"][con_map[own]]
+    lbg[moved], ubg[moved] = b["lbx"][-2 - con_map[moved]], b["ubx"][-2 - con_map[moved]]
+    lbg[moved] = np.where(np.isfinite(lbg[moved]), lbg[moved], -1e20)
+    ubg[moved] = np.where(np.isfinite(ubg[moved]), ubg[moved], 1e20)
+    return lbg, ubg
+
+
+def time_fatrop(problems: list[tuple[NLP, dict[str, np.ndarray]]], options: MPCOptions,
+                ) -> tuple[list[float], list[bool], list[np.ndarray]]:
+    """Wall time, success and solution (original ordering) of FATROP on each problem."""
+    built: dict[int, tuple[ca.Function, np.ndarray, np.ndarray]] = {}
+    times, ok, sols = [], [], []
+    for nlp, b in problems:
+        if id(nlp) not in built:
+            built[id(nlp)] = fatrop_solver(nlp, options, b)
+        solver, var_map, con_map = built[id(nlp)]
+        lbg, ubg = _constraint_bounds(b, con_map)
+        lbx, ubx = b["lbx"].copy(), b["ubx"].copy()
+        moved = -2 - con_map[con_map <= -2]
+        lbx[moved], ubx[moved] = -np.inf, np.inf
+        t0 = time.perf_counter()
+        sol = solver(x0=b["x0"][var_map], lbx=lbx[var_map], ubx=ubx[var_map],
+                     lbg=lbg, ubg=ubg, p=b["p"])
+        times.append(time.perf_counter() - t0)
+        ok.append(bool(solver.stats().get("success", False)))
+        w = np.zeros(len(b["x0"]))
+        w[var_map] = np.array(sol["x"]).ravel()
+        sols.append(w)
+    return times, ok, sols
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Record the re-plans, time each solver, print (and write) the table."""
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--bars", type=int, default=3, help="bars of the plan")
+    parser.add_argument("--markdown", type=Path, default=None, help="write the table here")
+    args = parser.parse_args(argv)
+    base = MPCOptions(budget=None, window=None, knots=20, codegen=False)
+    problems = record(args.bars, base)
+    rows = [("solver", "re-plans", "converged", "median [ms]", "p99 [ms]", "max [ms]",
+             "max |w - w_IPOPT|")]
+    ref = None
+    compiled = MPCOptions(budget=None, window=None, knots=20, codegen=True)
+    for name, fn, opt in (("IPOPT, C code", time_ipopt, compiled),
+                          ("IPOPT, interpreted", time_ipopt, base),
+                          ("FATROP, interpreted", time_fatrop, base)):
+        fn(problems[:3], opt)  # build (and compile) outside the timing
+        times, ok, sols = fn(problems, opt)
+        ref = sols if ref is None else ref
+        dev = max(float(np.max(np.abs(s - r))) for s, r in zip(sols, ref, strict=True))
+        t = 1e3 * np.array(times)
+        rows.append((name, str(len(t)), f"{np.mean(ok):.0%}", f"{np.median(t):.2f}",
+                     f"{np.quantile(t, 0.99):.2f}", f"{t.max():.2f}", f"{dev:.1e}"))
+    text = "\n".join(["| " + " | ".join(rows[0]) + " |", "|" + "---|" * len(rows[0])]
+                     + ["| " + " | ".join(r) + " |" for r in rows[1:]])
+    print(text)
+    if args.markdown is not None:
+        args.markdown.write_text(text + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
