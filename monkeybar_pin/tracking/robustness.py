@@ -83,7 +83,7 @@ class ScoreOptions:
     """Settings of a robustness scoring.
 
     Attributes:
-        levels: Levels per sweep (0 to the maximum).
+        levels: Levels per sweep (0 to the maximum; 1: level 0 alone).
         trials: Seeded trials per level of a random sweep.
         threshold: Fraction of trials that must catch every bar for a level to pass.
         control_dt: Sample period of the controllers [s].
@@ -102,8 +102,8 @@ class ScoreOptions:
 
     def __post_init__(self) -> None:
         check_fields(self, ("control_dt", "threshold"), check_positive)
-        if self.levels < 2 or self.trials < 1 or self.threshold > 1.0:
-            raise InvalidParameter("ScoreOptions needs levels >= 2, trials >= 1 and "
+        if self.levels < 1 or self.trials < 1 or self.threshold > 1.0:
+            raise InvalidParameter("ScoreOptions needs levels >= 1, trials >= 1 and "
                                    "0 < threshold <= 1")
         unknown = set(self.sweeps) - {s.name for s in SWEEPS}
         if unknown:

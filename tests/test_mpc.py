@@ -1,0 +1,71 @@
+"""MPC: re-planning the current swing follows the plan; late solves fall back to TVLQR."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from monkeybar_pin import BarLayout, TraverseSpec, plan_traverse
+from monkeybar_pin.errors import InvalidParameter
+from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.tracking.mpc import MPCController, MPCOptions
+from monkeybar_pin.tracking.simulate import SimOptions, simulate
+from monkeybar_pin.tracking.tvlqr import TVLQRController
+
+SAMPLED = SimOptions(control_dt=0.005, rtol=1e-7, atol=1e-7)
+
+
+@pytest.fixture(scope="module")
+def traj(robot) -> Trajectory:  # noqa: ANN001
+    """The nominal 3-bar plan (swing-up and one swing)."""
+    return plan_traverse(TraverseSpec(robot, BarLayout.equal(1.5, 3)))
+
+
+@pytest.fixture(scope="module")
+def tvlqr(traj) -> TVLQRController:  # noqa: ANN001
+    """TVLQR of the plan."""
+    return TVLQRController.from_trajectory(traj)
+
+
+def test_mpc_follows_the_plan_on_the_exact_model(traj, tvlqr) -> None:  # noqa: ANN001
+    """Re-planning over each whole swing at 50 Hz catches every bar within 1 mm."""
+    mpc = MPCController(tvlqr, MPCOptions(window=None, budget=None, codegen=False))
+    res = simulate(traj, mpc, options=SAMPLED)
+    assert res.success
+    assert max(ph.hand_error for ph in res.phases) < 1e-3
+    assert len(mpc.stats.solve_times) > 100 and mpc.stats.failures == 0
+    assert max(mpc.stats.iterations) <= mpc.opt.max_iter
+
+
+def test_first_replan_from_the_plan_is_the_plan(traj, tvlqr) -> None:  # noqa: ANN001
+    """From the planned start state the re-plan reproduces the plan's remainder."""
+    mpc = MPCController(tvlqr, MPCOptions(window=None, budget=None, codegen=False))
+    ref = tvlqr.phases[1]
+    assert mpc.replan(1, 0.3, ref(0.3)[0])
+    assert mpc.plan is not None
+    for t in np.linspace(0.0, mpc.plan.duration, 7):
+        q = mpc.plan.q[np.searchsorted(mpc.plan.time, t)]
+        assert np.max(np.abs(q - ref(0.3 + mpc.plan.time[np.searchsorted(mpc.plan.time, t)])
+                             [0][:2])) < 2e-3
+
+
+def test_late_solves_fall_back_to_tvlqr(traj, tvlqr) -> None:  # noqa: ANN001
+    """With a budget no solve meets, every re-plan is discarded and MPC equals TVLQR."""
+    mpc = MPCController(tvlqr, MPCOptions(budget=1e-9, codegen=False))
+    res = simulate(traj, mpc, options=SAMPLED)
+    ref = simulate(traj, tvlqr, options=SAMPLED)
+    assert mpc.stats.late == len(mpc.stats.solve_times) > 0
+    assert [ph.hand_error for ph in res.phases] == pytest.approx(
+        [ph.hand_error for ph in ref.phases], abs=1e-12)
+
+
+def test_options_are_validated(traj) -> None:  # noqa: ANN001
+    """Bad MPC settings and an open-loop base controller are refused."""
+    with pytest.raises(InvalidParameter):
+        MPCOptions(period=0.0)
+    with pytest.raises(InvalidParameter):
+        MPCOptions(knots=2)
+    with pytest.raises(InvalidParameter):
+        MPCOptions(catch="glue")
+    with pytest.raises(InvalidParameter, match="closed-loop"):
+        MPCController(TVLQRController.from_trajectory(traj, open_loop=True))

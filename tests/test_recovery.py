@@ -1,0 +1,74 @@
+"""Recovery: a missed catch is re-planned from the state at the miss and the traverse goes on."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from monkeybar_pin import BarLayout, TraverseSpec, plan_traverse
+from monkeybar_pin.errors import InvalidParameter
+from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.robot.model import load_robot
+from monkeybar_pin.tracking.estimation import Filtered, FilterOptions
+from monkeybar_pin.tracking.recovery import Recovery, RecoveryOptions
+from monkeybar_pin.tracking.simulate import SimOptions, simulate
+from monkeybar_pin.tracking.tvlqr import TVLQRController
+
+
+class WeakSwing:
+    """TVLQR, except that phase ``weak`` gets 80 % of the feedforward and no feedback."""
+
+    def __init__(self, tvlqr: TVLQRController, weak: int) -> None:
+        self.tvlqr, self.weak = tvlqr, weak
+        self.n_phases = tvlqr.n_phases
+
+    def start_state(self, p: int = 0) -> np.ndarray:
+        return self.tvlqr.start_state(p)
+
+    def control(self, p: int, s: float, x: np.ndarray) -> np.ndarray:
+        if p == self.weak:
+            return 0.8 * self.tvlqr.phases[p](s)[1]
+        return self.tvlqr.control(p, s, x)
+
+
+@pytest.fixture(scope="module")
+def traj(robot) -> Trajectory:  # noqa: ANN001
+    """The nominal 3-bar plan."""
+    return plan_traverse(TraverseSpec(robot, BarLayout.equal(1.5, 3)))
+
+
+@pytest.mark.parametrize("sampled", [False, True])
+def test_forced_miss_is_recovered(traj, sampled) -> None:  # noqa: ANN001
+    """A swing driven to miss is re-planned from the miss and caught; the traverse completes."""
+    tvlqr = TVLQRController.from_trajectory(traj)
+    weak = WeakSwing(tvlqr, 1)
+    options = SimOptions(control_dt=0.005 if sampled else 0.0, rtol=1e-7, atol=1e-7)
+    plain = simulate(traj, weak, options=options)
+    assert not plain.success and not plain.phases[1].caught
+    wrap = (lambda c, robots: Filtered(c, robots, FilterOptions(period=0.005))) if sampled \
+        else None
+    rec = Recovery(load_robot(traj.urdf), wrap=wrap)
+    res = simulate(traj, weak, options=options, recovery=rec)
+    assert res.success and res.recovered == 1
+    assert len(res.missed) == 1 and not res.missed[0].caught and res.missed[0].phase == 1
+    assert res.phases[1].hand_error < options.capture_radius
+    assert rec.planned == 1 and rec.failed == 0
+    assert res.to_dict()["recovered"] == 1
+
+
+def test_no_attempts_means_no_recovery(traj) -> None:  # noqa: ANN001
+    """With zero attempts the run stops at the miss as without recovery."""
+    weak = WeakSwing(TVLQRController.from_trajectory(traj), 1)
+    rec = Recovery(load_robot(traj.urdf), options=RecoveryOptions(attempts=0))
+    res = simulate(traj, weak, recovery=rec)
+    assert not res.success and res.recovered == 0 and rec.planned == 0
+
+
+def test_options_are_validated() -> None:
+    """Negative attempts, too few knots or an unknown catch edge are refused."""
+    with pytest.raises(InvalidParameter):
+        RecoveryOptions(attempts=-1)
+    with pytest.raises(InvalidParameter):
+        RecoveryOptions(knots=2)
+    with pytest.raises(InvalidParameter):
+        RecoveryOptions(catch="glue")
