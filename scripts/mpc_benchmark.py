@@ -20,8 +20,10 @@ difference of the solutions from IPOPT's; ``--markdown FILE`` writes them as a t
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -32,6 +34,7 @@ from monkeybar_pin import BarLayout, TraverseSpec, nominal_robot, plan_traverse
 from monkeybar_pin.errors import PlanningFailed
 from monkeybar_pin.ocp.nlp import NLP
 from monkeybar_pin.ocp.solve import solve_nlp
+from monkeybar_pin.ocp.trajectory import package_versions
 from monkeybar_pin.tracking import mpc as mpc_module
 from monkeybar_pin.tracking.mpc import MPCController, MPCOptions
 from monkeybar_pin.tracking.simulate import SimOptions, simulate
@@ -110,15 +113,20 @@ def stagewise(nlp: NLP, fixed: set[int],
 
 
 def fatrop_solver(nlp: NLP, options: MPCOptions, bounds: dict[str, np.ndarray],
-                  ) -> tuple[ca.Function, np.ndarray, np.ndarray]:
-    """A FATROP solver of the stage-wise form of ``nlp`` (fixed variables of ``bounds``)."""
+                  jit: bool = False) -> tuple[ca.Function, np.ndarray, np.ndarray]:
+    """A FATROP solver of the stage-wise form of ``nlp`` (fixed variables of ``bounds``).
+
+    With ``jit`` the NLP functions are compiled to C first (CasADi's JIT, system
+    compiler, ``-O1``; not cached between runs).
+    """
     fixed = set(np.flatnonzero(bounds["lbx"] == bounds["ubx"]).tolist())
     problem, var_map, con_map, equality = stagewise(nlp, fixed)
     solver = ca.nlpsol("mpc_fatrop", "fatrop", problem, {
         "structure_detection": "auto", "equality": equality, "expand": True,
         "print_time": False, "error_on_fail": False,
         "fatrop": {"max_iter": options.max_iter, "tol": options.tol, "print_level": 0,
-                   "mu_init": 1e-3}})
+                   "mu_init": 1e-3},
+        **({"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"]}} if jit else {})})
     return solver, var_map, con_map
 
 
@@ -157,13 +165,13 @@ def _constraint_bounds(b: dict[str, np.ndarray], con_map: np.ndarray,
 
 
 def time_fatrop(problems: list[tuple[NLP, dict[str, np.ndarray]]], options: MPCOptions,
-                ) -> tuple[list[float], list[bool], list[np.ndarray]]:
+                jit: bool = False) -> tuple[list[float], list[bool], list[np.ndarray]]:
     """Wall time, success and solution (original ordering) of FATROP on each problem."""
     built: dict[int, tuple[ca.Function, np.ndarray, np.ndarray]] = {}
     times, ok, sols = [], [], []
     for nlp, b in problems:
         if id(nlp) not in built:
-            built[id(nlp)] = fatrop_solver(nlp, options, b)
+            built[id(nlp)] = fatrop_solver(nlp, options, b, jit)
         solver, var_map, con_map = built[id(nlp)]
         lbg, ubg = _constraint_bounds(b, con_map)
         lbx, ubx = b["lbx"].copy(), b["ubx"].copy()
@@ -184,7 +192,9 @@ def main(argv: list[str] | None = None) -> int:
     """Record the re-plans, time each solver, print (and write) the table."""
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--bars", type=int, default=3, help="bars of the plan")
-    parser.add_argument("--markdown", type=Path, default=None, help="write the table here")
+    parser.add_argument("--markdown", type=Path, default=None, help="write the report here")
+    parser.add_argument("--fatrop-jit", action="store_true",
+                        help="also FATROP with JIT-compiled functions (minutes to compile)")
     args = parser.parse_args(argv)
     base = MPCOptions(budget=None, window=None, knots=20, codegen=False)
     problems = record(args.bars, base)
@@ -194,19 +204,35 @@ def main(argv: list[str] | None = None) -> int:
     compiled = MPCOptions(budget=None, window=None, knots=20, codegen=True)
     for name, fn, opt in (("IPOPT, C code", time_ipopt, compiled),
                           ("IPOPT, interpreted", time_ipopt, base),
-                          ("FATROP, interpreted", time_fatrop, base)):
-        fn(problems[:3], opt)  # build (and compile) outside the timing
+                          ("FATROP, interpreted", time_fatrop, base),
+                          ("FATROP, C code (JIT)", partial(time_fatrop, jit=True), base)):
+        if "JIT" in name and not args.fatrop_jit:
+            continue
+        times, ok, sols = fn(problems, opt)  # first pass builds (and compiles)
         times, ok, sols = fn(problems, opt)
         ref = sols if ref is None else ref
         dev = max(float(np.max(np.abs(s - r))) for s, r in zip(sols, ref, strict=True))
         t = 1e3 * np.array(times)
         rows.append((name, str(len(t)), f"{np.mean(ok):.0%}", f"{np.median(t):.2f}",
                      f"{np.quantile(t, 0.99):.2f}", f"{t.max():.2f}", f"{dev:.1e}"))
-    text = "\n".join(["| " + " | ".join(rows[0]) + " |", "|" + "---|" * len(rows[0])]
-                     + ["| " + " | ".join(r) + " |" for r in rows[1:]])
-    print(text)
+    table = ["| " + " | ".join(rows[0]) + " |", "|" + "---|" * len(rows[0])] + [
+        "| " + " | ".join(r) + " |" for r in rows[1:]]
+    print("\n".join(table))
     if args.markdown is not None:
-        args.markdown.write_text(text + "\n")
+        head = ["# MPC re-plan time: IPOPT against FATROP", "",
+                "Generated by `scripts/mpc_benchmark.py" + (" --fatrop-jit" if args.fatrop_jit
+                                                             else "")
+                + "`; do not edit by hand. Method: the script's docstring and "
+                "[tracking.md](tracking.md).", "",
+                f"{len(problems)} re-plans of 20-knot swings (the swing-up and the swing of a "
+                f"{args.bars}-bar plan, exact model, 50 Hz over each whole swing), each solved "
+                f"again by every solver with the MPC's cap of {base.max_iter} iterations and "
+                f"tolerance {base.tol:g}; wall time per re-plan on "
+                f"{os.cpu_count()} cores. The last column is the largest difference of the "
+                "solution vector from the compiled IPOPT's.", ""]
+        tail = ["", "Versions: " + ", ".join(f"{k} {v}" for k, v in package_versions().items())
+                + ".", ""]
+        args.markdown.write_text("\n".join(head + table + tail))
     return 0
 
 

@@ -30,7 +30,8 @@ def add_parser(sub: Any) -> None:
     group = track.add_argument_group("perturbation (PerturbationSpec)")
     add_field_options(group, PerturbationSpec, defaults=True, dest_prefix="perturb.")
     sim = track.add_argument_group("simulation (SimOptions)")
-    add_field_options(sim, SimOptions, ("capture_radius",), defaults=True, dest_prefix="sim.")
+    add_field_options(sim, SimOptions, ("capture_radius", "control_dt", "delay", "torque_lag"),
+                      defaults=True, dest_prefix="sim.")
     track.add_argument("--seed", type=int, default=0, help="Monte-Carlo seed")
     track.add_argument("--robustness", action="store_true",
                        help="robustness scores instead: 21 levels of six perturbations, "

@@ -77,11 +77,7 @@ def plot_tracking(runs: Mapping[str, SimResult], report: RobustnessReport | None
         ax.set_ylabel("catch / miss distance [m]")
         ax.set_title(f"{report.trials} perturbed trials")
         ax.legend(loc="upper right")
-    fig.tight_layout()
-    if path is not None:
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=100)
-    return fig
+    return _save(fig, path)
 
 
 def plot_robustness(scores: RobustnessScores,
@@ -102,6 +98,11 @@ def plot_robustness(scores: RobustnessScores,
     ax.set_ylim(0.0, 1.05)
     ax.set_ylabel("fraction of levels passed")
     ax.legend(loc="upper right")
+    return _save(fig, path)
+
+
+def _save(fig: Figure, path: str | os.PathLike[str] | None) -> Figure:
+    """Lay out ``fig`` and, given ``path``, write it as PNG."""
     fig.tight_layout()
     if path is not None:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
