@@ -7,8 +7,11 @@ import pytest
 
 from monkeybar_pin import BarLayout, TraverseSpec, plan_traverse
 from monkeybar_pin.errors import InvalidParameter
+from monkeybar_pin.ocp.dircol import PhaseSpec
 from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.robot.dynamics import dynamics_of
 from monkeybar_pin.robot.model import load_robot
+from monkeybar_pin.robot.rerooting import rooted_at
 from monkeybar_pin.tracking.estimation import Filtered, FilterOptions
 from monkeybar_pin.tracking.recovery import Recovery, RecoveryOptions
 from monkeybar_pin.tracking.simulate import SimOptions, simulate
@@ -56,6 +59,23 @@ def test_forced_miss_is_recovered(traj, sampled) -> None:  # noqa: ANN001
     assert res.to_dict()["recovered"] == 1
 
 
+def test_catch_with_velocity_bounds_the_hand_speed(traj) -> None:  # noqa: ANN001
+    """With a speed bound the recovery swing may arrive moving, its hand within the bound."""
+    weak = WeakSwing(TVLQRController.from_trajectory(traj), 1)
+    model = load_robot(traj.urdf)
+    rec = Recovery(model, options=RecoveryOptions(catch_speed=0.3))
+    res = simulate(traj, weak, recovery=rec)
+    assert res.success and res.recovered == 1
+    miss = res.missed[0].x[-1]
+    robot = rooted_at(model, traj.grip_hand[1])
+    spec = PhaseSpec(robot, tuple(traj.bars[2] - traj.bars[1]), 30, (miss[:2], miss[2:]),
+                     end_at_rest=False)
+    result = rec._solve(spec)
+    assert result is not None
+    pdot = dynamics_of(robot).frame(robot.free_hand_frame).pdot(result.q[-1], result.v[-1])
+    assert float(np.linalg.norm(np.array(pdot))) <= 0.3 + 1e-6
+
+
 def test_no_attempts_means_no_recovery(traj) -> None:  # noqa: ANN001
     """With zero attempts the run stops at the miss as without recovery."""
     weak = WeakSwing(TVLQRController.from_trajectory(traj), 1)
@@ -71,4 +91,4 @@ def test_options_are_validated() -> None:
     with pytest.raises(InvalidParameter):
         RecoveryOptions(knots=2)
     with pytest.raises(InvalidParameter):
-        RecoveryOptions(catch="glue")
+        RecoveryOptions(catch_speed=-1.0)

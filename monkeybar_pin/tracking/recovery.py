@@ -7,8 +7,8 @@ phase (:func:`~monkeybar_pin.ocp.phase.solve_phase` with that start state, a
 noise guesses of the swing-up, then a straight line to the goal), and tracks it with TVLQR (through
 the same state filter as the traverse, when one is given). The re-plan is taken
 as instantaneous: the simulator does not advance while it is solved. With
-``RecoveryOptions(catch="impact")`` the new swing may arrive moving (a catch with
-velocity, the impact edge's own impulse bound).
+``RecoveryOptions(catch_speed=...)`` the new swing may arrive moving, its hand no
+faster than that bound (a catch with velocity, for grippers that hold an impact).
 """
 
 from __future__ import annotations
@@ -16,16 +16,19 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
-from monkeybar_pin._checks import check_fields, check_positive
+from monkeybar_pin._checks import check_fields, check_nonneg, check_positive
 from monkeybar_pin.errors import InvalidParameter, PlanningFailed
 from monkeybar_pin.ocp.dircol import PhaseSpec
-from monkeybar_pin.ocp.edges import CATCH_EDGES
-from monkeybar_pin.ocp.phase import sample_result, solve_phase
+from monkeybar_pin.ocp.guess import seed_guess
+from monkeybar_pin.ocp.phase import PhaseResult, build_phase, result_from, sample_result
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
 from monkeybar_pin.ocp.schemes import SCHEMES
+from monkeybar_pin.ocp.solve import solve_nlp
+from monkeybar_pin.robot.dynamics import dynamics_of
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.rerooting import rooted_at
 from monkeybar_pin.tracking.protocols import Control, Controller
@@ -40,22 +43,21 @@ class RecoveryOptions:
         attempts: Recovery swings tried per phase before the run is given up.
         knots: Knots of the recovery swing.
         dt_goal: Nominal time step of the recovery swing [s].
-        catch: Catch edge of the recovery swing: ``"rest"`` (arrive at rest) or
-            ``"impact"`` (the hand may arrive moving: catch with velocity).
+        catch_speed: None: the swing arrives at rest; a bound [m/s]: the hand may
+            arrive moving at up to this speed (catch with velocity).
     """
 
     attempts: int = 1
     knots: int = 30
     dt_goal: float = 0.08
-    catch: str = "rest"
+    catch_speed: float | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.attempts, int) or self.attempts < 0 or self.knots < 3:
             raise InvalidParameter("RecoveryOptions needs attempts >= 0 and knots >= 3")
         check_fields(self, ("dt_goal",), check_positive)
-        if self.catch not in CATCH_EDGES:
-            raise InvalidParameter(f"catch must be one of {tuple(CATCH_EDGES)}, "
-                                   f"got {self.catch!r}")
+        if self.catch_speed is not None:
+            check_nonneg("RecoveryOptions", "catch_speed", self.catch_speed)
 
 
 _GUESSES = (("noise", 0), ("noise", 1), ("linear", 0))
@@ -82,6 +84,27 @@ class Recovery:
         self.planned = 0
         self.failed = 0
 
+    def _solve(self, spec: PhaseSpec) -> PhaseResult | None:
+        """The recovery swing from the guesses in turn; None if none converges."""
+        tr = Transcription(dt_goal=self.options.dt_goal)
+        solver = SolverOptions(max_iter=300, verify=False)
+        for guess, seed in _GUESSES:
+            nlp, block = build_phase(spec, tr)
+            speed = self.options.catch_speed
+            if speed is not None:
+                robot = spec.robot
+                q, v = block.X[-1, : robot.nq].T, block.X[-1, robot.nq:].T
+                pdot = dynamics_of(robot).frame(robot.free_hand_frame).pdot(q, v)
+                nlp.constrain("recovery/catch_speed", ca.sumsqr(pdot), 0.0, speed**2)
+                nlp.structure.append(("catch_speed",))
+            seed_guess(nlp, block, guess, seed)
+            try:
+                w, report = solve_nlp(nlp, solver)
+            except PlanningFailed:
+                continue
+            return result_from(nlp, block, w, report, verify=False)
+        return None
+
     def retry(self, p: int, grip: str, x: NDArray[np.float64], target: NDArray[np.float64],
               ) -> tuple[Control, float, NDArray[np.float64]] | None:
         """A TVLQR-tracked new swing from ``x`` to ``target``; None if it cannot be planned."""
@@ -90,17 +113,8 @@ class Recovery:
         x = np.asarray(x, dtype=float)
         opt = self.options
         spec = PhaseSpec(robot, (float(target[0]), float(target[1])), opt.knots,
-                         (x[:nq], x[nq:]), end_at_rest=CATCH_EDGES[opt.catch].rest_required,
-                         index=p)
-        result = None
-        for guess, seed in _GUESSES:
-            try:
-                result = solve_phase(spec, Transcription(dt_goal=opt.dt_goal),
-                                     SolverOptions(max_iter=300, verify=False), guess=guess,
-                                     seed=seed)
-                break
-            except PlanningFailed:
-                continue
+                         (x[:nq], x[nq:]), end_at_rest=opt.catch_speed is None, index=p)
+        result = self._solve(spec)
         if result is None:
             self.failed += 1
             return None
