@@ -138,6 +138,11 @@ class NLP:
                 return
         raise KeyError(name)
 
+    def set_parameter(self, name: str, value: ArrayLike) -> None:
+        """Overwrite the value of parameter block ``name`` (same structure, same solver)."""
+        i = [b.name for b in self.parameters].index(name)
+        self._p0[i] = _shaped(value, self.parameters[i].shape)
+
     def block(self, name: str) -> Block:
         """The variable block called ``name``."""
         for block in self.variables:
