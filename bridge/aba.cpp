@@ -5,17 +5,16 @@
 
 namespace mbp
 {
-  casadi::Function forward_dynamics(const Model & model)
+  casadi::Function forward_dynamics(const Symbolic & sym)
   {
-    ADModel ad_model = model.cast<ADScalar>();
-    ADData ad_data(ad_model);
-    casadi::SX cs_q = casadi::SX::sym("q", model.nq);
-    casadi::SX cs_v = casadi::SX::sym("v", model.nv);
-    casadi::SX cs_tau = casadi::SX::sym("tau", model.nv);
-    pinocchio::aba(ad_model, ad_data, to_eigen(cs_q), to_eigen(cs_v), to_eigen(cs_tau));
-    casadi::SX ddq(model.nv, 1);
+    ADData ad_data(sym.model);
+    casadi::SX cs_q = casadi::SX::sym("q", sym.model.nq);
+    casadi::SX cs_v = casadi::SX::sym("v", sym.model.nv);
+    casadi::SX cs_tau = casadi::SX::sym("tau", sym.model.nv);
+    pinocchio::aba(sym.model, ad_data, to_eigen(cs_q), to_eigen(cs_v), to_eigen(cs_tau));
+    casadi::SX ddq(sym.model.nv, 1);
     pinocchio::casadi::copy(ad_data.ddq, ddq);
-    return casadi::Function(
-      "ddq", {cs_q, cs_v, cs_tau}, {ddq}, {"q", "v", "tau"}, {"ddq"});
+    return casadi::Function("ddq" + sym.suffix, sym.in({cs_q, cs_v, cs_tau}), {ddq},
+                            sym.names({"q", "v", "tau"}), {"ddq"});
   }
 } // namespace mbp

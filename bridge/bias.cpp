@@ -5,26 +5,25 @@
 
 namespace mbp
 {
-  casadi::Function bias(const Model & model)
+  casadi::Function bias(const Symbolic & sym)
   {
-    ADModel ad_model = model.cast<ADScalar>();
-    ADData ad_data(ad_model);
-    casadi::SX cs_q = casadi::SX::sym("q", model.nq);
-    casadi::SX cs_v = casadi::SX::sym("v", model.nv);
-    pinocchio::nonLinearEffects(ad_model, ad_data, to_eigen(cs_q), to_eigen(cs_v));
-    casadi::SX b(model.nv, 1);
+    ADData ad_data(sym.model);
+    casadi::SX cs_q = casadi::SX::sym("q", sym.model.nq);
+    casadi::SX cs_v = casadi::SX::sym("v", sym.model.nv);
+    pinocchio::nonLinearEffects(sym.model, ad_data, to_eigen(cs_q), to_eigen(cs_v));
+    casadi::SX b(sym.model.nv, 1);
     pinocchio::casadi::copy(ad_data.nle, b);
-    return casadi::Function("b", {cs_q, cs_v}, {b}, {"q", "v"}, {"b"});
+    return casadi::Function(
+      "b" + sym.suffix, sym.in({cs_q, cs_v}), {b}, sym.names({"q", "v"}), {"b"});
   }
 
-  casadi::Function gravity(const Model & model)
+  casadi::Function gravity(const Symbolic & sym)
   {
-    ADModel ad_model = model.cast<ADScalar>();
-    ADData ad_data(ad_model);
-    casadi::SX cs_q = casadi::SX::sym("q", model.nq);
-    pinocchio::computeGeneralizedGravity(ad_model, ad_data, to_eigen(cs_q));
-    casadi::SX g(model.nv, 1);
+    ADData ad_data(sym.model);
+    casadi::SX cs_q = casadi::SX::sym("q", sym.model.nq);
+    pinocchio::computeGeneralizedGravity(sym.model, ad_data, to_eigen(cs_q));
+    casadi::SX g(sym.model.nv, 1);
     pinocchio::casadi::copy(ad_data.g, g);
-    return casadi::Function("g", {cs_q}, {g}, {"q"}, {"g"});
+    return casadi::Function("g" + sym.suffix, sym.in({cs_q}), {g}, sym.names({"q"}), {"g"});
   }
 } // namespace mbp

@@ -2,11 +2,13 @@
 // serialized casadi::Function files that Python reads with casadi.Function.deserialize.
 //
 // usage: mbp_bridge --urdf FILE --out DIR [--frames a,b,...]
-//                   [--planar-root hx,hy,hz,vx,vy,vz,nx,ny,nz]
+//                   [--planar-root hx,hy,hz,vx,vy,vz,nx,ny,nz] [--parametric 1]
 //
 // --planar-root gives the robot a free planar root joint (translation along h, then
 // along v, then rotation about n; all unit vectors in the world frame) instead of
-// welding the URDF root link to the world.
+// welding the URDF root link to the world. --parametric 1 also writes every function
+// with the link parameters as a last input `theta` (names ending in "_p"; see
+// mbp::parametric_model for the layout of theta).
 #include <pinocchio/autodiff/casadi.hpp>
 #include <pinocchio/multibody/joint.hpp>
 #include <pinocchio/parsers/urdf.hpp>
@@ -51,7 +53,7 @@ namespace
 
 int main(int argc, char ** argv)
 {
-  std::string urdf_path, out_dir, frames_arg, root_arg;
+  std::string urdf_path, out_dir, frames_arg, root_arg, parametric_arg;
   for (int i = 1; i + 1 < argc; i += 2)
   {
     const std::string key = argv[i];
@@ -64,6 +66,8 @@ int main(int argc, char ** argv)
       frames_arg = value;
     else if (key == "--planar-root")
       root_arg = value;
+    else if (key == "--parametric")
+      parametric_arg = value;
     else
     {
       std::cerr << "mbp_bridge: unknown option " << key << "\n";
@@ -73,7 +77,7 @@ int main(int argc, char ** argv)
   if (urdf_path.empty() || out_dir.empty())
   {
     std::cerr << "usage: mbp_bridge --urdf FILE --out DIR [--frames a,b] "
-                 "[--planar-root hx,hy,hz,vx,vy,vz,nx,ny,nz]\n";
+                 "[--planar-root hx,hy,hz,vx,vy,vz,nx,ny,nz] [--parametric 1]\n";
     return 2;
   }
 
@@ -101,12 +105,19 @@ int main(int argc, char ** argv)
     std::ofstream manifest(out_dir + "/manifest.txt");
     if (!manifest)
       throw std::runtime_error("cannot write to " + out_dir);
-    write(mbp::mass_matrix(model), out_dir, manifest);
-    write(mbp::bias(model), out_dir, manifest);
-    write(mbp::gravity(model), out_dir, manifest);
-    write(mbp::forward_dynamics(model), out_dir, manifest);
-    for (const casadi::Function & f : mbp::frame_functions(model, split(frames_arg, ',')))
-      write(f, out_dir, manifest);
+    const std::vector<std::string> frames = split(frames_arg, ',');
+    std::vector<mbp::Symbolic> variants{mbp::plain_model(model)};
+    if (parametric_arg == "1")
+      variants.push_back(mbp::parametric_model(model, frames));
+    for (const mbp::Symbolic & sym : variants)
+    {
+      write(mbp::mass_matrix(sym), out_dir, manifest);
+      write(mbp::bias(sym), out_dir, manifest);
+      write(mbp::gravity(sym), out_dir, manifest);
+      write(mbp::forward_dynamics(sym), out_dir, manifest);
+      for (const casadi::Function & f : mbp::frame_functions(sym, frames))
+        write(f, out_dir, manifest);
+    }
     manifest << "# nq " << model.nq << " nv " << model.nv << "\n";
   }
   catch (const std::exception & err)

@@ -5,17 +5,17 @@
 
 namespace mbp
 {
-  casadi::Function mass_matrix(const Model & model)
+  casadi::Function mass_matrix(const Symbolic & sym)
   {
-    ADModel ad_model = model.cast<ADScalar>();
-    ADData ad_data(ad_model);
-    casadi::SX cs_q = casadi::SX::sym("q", model.nq);
-    pinocchio::crba(ad_model, ad_data, to_eigen(cs_q));
+    ADData ad_data(sym.model);
+    const int nv = sym.model.nv;
+    casadi::SX cs_q = casadi::SX::sym("q", sym.model.nq);
+    pinocchio::crba(sym.model, ad_data, to_eigen(cs_q));
     // CRBA fills the upper triangle only.
     ad_data.M.triangularView<Eigen::StrictlyLower>() =
       ad_data.M.transpose().triangularView<Eigen::StrictlyLower>();
-    casadi::SX M(model.nv, model.nv);
+    casadi::SX M(nv, nv);
     pinocchio::casadi::copy(ad_data.M, M);
-    return casadi::Function("M", {cs_q}, {M}, {"q"}, {"M"});
+    return casadi::Function("M" + sym.suffix, sym.in({cs_q}), {M}, sym.names({"q"}), {"M"});
   }
 } // namespace mbp

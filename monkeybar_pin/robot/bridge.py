@@ -73,7 +73,7 @@ def cache_dir() -> Path:
 
 
 def _run(urdf_text: str, frames: Sequence[str], planar_root: Sequence[float] | None,
-         out: Path) -> None:
+         out: Path, parametric: bool = False) -> None:
     with tempfile.TemporaryDirectory(prefix="mbp-urdf-") as tmp:
         urdf_path = Path(tmp) / "robot.urdf"
         urdf_path.write_text(urdf_text)
@@ -81,6 +81,8 @@ def _run(urdf_text: str, frames: Sequence[str], planar_root: Sequence[float] | N
                "--frames", ",".join(frames)]
         if planar_root is not None:
             cmd += ["--planar-root", ",".join(repr(float(x)) for x in planar_root)]
+        if parametric:
+            cmd += ["--parametric", "1"]
         proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if proc.returncode != 0:
         raise BridgeError(
@@ -89,7 +91,8 @@ def _run(urdf_text: str, frames: Sequence[str], planar_root: Sequence[float] | N
 
 
 def generate(urdf_text: str, frames: Sequence[str],
-             planar_root: Sequence[float] | None = None) -> dict[str, ca.Function]:
+             planar_root: Sequence[float] | None = None,
+             parametric: bool = False) -> dict[str, ca.Function]:
     """Symbolic dynamics of a URDF as CasADi functions, cached by content.
 
     Args:
@@ -98,30 +101,36 @@ def generate(urdf_text: str, frames: Sequence[str],
         planar_root: ``None`` to weld the URDF root link to the world, or nine
             numbers (horizontal, vertical, normal unit vectors in the world) for a
             free planar root: translation along the first two, rotation about the third.
+        parametric: Also generate every function with the link parameters as a
+            last input ``theta`` (names ending in ``_p``; layout in
+            :mod:`monkeybar_pin.robot.parametric`).
 
     Returns:
         Mapping from function name (``M``, ``b``, ``g``, ``ddq``, ``p_<frame>``,
-        ``pdot_<frame>``, ``J_<frame>``) to the deserialized ``casadi.Function``.
+        ``pdot_<frame>``, ``J_<frame>``, and with ``parametric`` the same names
+        with ``_p``) to the deserialized ``casadi.Function``.
 
     Raises:
         BridgeError: If the bridge is missing or fails on this URDF.
     """
     key_src = "\n".join([_bridge_fingerprint(), urdf_text, ",".join(frames),
-                         repr(None if planar_root is None else tuple(map(float, planar_root)))])
+                         repr(None if planar_root is None else tuple(map(float, planar_root)))]
+                        + (["parametric"] if parametric else []))
     key = hashlib.sha256(key_src.encode()).hexdigest()[:32]
     return _load_or_generate(key, urdf_text, tuple(frames),
-                             None if planar_root is None else tuple(planar_root))
+                             None if planar_root is None else tuple(planar_root), parametric)
 
 
 @lru_cache(maxsize=64)
 def _load_or_generate(key: str, urdf_text: str, frames: tuple[str, ...],
-                      planar_root: tuple[float, ...] | None) -> dict[str, ca.Function]:
+                      planar_root: tuple[float, ...] | None,
+                      parametric: bool = False) -> dict[str, ca.Function]:
     target = cache_dir() / key
     if not (target / "manifest.txt").is_file():
         target.parent.mkdir(parents=True, exist_ok=True)
         staging = Path(tempfile.mkdtemp(prefix=f".{key}-", dir=target.parent))
         try:
-            _run(urdf_text, frames, planar_root, staging)
+            _run(urdf_text, frames, planar_root, staging, parametric)
             try:
                 staging.rename(target)
             except OSError:  # another process won the race: use its copy

@@ -144,6 +144,26 @@ def free_root_visuals(robot: Robot, model: pinocchio.Model) -> pinocchio.Geometr
                                              pinocchio.GeometryType.VISUAL)
 
 
+def bridge_inputs(robot: Robot, free_root: bool = False,
+                  ) -> tuple[str, list[str], list[float] | None]:
+    """The URDF text, frame names and planar root axes the bridge is run with.
+
+    Args:
+        robot: The robot.
+        free_root: The free planar root variant instead of the welded bar.
+
+    Returns:
+        ``(urdf, frames, planar_root)``; ``planar_root`` is ``None`` for the welded bar.
+    """
+    if not free_root:
+        return robot.urdf, list(robot.frame_names), None
+    urdf = _free_root_urdf(robot)
+    # Only the links carried by the grip joint remain (not the bar, nor anything
+    # else welded to it).
+    kept = set(parse_urdf(urdf).links)
+    return urdf, [n for n in robot.frame_names if n in kept], planar_root_axes(robot).tolist()
+
+
 def symbolic_dynamics(robot: Robot, *, free_root: bool = False) -> SymbolicDynamics:
     """Generate (or load from cache) the symbolic dynamics of ``robot``.
 
@@ -157,16 +177,7 @@ def symbolic_dynamics(robot: Robot, *, free_root: bool = False) -> SymbolicDynam
     Raises:
         BridgeError: If the compiled bridge is missing or fails.
     """
-    urdf = robot.urdf
-    frames = [name for name in robot.frame_names]
-    root: list[float] | None = None
-    if free_root:
-        urdf = _free_root_urdf(robot)
-        # Only the links carried by the grip joint remain (not the bar, nor anything
-        # else welded to it).
-        kept = set(parse_urdf(urdf).links)
-        frames = [name for name in frames if name in kept]
-        root = planar_root_axes(robot).tolist()
+    urdf, frames, root = bridge_inputs(robot, free_root)
     funcs = _bridge.generate(urdf, frames, root)
     nq = funcs["M"].size1_in(0)
     return SymbolicDynamics(
