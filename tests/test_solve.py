@@ -46,3 +46,34 @@ def test_codegen_matches_interpreted(robot, tmp_path, monkeypatch) -> None:
     again = solve_phase(spec, solver=SolverOptions(codegen=True))
     assert again.report.solver_source == "codegen"
     assert again.report.build_time < compiled.report.build_time / 5
+
+
+def test_link_parameter_variants_reuse_solver_and_dynamics(monkeypatch) -> None:
+    """Variants with other masses, inertias or arm lengths plan with no new solver and
+    no new bridge run (both counted), and each plan re-integrates on the variant's own
+    numeric Pinocchio model (so the NLP used the variant's parameters)."""
+    from monkeybar_pin.ocp.graph import TraverseSpec
+    from monkeybar_pin.ocp.layout import BarLayout
+    from monkeybar_pin.ocp.planner import plan_traverse
+    from monkeybar_pin.robot import bridge as bridge_mod
+    from monkeybar_pin.robot.editing import edit_robot
+    from monkeybar_pin.robot.model import nominal_robot
+
+    nominal = nominal_robot()
+    layout = BarLayout.equal(1.5, 3)
+    # No refinement: every variant keeps the knots, hence the structure.
+    first = plan_traverse(TraverseSpec(nominal, layout, catch="impact", max_state_error=None))
+    builds, runs = [], []
+    real_nlpsol = solve_mod.ca.nlpsol
+    monkeypatch.setattr(solve_mod.ca, "nlpsol",
+                        lambda *a, **k: builds.append(a[0]) or real_nlpsol(*a, **k))
+    monkeypatch.setattr(bridge_mod, "_run", lambda *a: runs.append(a))
+    variants = [edit_robot(nominal, masses={"shoulder": 3.5}),
+                edit_robot(nominal, arm_lengths={"arm1": 1.1, "arm2": 0.9},
+                           inertias={"arm2": 0.12})]
+    for variant in variants:
+        traj = plan_traverse(TraverseSpec(variant, layout, catch="impact",
+                                          max_state_error=None))
+        assert traj.verification["max_state_error"] < 5e-3
+        assert abs(traj.stats["total_effort"] - first.stats["total_effort"]) > 1e-3
+    assert builds == [] and runs == []

@@ -23,6 +23,7 @@ from monkeybar_pin.ocp.problem import Transcription
 from monkeybar_pin.ocp.schemes import Scheme, get_scheme
 from monkeybar_pin.robot.dynamics import dynamics_of
 from monkeybar_pin.robot.model import Robot
+from monkeybar_pin.robot.parametric import link_parameters, parametric_dynamics_of, topology_key
 
 _REACH_MARGIN = 1e-6
 
@@ -133,15 +134,25 @@ class PhaseBlock:
 
 
 def _residual(sym) -> ca.Function:  # noqa: ANN001
-    """``M(q) a + b(q, v) - tau`` as one function (implicit dynamics form)."""
+    """``M(q, theta) a + b(q, v, theta) - tau`` as one function (implicit dynamics form)."""
     nq, nv = sym.nq, sym.nv
     q, v, a, tau = (ca.SX.sym(n, k) for n, k in (("q", nq), ("v", nv), ("a", nv), ("tau", nv)))
-    return ca.Function("residual", [q, v, a, tau], [sym.M(q) @ a + sym.b(q, v) - tau])
+    th = ca.SX.sym("theta", sym.n_theta)
+    return ca.Function("residual", [q, v, a, tau, th],
+                       [sym.M(q, th) @ a + sym.b(q, v, th) - tau])
 
 
-def hand_in_plane(robot: Robot, q: ca.SX) -> ca.SX:
-    """Free-hand position in plane coordinates relative to the gripping bar [m]."""
-    p = dynamics_of(robot).frame(robot.free_hand_frame).p(q) - ca.DM(robot.plane.origin)
+def hand_in_plane(robot: Robot, q: ca.SX, theta: ca.SX | None = None) -> ca.SX:
+    """Free-hand position in plane coordinates relative to the gripping bar [m].
+
+    With ``theta`` (symbols or numbers laid out as
+    :func:`~monkeybar_pin.robot.parametric.link_parameters`) the parametric kinematics
+    of the robot's topology are used, otherwise the robot's own.
+    """
+    hand = robot.free_hand_frame
+    p = (dynamics_of(robot).frame(hand).p(q) if theta is None
+         else parametric_dynamics_of(robot).frame(hand).p(q, theta))
+    p = p - ca.DM(robot.plane.origin)
     return ca.vertcat(ca.dot(ca.DM(robot.plane.horizontal), p),
                       ca.dot(ca.DM(robot.plane.vertical), p))
 
@@ -174,7 +185,7 @@ def _steps(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str, dt: float)
 
 
 def _clearance(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str, X: ca.SX,
-               inner: list[ca.SX]) -> None:
+               inner: list[ca.SX], theta: ca.SX) -> None:
     """Keep the moving hand ``tr.clearance`` [m] from every other bar at every node."""
     robot, n = spec.robot, spec.knots
     nq = robot.nq
@@ -185,7 +196,7 @@ def _clearance(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str, X: ca.
         points += [block[k, :nq].T for k in range(n - 1)]
     gaps = []
     for q in points:
-        hand = hand_in_plane(robot, q)
+        hand = hand_in_plane(robot, q, theta)
         gaps += [ca.sumsqr(hand - p_bars[j, :].T) for j in range(len(spec.other_bars))]
     nlp.constrain(f"{prefix}/clearance", ca.vertcat(*gaps), tr.clearance**2, np.inf)
 
@@ -231,15 +242,17 @@ def add_phase(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> Phas
         The phase's symbols.
     """
     robot = spec.robot
-    sym = dynamics_of(robot)
+    sym = parametric_dynamics_of(robot)
     scheme = get_scheme(tr.scheme)
     nq, nv, nu = robot.nq, robot.nv, robot.nu
     n = spec.knots
     S = ca.DM(robot.actuation)
     dt = tr.dt_goal if spec.dt_goal is None else spec.dt_goal
     clear = bool(spec.other_bars) and tr.clearance > 0
-    nlp.structure.append(("phase", robot.urdf, robot.grip_frame, n, tr.scheme, tr.time_mode,
+    # Link parameters are NLP parameters: variants of one topology share a solver.
+    nlp.structure.append(("phase", topology_key(robot), n, tr.scheme, tr.time_mode,
                           tr.objective, tr.dynamics, len(spec.other_bars) if clear else 0))
+    p_theta = nlp.parameter(f"{prefix}/theta", sym.n_theta, 1, link_parameters(robot))
     p_target = nlp.parameter(f"{prefix}/target", 2, 1, spec.target)
     p_dt = nlp.parameter(f"{prefix}/dt_goal", 1, 1, dt)
     wv = tr.weights
@@ -256,18 +269,20 @@ def add_phase(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> Phas
         # One mapped call per block of knots, not a Python loop over knots.
         qs, vs, taus = Xs[:, :nq].T, Xs[:, nq:].T, S @ Us.T
         if tr.dynamics == "explicit":
-            return sym.ddq.map(rows)(qs, vs, taus).T
+            return sym.ddq.map(rows)(qs, vs, taus, p_theta).T
         A = nlp.variable(f"{prefix}/{name}", rows, nv)
-        nlp.constrain(f"{prefix}/{name}_dynamics", _residual(sym).map(rows)(qs, vs, A.T, taus).T)
+        nlp.constrain(f"{prefix}/{name}_dynamics", _residual(sym).map(rows)(qs, vs, A.T, taus,
+                                                                  p_theta).T)
         return A
 
     A = accel("a", n, X, U)
     F = ca.horzcat(X[:, nq:], A)
     col = scheme.collocate(nlp, prefix, X, U, Um, F, ca.repmat(H, 1, nq + nv), accel)
     nlp.constrain(f"{prefix}/defect", col.defects)
-    nlp.constrain(f"{prefix}/catch", hand_in_plane(robot, X[-1, :nq].T) - p_target)
+    nlp.constrain(f"{prefix}/catch", hand_in_plane(robot, X[-1, :nq].T, p_theta) - p_target)
     if clear:
-        _clearance(nlp, spec, tr, prefix, X, ([col.Xm] if col.Xm is not None else []) + list(col.Z))
+        inner = ([col.Xm] if col.Xm is not None else []) + list(col.Z)
+        _clearance(nlp, spec, tr, prefix, X, inner, p_theta)
     effort = _objective(nlp, tr, scheme, X, U, Um, H, p_w, p_dt)
     return PhaseBlock(spec, scheme, prefix, X, U, Um, H, A, col.Am, col.Xm, effort, col.Z,
                       col.Az)

@@ -29,6 +29,7 @@ from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.nlp import NLP
 from monkeybar_pin.robot.dynamics import dynamics_of
 from monkeybar_pin.robot.model import Robot
+from monkeybar_pin.robot.parametric import link_parameters, parametric_dynamics_of, topology_key
 from monkeybar_pin.robot.rerooting import RootSwap, reroot
 
 _CASADI = (ca.SX, ca.MX, ca.DM)
@@ -48,6 +49,8 @@ class CatchEdge:
         swap: Coordinate map between the two rootings.
         rest_required: Class constant: whether the source phase must end with zero
             velocity (a constraint the planner adds).
+        uses_dynamics: Class constant: whether the map depends on the source's link
+            parameters (those of its free planar root model).
     """
 
     source: Robot
@@ -56,6 +59,7 @@ class CatchEdge:
 
     kind: ClassVar[str] = "catch"
     rest_required: ClassVar[bool] = False
+    uses_dynamics: ClassVar[bool] = False
 
     def __post_init__(self) -> None:
         if self.swap.source is not self.source or self.swap.target is not self.target:
@@ -75,8 +79,13 @@ class CatchEdge:
         """Bound on the catch impulse [N s] this edge imposes, or ``None``."""
         return None
 
-    def add_constraints(self, nlp: NLP, name: str, q_end: Any, v_end: Any) -> None:
-        """Add the edge's own inequality constraints on the source phase's end (none here)."""
+    def add_constraints(self, nlp: NLP, name: str, q_end: Any, v_end: Any,
+                        theta: Any = None) -> None:
+        """Add the edge's own inequality constraints on the source phase's end (none here).
+
+        ``theta``: the source's free-root link parameters (symbols), for kinds that
+        use them (see :meth:`parametric_function`); ``None``: the source's own.
+        """
 
     @classmethod
     def from_robot(cls, source: Robot, **kwargs: Any) -> Any:
@@ -84,7 +93,7 @@ class CatchEdge:
         target = reroot(source)
         return cls(source, target, RootSwap.between(source, target), **kwargs)
 
-    def _velocity(self, q: ca.SX, v: ca.SX) -> ca.SX:
+    def _velocity(self, q: ca.SX, v: ca.SX, theta: ca.SX | None = None) -> ca.SX:
         raise NotImplementedError
 
     @functools.cached_property
@@ -94,6 +103,41 @@ class CatchEdge:
         q_next, _ = self.swap.apply(q, v)
         return ca.Function(f"edge_{self.kind}", [q, v], [q_next, self._velocity(q, v)],
                            ["q", "v"], ["q_next", "v_next"])
+
+    @property
+    def theta_size(self) -> int:
+        """Entries of the link parameters the map takes (0 if it uses no dynamics)."""
+        return parametric_dynamics_of(self.source, True).n_theta if self.uses_dynamics else 0
+
+    def link_parameters(self) -> NDArray[np.float64]:
+        """The source's free-root link parameters the map uses (empty if none)."""
+        if not self.uses_dynamics:
+            return np.zeros(0)
+        return link_parameters(self.source, free_root=True)
+
+    def structure(self) -> tuple[Any, ...]:
+        """Everything the map's expression depends on besides the link parameters."""
+        key = topology_key(self.source, True) if self.uses_dynamics else None
+        return ("edge", self.kind, self.max_impulse_bound, key,
+                tuple(self.swap.E.ravel().tolist()), tuple(np.round(self.swap.e0, 12).tolist()))
+
+    @functools.cached_property
+    def _parametric(self) -> ca.Function:
+        q = ca.SX.sym("q", self.source.nq)
+        v = ca.SX.sym("v", self.source.nv)
+        theta = ca.SX.sym("theta", self.theta_size)
+        q_next, _ = self.swap.apply(q, v)
+        return ca.Function(f"edge_{self.kind}_p", [q, v, theta],
+                           [q_next, self._velocity(q, v, theta)],
+                           ["q", "v", "theta"], ["q_next", "v_next"])
+
+    def parametric_function(self) -> ca.Function:
+        """``edge_<kind>_p(q, v, theta) -> (q_next, v_next)`` on SX, built once.
+
+        ``theta`` (:attr:`theta_size` entries, :meth:`link_parameters` for this
+        source) lets variants of one topology share the expression.
+        """
+        return self._parametric
 
     def casadi_function(self) -> ca.Function:
         """``edge_<kind>(q, v) -> (q_next, v_next)`` on SX, built once."""
@@ -130,7 +174,7 @@ class RestCatch(CatchEdge):
     kind: ClassVar[str] = "rest"
     rest_required: ClassVar[bool] = True
 
-    def _velocity(self, q: ca.SX, v: ca.SX) -> ca.SX:
+    def _velocity(self, q: ca.SX, v: ca.SX, theta: ca.SX | None = None) -> ca.SX:
         return ca.SX.zeros(self.target.nv)
 
 
@@ -155,6 +199,7 @@ class ImpactCatch(CatchEdge):
     max_impulse: float | None = None
 
     kind: ClassVar[str] = "impact"
+    uses_dynamics: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -172,25 +217,33 @@ class ImpactCatch(CatchEdge):
         """The impulse bound [N s], or ``None``."""
         return self.max_impulse
 
-    def add_constraints(self, nlp: NLP, name: str, q_end: Any, v_end: Any) -> None:
+    def add_constraints(self, nlp: NLP, name: str, q_end: Any, v_end: Any,
+                        theta: Any = None) -> None:
         """Keep the impulse within :attr:`max_impulse` (if set)."""
-        if self.max_impulse is not None:
-            nlp.constrain(f"{name}/impulse", self.impulse_margin(q_end, v_end), 0.0, np.inf)
+        if self.max_impulse is None:
+            return
+        margin = (self.impulse_margin(q_end, v_end) if theta is None else
+                  self.max_impulse**2 - ca.sumsqr(self._impact(q_end, v_end, theta)[1]))
+        nlp.constrain(f"{name}/impulse", margin, 0.0, np.inf)
 
-    def _impact(self, q: ca.SX, v: ca.SX) -> tuple[ca.SX, ca.SX]:
+    def _impact(self, q: ca.SX, v: ca.SX, theta: ca.SX | None = None) -> tuple[ca.SX, ca.SX]:
         """Post-impact free-root velocity ``v^+`` and the bar's impulse on the hand."""
-        free, plane = dynamics_of(self.source, free_root=True), self.source.plane
+        plane, hand = self.source.plane, self.source.free_hand_frame
         qf = ca.vertcat(0.0, 0.0, q)
         vm = ca.vertcat(0.0, 0.0, v)
-        M = free.M(qf)
-        J = ca.mtimes(ca.DM(np.vstack([plane.horizontal, plane.vertical])),
-                      free.frame(self.source.free_hand_frame).J(qf))
+        if theta is None:
+            free = dynamics_of(self.source, free_root=True)
+            M, Jw = free.M(qf), free.frame(hand).J(qf)
+        else:
+            par = parametric_dynamics_of(self.source, free_root=True)
+            M, Jw = par.M(qf, theta), par.frame(hand).J(qf, theta)
+        J = ca.mtimes(ca.DM(np.vstack([plane.horizontal, plane.vertical])), Jw)
         MiJt = ca.solve(M, J.T)
         lam = ca.solve(ca.mtimes(J, MiJt), ca.mtimes(J, vm))  # Lambda of the KKT system
         return vm - ca.mtimes(MiJt, lam), -lam
 
-    def _velocity(self, q: ca.SX, v: ca.SX) -> ca.SX:
-        v_plus, _ = self._impact(q, v)
+    def _velocity(self, q: ca.SX, v: ca.SX, theta: ca.SX | None = None) -> ca.SX:
+        v_plus, _ = self._impact(q, v, theta)
         return self.swap.apply(q, v_plus[2:])[1]
 
     @functools.cached_property

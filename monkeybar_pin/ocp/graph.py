@@ -248,8 +248,9 @@ def _link(nlp: NLP, prev: PhaseBlock, block: PhaseBlock, edge: CatchEdge,
     """Constrain ``block``'s start to ``edge`` applied to ``prev``'s end."""
     nq = prev.spec.robot.nq
     q_end, v_end = prev.X[-1, :nq].T, prev.X[-1, nq:].T
-    q_next, v_next = edge.casadi_function()(q_end, v_end)
+    theta = nlp.parameter(f"edge{e}/theta", edge.theta_size, 1, edge.link_parameters())
+    q_next, v_next = edge.parametric_function()(q_end, v_end, theta)
     wrap = nlp.parameter(f"edge{e}/wrap", nq, 1, wrap_value)
-    nlp.structure.append(("edge", edge.kind, edge.max_impulse_bound))
+    nlp.structure.append(edge.structure())
     nlp.constrain(f"edge{e}", block.X[0, :].T - ca.vertcat(q_next - wrap, v_next))
-    edge.add_constraints(nlp, f"edge{e}", q_end, v_end)
+    edge.add_constraints(nlp, f"edge{e}", q_end, v_end, theta)

@@ -132,8 +132,9 @@ def extract(nlp: NLP, block: PhaseBlock, w: NDArray[np.float64]) -> dict[str, An
     if block.Um is not None:
         outs.append(block.Um)
     outs += [ca.horzcat(z, a) for z, a in zip(block.Z, block.Az, strict=True)]
-    f = ca.Function("extract", [nlp.problem()["x"]], outs)
-    vals = [np.array(v) for v in f(w)]
+    prob = nlp.problem()
+    f = ca.Function("extract", [prob["x"], prob["p"]], outs)  # accelerations use theta
+    vals = [np.array(v) for v in f(w, nlp.bounds()["p"])]
     X, U, H, A = vals[:4]
     h = H.ravel()
     first = 5 if block.Um is not None else 4

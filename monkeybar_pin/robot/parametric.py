@@ -167,9 +167,9 @@ def parameter_names(robot: Robot, free_root: bool = False) -> tuple[str, ...]:
 
 def body_parameters(inertia: pinocchio.Inertia) -> NDArray[np.float64]:
     """The ten ``theta`` entries of one body: mass, centre of mass, inertia about it."""
-    I = np.asarray(inertia.inertia)
+    rot = np.asarray(inertia.inertia)
     return np.array([inertia.mass, *inertia.lever,
-                     I[0, 0], I[0, 1], I[1, 1], I[0, 2], I[1, 2], I[2, 2]])
+                     rot[0, 0], rot[0, 1], rot[1, 1], rot[0, 2], rot[1, 2], rot[2, 2]])
 
 
 def link_parameters(robot: Robot, free_root: bool = False) -> NDArray[np.float64]:
