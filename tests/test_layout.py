@@ -11,7 +11,8 @@ from monkeybar_pin.ocp.edges import CATCH_EDGES
 from monkeybar_pin.ocp.schemes import SCHEMES
 
 PACKAGE = Path(__file__).resolve().parents[1] / "monkeybar_pin"
-LAYERS = ("errors", "_fields", "_checks", "robot", "ocp", "io", "tracking", "viz", "cli")
+LAYERS = ("errors", "_fields", "_checks", "robot", "ocp", "io", "design", "tracking", "viz",
+          "cli")
 """Pipeline order: a module may import its own layer and the ones before it."""
 REGISTRIES = {"ocp/schemes.py", "ocp/edges.py"}
 

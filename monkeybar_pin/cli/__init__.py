@@ -1,4 +1,4 @@
-"""The ``monkeybar`` command line: plan, view, verify, track a traverse, inspect a robot.
+"""The ``monkeybar`` command line: plan, view, verify, track a traverse, inspect a robot, sweep.
 
 Exit codes: 0 success, 1 verification failed (``verify``; ``track``: TVLQR
 misses a bar on the exact model), 2 bad input (one line on stderr), 3 planning
@@ -11,7 +11,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from monkeybar_pin.cli import inspect, plan, track
+from monkeybar_pin.cli import inspect, plan, sweep, track
 from monkeybar_pin.cli._common import EXIT_BAD_INPUT, Parser, UsageError
 from monkeybar_pin.errors import MonkeybarError
 
@@ -24,6 +24,7 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_parser(sub)
     inspect.add_parsers(sub)
     track.add_parser(sub)
+    sweep.add_parser(sub)
     return parser
 
 
