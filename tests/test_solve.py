@@ -77,3 +77,38 @@ def test_link_parameter_variants_reuse_solver_and_dynamics(monkeypatch) -> None:
         assert traj.verification["max_state_error"] < 5e-3
         assert abs(traj.stats["total_effort"] - first.stats["total_effort"]) > 1e-3
     assert builds == [] and runs == []
+
+
+@pytest.mark.parametrize("catch", ["rest", "impact"])
+def test_nlp_template_numbers_equal_a_fresh_build(catch: str) -> None:
+    """A traverse NLP copied from the template of another robot variant and layout has
+    exactly the bounds, guess and parameter values of the same traverse built anew;
+    and the one-phase template likewise."""
+    from monkeybar_pin.ocp import graph as graph_mod
+    from monkeybar_pin.ocp import phase as phase_mod
+    from monkeybar_pin.ocp.graph import TraverseSpec, build_traverse
+    from monkeybar_pin.ocp.layout import BarLayout
+    from monkeybar_pin.ocp.phase import build_phase
+    from monkeybar_pin.robot.editing import edit_robot
+    from monkeybar_pin.robot.model import nominal_robot
+
+    nominal = nominal_robot()
+    variant = edit_robot(nominal, masses={"shoulder": 2.2}, arm_lengths={"arm1": 1.1})
+    first = TraverseSpec(nominal, BarLayout.equal(1.5, 4), catch=catch, max_impulse=9.0)
+    second = TraverseSpec(variant, BarLayout.from_spacings([1.4, 1.6, 1.5], [0.0, 0.1, -0.1, 0]),
+                          catch=catch, max_impulse=9.0, seed=4)
+    for templates, build in ((graph_mod.TEMPLATES, build_traverse),
+                             (phase_mod.TEMPLATES, None)):
+        templates.clear()
+        if build is None:  # one phase: the last swing of each traverse
+            def build(spec):  # noqa: ANN001, ANN202
+                from monkeybar_pin.ocp.graph import build_graph
+                return build_phase(build_graph(spec).phases[-1], spec.transcription)
+        build(first)
+        copied = build(second)[0]
+        templates.clear()
+        fresh = build(second)[0]
+        assert copied.structure == fresh.structure
+        a, b = copied.bounds(), fresh.bounds()
+        for key in a:
+            np.testing.assert_array_equal(a[key], b[key], err_msg=key)

@@ -175,13 +175,58 @@ def _state_bounds(spec: PhaseSpec, tr: Transcription) -> tuple[NDArray[np.float6
     return lbx, ubx, guess_x
 
 
-def _steps(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str, dt: float) -> ca.SX:
-    """Time-step symbols, bounded to [dt/2, 2 dt]: one per interval, or one shared duration."""
+def _steps(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> ca.SX:
+    """Time-step symbols: one per interval, or one shared duration (see phase_numbers)."""
     n = spec.knots
     if tr.time_mode == "per_interval":
-        return nlp.variable(f"{prefix}/h", n - 1, 1, dt / 2, 2 * dt, dt)
-    T = nlp.variable(f"{prefix}/T", 1, 1, (n - 1) * dt / 2, (n - 1) * 2 * dt, (n - 1) * dt)
+        return nlp.variable(f"{prefix}/h", n - 1, 1)
+    T = nlp.variable(f"{prefix}/T", 1, 1)
     return ca.repmat(T / (n - 1), n - 1, 1)
+
+
+def _clears(spec: PhaseSpec, tr: Transcription) -> bool:
+    return bool(spec.other_bars) and tr.clearance > 0
+
+
+def phase_structure(spec: PhaseSpec, tr: Transcription) -> tuple[object, ...]:
+    """Everything the phase's expressions depend on (not its numbers).
+
+    Link parameters are NLP parameters: variants of one topology share the tuple,
+    hence the built solver.
+    """
+    return ("phase", topology_key(spec.robot), spec.knots, tr.scheme, tr.time_mode,
+            tr.objective, tr.dynamics, len(spec.other_bars) if _clears(spec, tr) else 0)
+
+
+def phase_numbers(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> None:
+    """Write the numbers of ``spec`` into its blocks of ``nlp`` (built for its structure).
+
+    Bounds, initial guess (states and steps; everything else 0) and parameter values:
+    what a phase of one :func:`phase_structure` differs by, so an NLP built for one
+    phase serves another of the same structure.
+    """
+    robot, n = spec.robot, spec.knots
+    dt = tr.dt_goal if spec.dt_goal is None else spec.dt_goal
+    for block in nlp.variables:
+        if block.name.startswith(f"{prefix}/"):
+            nlp.set_bounds(block.name, -np.inf, np.inf, 0.0)
+    wv = tr.weights
+    nlp.set_parameter(f"{prefix}/theta", link_parameters(robot))
+    nlp.set_parameter(f"{prefix}/target", spec.target)
+    nlp.set_parameter(f"{prefix}/dt_goal", dt)
+    nlp.set_parameter(f"{prefix}/weights", [wv.q, wv.v, wv.tau, wv.dt, wv.qf, wv.vf])
+    nlp.set_bounds(f"{prefix}/x", *_state_bounds(spec, tr))
+    limits = np.asarray(robot.torque_limits, dtype=float)
+    nlp.set_bounds(f"{prefix}/u", -limits, limits, 0.0)
+    if get_scheme(tr.scheme).uses_midpoint:
+        nlp.set_bounds(f"{prefix}/um", -limits, limits, 0.0)
+    if tr.time_mode == "per_interval":
+        nlp.set_bounds(f"{prefix}/h", dt / 2, 2 * dt, dt)
+    else:
+        nlp.set_bounds(f"{prefix}/T", (n - 1) * dt / 2, (n - 1) * 2 * dt, (n - 1) * dt)
+    if _clears(spec, tr):
+        nlp.set_parameter(f"{prefix}/other_bars", np.asarray(spec.other_bars))
+        nlp.set_constraint_bounds(f"{prefix}/clearance", tr.clearance**2, np.inf)
 
 
 def _clearance(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str, X: ca.SX,
@@ -189,8 +234,7 @@ def _clearance(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str, X: ca.
     """Keep the moving hand ``tr.clearance`` [m] from every other bar at every node."""
     robot, n = spec.robot, spec.knots
     nq = robot.nq
-    p_bars = nlp.parameter(f"{prefix}/other_bars", len(spec.other_bars), 2,
-                           np.asarray(spec.other_bars))
+    p_bars = nlp.parameter(f"{prefix}/other_bars", len(spec.other_bars), 2)
     points = [X[k, :nq].T for k in range(1, n - 1)]
     for block in inner:
         points += [block[k, :nq].T for k in range(n - 1)]
@@ -198,7 +242,7 @@ def _clearance(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str, X: ca.
     for q in points:
         hand = hand_in_plane(robot, q, theta)
         gaps += [ca.sumsqr(hand - p_bars[j, :].T) for j in range(len(spec.other_bars))]
-    nlp.constrain(f"{prefix}/clearance", ca.vertcat(*gaps), tr.clearance**2, np.inf)
+    nlp.constrain(f"{prefix}/clearance", ca.vertcat(*gaps), 0.0, np.inf)
 
 
 def _objective(nlp: NLP, tr: Transcription, scheme: Scheme, X: ca.SX, U: ca.SX,
@@ -247,23 +291,16 @@ def add_phase(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> Phas
     nq, nv, nu = robot.nq, robot.nv, robot.nu
     n = spec.knots
     S = ca.DM(robot.actuation)
-    dt = tr.dt_goal if spec.dt_goal is None else spec.dt_goal
-    clear = bool(spec.other_bars) and tr.clearance > 0
-    # Link parameters are NLP parameters: variants of one topology share a solver.
-    nlp.structure.append(("phase", topology_key(robot), n, tr.scheme, tr.time_mode,
-                          tr.objective, tr.dynamics, len(spec.other_bars) if clear else 0))
-    p_theta = nlp.parameter(f"{prefix}/theta", sym.n_theta, 1, link_parameters(robot))
-    p_target = nlp.parameter(f"{prefix}/target", 2, 1, spec.target)
-    p_dt = nlp.parameter(f"{prefix}/dt_goal", 1, 1, dt)
-    wv = tr.weights
-    p_w = nlp.parameter(f"{prefix}/weights", 6, 1, [wv.q, wv.v, wv.tau, wv.dt, wv.qf, wv.vf])
-    limits = np.asarray(robot.torque_limits, dtype=float)
+    nlp.structure.append(phase_structure(spec, tr))
+    p_theta = nlp.parameter(f"{prefix}/theta", sym.n_theta, 1)
+    p_target = nlp.parameter(f"{prefix}/target", 2, 1)
+    p_dt = nlp.parameter(f"{prefix}/dt_goal", 1, 1)
+    p_w = nlp.parameter(f"{prefix}/weights", 6, 1)
 
-    X = nlp.variable(f"{prefix}/x", n, nq + nv, *_state_bounds(spec, tr))
-    U = nlp.variable(f"{prefix}/u", n, nu, -limits, limits)
-    Um = (nlp.variable(f"{prefix}/um", n - 1, nu, -limits, limits)
-          if scheme.uses_midpoint else None)
-    H = _steps(nlp, spec, tr, prefix, dt)
+    X = nlp.variable(f"{prefix}/x", n, nq + nv)
+    U = nlp.variable(f"{prefix}/u", n, nu)
+    Um = nlp.variable(f"{prefix}/um", n - 1, nu) if scheme.uses_midpoint else None
+    H = _steps(nlp, spec, tr, prefix)
 
     def accel(name: str, rows: int, Xs: ca.SX, Us: ca.SX) -> ca.SX:
         # One mapped call per block of knots, not a Python loop over knots.
@@ -280,9 +317,10 @@ def add_phase(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> Phas
     col = scheme.collocate(nlp, prefix, X, U, Um, F, ca.repmat(H, 1, nq + nv), accel)
     nlp.constrain(f"{prefix}/defect", col.defects)
     nlp.constrain(f"{prefix}/catch", hand_in_plane(robot, X[-1, :nq].T, p_theta) - p_target)
-    if clear:
+    if _clears(spec, tr):
         inner = ([col.Xm] if col.Xm is not None else []) + list(col.Z)
         _clearance(nlp, spec, tr, prefix, X, inner, p_theta)
     effort = _objective(nlp, tr, scheme, X, U, Um, H, p_w, p_dt)
+    phase_numbers(nlp, spec, tr, prefix)
     return PhaseBlock(spec, scheme, prefix, X, U, Um, H, A, col.Am, col.Xm, effort, col.Z,
                       col.Az)

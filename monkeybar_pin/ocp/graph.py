@@ -11,7 +11,7 @@ out; :func:`build_traverse` writes all of it into one inspectable
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
 import casadi as ca
@@ -20,11 +20,17 @@ from numpy.typing import NDArray
 
 from monkeybar_pin._fields import check_choice, field_table, jsonable, spec_dict
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.ocp.dircol import PhaseBlock, PhaseSpec, add_phase
+from monkeybar_pin.ocp.dircol import (
+    PhaseBlock,
+    PhaseSpec,
+    add_phase,
+    phase_numbers,
+    phase_structure,
+)
 from monkeybar_pin.ocp.edges import CATCH_EDGES, CatchEdge, catch_edge
 from monkeybar_pin.ocp.guess import WarmStart, goal_configuration, seed_guess, warm_guess
 from monkeybar_pin.ocp.layout import BarLayout
-from monkeybar_pin.ocp.nlp import NLP
+from monkeybar_pin.ocp.nlp import NLP, Templates
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
 from monkeybar_pin.ocp.trajectory import FRAME_NAMES
 from monkeybar_pin.robot.model import Robot
@@ -229,18 +235,41 @@ def build_traverse(spec: TraverseSpec, graph: PhaseGraph | None = None,
         UnreachableBar: If a step's bar is out of reach.
     """
     graph = build_graph(spec) if graph is None else graph
-    nlp = NLP()
-    blocks: list[PhaseBlock] = []
-    for p, ph in enumerate(graph.phases):
-        block = add_phase(nlp, ph, spec.transcription, f"phase{p}")
+    tr = spec.transcription
+    key = (tuple(phase_structure(ph, tr) for ph in graph.phases),
+           tuple(e.structure() for e in graph.edges))
+    hit = TEMPLATES.get(key)
+    if hit is not None:
+        nlp = hit[0]
+        blocks = [replace(b, spec=ph) for b, ph in zip(hit[1], graph.phases, strict=True)]
+        for p, ph in enumerate(graph.phases):
+            phase_numbers(nlp, ph, tr, f"phase{p}")
+        for e, edge in enumerate(graph.edges):
+            _edge_numbers(nlp, edge, graph.wraps[e], e)
+    else:
+        nlp, blocks = NLP(), []
+        for p, ph in enumerate(graph.phases):
+            blocks.append(add_phase(nlp, ph, tr, f"phase{p}"))
+            if p > 0:
+                _link(nlp, blocks[-2], blocks[-1], graph.edges[p - 1], graph.wraps[p - 1], p - 1)
+        TEMPLATES.put(key, nlp, blocks)
+    for p, block in enumerate(blocks):
         if warm is not None:
             warm_guess(nlp, block, warm[p])
         else:
             seed_guess(nlp, block, spec.guess, spec.seed + p, q0=graph.nominal_starts[p])
-        if p > 0:
-            _link(nlp, blocks[-1], block, graph.edges[p - 1], graph.wraps[p - 1], p - 1)
-        blocks.append(block)
     return nlp, blocks
+
+
+TEMPLATES = Templates()
+"""Whole-traverse NLPs by structure (phases and edges): a traverse of a known
+structure (another layout, robot variant or start) only rewrites numbers."""
+
+
+def _edge_numbers(nlp: NLP, edge: CatchEdge, wrap_value: NDArray[np.float64], e: int) -> None:
+    """The numbers of edge ``e``: the angle wrap and the source's link parameters."""
+    nlp.set_parameter(f"edge{e}/theta", edge.link_parameters())
+    nlp.set_parameter(f"edge{e}/wrap", wrap_value)
 
 
 def _link(nlp: NLP, prev: PhaseBlock, block: PhaseBlock, edge: CatchEdge,
@@ -248,9 +277,10 @@ def _link(nlp: NLP, prev: PhaseBlock, block: PhaseBlock, edge: CatchEdge,
     """Constrain ``block``'s start to ``edge`` applied to ``prev``'s end."""
     nq = prev.spec.robot.nq
     q_end, v_end = prev.X[-1, :nq].T, prev.X[-1, nq:].T
-    theta = nlp.parameter(f"edge{e}/theta", edge.theta_size, 1, edge.link_parameters())
+    theta = nlp.parameter(f"edge{e}/theta", edge.theta_size, 1)
     q_next, v_next = edge.parametric_function()(q_end, v_end, theta)
-    wrap = nlp.parameter(f"edge{e}/wrap", nq, 1, wrap_value)
+    wrap = nlp.parameter(f"edge{e}/wrap", nq, 1)
     nlp.structure.append(edge.structure())
     nlp.constrain(f"edge{e}", block.X[0, :].T - ca.vertcat(q_next - wrap, v_next))
     edge.add_constraints(nlp, f"edge{e}", q_end, v_end, theta)
+    _edge_numbers(nlp, edge, wrap_value, e)

@@ -8,7 +8,11 @@ slice of the decision vector or constraint vector, and its bounds.
 
 from __future__ import annotations
 
+import copy
+from collections import OrderedDict
+from collections.abc import Hashable
 from dataclasses import dataclass, field
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -47,6 +51,13 @@ def _shaped(value: ArrayLike, shape: tuple[int, int]) -> NDArray[np.float64]:
     return np.broadcast_to(arr, shape).ravel().copy()
 
 
+def _index(blocks: list[Block], name: str) -> int:
+    for i, block in enumerate(blocks):
+        if block.name == name:
+            return i
+    raise KeyError(name)
+
+
 def _flat(expr: ca.SX) -> ca.SX:
     """Row-major flattening (CasADi's ``vec`` is column-major)."""
     return ca.vec(expr.T)
@@ -73,6 +84,8 @@ class NLP:
     _cost: list[ca.SX] = field(default_factory=list)
     _nw: int = 0
     _ng: int = 0
+    memo: dict[Any, Any] = field(default_factory=dict, repr=False)
+    """Objects derived from the symbols only (shared by :meth:`renumbered` copies)."""
 
     def variable(self, name: str, rows: int, cols: int = 1, lb: ArrayLike = -np.inf,
                  ub: ArrayLike = np.inf, guess: ArrayLike = 0.0) -> ca.SX:
@@ -119,14 +132,39 @@ class NLP:
 
     def set_guess(self, name: str, values: ArrayLike) -> None:
         """Overwrite the initial guess of variable block ``name``."""
-        for i, block in enumerate(self.variables):
-            if block.name == name:
-                arr = np.asarray(values, dtype=float)
-                if arr.size == block.shape[0] * block.shape[1]:
-                    arr = arr.reshape(block.shape)
-                self._w0[i] = np.broadcast_to(arr, block.shape).ravel().copy()
-                return
-        raise KeyError(name)
+        i = _index(self.variables, name)
+        self._w0[i] = _shaped(values, self.variables[i].shape)
+
+    def set_bounds(self, name: str, lb: ArrayLike = -np.inf, ub: ArrayLike = np.inf,
+                   guess: ArrayLike | None = None) -> None:
+        """Overwrite the bounds (and optionally the guess) of variable block ``name``."""
+        i = _index(self.variables, name)
+        shape = self.variables[i].shape
+        self._lbw[i], self._ubw[i] = _shaped(lb, shape), _shaped(ub, shape)
+        if guess is not None:
+            self._w0[i] = _shaped(guess, shape)
+
+    def set_parameter(self, name: str, value: ArrayLike) -> None:
+        """Overwrite the value of parameter block ``name``."""
+        i = _index(self.parameters, name)
+        self._p0[i] = _shaped(value, self.parameters[i].shape)
+
+    def set_constraint_bounds(self, name: str, lb: ArrayLike = 0.0, ub: ArrayLike = 0.0) -> None:
+        """Overwrite the bounds of constraint block ``name``."""
+        i = _index(self.constraints, name)
+        shape = self.constraints[i].shape
+        self._lbg[i], self._ubg[i] = _shaped(lb, shape), _shaped(ub, shape)
+
+    def renumbered(self) -> NLP:
+        """A copy sharing the symbols, with its own bounds, guess and parameter values.
+
+        The setters replace whole arrays, so numbers set on the copy never reach the
+        original (and the other way round); :attr:`memo` stays shared.
+        """
+        out = copy.copy(self)
+        for name in ("_p0", "_lbw", "_ubw", "_w0", "_lbg", "_ubg"):
+            setattr(out, name, list(getattr(self, name)))
+        return out
 
     def block(self, name: str) -> Block:
         """The variable block called ``name``."""
@@ -165,3 +203,34 @@ class NLP:
         parts = [np.maximum(b["lbg"] - g, 0), np.maximum(g - b["ubg"], 0),
                  np.maximum(b["lbx"] - x, 0), np.maximum(x - b["ubx"], 0)]
         return float(max((p.max() for p in parts if p.size), default=0.0))
+
+
+class Templates:
+    """Built NLPs by structure, handed out as :meth:`NLP.renumbered` copies.
+
+    Building the expressions of an NLP costs far more than its numbers; a caller
+    that can name the structure before building (and rewrite every number of a
+    copy) keeps one NLP per structure here. Least recently used entries go first.
+    """
+
+    def __init__(self, size: int = 64) -> None:
+        self._items: OrderedDict[Hashable, tuple[NLP, Any]] = OrderedDict()
+        self._size = size
+
+    def get(self, key: Hashable) -> tuple[NLP, Any] | None:
+        """A fresh copy of the NLP stored under ``key`` and its companion, or ``None``."""
+        if key not in self._items:
+            return None
+        self._items.move_to_end(key)
+        nlp, extra = self._items[key]
+        return nlp.renumbered(), extra
+
+    def put(self, key: Hashable, nlp: NLP, extra: Any) -> None:
+        """Store a copy of the complete ``nlp`` (and ``extra``) under ``key``."""
+        self._items[key] = (nlp.renumbered(), extra)
+        while len(self._items) > self._size:
+            self._items.popitem(last=False)
+
+    def clear(self) -> None:
+        """Forget every stored NLP."""
+        self._items.clear()

@@ -9,9 +9,15 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
-from monkeybar_pin.ocp.dircol import PhaseBlock, PhaseSpec, add_phase
+from monkeybar_pin.ocp.dircol import (
+    PhaseBlock,
+    PhaseSpec,
+    add_phase,
+    phase_numbers,
+    phase_structure,
+)
 from monkeybar_pin.ocp.guess import WarmStart, seed_guess, warm_guess
-from monkeybar_pin.ocp.nlp import NLP
+from monkeybar_pin.ocp.nlp import NLP, Templates
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
 from monkeybar_pin.ocp.schemes import cubic_hermite, get_scheme
 from monkeybar_pin.ocp.solve import SolveReport, solve_nlp
@@ -118,11 +124,28 @@ def refine(result: PhaseResult, transcription: Transcription = Transcription(),
     return result_from(nlp, block, w, combined(report, result.report), solver.verify)
 
 
+TEMPLATES = Templates()
+"""One-phase NLPs by structure: a phase of a known structure only rewrites numbers."""
+
+
 def build_phase(spec: PhaseSpec, transcription: Transcription = Transcription(),
                 ) -> tuple[NLP, PhaseBlock]:
-    """Transcribe one phase into an inspectable NLP (no solve)."""
+    """Transcribe one phase into an inspectable NLP (no solve).
+
+    The expressions are built once per :func:`~monkeybar_pin.ocp.dircol.phase_structure`;
+    a later phase of the same structure (another target, start, robot variant...)
+    gets a copy with its own numbers.
+    """
+    key = phase_structure(spec, transcription)
+    hit = TEMPLATES.get(key)
+    if hit is not None:
+        nlp, block = hit[0], replace(hit[1], spec=spec)
+        phase_numbers(nlp, spec, transcription, "phase0")
+        return nlp, block
     nlp = NLP()
-    return nlp, add_phase(nlp, spec, transcription, "phase0")
+    block = add_phase(nlp, spec, transcription, "phase0")
+    TEMPLATES.put(key, nlp, block)
+    return nlp, block
 
 
 def extract(nlp: NLP, block: PhaseBlock, w: NDArray[np.float64]) -> dict[str, Any]:
@@ -132,8 +155,11 @@ def extract(nlp: NLP, block: PhaseBlock, w: NDArray[np.float64]) -> dict[str, An
     if block.Um is not None:
         outs.append(block.Um)
     outs += [ca.horzcat(z, a) for z, a in zip(block.Z, block.Az, strict=True)]
-    prob = nlp.problem()
-    f = ca.Function("extract", [prob["x"], prob["p"]], outs)  # accelerations use theta
+    f = nlp.memo.get(("extract", block.prefix))
+    if f is None:
+        prob = nlp.problem()
+        f = ca.Function("extract", [prob["x"], prob["p"]], outs)  # accelerations use theta
+        nlp.memo[("extract", block.prefix)] = f
     vals = [np.array(v) for v in f(w, nlp.bounds()["p"])]
     X, U, H, A = vals[:4]
     h = H.ravel()
