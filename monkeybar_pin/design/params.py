@@ -148,10 +148,15 @@ def design_urdf(robot: Robot, values: Mapping[str, float]) -> str:
 def export_urdf(robot: Robot, values: Mapping[str, float],
                 path: str | os.PathLike[str]) -> Path:
     """Write the edited URDF of a design to ``path`` (atomically); returns the path."""
+    return write_text(path, design_urdf(robot, values))
+
+
+def write_text(path: str | os.PathLike[str], text: str) -> Path:
+    """Write ``text`` to ``path`` atomically (a temp file renamed onto it)."""
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(f".{out.name}.tmp")
-    tmp.write_text(design_urdf(robot, values))
+    tmp.write_text(text)
     os.replace(tmp, out)
     return out
 

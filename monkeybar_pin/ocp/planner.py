@@ -101,7 +101,7 @@ def _solve_sequential(spec: TraverseSpec, graph: PhaseGraph,
     return results, PlanStats.sequential([r.report for r in results], refinements)
 
 
-def _warm_arrays(spec: TraverseSpec, warm: Trajectory,
+def warm_arrays(spec: TraverseSpec, warm: Trajectory,
                  ) -> tuple[list[int], list[float], list[WarmStart]]:
     """Knots, nominal steps and initial guesses per phase from a previous plan."""
     base = build_graph(spec)
@@ -210,7 +210,7 @@ def plan_traverse(spec: TraverseSpec, warm: Trajectory | None = None,
     graph = build_graph(spec)
     arrays = None
     if warm is not None:
-        knots, dts, arrays = _warm_arrays(spec, warm)
+        knots, dts, arrays = warm_arrays(spec, warm)
         graph = build_graph(spec, knots, dts)
         spec = _warm_solver(spec)
     if spec.mode == "graph":

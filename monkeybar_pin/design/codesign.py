@@ -1,0 +1,215 @@
+"""Robot-motion co-design: link parameters optimised jointly with a whole traverse.
+
+:func:`optimize_design` plans the nominal robot, then solves one NLP whose decision
+variables are the traverse's (every phase and catch of the phase graph) and the
+free design parameters, within the user's bounds. The link parameters of every
+rooting enter the traverse NLP as parameters; here they become exact expressions
+of the design (:mod:`monkeybar_pin.design.designmap`). Optional equality
+constraints fix the total mass or the total arm length. The optimum is written as
+an edited URDF (yourdfpy) and re-planned from scratch on it, as a check.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from monkeybar_pin.design.designmap import DesignMap, fit_design_maps
+from monkeybar_pin.design.params import (
+    current_design,
+    design_urdf,
+    parse_parameters,
+    write_text,
+)
+from monkeybar_pin.errors import InvalidParameter, PlanningFailed
+from monkeybar_pin.ocp.graph import PhaseGraph, TraverseSpec, build_graph, build_traverse
+from monkeybar_pin.ocp.nlp import NLP
+from monkeybar_pin.ocp.planner import plan_traverse, warm_arrays
+from monkeybar_pin.ocp.problem import Objective
+from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.robot.model import Robot, load_robot
+from monkeybar_pin.robot.rerooting import reroot
+
+CONSTRAINTS = ("total_mass", "total_length")
+"""Equality constraints of :func:`optimize_design`: the sum of the free masses [kg] or
+of the free arm lengths [m], at a given value (``None``: the nominal robot's)."""
+
+
+@dataclass(frozen=True, eq=False)
+class DesignResult:
+    """An optimised design.
+
+    Attributes:
+        values: Optimal design, by parameter name [kg, m, kg m^2].
+        nominal: The nominal robot's values.
+        effort: Traverse effort of the co-design NLP at the optimum [N^2 m^2 s].
+        nominal_effort: Effort of the nominal robot's plan [N^2 m^2 s].
+        replanned_effort: Effort of a plan from scratch on :attr:`urdf` [N^2 m^2 s].
+        urdf: The edited URDF of the optimum.
+        nominal_plan: The nominal robot's plan.
+        replanned: The plan on :attr:`urdf`.
+        status: IPOPT's status of the co-design NLP.
+        iterations: Its iterations.
+        wall_time: Wall time of :func:`optimize_design` [s].
+    """
+
+    values: dict[str, float]
+    nominal: dict[str, float]
+    effort: float
+    nominal_effort: float
+    replanned_effort: float
+    urdf: str
+    nominal_plan: Trajectory
+    replanned: Trajectory
+    status: str
+    iterations: int
+    wall_time: float
+
+    def write_urdf(self, path: str | os.PathLike[str]) -> Path:
+        """Write the optimum's URDF to ``path`` (atomically); returns the path."""
+        return write_text(path, self.urdf)
+
+    @property
+    def replan_difference(self) -> float:
+        """Relative difference of the re-planned effort from the co-design effort."""
+        return abs(self.replanned_effort - self.effort) / abs(self.effort)
+
+
+def _check(robot: Robot, free: Mapping[str, Sequence[float]],
+           constraints: Mapping[str, float | None]) -> tuple[list[str], list[float], list[float]]:
+    if not free:
+        raise InvalidParameter("co-design needs at least one free parameter")
+    params = parse_parameters(robot, free)
+    low, high = [], []
+    for p in params:
+        bounds = tuple(free[p.name])
+        if len(bounds) != 2:
+            raise InvalidParameter(f"bounds of {p.name} must be (low, high), got {bounds!r}")
+        lo, hi = (p.check(b) for b in bounds)
+        if lo > hi:
+            raise InvalidParameter(f"bounds of {p.name}: lower {lo} > upper {hi}")
+        low.append(lo)
+        high.append(hi)
+    for name in constraints:
+        if name not in CONSTRAINTS:
+            raise InvalidParameter(f"unknown constraint {name!r}; known: {CONSTRAINTS}")
+        field = name.removeprefix("total_")
+        if not any(p.field == field for p in params):
+            raise InvalidParameter(f"constraint {name} needs a free {field} parameter")
+    return [p.name for p in params], low, high
+
+
+def _roles(spec: TraverseSpec, graph: PhaseGraph) -> dict[str, tuple[Any, bool]]:
+    """Parameter block name -> (rooting from an edited source robot, free root)."""
+    same = (lambda r: r), reroot
+    roles: dict[str, tuple[Any, bool]] = {}
+    for p, ph in enumerate(graph.phases):
+        roles[f"phase{p}/theta"] = (same[0] if ph.robot is spec.robot else same[1], False)
+    for e, edge in enumerate(graph.edges):
+        if edge.theta_size:
+            roles[f"edge{e}/theta"] = (same[0] if edge.source is spec.robot else same[1], True)
+    return roles
+
+
+def _parameters(nlp: NLP, d: ca.SX, maps: Mapping[str, DesignMap]) -> ca.SX:
+    """The NLP's parameter vector with every theta block an expression of ``d``."""
+    values = nlp.bounds()["p"]
+    parts: list[Any] = []
+    for block in nlp.parameters:
+        if block.name in maps:
+            parts.append(maps[block.name].expression(d))
+        else:
+            parts.append(ca.DM(values[block.start:block.stop]))
+    return ca.vertcat(*parts) if parts else ca.SX(0, 1)
+
+
+def _design_constraints(d: ca.SX, names: list[str], nominal: Mapping[str, float],
+                        constraints: Mapping[str, float | None]) -> list[ca.SX]:
+    out = []
+    for name, target in constraints.items():
+        field = name.removeprefix("total_")
+        idx = [i for i, n in enumerate(names) if n.endswith(f".{field}")]
+        value = sum(nominal[names[i]] for i in idx) if target is None else float(target)
+        out.append(ca.sum1(ca.vertcat(*[d[i] for i in idx])) - value)
+    return out
+
+
+def _solve(nlp: NLP, maps: Mapping[str, DesignMap], d: ca.SX, low: np.ndarray,
+           high: np.ndarray, d0: np.ndarray, extra: list[ca.SX], spec: TraverseSpec,
+           ) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
+    """Solve the traverse NLP with the design ``d`` as extra decision variables."""
+    prob, b = nlp.problem(), nlp.bounds()
+    f, g = ca.substitute([prob["f"], prob["g"]], [prob["p"]], [_parameters(nlp, d, maps)])
+    g_all = ca.vertcat(g, *extra)
+    solver = ca.nlpsol("codesign", "ipopt", {"x": ca.vertcat(prob["x"], d), "f": f, "g": g_all},
+                       spec.solver.nlpsol_options())
+    zeros = np.zeros(len(extra))
+    sol = solver(x0=np.concatenate([b["x0"], d0]), lbx=np.concatenate([b["lbx"], low]),
+                 ubx=np.concatenate([b["ubx"], high]), lbg=np.concatenate([b["lbg"], zeros]),
+                 ubg=np.concatenate([b["ubg"], zeros]))
+    x = np.array(sol["x"]).ravel()
+    return x[:nlp.n_variables], x[nlp.n_variables:], dict(solver.stats())
+
+
+def optimize_design(spec: TraverseSpec, free: Mapping[str, Sequence[float]],
+                    objective: Objective = "effort",
+                    constraints: Mapping[str, float | None] | None = None) -> DesignResult:
+    """Optimise link parameters and the whole traverse in one NLP.
+
+    Args:
+        spec: The traverse of the nominal robot (``spec.robot``).
+        free: Bounds ``(low, high)`` per design parameter ``"<link>.<field>"``
+            [kg, m, kg m^2], e.g. ``{"arm2.length": (0.6, 1.4)}``.
+        objective: The traverse objective (a :class:`Transcription` objective:
+            ``"effort"``, ``"quadratic"`` or ``"min_time"``).
+        constraints: Equality constraints by name (:data:`CONSTRAINTS`), each with its
+            value or ``None`` for the nominal robot's, e.g. ``{"total_mass": None}``.
+
+    Returns:
+        The optimum, its edited URDF, and a plan from scratch on that URDF.
+
+    Raises:
+        InvalidParameter: Bad parameters, bounds or constraints.
+        PlanningFailed: IPOPT fails on the nominal plan or the co-design NLP.
+        UnreachableBar: A bar is out of the nominal robot's reach.
+    """
+    t0 = time.perf_counter()
+    constraints = dict(constraints or {})
+    names, low, high = _check(spec.robot, free, constraints)
+    spec = replace(spec, transcription=replace(spec.transcription, objective=objective))
+    nominal_plan = plan_traverse(spec)
+    knots, dts, warm = warm_arrays(spec, nominal_plan)
+    graph = build_graph(spec, knots, dts)
+    nlp, _ = build_traverse(spec, graph, warm)
+    maps = fit_design_maps(spec.robot, names, low, high, _roles(spec, graph))
+    nominal = current_design(spec.robot, names)
+    d0 = np.clip([nominal[n] for n in names], low, high)
+    design = ca.SX.sym("design", len(names))
+    extra = _design_constraints(design, names, nominal, constraints)
+    w, d, stats = _solve(nlp, maps, design, np.array(low), np.array(high), d0, extra, spec)
+    if not stats.get("success", False):
+        raise PlanningFailed(str(stats.get("return_status")), {}, w)
+    values = {n: float(v) for n, v in zip(names, d, strict=True)}
+    urdf = design_urdf(spec.robot, values)
+    robot = load_robot(urdf, **dict(spec.robot.load_options))
+    effort = _effort_at(replace(spec, robot=robot), knots, dts, w)
+    replanned = plan_traverse(replace(spec, robot=robot))
+    return DesignResult(values, nominal, effort, float(nominal_plan.stats["total_effort"]),
+                        float(replanned.stats["total_effort"]), urdf, nominal_plan, replanned,
+                        str(stats.get("return_status")), int(stats.get("iter_count", -1)),
+                        time.perf_counter() - t0)
+
+
+def _effort_at(spec: TraverseSpec, knots: list[int], dts: list[float], w: np.ndarray) -> float:
+    """Total effort of the traverse variables ``w`` on ``spec.robot``'s NLP."""
+    nlp, blocks = build_traverse(spec, build_graph(spec, knots, dts))
+    prob = nlp.problem()
+    total = ca.Function("effort", [prob["x"], prob["p"]], [sum(b.effort for b in blocks)])
+    return float(total(w, nlp.bounds()["p"]))
