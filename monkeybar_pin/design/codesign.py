@@ -37,6 +37,9 @@ from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.model import Robot, load_robot
 from monkeybar_pin.robot.rerooting import reroot
 
+REPLAN_TOL = 0.01
+"""Relative effort difference between co-design and re-plan that ends the rounds."""
+
 CONSTRAINTS = ("total_mass", "total_length")
 """Equality constraints of :func:`optimize_design`: the sum of the free masses [kg] or
 of the free arm lengths [m], at a given value (``None``: the nominal robot's)."""
@@ -58,6 +61,7 @@ class DesignResult:
         status: IPOPT's status of the co-design NLP.
         iterations: Its iterations.
         wall_time: Wall time of :func:`optimize_design` [s].
+        rounds: Co-design solves run (see ``rounds`` of :func:`optimize_design`).
     """
 
     values: dict[str, float]
@@ -71,6 +75,7 @@ class DesignResult:
     status: str
     iterations: int
     wall_time: float
+    rounds: int = 1
 
     def write_urdf(self, path: str | os.PathLike[str]) -> Path:
         """Write the optimum's URDF to ``path`` (atomically); returns the path."""
@@ -107,7 +112,7 @@ def _check(robot: Robot, free: Mapping[str, Sequence[float]],
 
 
 def _roles(spec: TraverseSpec, graph: PhaseGraph) -> dict[str, tuple[Any, bool]]:
-    """Parameter block name -> (rooting from an edited source robot, free root)."""
+    """Parameter block name -> (rooting from an edited ``spec.robot``, free root)."""
     same = (lambda r: r), reroot
     roles: dict[str, tuple[Any, bool]] = {}
     for p, ph in enumerate(graph.phases):
@@ -160,7 +165,8 @@ def _solve(nlp: NLP, maps: Mapping[str, DesignMap], d: ca.SX, low: np.ndarray,
 
 def optimize_design(spec: TraverseSpec, free: Mapping[str, Sequence[float]],
                     objective: Objective = "effort",
-                    constraints: Mapping[str, float | None] | None = None) -> DesignResult:
+                    constraints: Mapping[str, float | None] | None = None,
+                    rounds: int = 3) -> DesignResult:
     """Optimise link parameters and the whole traverse in one NLP.
 
     Args:
@@ -171,6 +177,10 @@ def optimize_design(spec: TraverseSpec, free: Mapping[str, Sequence[float]],
             ``"effort"``, ``"quadratic"`` or ``"min_time"``).
         constraints: Equality constraints by name (:data:`CONSTRAINTS`), each with its
             value or ``None`` for the nominal robot's, e.g. ``{"total_mass": None}``.
+        rounds: Largest number of co-design solves. The first starts from the
+            nominal plan (its knots); when a plan from scratch on the optimum differs
+            from the co-design effort by more than :data:`REPLAN_TOL` (the planner
+            refined other phases), the next starts from that plan and its knots.
 
     Returns:
         The optimum, its edited URDF, and a plan from scratch on that URDF.
@@ -183,28 +193,38 @@ def optimize_design(spec: TraverseSpec, free: Mapping[str, Sequence[float]],
     t0 = time.perf_counter()
     constraints = dict(constraints or {})
     names, low, high = _check(spec.robot, free, constraints)
+    if isinstance(rounds, bool) or not isinstance(rounds, int) or rounds < 1:
+        raise InvalidParameter(f"rounds must be an integer >= 1, got {rounds!r}")
     spec = replace(spec, transcription=replace(spec.transcription, objective=objective))
     nominal_plan = plan_traverse(spec)
-    knots, dts, warm = warm_arrays(spec, nominal_plan)
-    graph = build_graph(spec, knots, dts)
-    nlp, _ = build_traverse(spec, graph, warm)
-    maps = fit_design_maps(spec.robot, names, low, high, _roles(spec, graph))
     nominal = current_design(spec.robot, names)
-    d0 = np.clip([nominal[n] for n in names], low, high)
+    box = (np.array(low), np.array(high))
     design = ca.SX.sym("design", len(names))
     extra = _design_constraints(design, names, nominal, constraints)
-    w, d, stats = _solve(nlp, maps, design, np.array(low), np.array(high), d0, extra, spec)
-    if not stats.get("success", False):
-        raise PlanningFailed(str(stats.get("return_status")), {}, w)
-    values = {n: float(v) for n, v in zip(names, d, strict=True)}
-    urdf = design_urdf(spec.robot, values)
-    robot = load_robot(urdf, **dict(spec.robot.load_options))
-    effort = _effort_at(replace(spec, robot=robot), knots, dts, w)
-    replanned = plan_traverse(replace(spec, robot=robot))
+    values = dict(zip(names, np.clip([nominal[n] for n in names], *box), strict=True))
+    current, plan, maps, done = spec, nominal_plan, None, 0
+    for _ in range(rounds):
+        done += 1
+        knots, dts, warm = warm_arrays(current, plan)
+        graph = build_graph(current, knots, dts)
+        nlp, _ = build_traverse(current, graph, warm)
+        if maps is None:
+            maps = fit_design_maps(spec.robot, names, low, high, _roles(current, graph))
+        w, d, stats = _solve(nlp, maps, design, *box, np.array(list(values.values())), extra,
+                             spec)
+        if not stats.get("success", False):
+            raise PlanningFailed(str(stats.get("return_status")), {}, w)
+        values = {n: float(v) for n, v in zip(names, d, strict=True)}
+        urdf = design_urdf(spec.robot, values)
+        current = replace(spec, robot=load_robot(urdf, **dict(spec.robot.load_options)))
+        effort = _effort_at(current, knots, dts, w)
+        plan = plan_traverse(current)
+        if abs(plan.stats["total_effort"] - effort) <= REPLAN_TOL * abs(effort):
+            break
     return DesignResult(values, nominal, effort, float(nominal_plan.stats["total_effort"]),
-                        float(replanned.stats["total_effort"]), urdf, nominal_plan, replanned,
+                        float(plan.stats["total_effort"]), urdf, nominal_plan, plan,
                         str(stats.get("return_status")), int(stats.get("iter_count", -1)),
-                        time.perf_counter() - t0)
+                        time.perf_counter() - t0, done)
 
 
 def _effort_at(spec: TraverseSpec, knots: list[int], dts: list[float], w: np.ndarray) -> float:

@@ -50,8 +50,25 @@ class FrameFunctions:
     J: ca.Function
 
 
+class FrameLookup:
+    """The ``frame(name)`` accessor of a set of dynamics functions with ``frames``."""
+
+    frames: Mapping[str, FrameFunctions]
+
+    def frame(self, name: str) -> FrameFunctions:
+        """Kinematics of the frame ``name``.
+
+        Raises:
+            FrameNotFound: If the robot has no such frame.
+        """
+        try:
+            return self.frames[name]
+        except KeyError:
+            raise FrameNotFound(name, sorted(self.frames)) from None
+
+
 @dataclass(frozen=True)
-class SymbolicDynamics:
+class SymbolicDynamics(FrameLookup):
     """Equations of motion ``M(q) a + b(q, v) = tau`` as CasADi functions.
 
     Attributes:
@@ -73,17 +90,6 @@ class SymbolicDynamics:
     ddq: ca.Function
     frames: Mapping[str, FrameFunctions]
     free_root: bool
-
-    def frame(self, name: str) -> FrameFunctions:
-        """Kinematics of the frame ``name``.
-
-        Raises:
-            FrameNotFound: If the robot has no such frame.
-        """
-        try:
-            return self.frames[name]
-        except KeyError:
-            raise FrameNotFound(name, sorted(self.frames)) from None
 
 
 def planar_root_axes(robot: Robot) -> np.ndarray:

@@ -31,10 +31,11 @@ import numpy as np
 import pinocchio
 from numpy.typing import ArrayLike, NDArray
 
-from monkeybar_pin.errors import FrameNotFound, InvalidParameter
+from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.robot import bridge as _bridge
 from monkeybar_pin.robot.dynamics import (
     FrameFunctions,
+    FrameLookup,
     SymbolicDynamics,
     bridge_inputs,
     free_root_model,
@@ -46,7 +47,7 @@ BODY_FIELDS = ("mass", "com_x", "com_y", "com_z", "ixx", "ixy", "iyy", "ixz", "i
 
 
 @dataclass(frozen=True)
-class ParametricDynamics:
+class ParametricDynamics(FrameLookup):
     """``M(q, theta) a + b(q, v, theta) = tau`` as CasADi functions of the link parameters.
 
     Attributes:
@@ -73,17 +74,6 @@ class ParametricDynamics:
     ddq: ca.Function
     frames: Mapping[str, FrameFunctions]
     free_root: bool
-
-    def frame(self, name: str) -> FrameFunctions:
-        """Parametric kinematics of the frame ``name``.
-
-        Raises:
-            FrameNotFound: If the robot has no such frame.
-        """
-        try:
-            return self.frames[name]
-        except KeyError:
-            raise FrameNotFound(name, sorted(self.frames)) from None
 
     def at(self, theta: ArrayLike) -> SymbolicDynamics:
         """The dynamics of the robot with link parameters ``theta`` (numbers fixed in).
