@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import shutil
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -169,7 +170,8 @@ def main(argv: list[str] | None = None) -> int:
         for src, dst in (("heatmap_effort.png", "codesign_landscape.png"),
                          ("success.png", "codesign_success.png")):
             shutil.copyfile(sweep_dir / src, figures / dst)
-    report.write_text(markdown(results, rows, list(argv or []) or ["(defaults)"], args.bars))
+    given = sys.argv[1:] if argv is None else list(argv)
+    report.write_text(markdown(results, rows, given, args.bars))
     print(f"wrote {report}")
     return 0
 
