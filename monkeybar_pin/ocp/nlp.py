@@ -158,11 +158,13 @@ class NLP:
     def renumbered(self) -> NLP:
         """A copy sharing the symbols, with its own bounds, guess and parameter values.
 
-        The setters replace whole arrays, so numbers set on the copy never reach the
-        original (and the other way round); :attr:`memo` stays shared.
+        The setters replace whole arrays and every list is copied, so numbers set on
+        (or blocks added to) the copy never reach the original, nor the other way
+        round; :attr:`memo` stays shared.
         """
         out = copy.copy(self)
-        for name in ("_p0", "_lbw", "_ubw", "_w0", "_lbg", "_ubg"):
+        for name in ("variables", "constraints", "parameters", "structure", "_p", "_p0", "_w",
+                     "_lbw", "_ubw", "_w0", "_g", "_lbg", "_ubg", "_cost"):
             setattr(out, name, list(getattr(self, name)))
         return out
 
