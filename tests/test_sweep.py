@@ -177,3 +177,10 @@ def test_sweep_file_cli_runs(tmp_path: Path, capsys: pytest.CaptureFixture[str])
     out = tmp_path / "out"
     assert cli.main(["sweep", str(path), "--out", str(out), "--quiet"]) == 0
     assert len(read_results(out / "results.csv")) == 4
+
+
+def test_shipped_sweep_file_loads() -> None:
+    """scenarios/sweeps/arms.toml is a valid 6 x 4 grid sweep of the nominal robot."""
+    path = Path(__file__).resolve().parents[1] / "scenarios" / "sweeps" / "arms.toml"
+    spec = load_sweep(path)
+    assert spec.names == ("arm2.length", "shoulder.mass") and len(spec.cases()) == 24
