@@ -23,6 +23,7 @@ import numpy as np
 
 from monkeybar_pin.design.designmap import DesignMap, fit_design_maps
 from monkeybar_pin.design.params import (
+    apply_design,
     current_design,
     design_urdf,
     parse_parameters,
@@ -35,6 +36,7 @@ from monkeybar_pin.ocp.planner import plan_traverse, warm_arrays
 from monkeybar_pin.ocp.problem import Objective
 from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.model import Robot, load_robot
+from monkeybar_pin.robot.parametric import theta_mask
 from monkeybar_pin.robot.rerooting import reroot
 
 REPLAN_TOL = 0.01
@@ -123,13 +125,33 @@ def _roles(spec: TraverseSpec, graph: PhaseGraph) -> dict[str, tuple[Any, bool]]
     return roles
 
 
-def _parameters(nlp: NLP, d: ca.SX, maps: Mapping[str, DesignMap]) -> ca.SX:
-    """The NLP's parameter vector with every theta block an expression of ``d``."""
+def _masks(spec: TraverseSpec, graph: PhaseGraph) -> dict[str, tuple[bool, ...]]:
+    """Parameter block name -> the entries of the full theta the NLP takes."""
+    masks = {f"phase{p}/theta": theta_mask(ph.robot) for p, ph in enumerate(graph.phases)}
+    masks |= {f"edge{e}/theta": theta_mask(edge.source, free_root=True)
+              for e, edge in enumerate(graph.edges) if edge.theta_size}
+    return masks
+
+
+def _parameters(nlp: NLP, d: ca.SX, maps: Mapping[str, DesignMap],
+                masks: Mapping[str, tuple[bool, ...]]) -> ca.SX:
+    """The NLP's parameter vector with every theta block an expression of ``d``.
+
+    Raises:
+        InvalidParameter: The design makes a link parameter non-zero that the NLP
+            holds as a structural zero (a bound at which it vanishes).
+    """
     values = nlp.bounds()["p"]
     parts: list[Any] = []
     for block in nlp.parameters:
         if block.name in maps:
-            parts.append(maps[block.name].expression(d))
+            mask = masks[block.name]
+            if any(p and not m for p, m in zip(maps[block.name].pattern, mask, strict=True)):
+                raise InvalidParameter(
+                    "a link parameter vanishes at the current design but not over the box; "
+                    "keep masses, lengths and inertias bounded away from 0")
+            keep = [i for i, m in enumerate(mask) if m]
+            parts.append(maps[block.name].expression(d)[keep])
         else:
             parts.append(ca.DM(values[block.start:block.stop]))
     return ca.vertcat(*parts) if parts else ca.SX(0, 1)
@@ -146,12 +168,14 @@ def _design_constraints(d: ca.SX, names: list[str], nominal: Mapping[str, float]
     return out
 
 
-def _solve(nlp: NLP, maps: Mapping[str, DesignMap], d: ca.SX, low: np.ndarray,
-           high: np.ndarray, d0: np.ndarray, extra: list[ca.SX], spec: TraverseSpec,
-           ) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
+def _solve(nlp: NLP, maps: Mapping[str, DesignMap], masks: Mapping[str, tuple[bool, ...]],
+           d: ca.SX, box: tuple[np.ndarray, np.ndarray], d0: np.ndarray, extra: list[ca.SX],
+           spec: TraverseSpec) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
     """Solve the traverse NLP with the design ``d`` as extra decision variables."""
     prob, b = nlp.problem(), nlp.bounds()
-    f, g = ca.substitute([prob["f"], prob["g"]], [prob["p"]], [_parameters(nlp, d, maps)])
+    low, high = box
+    f, g = ca.substitute([prob["f"], prob["g"]], [prob["p"]],
+                         [_parameters(nlp, d, maps, masks)])
     g_all = ca.vertcat(g, *extra)
     solver = ca.nlpsol("codesign", "ipopt", {"x": ca.vertcat(prob["x"], d), "f": f, "g": g_all},
                        spec.solver.nlpsol_options())
@@ -202,7 +226,12 @@ def optimize_design(spec: TraverseSpec, free: Mapping[str, Sequence[float]],
     design = ca.SX.sym("design", len(names))
     extra = _design_constraints(design, names, nominal, constraints)
     values = dict(zip(names, np.clip([nominal[n] for n in names], *box), strict=True))
-    current, plan, maps, done = spec, nominal_plan, None, 0
+    # The first NLP is built for a generic design inside the box, so that no link
+    # parameter the design can change is a structural zero of it.
+    generic = np.random.default_rng(0).uniform(low, high)
+    current = replace(spec, robot=apply_design(spec.robot, dict(zip(names, generic,
+                                                                    strict=True))))
+    plan, maps, done = nominal_plan, None, 0
     for _ in range(rounds):
         done += 1
         knots, dts, warm = warm_arrays(current, plan)
@@ -210,8 +239,8 @@ def optimize_design(spec: TraverseSpec, free: Mapping[str, Sequence[float]],
         nlp, _ = build_traverse(current, graph, warm)
         if maps is None:
             maps = fit_design_maps(spec.robot, names, low, high, _roles(current, graph))
-        w, d, stats = _solve(nlp, maps, design, *box, np.array(list(values.values())), extra,
-                             spec)
+        w, d, stats = _solve(nlp, maps, _masks(current, graph), design, box,
+                             np.array(list(values.values())), extra, spec)
         if not stats.get("success", False):
             raise PlanningFailed(str(stats.get("return_status")), {}, w)
         values = {n: float(v) for n, v in zip(names, d, strict=True)}

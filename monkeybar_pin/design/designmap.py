@@ -82,6 +82,7 @@ class DesignMap:
         coefficients: Fitted coefficients, (monomials x n_theta), on scaled ``d``.
         bodies: Moving bodies of the rooting.
         fit_error: Largest relative error at the check designs.
+        pattern: Entries of ``theta`` that are not zero at some sample design.
     """
 
     names: tuple[str, ...]
@@ -90,6 +91,7 @@ class DesignMap:
     coefficients: NDArray[np.float64]
     bodies: int
     fit_error: float
+    pattern: tuple[bool, ...] = ()
 
     def _scaled(self, d: ca.SX | NDArray[np.float64]) -> ca.SX | NDArray[np.float64]:
         mid, half = (self.high + self.low) / 2, np.maximum((self.high - self.low) / 2, 1e-12)
@@ -157,5 +159,6 @@ def fit_design_maps(robot: Robot, names: Sequence[str], low: Sequence[float],
                 f"the link parameters are not a polynomial of degree <= {DEGREE} of "
                 f"{list(names)} (fit error {err:.1e}); co-design supports masses, inertias "
                 "and lengths")
-        out[key] = replace(fitted, fit_error=err)
+        out[key] = replace(fitted, fit_error=err,
+                           pattern=tuple(bool(x) for x in np.any(thetas != 0.0, axis=0)))
     return out

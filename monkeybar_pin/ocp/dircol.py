@@ -23,7 +23,13 @@ from monkeybar_pin.ocp.problem import Transcription
 from monkeybar_pin.ocp.schemes import Scheme, get_scheme
 from monkeybar_pin.robot.dynamics import dynamics_of
 from monkeybar_pin.robot.model import Robot
-from monkeybar_pin.robot.parametric import link_parameters, parametric_dynamics_of, topology_key
+from monkeybar_pin.robot.parametric import (
+    expand_theta,
+    nonzero_parameters,
+    parametric_dynamics_of,
+    theta_mask,
+    topology_key,
+)
 
 _REACH_MARGIN = 1e-6
 
@@ -194,7 +200,8 @@ def phase_structure(spec: PhaseSpec, tr: Transcription) -> tuple[object, ...]:
     Link parameters are NLP parameters: variants of one topology share the tuple,
     hence the built solver.
     """
-    return ("phase", topology_key(spec.robot), spec.knots, tr.scheme, tr.time_mode,
+    mask = "".join("1" if m else "0" for m in theta_mask(spec.robot))
+    return ("phase", topology_key(spec.robot), mask, spec.knots, tr.scheme, tr.time_mode,
             tr.objective, tr.dynamics, len(spec.other_bars) if _clears(spec, tr) else 0)
 
 
@@ -211,7 +218,7 @@ def phase_numbers(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> 
         if block.name.startswith(f"{prefix}/"):
             nlp.set_bounds(block.name, -np.inf, np.inf, 0.0)
     wv = tr.weights
-    nlp.set_parameter(f"{prefix}/theta", link_parameters(robot))
+    nlp.set_parameter(f"{prefix}/theta", nonzero_parameters(robot))
     nlp.set_parameter(f"{prefix}/target", spec.target)
     nlp.set_parameter(f"{prefix}/dt_goal", dt)
     nlp.set_parameter(f"{prefix}/weights", [wv.q, wv.v, wv.tau, wv.dt, wv.qf, wv.vf])
@@ -292,7 +299,8 @@ def add_phase(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> Phas
     n = spec.knots
     S = ca.DM(robot.actuation)
     nlp.structure.append(phase_structure(spec, tr))
-    p_theta = nlp.parameter(f"{prefix}/theta", sym.n_theta, 1)
+    mask = theta_mask(robot)
+    p_theta = expand_theta(nlp.parameter(f"{prefix}/theta", sum(mask), 1), mask)
     p_target = nlp.parameter(f"{prefix}/target", 2, 1)
     p_dt = nlp.parameter(f"{prefix}/dt_goal", 1, 1)
     p_w = nlp.parameter(f"{prefix}/weights", 6, 1)

@@ -29,7 +29,13 @@ from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.nlp import NLP
 from monkeybar_pin.robot.dynamics import dynamics_of
 from monkeybar_pin.robot.model import Robot
-from monkeybar_pin.robot.parametric import link_parameters, parametric_dynamics_of, topology_key
+from monkeybar_pin.robot.parametric import (
+    expand_theta,
+    nonzero_parameters,
+    parametric_dynamics_of,
+    theta_mask,
+    topology_key,
+)
 from monkeybar_pin.robot.rerooting import RootSwap, reroot
 
 _CASADI = (ca.SX, ca.MX, ca.DM)
@@ -107,18 +113,26 @@ class CatchEdge:
     @property
     def theta_size(self) -> int:
         """Entries of the link parameters the map takes (0 if it uses no dynamics)."""
-        return parametric_dynamics_of(self.source, True).n_theta if self.uses_dynamics else 0
+        return sum(self._mask) if self.uses_dynamics else 0
+
+    @functools.cached_property
+    def _mask(self) -> tuple[bool, ...]:
+        return theta_mask(self.source, free_root=True) if self.uses_dynamics else ()
+
+    def _full(self, theta: Any) -> Any:
+        """The full free-root ``theta`` from the entries the map takes."""
+        return expand_theta(theta, self._mask)
 
     def link_parameters(self) -> NDArray[np.float64]:
-        """The source's free-root link parameters the map uses (empty if none)."""
+        """The source's non-zero free-root link parameters the map takes (empty if none)."""
         if not self.uses_dynamics:
             return np.zeros(0)
-        return link_parameters(self.source, free_root=True)
+        return nonzero_parameters(self.source, free_root=True)
 
     def structure(self) -> tuple[Any, ...]:
         """Everything the map's expression depends on besides the link parameters."""
         key = topology_key(self.source, True) if self.uses_dynamics else None
-        return ("edge", self.kind, self.max_impulse_bound, key,
+        return ("edge", self.kind, self.max_impulse_bound, key, self._mask,
                 tuple(self.swap.E.ravel().tolist()), tuple(np.round(self.swap.e0, 12).tolist()))
 
     @functools.cached_property
@@ -128,14 +142,14 @@ class CatchEdge:
         theta = ca.SX.sym("theta", self.theta_size)
         q_next, _ = self.swap.apply(q, v)
         return ca.Function(f"edge_{self.kind}_p", [q, v, theta],
-                           [q_next, self._velocity(q, v, theta)],
+                           [q_next, self._velocity(q, v, self._full(theta))],
                            ["q", "v", "theta"], ["q_next", "v_next"])
 
     def parametric_function(self) -> ca.Function:
         """``edge_<kind>_p(q, v, theta) -> (q_next, v_next)`` on SX, built once.
 
         ``theta`` (:attr:`theta_size` entries, :meth:`link_parameters` for this
-        source) lets variants of one topology share the expression.
+        source: the non-zero ones) lets variants of one topology share the expression.
         """
         return self._parametric
 
@@ -223,7 +237,8 @@ class ImpactCatch(CatchEdge):
         if self.max_impulse is None:
             return
         margin = (self.impulse_margin(q_end, v_end) if theta is None else
-                  self.max_impulse**2 - ca.sumsqr(self._impact(q_end, v_end, theta)[1]))
+                  self.max_impulse**2 - ca.sumsqr(self._impact(q_end, v_end,
+                                                               self._full(theta))[1]))
         nlp.constrain(f"{name}/impulse", margin, 0.0, np.inf)
 
     def _impact(self, q: ca.SX, v: ca.SX, theta: ca.SX | None = None) -> tuple[ca.SX, ca.SX]:

@@ -181,6 +181,32 @@ def link_parameters(robot: Robot, free_root: bool = False) -> NDArray[np.float64
     return np.concatenate([*bodies, *origins, *marks]).astype(float)
 
 
+def theta_mask(robot: Robot, free_root: bool = False) -> tuple[bool, ...]:
+    """Which entries of :func:`link_parameters` are not zero.
+
+    The zero ones (for a planar robot most centre-of-mass and inertia entries off the
+    plane) are structural zeros of an NLP: left out of its parameters and folded into
+    its expressions, so the expressions stay as small as with numbers. A variant with
+    another pattern has another NLP structure.
+    """
+    return tuple(bool(x != 0.0) for x in link_parameters(robot, free_root))
+
+
+def nonzero_parameters(robot: Robot, free_root: bool = False) -> NDArray[np.float64]:
+    """The entries of :func:`link_parameters` that :func:`theta_mask` keeps."""
+    theta = link_parameters(robot, free_root)
+    return theta[np.asarray(theta_mask(robot, free_root), dtype=bool)]
+
+
+def expand_theta(reduced: ca.SX, mask: tuple[bool, ...]) -> ca.SX:
+    """The full ``theta`` from its kept entries ``reduced`` and zeros elsewhere."""
+    parts, k = [], 0
+    for keep in mask:
+        parts.append(reduced[k] if keep else ca.SX(0.0))
+        k += int(keep)
+    return ca.vertcat(*parts) if parts else ca.SX(0, 1)
+
+
 _BY_KEY: dict[str, ParametricDynamics] = {}
 
 
