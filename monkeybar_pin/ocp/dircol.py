@@ -24,6 +24,13 @@ from monkeybar_pin.ocp.problem import Transcription
 from monkeybar_pin.ocp.schemes import Scheme, get_scheme
 from monkeybar_pin.robot.dynamics import dynamics_of
 from monkeybar_pin.robot.model import Robot
+from monkeybar_pin.robot.parametric import (
+    expand_theta,
+    nonzero_parameters,
+    parametric_dynamics_of,
+    theta_mask,
+    topology_key,
+)
 
 _REACH_MARGIN = 1e-6
 _BOUND_SLACK = 2e-8
@@ -148,15 +155,25 @@ class PhaseBlock:
 
 
 def _residual(sym) -> ca.Function:  # noqa: ANN001
-    """``M(q) a + b(q, v) - tau`` as one function (implicit dynamics form)."""
+    """``M(q, theta) a + b(q, v, theta) - tau`` as one function (implicit dynamics form)."""
     nq, nv = sym.nq, sym.nv
     q, v, a, tau = (ca.SX.sym(n, k) for n, k in (("q", nq), ("v", nv), ("a", nv), ("tau", nv)))
-    return ca.Function("residual", [q, v, a, tau], [sym.M(q) @ a + sym.b(q, v) - tau])
+    th = ca.SX.sym("theta", sym.n_theta)
+    return ca.Function("residual", [q, v, a, tau, th],
+                       [sym.M(q, th) @ a + sym.b(q, v, th) - tau])
 
 
-def hand_in_plane(robot: Robot, q: ca.SX) -> ca.SX:
-    """Free-hand position in plane coordinates relative to the gripping bar [m]."""
-    p = dynamics_of(robot).frame(robot.free_hand_frame).p(q) - ca.DM(robot.plane.origin)
+def hand_in_plane(robot: Robot, q: ca.SX, theta: ca.SX | None = None) -> ca.SX:
+    """Free-hand position in plane coordinates relative to the gripping bar [m].
+
+    With ``theta`` (symbols or numbers laid out as
+    :func:`~monkeybar_pin.robot.parametric.link_parameters`) the parametric kinematics
+    of the robot's topology are used, otherwise the robot's own.
+    """
+    hand = robot.free_hand_frame
+    p = (dynamics_of(robot).frame(hand).p(q) if theta is None
+         else parametric_dynamics_of(robot).frame(hand).p(q, theta))
+    p = p - ca.DM(robot.plane.origin)
     return ca.vertcat(ca.dot(ca.DM(robot.plane.horizontal), p),
                       ca.dot(ca.DM(robot.plane.vertical), p))
 
@@ -193,30 +210,75 @@ def _state_bounds(spec: PhaseSpec, tr: Transcription) -> tuple[NDArray[np.float6
     return lbx, ubx, guess_x
 
 
-def _steps(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str, dt: float) -> ca.SX:
-    """Time-step symbols, bounded to [dt/2, 2 dt]: one per interval, or one shared duration."""
+def _steps(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> ca.SX:
+    """Time-step symbols: one per interval, or one shared duration (see phase_numbers)."""
     n = spec.knots
     if tr.time_mode == "per_interval":
-        return nlp.variable(f"{prefix}/h", n - 1, 1, dt / 2, 2 * dt, dt)
-    T = nlp.variable(f"{prefix}/T", 1, 1, (n - 1) * dt / 2, (n - 1) * 2 * dt, (n - 1) * dt)
+        return nlp.variable(f"{prefix}/h", n - 1, 1)
+    T = nlp.variable(f"{prefix}/T", 1, 1)
     return ca.repmat(T / (n - 1), n - 1, 1)
 
 
+def _clears(spec: PhaseSpec, tr: Transcription) -> bool:
+    return bool(spec.other_bars) and tr.clearance > 0
+
+
+def phase_structure(spec: PhaseSpec, tr: Transcription) -> tuple[object, ...]:
+    """Everything the phase's expressions depend on (not its numbers).
+
+    Link parameters are NLP parameters: variants of one topology share the tuple,
+    hence the built solver.
+    """
+    mask = "".join("1" if m else "0" for m in theta_mask(spec.robot))
+    return ("phase", topology_key(spec.robot), mask, spec.knots, tr.scheme, tr.time_mode,
+            tr.objective, tr.dynamics, len(spec.other_bars) if _clears(spec, tr) else 0)
+
+
+def phase_numbers(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> None:
+    """Write the numbers of ``spec`` into its blocks of ``nlp`` (built for its structure).
+
+    Bounds, initial guess (states and steps; everything else 0) and parameter values:
+    what a phase of one :func:`phase_structure` differs by, so an NLP built for one
+    phase serves another of the same structure.
+    """
+    robot, n = spec.robot, spec.knots
+    dt = tr.dt_goal if spec.dt_goal is None else spec.dt_goal
+    for block in nlp.variables:
+        if block.name.startswith(f"{prefix}/"):
+            nlp.set_bounds(block.name, -np.inf, np.inf, 0.0)
+    wv = tr.weights
+    nlp.set_parameter(f"{prefix}/theta", nonzero_parameters(robot))
+    nlp.set_parameter(f"{prefix}/target", spec.target)
+    nlp.set_parameter(f"{prefix}/dt_goal", dt)
+    nlp.set_parameter(f"{prefix}/weights", [wv.q, wv.v, wv.tau, wv.dt, wv.qf, wv.vf])
+    nlp.set_bounds(f"{prefix}/x", *_state_bounds(spec, tr))
+    limits = _torque_bounds(np.asarray(robot.torque_limits, dtype=float))
+    nlp.set_bounds(f"{prefix}/u", -limits, limits, 0.0)
+    if get_scheme(tr.scheme).uses_midpoint:
+        nlp.set_bounds(f"{prefix}/um", -limits, limits, 0.0)
+    if tr.time_mode == "per_interval":
+        nlp.set_bounds(f"{prefix}/h", dt / 2, 2 * dt, dt)
+    else:
+        nlp.set_bounds(f"{prefix}/T", (n - 1) * dt / 2, (n - 1) * 2 * dt, (n - 1) * dt)
+    if _clears(spec, tr):
+        nlp.set_parameter(f"{prefix}/other_bars", np.asarray(spec.other_bars))
+        nlp.set_constraint_bounds(f"{prefix}/clearance", tr.clearance**2, np.inf)
+
+
 def _clearance(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str, X: ca.SX,
-               inner: list[ca.SX]) -> None:
+               inner: list[ca.SX], theta: ca.SX) -> None:
     """Keep the moving hand ``tr.clearance`` [m] from every other bar at every node."""
     robot, n = spec.robot, spec.knots
     nq = robot.nq
-    p_bars = nlp.parameter(f"{prefix}/other_bars", len(spec.other_bars), 2,
-                           np.asarray(spec.other_bars))
+    p_bars = nlp.parameter(f"{prefix}/other_bars", len(spec.other_bars), 2)
     points = [X[k, :nq].T for k in range(1, n - 1)]
     for block in inner:
         points += [block[k, :nq].T for k in range(n - 1)]
     gaps = []
     for q in points:
-        hand = hand_in_plane(robot, q)
+        hand = hand_in_plane(robot, q, theta)
         gaps += [ca.sumsqr(hand - p_bars[j, :].T) for j in range(len(spec.other_bars))]
-    nlp.constrain(f"{prefix}/clearance", ca.vertcat(*gaps), tr.clearance**2, np.inf)
+    nlp.constrain(f"{prefix}/clearance", ca.vertcat(*gaps), 0.0, np.inf)
 
 
 def _objective(nlp: NLP, tr: Transcription, scheme: Scheme, X: ca.SX, U: ca.SX,
@@ -260,43 +322,42 @@ def add_phase(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> Phas
         The phase's symbols.
     """
     robot = spec.robot
-    sym = dynamics_of(robot)
+    sym = parametric_dynamics_of(robot)
     scheme = get_scheme(tr.scheme)
     nq, nv, nu = robot.nq, robot.nv, robot.nu
     n = spec.knots
     S = ca.DM(robot.actuation)
-    dt = tr.dt_goal if spec.dt_goal is None else spec.dt_goal
-    clear = bool(spec.other_bars) and tr.clearance > 0
-    nlp.structure.append(("phase", robot.urdf, robot.grip_frame, n, tr.scheme, tr.time_mode,
-                          tr.objective, tr.dynamics, len(spec.other_bars) if clear else 0))
-    p_target = nlp.parameter(f"{prefix}/target", 2, 1, spec.target)
-    p_dt = nlp.parameter(f"{prefix}/dt_goal", 1, 1, dt)
-    wv = tr.weights
-    p_w = nlp.parameter(f"{prefix}/weights", 6, 1, [wv.q, wv.v, wv.tau, wv.dt, wv.qf, wv.vf])
-    limits = _torque_bounds(np.asarray(robot.torque_limits, dtype=float))
+    nlp.structure.append(phase_structure(spec, tr))
+    mask = theta_mask(robot)
+    p_theta = expand_theta(nlp.parameter(f"{prefix}/theta", sum(mask), 1), mask)
+    p_target = nlp.parameter(f"{prefix}/target", 2, 1)
+    p_dt = nlp.parameter(f"{prefix}/dt_goal", 1, 1)
+    p_w = nlp.parameter(f"{prefix}/weights", 6, 1)
 
-    X = nlp.variable(f"{prefix}/x", n, nq + nv, *_state_bounds(spec, tr))
-    U = nlp.variable(f"{prefix}/u", n, nu, -limits, limits)
-    Um = (nlp.variable(f"{prefix}/um", n - 1, nu, -limits, limits)
-          if scheme.uses_midpoint else None)
-    H = _steps(nlp, spec, tr, prefix, dt)
+    X = nlp.variable(f"{prefix}/x", n, nq + nv)
+    U = nlp.variable(f"{prefix}/u", n, nu)
+    Um = nlp.variable(f"{prefix}/um", n - 1, nu) if scheme.uses_midpoint else None
+    H = _steps(nlp, spec, tr, prefix)
 
     def accel(name: str, rows: int, Xs: ca.SX, Us: ca.SX) -> ca.SX:
         # One mapped call per block of knots, not a Python loop over knots.
         qs, vs, taus = Xs[:, :nq].T, Xs[:, nq:].T, S @ Us.T
         if tr.dynamics == "explicit":
-            return sym.ddq.map(rows)(qs, vs, taus).T
+            return sym.ddq.map(rows)(qs, vs, taus, p_theta).T
         A = nlp.variable(f"{prefix}/{name}", rows, nv)
-        nlp.constrain(f"{prefix}/{name}_dynamics", _residual(sym).map(rows)(qs, vs, A.T, taus).T)
+        nlp.constrain(f"{prefix}/{name}_dynamics", _residual(sym).map(rows)(qs, vs, A.T, taus,
+                                                                  p_theta).T)
         return A
 
     A = accel("a", n, X, U)
     F = ca.horzcat(X[:, nq:], A)
     col = scheme.collocate(nlp, prefix, X, U, Um, F, ca.repmat(H, 1, nq + nv), accel)
     nlp.constrain(f"{prefix}/defect", col.defects)
-    nlp.constrain(f"{prefix}/catch", hand_in_plane(robot, X[-1, :nq].T) - p_target)
-    if clear:
-        _clearance(nlp, spec, tr, prefix, X, ([col.Xm] if col.Xm is not None else []) + list(col.Z))
+    nlp.constrain(f"{prefix}/catch", hand_in_plane(robot, X[-1, :nq].T, p_theta) - p_target)
+    if _clears(spec, tr):
+        inner = ([col.Xm] if col.Xm is not None else []) + list(col.Z)
+        _clearance(nlp, spec, tr, prefix, X, inner, p_theta)
     effort = _objective(nlp, tr, scheme, X, U, Um, H, p_w, p_dt)
+    phase_numbers(nlp, spec, tr, prefix)
     return PhaseBlock(spec, scheme, prefix, X, U, Um, H, A, col.Am, col.Xm, effort, col.Z,
                       col.Az)

@@ -52,8 +52,25 @@ class FrameFunctions:
     J: ca.Function
 
 
+class FrameLookup:
+    """The ``frame(name)`` accessor of a set of dynamics functions with ``frames``."""
+
+    frames: Mapping[str, FrameFunctions]
+
+    def frame(self, name: str) -> FrameFunctions:
+        """Kinematics of the frame ``name``.
+
+        Raises:
+            FrameNotFound: If the robot has no such frame.
+        """
+        try:
+            return self.frames[name]
+        except KeyError:
+            raise FrameNotFound(name, sorted(self.frames)) from None
+
+
 @dataclass(frozen=True)
-class SymbolicDynamics:
+class SymbolicDynamics(FrameLookup):
     """Equations of motion ``M(q) a + b(q, v) = tau`` as CasADi functions.
 
     Attributes:
@@ -75,17 +92,6 @@ class SymbolicDynamics:
     ddq: ca.Function
     frames: Mapping[str, FrameFunctions]
     free_root: bool
-
-    def frame(self, name: str) -> FrameFunctions:
-        """Kinematics of the frame ``name``.
-
-        Raises:
-            FrameNotFound: If the robot has no such frame.
-        """
-        try:
-            return self.frames[name]
-        except KeyError:
-            raise FrameNotFound(name, sorted(self.frames)) from None
 
 
 def planar_root_axes(robot: Robot) -> np.ndarray:
@@ -208,6 +214,24 @@ def without_meshes(text: str) -> str:
             geometry.remove(mesh)
             ET.SubElement(geometry, "sphere", {"radius": repr(FALLBACK_RADIUS)})
     return ET.tostring(root, encoding="unicode")
+def bridge_inputs(robot: Robot, free_root: bool = False,
+                  ) -> tuple[str, list[str], list[float] | None]:
+    """The URDF text, frame names and planar root axes the bridge is run with.
+
+    Args:
+        robot: The robot.
+        free_root: The free planar root variant instead of the welded bar.
+
+    Returns:
+        ``(urdf, frames, planar_root)``; ``planar_root`` is ``None`` for the welded bar.
+    """
+    if not free_root:
+        return robot.urdf, list(robot.frame_names), None
+    urdf = _free_root_urdf(robot)
+    # Only the links carried by the grip joint remain (not the bar, nor anything
+    # else welded to it).
+    kept = set(parse_urdf(urdf).links)
+    return urdf, [n for n in robot.frame_names if n in kept], planar_root_axes(robot).tolist()
 
 
 def symbolic_dynamics(robot: Robot, *, free_root: bool = False) -> SymbolicDynamics:
@@ -223,16 +247,7 @@ def symbolic_dynamics(robot: Robot, *, free_root: bool = False) -> SymbolicDynam
     Raises:
         BridgeError: If the compiled bridge is missing or fails.
     """
-    urdf = robot.urdf
-    frames = [name for name in robot.frame_names]
-    root: list[float] | None = None
-    if free_root:
-        urdf = _free_root_urdf(robot)
-        # Only the links carried by the grip joint remain (not the bar, nor anything
-        # else welded to it).
-        kept = set(parse_urdf(urdf).links)
-        frames = [name for name in frames if name in kept]
-        root = planar_root_axes(robot).tolist()
+    urdf, frames, root = bridge_inputs(robot, free_root)
     funcs = _bridge.generate(urdf, frames, root)
     nq = funcs["M"].size1_in(0)
     return SymbolicDynamics(

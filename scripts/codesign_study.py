@@ -1,0 +1,180 @@
+"""Co-design study: best arm-length split and mass distribution for the paper's ladders.
+
+For the paper's 6-bar ladder at 1.5 m and its mixed spacing, the nominal
+brachiator's arm lengths (total 2 m fixed) and point masses at the hands and the
+shoulder (total 3 kg fixed) are optimised jointly with the whole traverse
+(``optimize_design``, objective: effort). The optimum is exported as a URDF and
+re-planned from scratch. Then a grid sweep of the arm lengths around the 1.5 m
+optimum shows the landscape. Writes docs/codesign.md and its figures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from monkeybar_pin.design.codesign import DesignResult, optimize_design
+from monkeybar_pin.design.params import apply_design
+from monkeybar_pin.design.runner import sweep
+from monkeybar_pin.design.sweep import SweepSpec
+from monkeybar_pin.ocp.graph import TraverseSpec
+from monkeybar_pin.ocp.layout import PAPER_MIXED_SPACINGS, BarLayout
+from monkeybar_pin.ocp.problem import Transcription
+from monkeybar_pin.robot.model import nominal_robot
+
+FREE = {"arm1.length": (0.7, 1.3), "arm2.length": (0.7, 1.3), "hand1.mass": (0.4, 1.6),
+        "shoulder.mass": (0.4, 1.6), "hand2.mass": (0.4, 1.6)}
+CONSTRAINTS = {"total_length": None, "total_mass": None}
+
+
+def ladders(bars: int) -> dict[str, BarLayout]:
+    """The paper's equal 1.5 m ladder and its mixed spacing."""
+    return {"1.5 m": BarLayout.equal(1.5, bars),
+            "mixed": BarLayout.from_spacings(PAPER_MIXED_SPACINGS[:bars - 1])}
+
+
+def torque_figure(results: dict[str, DesignResult], path: Path) -> None:
+    """Shoulder torque of the nominal and the optimised robot, per ladder."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(len(results), 1, figsize=(8, 3.2 * len(results)), squeeze=False)
+    for ax, (name, res) in zip(axes[:, 0], results.items(), strict=True):
+        for label, traj in (("nominal", res.nominal_plan), ("optimised", res.replanned)):
+            ax.plot(traj.time, traj.tau[:, 0], label=f"{label}: effort "
+                    f"{traj.stats['total_effort']:.1f} N$^2$m$^2$s")
+        ax.set_title(f"{name} ladder")
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("shoulder torque [N m]")
+        ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def design_figure(results: dict[str, DesignResult], path: Path) -> None:
+    """Design values of the nominal and the optimised robots, side by side."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = list(FREE)
+    fig, ax = plt.subplots(figsize=(8, 3.6))
+    width = 0.8 / (len(results) + 1)
+    first = next(iter(results.values()))
+    x = np.arange(len(names))
+    ax.bar(x, [first.nominal[n] for n in names], width, label="nominal")
+    for i, (name, res) in enumerate(results.items(), start=1):
+        ax.bar(x + i * width, [res.values[n] for n in names], width, label=f"optimum, {name}")
+    ax.set_xticks(x + width * len(results) / 2, names)
+    ax.set_ylabel("m (lengths), kg (masses)")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def landscape(res: DesignResult, layout: BarLayout, out: Path, steps: int,
+              workers: int) -> list[dict[str, Any]]:
+    """Grid sweep of both arm lengths around the optimum (its masses kept)."""
+    masses = {n: v for n, v in res.values.items() if n.endswith(".mass")}
+    robot = apply_design(nominal_robot(), masses)
+    grid = {n: tuple(np.round(np.linspace(res.values[n] - 0.1, res.values[n] + 0.1, steps), 4))
+            for n in ("arm1.length", "arm2.length")}
+    spec = SweepSpec(TraverseSpec(robot, layout, transcription=Transcription(objective="effort")),
+                     grid)
+    return sweep(spec, out, workers=workers, progress=False)
+
+
+def _row(name: str, res: DesignResult) -> str:
+    v = res.values
+    return (f"| {name} | {v['arm1.length']:.3f} / {v['arm2.length']:.3f} | "
+            f"{v['hand1.mass']:.2f} / {v['shoulder.mass']:.2f} / {v['hand2.mass']:.2f} | "
+            f"{res.nominal_effort:.1f} | {res.effort:.1f} | {res.replanned_effort:.1f} | "
+            f"{100 * res.replan_difference:.2f} % | "
+            f"{100 * (1 - res.effort / res.nominal_effort):.0f} % | {res.rounds} | "
+            f"{res.wall_time:.0f} |")
+
+
+def markdown(results: dict[str, DesignResult], rows: list[dict[str, Any]], argv: list[str],
+             bars: int) -> str:
+    """docs/codesign.md."""
+    best = min((r for r in rows if r["status"] == "ok"), key=lambda r: r["effort"])
+    ok = sum(r["status"] == "ok" for r in rows)
+    return "\n".join([
+        "# Co-design: arm-length split and mass distribution", "",
+        "Generated by `python scripts/codesign_study.py " + " ".join(argv) + "`; do not edit.", "",
+        f"The nominal brachiator (two 1 m arms, 1 kg at each hand and at the shoulder) on the "
+        f"paper's {bars}-bar ladder at 1.5 m and on its mixed spacing "
+        f"{list(PAPER_MIXED_SPACINGS[:bars - 1])} m. `optimize_design` makes the arm lengths "
+        "(total 2 m fixed) and the three masses (total 3 kg fixed) decision variables of the "
+        "whole traverse NLP (objective: effort, the integral of the squared torque); bounds "
+        + ", ".join(f"{n} in [{a}, {b}]" for n, (a, b) in FREE.items()) + ".",
+        "The optimum is exported as an edited URDF and re-planned from scratch; when the "
+        "re-plan differs by more than 1 % (the planner refined other phases), the co-design "
+        "is solved again from that plan and its knots (rounds).", "",
+        "| ladder | arm1 / arm2 [m] | hand1 / shoulder / hand2 [kg] | nominal effort | "
+        "co-design effort | re-planned effort | re-plan difference | saving | rounds | "
+        "wall [s] |", "|" + "---|" * 10,
+        *(_row(n, r) for n, r in results.items()), "",
+        "Efforts in N^2 m^2 s. Designs:", "", "![designs](figures/codesign_designs.png)", "",
+        "Shoulder torque of the nominal robot and of the re-planned optimum:", "",
+        "![torques](figures/codesign_torques.png)", "",
+        "## Landscape around the 1.5 m optimum", "",
+        f"A {int(np.sqrt(len(rows)))} x {int(np.sqrt(len(rows)))} grid sweep "
+        "(`monkeybar_pin.design.sweep`) "
+        "of both arm lengths, +-0.1 m around the optimum, the optimum's masses kept (so the "
+        "total length varies; the co-design optimum sits on the diagonal of total 2 m). "
+        f"{ok} of {len(rows)} cases planned and verified; the lowest effort "
+        f"{best['effort']:.1f} at arm1 {best['arm1.length']:.3f} m, arm2 "
+        f"{best['arm2.length']:.3f} m.", "",
+        "![landscape](figures/codesign_landscape.png)", "",
+        "![success](figures/codesign_success.png)", ""])
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the study and write the report."""
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--bars", type=int, default=6, help="bars per ladder (paper: 6)")
+    parser.add_argument("--steps", type=int, default=5, help="grid steps per arm length")
+    parser.add_argument("--workers", type=int, default=2, help="Dask workers of the sweep")
+    parser.add_argument("--markdown", default="docs/codesign.md", help="report path")
+    args = parser.parse_args(argv)
+    report = Path(args.markdown)
+    figures = report.parent / "figures"
+    figures.mkdir(parents=True, exist_ok=True)
+    results = {}
+    for name, layout in ladders(args.bars).items():
+        t0 = time.perf_counter()
+        results[name] = optimize_design(TraverseSpec(nominal_robot(), layout), FREE,
+                                        constraints=CONSTRAINTS)
+        print(f"{name}: {results[name].values}, effort {results[name].nominal_effort:.1f} -> "
+              f"{results[name].effort:.1f} (re-planned {results[name].replanned_effort:.1f}), "
+              f"{time.perf_counter() - t0:.0f} s")
+    torque_figure(results, figures / "codesign_torques.png")
+    design_figure(results, figures / "codesign_designs.png")
+    with tempfile.TemporaryDirectory() as tmp:
+        sweep_dir = Path(tmp)
+        rows = landscape(results["1.5 m"], ladders(args.bars)["1.5 m"], sweep_dir, args.steps,
+                         args.workers)
+        for src, dst in (("heatmap_effort.png", "codesign_landscape.png"),
+                         ("success.png", "codesign_success.png")):
+            shutil.copyfile(sweep_dir / src, figures / dst)
+    given = sys.argv[1:] if argv is None else list(argv)
+    report.write_text(markdown(results, rows, given, args.bars))
+    print(f"wrote {report}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
