@@ -8,11 +8,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pinocchio as pin
 import pytest
 
 from monkeybar_pin import cli
-from monkeybar_pin.robot.model import load_robot
 from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.robot.model import load_robot
 
 ROOT = Path(__file__).resolve().parent.parent
 URDF = ROOT / "robots" / "brachiator.urdf"
@@ -283,14 +284,18 @@ def test_bar_inside_inner_reach_exit_2(tmp_path: Path,
     assert "move the bar closer" not in line
 
 
-def test_robot_without_frames_is_not_a_plan_error(tmp_path: Path,
+def test_robot_without_a_hand_is_not_a_plan_error(tmp_path: Path,
                                                   capsys: pytest.CaptureFixture[str]) -> None:
-    """A robot without the recorded frames is refused as a robot problem (no "[plan]:")."""
-    urdf = _urdf(tmp_path, '<link name="shoulder">', '<link name="elbow">')
-    urdf_text = Path(urdf).read_text().replace('<child link="shoulder"/>', '<child link="elbow"/>')
-    Path(urdf).write_text(urdf_text)
-    line = _bad(["plan", "--urdf", urdf, "--quiet", "--out", str(tmp_path / "o")], capsys)
-    assert line.startswith("monkeybar: error: robot 'brachiator' has no link ['shoulder']")
+    """A robot whose free hand sits on its last joint's axis is refused as a robot problem
+    (no "[plan]:" prefix), naming the hand and the fix."""
+    pendulum = Path(pin.__file__).parents[4] / (
+        "share/example-robot-data/robots/double_pendulum_description/urdf/double_pendulum.urdf")
+    scenario = tmp_path / "s.toml"
+    scenario.write_text(f'[robot]\nurdf = "{pendulum}"\nactuated = ["joint2"]\n'
+                        '[bars]\nspacing = 0.08\ncount = 4\n')
+    line = _bad(["plan", str(scenario), "--quiet", "--out", str(tmp_path / "o")], capsys)
+    assert line.startswith("monkeybar: error: robot ") and "has no hand past its last joint" in line
+    assert "[plan]" not in line and "free_hand_frame=" in line
 
 
 def test_no_arguments_prints_usage(capsys: pytest.CaptureFixture[str]) -> None:

@@ -166,7 +166,7 @@ def test_double_pendulums_without_a_tip_get_a_message(name: str) -> None:
     elbow axis: a traverse is refused, naming the hand, the joint and the fix."""
     robot = load_robot(PENDULUMS / name, actuated=("joint2",))
     assert robot.model.nq == 2 and robot.free_hand_frame == "link2"
-    with pytest.raises(InvalidParameter, match="free hand 'link2' sits on the axis of "
+    with pytest.raises(ModelStructureError, match="free hand 'link2' sits on the axis of "
                                                "'joint2'.*free_hand_frame="):
         TraverseSpec(robot, BarLayout.equal(0.08, 4))
 

@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from monkeybar_pin._fields import check_types, field_table, jsonable, shown, spec_dict
-from monkeybar_pin.errors import InvalidParameter, ProblemTooLarge
+from monkeybar_pin.errors import InvalidParameter, ModelStructureError, ProblemTooLarge
 from monkeybar_pin.ocp.dircol import (
     PhaseBlock,
     PhaseSpec,
@@ -117,8 +117,8 @@ class TraverseSpec:
         if self.start == "two_bars" and len(self.layout) < 3:
             raise InvalidParameter("starting on two bars needs at least three bars")
         last, length = list(self.robot.link_lengths.items())[-1]
-        if length < 1e-9:
-            raise InvalidParameter(
+        if length < 1e-9:  # a property of the robot, not of the plan options
+            raise ModelStructureError(
                 f"robot {self.robot.name!r} has no hand past its last joint: the free hand "
                 f"{self.robot.free_hand_frame!r} sits on the axis of "
                 f"{self.robot.chain_joints[-1]!r} (link {last!r} has no tip link), so it "

@@ -80,7 +80,7 @@ def _goal_configurations(robot: Robot, tx: float, tz: float, iterations: int,
         pin.framesForwardKinematics(model, data, q)
         return rows @ (data.oMf[hand].translation - robot.plane.origin) - target
 
-    found: list[tuple[float, NDArray[np.float64]]] = []
+    found: list[tuple[bool, float, NDArray[np.float64]]] = []
     lower, upper = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
     for q in _ik_seeds(robot.nq):
         for _ in range(iterations):
@@ -94,19 +94,22 @@ def _goal_configurations(robot: Robot, tx: float, tz: float, iterations: int,
             continue
         q = (q + np.pi) % (2 * np.pi) - np.pi
         bounded = lower < upper  # lower = upper = 0 is how many files leave limits unset
-        if np.any(bounded & ((q < lower) | (q > upper))):
-            continue
+        outside = bool(np.any(bounded & ((q < lower) | (q > upper))))
         pin.framesForwardKinematics(model, data, q)
         height = (float(data.oMf[shoulder].translation @ robot.plane.vertical)
                   if shoulder is not None else 0.0)
-        if all(np.max(np.abs(q - other)) > 1e-6 for _, other in found):
-            found.append((height, q))
+        if all(np.max(np.abs(q - other)) > 1e-6 for _, _, other in found):
+            found.append((outside, height, q))
     if not found:
         raise InvalidParameter(f"no configuration reaches target {(tx, tz)}")
-    found.sort(key=lambda item: item[0])
-    for _, q in found:
+    # Poses within the position limits first; if none is, the others are still the
+    # goals (the planner's diagnosis names the joint limits when no plan holds them).
+    if any(not out for out, _, _ in found):
+        found = [item for item in found if not item[0]]
+    found.sort(key=lambda item: item[1])
+    for _, _, q in found:
         q.flags.writeable = False
-    return tuple(q for _, q in found)
+    return tuple(q for _, _, q in found)
 
 
 def _ik_seeds(nq: int) -> list[NDArray[np.float64]]:

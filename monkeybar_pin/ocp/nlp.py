@@ -90,6 +90,7 @@ class NLP:
     def variable(self, name: str, rows: int, cols: int = 1, lb: ArrayLike = -np.inf,
                  ub: ArrayLike = np.inf, guess: ArrayLike = 0.0) -> ca.SX:
         """Add a ``rows x cols`` decision variable with bounds and initial guess."""
+        self.memo = {}  # a grown copy no longer matches its template's functions
         sym = ca.SX.sym(name, rows, cols)
         n = rows * cols
         shape = (rows, cols)
@@ -107,6 +108,7 @@ class NLP:
         Problems that differ only in parameter values (and bounds) share one built
         solver; see :attr:`structure`.
         """
+        self.memo = {}  # a grown copy no longer matches its template's functions
         sym = ca.SX.sym(name, rows, cols)
         shape = (rows, cols)
         self.parameters.append(Block(name, self._np, shape))
@@ -118,6 +120,7 @@ class NLP:
     def constrain(self, name: str, expr: ca.SX, lb: ArrayLike = 0.0,
                   ub: ArrayLike = 0.0) -> None:
         """Add ``lb <= expr <= ub`` (element-wise; scalars broadcast)."""
+        self.memo = {}  # a grown copy no longer matches its template's functions
         expr = ca.SX(expr)
         shape = (expr.size1(), expr.size2())
         self.constraints.append(Block(name, self._ng, shape))
