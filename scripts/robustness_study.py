@@ -35,12 +35,12 @@ NOISY_WEIGHTS = TrackingWeights(q=(1e3, 1e3, 10.0, 10.0), qf=(10.0,) * 4, hand=1
 
 def plans(quick: bool) -> dict[str, Trajectory]:
     """The default plan and the uneven-height plan."""
-    n = 3 if quick else 6
+    n, m = (3, 3) if quick else (6, 4)
     robot = nominal_robot()
     return {f"{n} bars 1.5 m apart, level": plan_traverse(
                 TraverseSpec(robot, BarLayout.equal(1.5, n))),
-            f"{n} bars 1.5 m apart, heights {HEIGHTS[:n]} m": plan_traverse(
-                TraverseSpec(robot, BarLayout.equal(1.5, n, HEIGHTS[:n])))}
+            f"{m} bars 1.5 m apart, heights {HEIGHTS[:m]} m": plan_traverse(
+                TraverseSpec(robot, BarLayout.equal(1.5, m, HEIGHTS[:m])))}
 
 
 def noise_row(traj: Trajectory, trials: int, dt: float) -> dict[str, float]:
@@ -115,11 +115,13 @@ def markdown(args: argparse.Namespace, all_scores: dict[str, RobustnessScores],
              + "`; do not edit by hand. Method: [tracking.md](tracking.md) (robustness "
              "scores, state filter, MPC, recovery).", "",
              f"{opt.levels} levels per sweep from none to the maximum; {opt.trials} seeded "
-             f"trials per level of a random sweep (one for the deterministic sweeps); a "
+             f"trial(s) per level of a random sweep (one for the deterministic sweeps); a "
              f"level passes when every catch succeeds, without a miss, in >= "
-             f"{100 * opt.threshold:.0f}% of its trials. The trial count is small so that "
-             "the whole study fits in about half an hour of CPU on two cores: with "
-             f"{opt.trials} trials a level passes only if all of them succeed. Control "
+             f"{100 * opt.threshold:.0f}% of its trials. The trial count is reduced from "
+             f"the {ScoreOptions().trials} of `ScoreOptions` so that the study fits the CPU "
+             "time of a shared two-core machine: with so few trials a level passes only if "
+             "all of them succeed, and a random sweep's score is itself a noisy estimate. "
+             "Control "
              f"sampled every {1e3 * opt.control_dt:g} ms (zero-order hold); TVLQR and MPC "
              "see the state through the EKF; MPC re-plans at 50 Hz in the last 0.5 s "
              "before each catch (no wall-clock budget here, so that the scores are "
@@ -158,7 +160,7 @@ def main(argv: list[str] | None = None) -> int:
     """Plan, score, print and write the report."""
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--quick", action="store_true", help="smoke run")
-    parser.add_argument("--trials", type=int, default=2, help="trials per random level")
+    parser.add_argument("--trials", type=int, default=1, help="trials per random level")
     parser.add_argument("--noise-trials", type=int, default=10, help="velocity-noise row")
     parser.add_argument("--plan", type=int, default=None, help="only this plan (0 or 1)")
     parser.add_argument("--output", type=Path, default=None, help="Markdown file")
@@ -181,7 +183,7 @@ def main(argv: list[str] | None = None) -> int:
            else ScoreOptions(trials=args.trials))
     if args.quick:
         args.noise_trials = 1
-    trajs = plans(args.quick)
+    trajs = all_plans = plans(args.quick)
     if args.plan is not None:
         trajs = dict([list(trajs.items())[args.plan]])
     controllers = ("open_loop", "tvlqr") if args.quick else ("open_loop", "tvlqr", "mpc")
@@ -190,10 +192,10 @@ def main(argv: list[str] | None = None) -> int:
         all_scores[name] = score(traj, controllers, opt, progress=print,
                                  mpc=MPCOptions(budget=None, codegen=not args.quick))
         print(name, all_scores[name].rows())
-    first = next(iter(trajs.values()))
+    first = next(iter(all_plans.values()))
     row, timing = {}, {k: float("nan") for k in ("n", "median", "p99", "max", "iterations",
                                                  "failures")}
-    if args.plan in (None, 0):
+    if args.plan in (None, 1):  # the noise row of the first plan runs with the second
         row = noise_row(first, args.noise_trials, opt.control_dt)
         if not args.quick:
             timing = mpc_timing(first, opt.control_dt)
