@@ -22,8 +22,8 @@ the controller's clock re-indexed to zero.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field, replace
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 from functools import partial
 
 import numpy as np
@@ -36,8 +36,9 @@ from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.edges import CATCH_EDGES
 from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.model import Robot
-from monkeybar_pin.robot.rerooting import RootSwap, rooted_at
+from monkeybar_pin.robot.rerooting import RootSwap
 from monkeybar_pin.tracking.noise import Noise
+from monkeybar_pin.tracking.plant import Plant
 from monkeybar_pin.tracking.protocols import Control, Controller, Recoverer
 from monkeybar_pin.tracking.results import PhaseOutcome, SimResult
 from monkeybar_pin.tracking.sampling import SampledLoop
@@ -86,32 +87,6 @@ class SimOptions:
         if self.control_dt == 0.0 and max(self.delay, self.torque_lag) > 0.0:
             raise InvalidParameter("a sensor delay or torque lag needs sampled control: "
                                    "set control_dt > 0 s")
-
-
-@dataclass(frozen=True, eq=False)
-class Plant:
-    """The simulated robot: possibly not the planning model.
-
-    Attributes:
-        robot: The plant in the source rooting (URDF root = the first grip hand).
-        damping: Viscous joint damping [N m s/rad] by joint name (kept by rerooting).
-    """
-
-    robot: Robot
-    damping: Mapping[str, float] = field(default_factory=dict)
-
-    @classmethod
-    def of(cls, traj: Trajectory) -> Plant:
-        """The exact planning model of ``traj``."""
-        return cls(traj.robot())
-
-    def rooted(self, grip_frame: str) -> Robot:
-        """The plant rooted at the hand ``grip_frame``.
-
-        Raises:
-            InvalidParameter: Neither hand of the plant is called ``grip_frame``.
-        """
-        return rooted_at(self.robot, grip_frame)
 
 
 class _Hand:
