@@ -44,9 +44,9 @@ def test_first_replan_from_the_plan_is_the_plan(traj, tvlqr) -> None:  # noqa: A
     assert mpc.replan(1, 0.3, ref(0.3)[0])
     assert mpc.plan is not None
     for t in np.linspace(0.0, mpc.plan.duration, 7):
-        q = mpc.plan.q[np.searchsorted(mpc.plan.time, t)]
-        assert np.max(np.abs(q - ref(0.3 + mpc.plan.time[np.searchsorted(mpc.plan.time, t)])
-                             [0][:2])) < 2e-3
+        k = min(int(np.searchsorted(mpc.plan.time, t)), len(mpc.plan.time) - 1)
+        q = mpc.plan.q[k]
+        assert np.max(np.abs(q - ref(0.3 + mpc.plan.time[k])[0][:2])) < 2e-3
 
 
 def test_late_solves_fall_back_to_tvlqr(traj, tvlqr) -> None:  # noqa: ANN001
