@@ -25,7 +25,7 @@ from monkeybar_pin import (
     simulate,
 )
 from monkeybar_pin.errors import InvalidParameter, MalformedURDF, ModelStructureError
-from monkeybar_pin.ocp.problem import Transcription
+from monkeybar_pin.ocp.problem import CostWeights, Transcription
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.rerooting import RootSwap, reroot
 from monkeybar_pin.robot.urdf import UNBOUNDED, normalize_urdf, parse_urdf
@@ -144,6 +144,19 @@ def test_four_link_plan_files_plots_and_tracking(four_link_traj, tmp_path) -> No
     result = simulate(traj, TVLQRController.from_trajectory(traj))
     assert result.success
     assert max(ph.hand_error for ph in result.phases) < 1e-2
+
+
+@pytest.mark.slow
+def test_double_pendulum_with_a_tip_plans_four_bars() -> None:
+    """double_pendulum_simple (a tip link 0.2 m past the elbow), with only ``actuated=``,
+    plans a verified 4-bar traverse hanging from two bars 0.2 m apart (Lobatto, 30 ms
+    steps: the 0.3 kg arm has 3e-4 kg m^2 about the elbow)."""
+    robot = load_robot(PENDULUMS / "double_pendulum_simple.urdf", actuated=("joint2",))
+    tr = Transcription(scheme="lobatto5", dt_goal=0.03, weights=CostWeights(tau=100.0))
+    traj = plan_traverse(TraverseSpec(robot, BarLayout.equal(0.2, 4), start="two_bars",
+                                      swing_knots=40, transcription=tr))
+    assert traj.n_phases == 2 and traj.verification["max_hand_error"] < 1e-6
+    assert traj.verification["max_state_error"] < 1e-3
 
 
 @pytest.mark.parametrize("name", ["double_pendulum.urdf", "double_pendulum_continuous.urdf"])
