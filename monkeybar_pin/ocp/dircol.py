@@ -327,7 +327,9 @@ def add_phase(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> Phas
     nq, nv, nu = robot.nq, robot.nv, robot.nu
     n = spec.knots
     S = ca.DM(robot.actuation)
-    nlp.structure.append(phase_structure(spec, tr))
+    key = phase_structure(spec, tr)
+    nlp.structure.append(key)
+    marks = nlp.marks()
     mask = theta_mask(robot)
     p_theta = expand_theta(nlp.parameter(f"{prefix}/theta", sum(mask), 1), mask)
     p_target = nlp.parameter(f"{prefix}/target", 2, 1)
@@ -358,6 +360,7 @@ def add_phase(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> Phas
         inner = ([col.Xm] if col.Xm is not None else []) + list(col.Z)
         _clearance(nlp, spec, tr, prefix, X, inner, p_theta)
     effort = _objective(nlp, tr, scheme, X, U, Um, H, p_w, p_dt)
+    nlp.close_segment(key, marks)
     phase_numbers(nlp, spec, tr, prefix)
     return PhaseBlock(spec, scheme, prefix, X, U, Um, H, A, col.Am, col.Xm, effort, col.Z,
                       col.Az)

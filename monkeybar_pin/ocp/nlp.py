@@ -58,6 +58,30 @@ def _index(blocks: list[Block], name: str) -> int:
     raise KeyError(name)
 
 
+@dataclass(frozen=True)
+class Segment:
+    """A self-contained stretch of an NLP: one phase, written by one call.
+
+    Its variables, parameters, constraints and cost terms are contiguous runs of the
+    NLP's lists (``[start, stop)`` list positions), and its expressions use only its
+    own variables and parameters; :mod:`~monkeybar_pin.ocp.hessian` reuses second
+    derivatives per segment ``key``.
+
+    Attributes:
+        key: Everything the segment's expressions depend on (not its numbers).
+        w: Positions of its variable blocks.
+        p: Positions of its parameter blocks.
+        g: Positions of its constraint blocks.
+        cost: Positions of its cost terms.
+    """
+
+    key: Hashable
+    w: tuple[int, int]
+    p: tuple[int, int]
+    g: tuple[int, int]
+    cost: tuple[int, int]
+
+
 def _flat(expr: ca.SX) -> ca.SX:
     """Row-major flattening (CasADi's ``vec`` is column-major)."""
     return ca.vec(expr.T)
@@ -71,6 +95,7 @@ class NLP:
     constraints: list[Block] = field(default_factory=list)
     parameters: list[Block] = field(default_factory=list)
     structure: list[object] = field(default_factory=list)
+    segments: list[Segment] = field(default_factory=list)
     _p: list[ca.SX] = field(default_factory=list)
     _p0: list[NDArray[np.float64]] = field(default_factory=list)
     _np: int = 0
@@ -133,6 +158,19 @@ class NLP:
         """Add a scalar term to the objective."""
         self._cost.append(ca.SX(expr))
 
+    def marks(self) -> tuple[int, int, int, int]:
+        """Current lengths of the variable, parameter, constraint and cost lists."""
+        return len(self._w), len(self._p), len(self._g), len(self._cost)
+
+    def close_segment(self, key: Hashable, marks: tuple[int, int, int, int]) -> None:
+        """Record everything added since :meth:`marks` returned ``marks`` as one segment."""
+        now = self.marks()
+        self.segments.append(Segment(key, *((a, b) for a, b in zip(marks, now, strict=True))))
+
+    def parts(self) -> tuple[list[ca.SX], list[ca.SX], list[ca.SX], list[ca.SX]]:
+        """The variable, parameter, constraint and cost expressions, as lists of blocks."""
+        return self._w, self._p, self._g, self._cost
+
     def set_guess(self, name: str, values: ArrayLike) -> None:
         """Overwrite the initial guess of variable block ``name``."""
         i = _index(self.variables, name)
@@ -166,8 +204,8 @@ class NLP:
         round; :attr:`memo` stays shared.
         """
         out = copy.copy(self)
-        for name in ("variables", "constraints", "parameters", "structure", "_p", "_p0", "_w",
-                     "_lbw", "_ubw", "_w0", "_g", "_lbg", "_ubg", "_cost"):
+        for name in ("variables", "constraints", "parameters", "structure", "segments", "_p",
+                     "_p0", "_w", "_lbw", "_ubw", "_w0", "_g", "_lbg", "_ubg", "_cost"):
             setattr(out, name, list(getattr(self, name)))
         return out
 

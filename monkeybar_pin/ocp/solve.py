@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from monkeybar_pin.errors import PlanningFailed
+from monkeybar_pin.ocp.hessian import lagrangian_hessian
 from monkeybar_pin.ocp.nlp import NLP
 from monkeybar_pin.ocp.problem import SolverOptions
 
@@ -133,7 +134,12 @@ def _solver(nlp: NLP, options: SolverOptions, name: str) -> tuple[ca.Function, s
         solver = _compiled(key, nlp, options, name)
         source = "codegen" if solver is not None else "built"
     if solver is None:
-        solver = ca.nlpsol(name, "ipopt", nlp.problem(), options.nlpsol_options())
+        opts = options.nlpsol_options()
+        hess = (lagrangian_hessian(nlp) if opts["ipopt"]["hessian_approximation"] == "exact"
+                else None)
+        if hess is not None:
+            opts["hess_lag"] = hess
+        solver = ca.nlpsol(name, "ipopt", nlp.problem(), opts)
     if key is not None:
         _SOLVERS[cache_key] = solver
         while len(_SOLVERS) > _MAX_SOLVERS:
