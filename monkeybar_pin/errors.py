@@ -191,14 +191,19 @@ class PlanningFailed(MonkeybarError):
             where = f"step {step}" + (f" (bar {bars[0]} -> {bars[1]})" if bars else "") + ": "
         shown = "; ".join(tried[:4]) + ("; ..." if len(tried) > 4 else "")
         tries = f" after {len(tried)} attempts ({shown})" if tried else ""
-        why = (f" Diagnosis: {diagnosis}." if diagnosis else
-               " Try another initial guess, more iterations (max_iter) or looser bounds.")
+        iters = stats.get("iter_count")
+        shown_iters = "?" if iters is None else iters
+        solver = f"IPOPT failed with status {status!r} (last solve: {shown_iters} iterations)"
         kept = (f" The last iterate is .best_iterate (monkeybar plan saves it as "
                 f"OUT.failed/{FAILED_ITERATE_FILE}, beside the output folder OUT)."
                 if best_iterate is not None else "")
-        super().__init__(
-            f"{where}IPOPT failed with status {status!r} (last solve: "
-            f"{stats.get('iter_count', '?')} iterations){tries}.{why}{kept}")
+        if diagnosis:  # the physical reason first; the solver's status only if it ran
+            ran = f" ({solver})" if iters is not None else ""
+            text = f"{where}cannot be planned: {diagnosis}{ran}{tries}."
+        else:
+            text = (f"{where}{solver}{tries}. Try another initial guess, more iterations "
+                    "(max_iter) or looser bounds.")
+        super().__init__(text + kept)
 
 
 class ScenarioError(MonkeybarError):
