@@ -41,7 +41,8 @@ from monkeybar_pin.ocp.schemes import SCHEME_NAMES
 from monkeybar_pin.ocp.trajectory import Trajectory
 
 _PLAN_FIELDS = ("start", "catch", "mode", "swing_up_knots", "swing_knots", "max_impulse",
-                "guess", "seed", "graph_seed", "max_state_error", "refinements")
+                "guess", "seed", "graph_seed", "max_state_error", "refinements",
+                "retry_budget", "catch_poses")
 _SECTION_OPTIONS: dict[str, tuple[type, tuple[str, ...]]] = {
     "transcription": (Transcription, ("scheme", "time_mode", "objective", "dynamics",
                                       "dt_goal", "joint_limits", "clearance")),

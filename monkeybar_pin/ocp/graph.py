@@ -41,6 +41,7 @@ Start = Literal["dead_hang", "two_bars"]
 Mode = Literal["graph", "sequential"]
 GuessKind = Literal["auto", "linear", "noise"]
 GraphSeed = Literal["phases", "direct"]
+CatchPoses = Literal["hanging", "cheapest"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -76,6 +77,11 @@ class TraverseSpec:
         retry_budget: Wall-time budget of each phase's retry ladder [s] (other
             guesses, catch poses and wider horizons, tried only when the first
             solve fails or ends in a flipped catch pose); 0 disables the ladder.
+        catch_poses: How the catch pose (elbow branch) of each bar is chosen:
+            ``"hanging"`` prefers the hanging pose, keeping the flipped one only where
+            the hanging one fails or costs more; ``"cheapest"`` solves every phase into
+            every catch pose and keeps the cheapest sequence over the whole traverse
+            (about four times the phase solves).
     """
 
     robot: Robot
@@ -94,6 +100,7 @@ class TraverseSpec:
     max_state_error: float | None = 1e-3
     refinements: int = 3
     retry_budget: float = 30.0
+    catch_poses: CatchPoses = "hanging"
 
     def __post_init__(self) -> None:
         check_types(self)

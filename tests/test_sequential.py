@@ -1,0 +1,29 @@
+"""Phase-by-phase solving, and the catch poses chosen by cost over the whole traverse."""
+
+from __future__ import annotations
+
+import pytest
+
+from monkeybar_pin.ocp.graph import TraverseSpec
+from monkeybar_pin.ocp.layout import BarLayout
+from monkeybar_pin.ocp.planner import plan_traverse
+from monkeybar_pin.robot.editing import edit_robot
+from monkeybar_pin.robot.model import nominal_robot
+
+
+@pytest.mark.slow
+def test_cheapest_catch_poses_find_the_cheaper_swing_up() -> None:
+    """A light shoulder and heavy hands (the paper's 1:2 robot): the default swing-up
+    to bar 1 lands in a local optimum; solving it into every catch pose finds one
+    over 10% cheaper, which verifies below 1e-3 and ends with the hand on the bar;
+    every pose was tried (more solves than the default)."""
+    robot = edit_robot(nominal_robot(), masses={"shoulder": 1.0, "hand1": 2.0, "hand2": 2.0})
+    layout = BarLayout.equal(1.5, 2)
+    default = plan_traverse(TraverseSpec(robot, layout, mode="sequential"))
+    cheapest = plan_traverse(TraverseSpec(robot, layout, mode="sequential",
+                                          catch_poses="cheapest"))
+    assert cheapest.stats["total_effort"] < 0.9 * default.stats["total_effort"]
+    assert cheapest.verification["max_state_error"] < 1e-3
+    assert cheapest.verification["max_hand_error"] < 1e-6
+    tried = [len(p) for p in cheapest.stats["phase_attempts"]]
+    assert tried[0] >= 3 > len(default.stats["phase_attempts"][0])
