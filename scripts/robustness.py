@@ -218,7 +218,20 @@ def summarise(data: dict[str, Any]) -> dict[str, Any]:
             "extra_solves": sum(r.get("extra_solves", 0) for r in ok),
             "extra_time": sum(r.get("extra_time", 0.0) for r in ok),
             "fallbacks": dict(Counter(r.get("fallback") for r in ok if r.get("fallback"))),
-            "total_wall": sum(r["wall"] for r in rows)}
+            "total_wall": sum(r["wall"] for r in rows),
+            "timing": _timing(data.get("timing", []))}
+
+
+def _timing(rows: list[dict[str, Any]]) -> dict[str, float] | None:
+    """Wall and CPU percentiles of a separate timing pass (6-bar layouts), or ``None``."""
+    six = [r for r in rows if r["bars"] == 6]
+    if not six:
+        return None
+    wall, cpu = [r["wall"] for r in six], [r["cpu"] for r in six]
+    return {"runs": len(six), "layouts": len({r["layout"] for r in six}),
+            "median": _pct(wall, 50), "p90": _pct(wall, 90),
+            "median_cpu": _pct(cpu, 50), "p90_cpu": _pct(cpu, 90),
+            "verified": sum(bool(r.get("verified")) for r in six)}
 
 
 def markdown(data: dict[str, Any], command: str, produced_by: str = "") -> str:
@@ -250,8 +263,20 @@ def markdown(data: dict[str, Any], command: str, produced_by: str = "") -> str:
               f"| ladder: extra solves, their solver time [s] | {s['extra_solves']}, "
               f"{s['extra_time']:.1f} |",
               f"| graph fallbacks | {s['fallbacks'] or 'none'} |",
-              f"| total wall [s] | {s['total_wall']:.0f} |", "",
-              "## Failures", ""]
+              f"| total wall [s] | {s['total_wall']:.0f} |", ""]
+    t = s["timing"]
+    if t is not None:
+        lines += ["## Wall time on a quiet machine", "",
+                  f"A separate pass over the 6-bar layouts of the set ({t['layouts']} layouts, "
+                  f"{t['runs']} runs, {t['verified']} verified), with nothing else running, "
+                  "in one process in set order, so each layout's first seed builds the "
+                  "solvers its knot counts need:", "",
+                  "| quantity | value |", "|---|---|",
+                  f"| median / p90 wall, 6-bar layouts [s] | {t['median']:.2f} / "
+                  f"{t['p90']:.2f} |",
+                  f"| median / p90 CPU, 6-bar layouts [s] | {t['median_cpu']:.2f} / "
+                  f"{t['p90_cpu']:.2f} |", ""]
+    lines += ["## Failures", ""]
     failed = [r for r in data["rows"] if not r.get("verified")]
     if not failed:
         lines.append("None.")
@@ -288,10 +313,15 @@ def main() -> int:
     ap.add_argument("--quality-layouts", type=int, default=6)
     ap.add_argument("--quick", action="store_true", help="two layouts, tiny quality study")
     ap.add_argument("--shard", default="0/1", help="i/n: run the layouts with index %% n == i")
+    ap.add_argument("--reverse", action="store_true",
+                    help="run the layouts from the last one down (a second worker)")
+    ap.add_argument("--bars", type=int, help="only the layouts with this many bars")
     ap.add_argument("--log", help="append each run to this JSON-lines file as it is done")
     ap.add_argument("--json", help="write the raw results here")
     ap.add_argument("--from-json", help="report results saved by --json, comma-separated "
                     "files merged (no planning)")
+    ap.add_argument("--timing", help="JSON-lines log of a separate timing pass (--bars 6 "
+                    "on a quiet machine), reported on its own (with --from-json)")
     ap.add_argument("--markdown", help="write the report here")
     ap.add_argument("--produced-by", default="", help="how the --from-json data were made")
     args = ap.parse_args()
@@ -312,12 +342,17 @@ def main() -> int:
                     continue
                 for key, value in json.load(f).items():
                     data[key] += value
+        if args.timing:
+            with open(args.timing) as f:
+                data["timing"] = [json.loads(line)["row"] for line in f if '"row"' in line]
         data["cases"] = data["cases"] or [{"index": i} for i in
                                           sorted({r["layout"] for r in data["rows"]})]
     else:
         cases = generate(args.layouts)
         shard, shards = (int(x) for x in args.shard.split("/"))
-        data = robustness([c for c in cases if c.index % shards == shard], args.seeds,
+        mine = [c for c in cases if c.index % shards == shard
+                and (args.bars is None or len(c.spacings) + 1 == args.bars)]
+        data = robustness(mine[::-1] if args.reverse else mine, args.seeds,
                           tuple(args.catches.split(",")), args.check, args.log)
         paper = traverse_cases()
         if args.quick:
