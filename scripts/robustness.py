@@ -133,6 +133,33 @@ def feasible_after_all(err: PlanningFailed, starts: int = 12) -> bool:
     return False
 
 
+CONSTRUCTED = {"shoulder limited to 0.3 N m": {"efforts": {"shoulder_joint": 0.3}},
+               "shoulder limited to 2 N m": {"efforts": {"shoulder_joint": 2.0}}}
+"""Robot edits whose swing-up to a bar 1.5 m away is diagnosed, for the check."""
+
+
+def constructed_checks(log: str | None = None) -> list[dict[str, Any]]:
+    """Plan each :data:`CONSTRUCTED` swing-up; re-check its diagnosed failure."""
+    out = []
+    for name, edit in CONSTRUCTED.items():
+        robot = edit_robot(nominal_robot(), **edit)
+        entry: dict[str, Any] = {"case": name}
+        try:
+            plan_traverse(TraverseSpec(robot, BarLayout.equal(1.5, 2)))
+            entry.update(reason=None, diagnosis="planned")
+        except PlanningFailed as err:
+            t0 = time.perf_counter()
+            entry.update(reason=err.reason, diagnosis=err.diagnosis,
+                         feasible_after_all=feasible_after_all(err),
+                         check_wall=time.perf_counter() - t0)
+        print(f"constructed {name}: {entry}", flush=True)
+        out.append(entry)
+        if log:
+            with open(log, "a") as f:
+                f.write(json.dumps({"constructed": entry}, default=float) + "\n")
+    return out
+
+
 def robustness(cases: list[LayoutCase], seeds: int, catches: tuple[str, ...],
                check: int, log: str | None = None) -> dict[str, Any]:
     """Every case for every catch and seed; a sample of failures re-checked.
@@ -291,6 +318,17 @@ def markdown(data: dict[str, Any], command: str, produced_by: str = "") -> str:
         verdict = "solved: the diagnosis was wrong" if c["feasible_after_all"] else "no solution"
         lines.append(f"- layout {c['layout']}, {c['catch']}, seed {c['seed']} "
                      f"({c['reason']}): {verdict}")
+    if data.get("constructed"):
+        lines += ["", "Constructed failures (the nominal robot's swing-up to a bar 1.5 m away "
+                  "with its shoulder torque limited), planned with the defaults and, when "
+                  "diagnosed, re-solved the same way:", ""]
+    for c in data.get("constructed", []):
+        if c["reason"] is None:
+            lines.append(f"- {c['case']}: planned (nothing to check)")
+            continue
+        verdict = ("solved: the diagnosis was wrong" if c["feasible_after_all"]
+                   else "no solution, as diagnosed")
+        lines.append(f"- {c['case']}: {c['reason']} ({c['diagnosis']}); re-check: {verdict}")
     lines += ["", "## Quality over seeds", "",
               "Efforts of plans over many seeds; `within` counts the seeds whose plan is "
               "within 1% of the best effort found, `default` whether seed 0 is.", "",
@@ -309,6 +347,8 @@ def main() -> int:
     ap.add_argument("--seeds", type=int, default=3, help="seeds per layout and catch")
     ap.add_argument("--catches", default="rest,impact")
     ap.add_argument("--check", type=int, default=5, help="diagnosed failures to re-check")
+    ap.add_argument("--constructed", action="store_true",
+                    help="also diagnose and re-check two constructed torque-starved steps")
     ap.add_argument("--quality-seeds", type=int, default=50)
     ap.add_argument("--quality-layouts", type=int, default=6)
     ap.add_argument("--quick", action="store_true", help="two layouts, tiny quality study")
@@ -328,7 +368,7 @@ def main() -> int:
     if args.quick:
         args.layouts, args.seeds, args.quality_seeds, args.quality_layouts = 2, 1, 2, 1
     if args.from_json:
-        data = {"cases": [], "rows": [], "checked": [], "quality": []}
+        data = {"cases": [], "rows": [], "checked": [], "quality": [], "constructed": []}
         for path in args.from_json.split(","):  # several runs (e.g. robustness, quality)
             with open(path) as f:
                 if path.endswith(".jsonl"):  # rows logged by --log
@@ -336,6 +376,9 @@ def main() -> int:
                         entry = json.loads(line)
                         if "quality" in entry:
                             data["quality"].append(entry["quality"])
+                            continue
+                        if "constructed" in entry:
+                            data["constructed"].append(entry["constructed"])
                             continue
                         data["rows"].append(entry["row"])
                         data["checked"] += entry["checked"]
@@ -362,6 +405,7 @@ def main() -> int:
                              for c in cases[: args.quality_layouts]}}
         data["quality"] = (quality(named, args.quality_seeds, args.log)
                            if args.quality_seeds else [])
+        data["constructed"] = constructed_checks(args.log) if args.constructed else []
     if args.json:
         with open(args.json, "w") as f:
             json.dump(data, f, indent=1, default=float)
