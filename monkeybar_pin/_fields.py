@@ -92,10 +92,20 @@ _DOC_LINE = re.compile(r"^(\s+)(\w+):\s?(.*)$")
 @cache
 def field_docs(cls: type) -> dict[str, str]:
     """Each field's description from the Google-style ``Attributes:`` section of ``cls``."""
-    doc = cls.__doc__ or ""
+    return section_docs(cls.__doc__ or "", "Attributes:")
+
+
+@cache
+def arg_docs(func: Any) -> dict[str, str]:
+    """Each argument's description from the Google-style ``Args:`` section of ``func``."""
+    return section_docs(func.__doc__ or "", "Args:")
+
+
+def section_docs(doc: str, header: str) -> dict[str, str]:
+    """Each entry's description (lines joined) of the docstring section ``header``."""
     lines = doc.splitlines()
     try:
-        start = next(i for i, line in enumerate(lines) if line.strip() == "Attributes:")
+        start = next(i for i, line in enumerate(lines) if line.strip() == header)
     except StopIteration:
         return {}
     out: dict[str, list[str]] = {}

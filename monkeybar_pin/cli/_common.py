@@ -4,14 +4,17 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
-from monkeybar_pin._fields import FieldInfo, field_table, jsonable
+from monkeybar_pin._fields import FieldInfo, arg_docs, field_table, jsonable
 from monkeybar_pin.errors import MonkeybarError, ScenarioError
 from monkeybar_pin.io.outputs import write_text_atomic
+from monkeybar_pin.io.scenario import ROBOT_OPTIONS
 from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.robot.model import load_robot
 
 EXIT_OK, EXIT_UNVERIFIED, EXIT_BAD_INPUT, EXIT_FAILED = 0, 1, 2, 3
 
@@ -35,6 +38,55 @@ def floats(text: str) -> list[float]:
     except ValueError as err:
         raise argparse.ArgumentTypeError(
             f"expected comma-separated numbers, got {text!r}") from err
+
+
+def names(text: str) -> list[str]:
+    """Comma-separated names (an argparse type)."""
+    out = [x.strip() for x in text.split(",") if x.strip()]
+    if not out:
+        raise argparse.ArgumentTypeError(f"expected comma-separated names, got {text!r}")
+    return out
+
+
+def joint_range(text: str) -> tuple[str, list[float]]:
+    """``NAME=LOWER,UPPER`` [rad] (an argparse type)."""
+    name, sep, values = text.partition("=")
+    bounds = floats(values) if sep else []
+    if not name.strip() or len(bounds) != 2:
+        raise argparse.ArgumentTypeError(f"expected JOINT=LOWER,UPPER [rad], got {text!r}")
+    return name.strip(), bounds
+
+
+_ROBOT_ARGS: dict[str, tuple[Any, str, str]] = {  # kind -> (type, metavar, how to write it)
+    "name": (str, "NAME", ""),
+    "names": (names, "J1,J2", " (comma-separated)"),
+    "numbers": (floats, "X1,X2", " (comma-separated)"),
+    "ranges": (joint_range, "JOINT=LO,HI", " (JOINT=LOWER,UPPER, repeatable)"),
+}
+
+
+def add_robot_options(parser: argparse.ArgumentParser | Any) -> None:
+    """One option per :data:`~monkeybar_pin.io.scenario.ROBOT_OPTIONS` key of ``[robot]``.
+
+    Help texts are :func:`~monkeybar_pin.robot.model.load_robot`'s argument docs.
+    """
+    docs = arg_docs(load_robot)
+    for key, kind in ROBOT_OPTIONS.items():
+        kind_type, metavar, how = _ROBOT_ARGS[kind]
+        text = _plain(docs.get(key, key.replace("_", " ")) + how)
+        parser.add_argument(option_name(key), dest=f"robot.{key}", type=kind_type,
+                            metavar=metavar, help=text,
+                            action="append" if kind == "ranges" else "store")
+
+
+def robot_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The ``[robot]`` entries given by :func:`add_robot_options` options (as TOML values)."""
+    out: dict[str, Any] = {}
+    for key, kind in ROBOT_OPTIONS.items():
+        value = getattr(args, f"robot.{key}")
+        if value is not None:
+            out[key] = dict(value) if kind == "ranges" else value
+    return out
 
 
 def option_name(field: str) -> str:
@@ -80,8 +132,16 @@ def add_field_options(parser: argparse.ArgumentParser | Any, cls: type,
     return added
 
 
+_ROLE = re.compile(r":\w+:`~?([^`]*?)([^`.]+)`")
+
+
+def _plain(doc: str) -> str:
+    """A docstring's text as argparse help: no reST roles nor literals, ``%`` escaped."""
+    return _ROLE.sub(r"\2", doc).replace("``", "").replace("%", "%%")
+
+
 def _help(info: FieldInfo, defaults: bool) -> str:
-    text = (info.doc or info.name.replace("_", " ")).replace("``", "").replace("%", "%%")
+    text = _plain(info.doc or info.name.replace("_", " "))
     return f"{text} (default: %(default)s)" if defaults else text
 
 

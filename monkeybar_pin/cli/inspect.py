@@ -10,9 +10,16 @@ from typing import Any
 
 import numpy as np
 
-from monkeybar_pin.cli._common import EXIT_OK, EXIT_UNVERIFIED, load_trajectory
+from monkeybar_pin.cli._common import (
+    EXIT_OK,
+    EXIT_UNVERIFIED,
+    add_robot_options,
+    load_trajectory,
+    robot_options,
+)
 from monkeybar_pin.errors import ScenarioError
 from monkeybar_pin.io.outputs import write_text_atomic
+from monkeybar_pin.io.scenario import load_options
 from monkeybar_pin.ocp.verify import verify_trajectory
 from monkeybar_pin.robot.editing import edit_robot
 from monkeybar_pin.robot.model import load_robot
@@ -39,6 +46,7 @@ def add_parsers(sub: Any) -> None:
     robot.add_argument("--set", action="append", metavar="NAME.ATTR=VALUE",
                        help="edit: link.mass, link.inertia, link.length, joint.effort")
     robot.add_argument("--out", help="write the (edited) URDF here")
+    add_robot_options(robot.add_argument_group("load_robot options (as in plan and [robot])"))
     robot.set_defaults(func=robot_cmd)
 
 
@@ -102,7 +110,7 @@ def parse_sets(items: Sequence[str]) -> dict[str, dict[str, float]]:
 
 def robot_cmd(args: argparse.Namespace) -> int:
     """Print the robot's joints, links, lengths and reach; optionally write it edited."""
-    robot = load_robot(args.urdf)
+    robot = load_robot(args.urdf, **load_options(robot_options(args)))
     edits = parse_sets(args.set or [])
     if edits:
         robot = edit_robot(robot, **edits)

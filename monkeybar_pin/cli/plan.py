@@ -19,7 +19,9 @@ from monkeybar_pin.cli._common import (
     EXIT_FAILED,
     EXIT_OK,
     add_field_options,
+    add_robot_options,
     floats,
+    robot_options,
     write_json,
 )
 from monkeybar_pin.cli._interrupt import check_interrupt, partial, uninterruptible
@@ -55,6 +57,7 @@ def add_parser(sub: Any) -> None:
     plan.add_argument("scenario", nargs="?", help="scenario TOML (default: the built-in default)")
     plan.add_argument("--out", default="out", help="output directory (default: out)")
     plan.add_argument("--urdf", help="robot URDF (overrides the scenario)")
+    add_robot_options(plan.add_argument_group("robot (load_robot options; override [robot])"))
     bars = plan.add_argument_group("bars")
     bars.add_argument("--spacing", type=float, help="equal bar spacing [m]")
     bars.add_argument("--bars", type=floats, help="bar spacings [m], e.g. 1.3,1.5,1.1")
@@ -96,6 +99,8 @@ def scenario_dict(args: argparse.Namespace) -> tuple[dict[str, Any], Path]:
         d, base = default_scenario(), Path.cwd()
     if args.urdf:
         d.setdefault("robot", {})["urdf"] = str(Path(args.urdf).resolve())
+    if robot_options(args):
+        d.setdefault("robot", {}).update(robot_options(args))
     bars = _bars(args, d.get("bars", {}))
     if bars:
         d["bars"] = bars

@@ -37,9 +37,15 @@ DEFAULT_SCENARIO: dict[str, Any] = {
 
 _NUM = (int, float)
 _ROBOT_TABLES = ("masses", "inertias", "arm_lengths", "efforts")
-_ROBOT_FRAMES = ("grip_frame", "free_hand_frame", "shoulder_frame", "grip_joint")
-_ROBOT_KEYS = ("urdf", *_ROBOT_FRAMES, "actuated", "torque_limits", "position_limits",
-               *_ROBOT_TABLES)
+ROBOT_OPTIONS: dict[str, str] = {
+    "grip_frame": "name", "free_hand_frame": "name", "shoulder_frame": "name",
+    "grip_joint": "name", "actuated": "names", "torque_limits": "numbers",
+    "position_limits": "ranges",
+}
+"""The ``[robot]`` keys that are :func:`load_robot` options, with the kind of value each
+takes: a name, an array of names, an array of numbers, or a table of ``[lower, upper]``
+pairs. ``monkeybar plan`` and ``monkeybar robot`` derive their robot options from it."""
+_ROBOT_KEYS = ("urdf", *ROBOT_OPTIONS, *_ROBOT_TABLES)
 _BARS_KEYS = ("spacing", "count", "spacings", "positions", "heights")
 
 
@@ -98,33 +104,45 @@ def _numbers(value: Any, key: str) -> list[float]:
     return [_typed(x, _NUM, f"{key}[{i}]") for i, x in enumerate(value)]
 
 
-def _load_options(table: dict[str, Any]) -> dict[str, Any]:
-    """The :func:`load_robot` options of a ``[robot]`` table (frames, joints, limits)."""
-    options: dict[str, Any] = {k: _typed(table[k], (str,), f"robot.{k}")
-                               for k in _ROBOT_FRAMES if k in table}
-    if "actuated" in table:
-        names = table["actuated"]
-        if not isinstance(names, list):
-            raise ScenarioError(f"robot.actuated must be an array of joint names, got {names!r}")
-        options["actuated"] = tuple(_typed(n, (str,), f"robot.actuated[{i}]")
-                                    for i, n in enumerate(names))
-    if "torque_limits" in table:
-        options["torque_limits"] = _numbers(table["torque_limits"], "robot.torque_limits")
-    if "position_limits" in table:
-        ranges = _table(table, "position_limits", "robot.")
-        options["position_limits"] = {}
-        for name, pair in ranges.items():
-            values = _numbers(pair, f"robot.position_limits.{name}")
-            if len(values) != 2:
-                raise ScenarioError(f"robot.position_limits.{name} must be [lower, upper] "
-                                    f"[rad], got {pair!r}")
-            options["position_limits"][name] = (values[0], values[1])
+def _ranges(value: Any, key: str) -> dict[str, tuple[float, float]]:
+    if not isinstance(value, dict):
+        raise ScenarioError(f"[{key}] must be a table, got {type(value).__name__}")
+    out = {}
+    for name, pair in value.items():
+        values = _numbers(pair, f"{key}.{name}")
+        if len(values) != 2:
+            raise ScenarioError(f"{key}.{name} must be [lower, upper] [rad], got {pair!r}")
+        out[name] = (values[0], values[1])
+    return out
+
+
+def load_options(table: Mapping[str, Any]) -> dict[str, Any]:
+    """The :func:`load_robot` options of a ``[robot]`` table (its :data:`ROBOT_OPTIONS` keys).
+
+    Raises:
+        ScenarioError: A value of the wrong kind, naming its key.
+    """
+    options: dict[str, Any] = {}
+    for key, kind in ROBOT_OPTIONS.items():
+        if key not in table:
+            continue
+        value, where = table[key], f"robot.{key}"
+        if kind == "name":
+            options[key] = _typed(value, (str,), where)
+        elif kind == "names":
+            if not isinstance(value, list):
+                raise ScenarioError(f"{where} must be an array of joint names, got {value!r}")
+            options[key] = tuple(_typed(n, (str,), f"{where}[{i}]") for i, n in enumerate(value))
+        elif kind == "numbers":
+            options[key] = _numbers(value, where)
+        else:
+            options[key] = _ranges(value, where)
     return options
 
 
 def _robot(table: dict[str, Any], base_dir: Path) -> Robot:
     _check_keys(table, _ROBOT_KEYS, "robot.")
-    options = _load_options(table)
+    options = load_options(table)
     if options and "urdf" not in table:
         raise ScenarioError(f"robot.{next(iter(options))} needs robot.urdf")
     edits: dict[str, dict[str, float]] = {}
@@ -272,5 +290,5 @@ def load_scenario(path: str | os.PathLike[str]) -> TraverseSpec:
     return scenario_from_dict(read_scenario(path), Path(path).resolve().parent)
 
 
-__all__ = ["DEFAULT_SCENARIO", "default_scenario", "load_scenario", "read_scenario",
-           "scenario_from_dict"]
+__all__ = ["DEFAULT_SCENARIO", "ROBOT_OPTIONS", "default_scenario", "load_options",
+           "load_scenario", "read_scenario", "scenario_from_dict"]

@@ -29,7 +29,13 @@ from monkeybar_pin.ocp.dircol import (
     phase_structure,
 )
 from monkeybar_pin.ocp.edges import CATCH_EDGES, CatchEdge, catch_edge
-from monkeybar_pin.ocp.guess import WarmStart, goal_configuration, seed_guess, warm_guess
+from monkeybar_pin.ocp.guess import (
+    WarmStart,
+    goal_configuration,
+    seed_guess,
+    warm_guess,
+    wrap_centre,
+)
 from monkeybar_pin.ocp.layout import BarLayout
 from monkeybar_pin.ocp.nlp import NLP, Templates
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
@@ -170,8 +176,9 @@ class PhaseGraph:
         return tuple(p.robot for p in self.phases)
 
 
-def _wrap_offset(q: NDArray[np.float64]) -> NDArray[np.float64]:
-    return 2 * np.pi * np.round(np.asarray(q, dtype=float) / (2 * np.pi))
+def _wrap_offset(q: NDArray[np.float64], centre: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Whole turns [rad] taking ``q`` to within pi of ``centre`` (:func:`wrap_centre`)."""
+    return 2 * np.pi * np.round((np.asarray(q, dtype=float) - centre) / (2 * np.pi))
 
 
 MAX_NLP_VARIABLES = 50_000
@@ -264,7 +271,7 @@ def build_graph(spec: TraverseSpec, knots: Sequence[int] | None = None,
             edge = forward if p % 2 == 0 else backward
             q_end = goal_configuration(robot, target)
             q_next = np.asarray(edge.position_map(q_end), dtype=float).ravel()
-            wraps.append(_wrap_offset(q_next))
+            wraps.append(_wrap_offset(q_next, wrap_centre(b if p % 2 == 0 else a)))
             q_start = q_next - wraps[-1]
             edges.append(edge)
     return PhaseGraph(tuple(phases), tuple(edges), tuple(first + p for p in range(n_phases)),

@@ -40,6 +40,29 @@ class WarmStart:
     stages: NDArray[np.float64] | None = None
 
 
+@lru_cache(maxsize=256)
+def wrap_centre(robot: Robot) -> NDArray[np.float64]:
+    """Angles [rad] the catch poses and the phases' starts are wrapped around.
+
+    Zero, except for a robot whose zero pose stands upright (its centre of mass above
+    the grip, as CAD exports of pendulums are drawn): pi on the grip angle, so that
+    hanging poses lie in (0, 2 pi] and do not straddle the wrap (a straight line
+    between two of them would swing the robot over the bar).
+    """
+    com = pin.centerOfMass(robot.model, robot.model.createData(), np.zeros(robot.nq))
+    upright = float((com - robot.plane.origin) @ robot.plane.vertical) > 0.0
+    centre = np.zeros(robot.nq)
+    centre[0] = np.pi if upright else 0.0
+    centre.flags.writeable = False
+    return centre
+
+
+def wrapped(robot: Robot, q: ArrayLike) -> NDArray[np.float64]:
+    """``q`` [rad] wrapped to within pi of :func:`wrap_centre` (upper end included)."""
+    centre = wrap_centre(robot)
+    return (np.asarray(q, dtype=float) - centre + np.pi) % (2 * np.pi) - np.pi + centre
+
+
 def goal_configuration(robot: Robot, target: ArrayLike, *, iterations: int = 50,
                        ) -> NDArray[np.float64]:
     """A configuration putting the free hand at ``target`` (plane coords, rel. to grip) [rad].
@@ -56,7 +79,7 @@ def goal_configurations(robot: Robot, target: ArrayLike, *, iterations: int = 50
 
     Damped Gauss-Newton on numeric Pinocchio kinematics from a few starts; the
     solutions within the model's position limits (where a joint has a range; angles
-    wrapped to (-pi, pi]) are sorted by shoulder height, lowest first: for a two-link
+    wrapped by :func:`wrapped`) are sorted by shoulder height, lowest first: for a two-link
     robot, the hanging and the flipped elbow branch.
     Results are memoised per robot and target (read-only arrays).
 
@@ -82,7 +105,7 @@ def _goal_configurations(robot: Robot, tx: float, tz: float, iterations: int,
 
     found: list[tuple[bool, float, NDArray[np.float64]]] = []
     lower, upper = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
-    for q in _ik_seeds(robot.nq):
+    for q in _ik_seeds(robot):
         for _ in range(iterations):
             err = error(q)
             if np.linalg.norm(err) < 1e-14:
@@ -92,7 +115,7 @@ def _goal_configurations(robot: Robot, tx: float, tz: float, iterations: int,
             q = q - np.linalg.solve(J.T @ J + 1e-12 * np.eye(robot.nq), J.T @ err)
         if np.linalg.norm(error(q)) > 1e-8:
             continue
-        q = (q + np.pi) % (2 * np.pi) - np.pi
+        q = wrapped(robot, q)
         bounded = lower < upper  # lower = upper = 0 is how many files leave limits unset
         outside = bool(np.any(bounded & ((q < lower) | (q > upper))))
         pin.framesForwardKinematics(model, data, q)
@@ -112,17 +135,20 @@ def _goal_configurations(robot: Robot, tx: float, tz: float, iterations: int,
     return tuple(q for _, _, q in found)
 
 
-def _ik_seeds(nq: int) -> list[NDArray[np.float64]]:
+def _ik_seeds(robot: Robot) -> list[NDArray[np.float64]]:
     """Starts of the goal search: the two-link elbow-up and elbow-down pairs.
 
     With three or more joints, also the same with the middle joints straight (a tail
-    or a third arm hanging).
+    or a third arm hanging). A robot whose zero pose stands upright
+    (:func:`wrap_centre`) is searched from the same pairs turned over first.
     """
+    nq = robot.nq
     pairs = ([0.5, 1.0], [-0.5, -1.0], [1.0, -1.0], [-1.0, 1.0])
     seeds = [np.resize(np.asarray(p, dtype=float), nq) for p in pairs]
     if nq > 2:
         seeds += [np.r_[a, np.zeros(nq - 2), b] for a, b in pairs]
-    return seeds
+    centre = wrap_centre(robot)
+    return [s + centre for s in seeds] + seeds if np.any(centre) else seeds
 
 
 def seed_guess(nlp: NLP, block: PhaseBlock, kind: str = "noise", seed: int = 0,

@@ -44,6 +44,7 @@ def _load(urdf_text: str) -> yourdfpy.URDF:
         build_collision_scene_graph=False,
         load_meshes=False,
         load_collision_meshes=False,
+        filename_handler=yourdfpy.filename_handler_null,  # mesh file names written verbatim
     )
     for joint in urdf.robot.joints:  # yourdfpy reads <dynamics> attributes as strings
         if joint.dynamics is not None:

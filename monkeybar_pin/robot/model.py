@@ -30,6 +30,7 @@ from monkeybar_pin.robot.identify import (
     plane_of_motion,
     torque_limits_of,
 )
+from monkeybar_pin.robot.tip import add_hand_tip
 from monkeybar_pin.robot.urdf import (
     UrdfTree,
     check_inertias,
@@ -285,6 +286,17 @@ def _hand_frames(tree: UrdfTree, grip: str, plane: Plane, grip_frame: str | None
             free_hand_frame or default_free_hand(tree, grip, plane))
 
 
+def _with_tip(text: str, tree: UrdfTree, grip: str, plane: Plane, free_hand_frame: str | None,
+              source: str | os.PathLike[str]) -> tuple[str, UrdfTree]:
+    """``text`` and ``tree`` with a tip link on a tip-less last link (no free hand given)."""
+    if free_hand_frame is not None:
+        return text, tree
+    from_file = not (isinstance(source, str) and source.lstrip().startswith("<"))
+    base_dir = Path(source).resolve().parent if from_file else Path.cwd()
+    tipped = add_hand_tip(text, tree, grip, plane, base_dir)
+    return (text, tree) if tipped is text else (tipped, parse_urdf(tipped))
+
+
 def _shoulder_frame(tree: UrdfTree, grip_frame: str, chain: Sequence[str],
                     actuated: Sequence[str], given: str | None) -> str | None:
     """The given frame, a ``*shoulder*`` link (not the grip frame), else the first actuated link.
@@ -322,7 +334,8 @@ def load_robot(
             link, or a fixed child link named ``*hand*`` sitting on the grip axis.
         free_hand_frame: Frame of the swinging hand; default: the leaf link farthest
             from the grip joint at dead hang (among leaves named ``*hand*``,
-            ``*hook*`` or ``*grip*`` if there are any).
+            ``*hook*`` or ``*grip*`` if there are any); a last link ending at its
+            joint gets a tip link at its far end (``monkeybar_pin.robot.tip``, warned).
         shoulder_frame: Frame recorded as the shoulder (or tail) in traverses and
             used to pick the hanging goal pose; default: a link named
             ``*shoulder*``, else the child link of the first actuated chain joint.
@@ -365,6 +378,7 @@ def load_robot(
     check_inertias(tree)
     grip, act = identify_joints(tree, grip_joint, actuated)
     plane = Plane.from_normal(*plane_of_motion(tree, grip))
+    text, tree = _with_tip(text, tree, grip, plane, free_hand_frame, source)
     model = _build_model(text)
     check_moving_mass(tree, grip, model)
     act = tuple(sorted(act, key=lambda n: model.joints[model.getJointId(n)].idx_v))

@@ -104,7 +104,8 @@ def _reroot_text(text: str, grip_joint: str, grip_frame: str, free_hand: str) ->
         joints.append(marker)
     robot = yourdfpy.Robot(name=urdf.robot.name, links=links, joints=joints,
                            materials=urdf.robot.materials)
-    out = yourdfpy.URDF(robot=robot, build_scene_graph=False, load_meshes=False)
+    out = yourdfpy.URDF(robot=robot, build_scene_graph=False, load_meshes=False,
+                        filename_handler=yourdfpy.filename_handler_null)  # meshes verbatim
     return out.write_xml_string().decode("utf-8"), new_free
 
 

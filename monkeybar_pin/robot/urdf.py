@@ -12,7 +12,7 @@ from __future__ import annotations
 import os
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -54,11 +54,13 @@ class LinkInfo:
         name: Link name.
         mass: Mass [kg] (0 without ``<inertial>``).
         inertia: Rotational inertia about the COM, in the inertial frame [kg m^2].
+        com: Centre of mass in the link frame [m] (the ``<inertial>`` origin).
     """
 
     name: str
     mass: float
     inertia: NDArray[np.float64]
+    com: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
 
 
 @dataclass(frozen=True)
@@ -162,12 +164,12 @@ def _link(elem: ET.Element) -> LinkInfo:
     if inertial is None:
         return LinkInfo(name, 0.0, np.zeros((3, 3)))
     mass = _attr(inertial.find("mass"), "value", f"link {name!r} <mass>")
-    _origin(inertial.find("origin"), f"link {name!r} <inertial> origin")  # checked only
+    com = _origin(inertial.find("origin"), f"link {name!r} <inertial> origin")[:3, 3]
     ine = inertial.find("inertia")
     keys = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
     xx, xy, xz, yy, yz, zz = (_attr(ine, k, f"link {name!r} <inertia>", 0.0) for k in keys)
     inertia = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]])
-    return LinkInfo(name, mass, inertia)
+    return LinkInfo(name, mass, inertia, com)
 
 
 def _joint(elem: ET.Element) -> JointInfo:
