@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pinocchio as pin
+import pytest
 
 from monkeybar_pin.ocp.branches import HANGING, branch_index, catch_pose_count
 from monkeybar_pin.ocp.dircol import PhaseSpec
-from monkeybar_pin.ocp.guess import goal_configuration, goal_configurations
+from monkeybar_pin.ocp.guess import goal_configuration, goal_configurations, wrap_centre
+from monkeybar_pin.robot.model import load_robot
 
 
 def _world(robot, q, frame):
@@ -37,3 +41,22 @@ def test_branch_index_names_the_pose_modulo_two_pi(robot) -> None:
     assert catch_pose_count(spec) == 2
     assert branch_index(spec, poses[0]) == HANGING
     assert branch_index(spec, poses[1] + np.array([2 * np.pi, 0.0])) == 1
+
+
+@pytest.mark.filterwarnings("ignore:robot '2dof_planar'")  # its tip link (tests/test_tip.py)
+def test_upright_robot_finds_both_poses_wrapped_round_the_hanging_angle(robot) -> None:
+    """example-robot-data's double_pendulum is drawn standing on its grip (q = 0 upright):
+    its catch poses are wrapped round grip angle pi, so both branches are found (the
+    hanging one below the bar line) and two hanging poses lie within pi of each other;
+    a robot hanging at q = 0 keeps the wrap round 0."""
+    pendulum = load_robot(Path(pin.__file__).parents[4] / "share/example-robot-data/robots/"
+                          "double_pendulum_description/urdf/double_pendulum.urdf",
+                          actuated=("joint2",))
+    np.testing.assert_array_equal(wrap_centre(pendulum), [np.pi, 0.0])
+    np.testing.assert_array_equal(wrap_centre(robot), [0.0, 0.0])
+    ahead, behind = (goal_configurations(pendulum, (s, 0.0)) for s in (0.2, -0.2))
+    assert len(ahead) == len(behind) == 2
+    elbow = [_world(pendulum, q, pendulum.shoulder_frame)[1] for q in ahead]
+    assert elbow[0] == pytest.approx(-0.1, abs=1e-3) and elbow[1] == pytest.approx(0.1, abs=1e-3)
+    assert all(0.0 < q[0] <= 2 * np.pi for q in (*ahead, *behind))
+    assert abs(ahead[HANGING][0] - behind[HANGING][0]) < np.pi

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import inspect
 import json
 import subprocess
 import sys
@@ -10,8 +11,11 @@ from pathlib import Path
 
 import pinocchio as pin
 import pytest
+from urdf_builders import tipless_chain
 
 from monkeybar_pin import cli
+from monkeybar_pin.cli.plan import scenario_dict
+from monkeybar_pin.io.scenario import ROBOT_OPTIONS
 from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.model import load_robot
 
@@ -286,16 +290,79 @@ def test_bar_inside_inner_reach_exit_2(tmp_path: Path,
 
 def test_robot_without_a_hand_is_not_a_plan_error(tmp_path: Path,
                                                   capsys: pytest.CaptureFixture[str]) -> None:
-    """A robot whose free hand sits on its last joint's axis is refused as a robot problem
-    (no "[plan]:" prefix), naming the hand and the fix."""
-    pendulum = Path(pin.__file__).parents[4] / (
-        "share/example-robot-data/robots/double_pendulum_description/urdf/double_pendulum.urdf")
+    """A robot whose free hand sits on its last joint's axis (no tip link, and a centre of
+    mass on that axis, so no point to put one) is refused as a robot problem (no "[plan]:"
+    prefix), naming the hand and the fix."""
+    urdf = tmp_path / "tipless.urdf"
+    urdf.write_text(tipless_chain("0 0 0"))
     scenario = tmp_path / "s.toml"
-    scenario.write_text(f'[robot]\nurdf = "{pendulum}"\nactuated = ["joint2"]\n'
-                        '[bars]\nspacing = 0.08\ncount = 4\n')
+    scenario.write_text(f'[robot]\nurdf = "{urdf}"\n[bars]\nspacing = 0.3\ncount = 4\n')
     line = _bad(["plan", str(scenario), "--quiet", "--out", str(tmp_path / "o")], capsys)
     assert line.startswith("monkeybar: error: robot ") and "has no hand past its last joint" in line
     assert "[plan]" not in line and "free_hand_frame=" in line
+
+
+PENDULUM = Path(pin.__file__).parents[4] / (
+    "share/example-robot-data/robots/double_pendulum_description/urdf/double_pendulum.urdf")
+RICMONK = ROOT / "robots" / "ricmonk.urdf"
+
+
+@pytest.mark.filterwarnings("ignore:robot '2dof_planar'")  # its tip link (tests/test_tip.py)
+def test_robot_takes_the_load_options(capsys: pytest.CaptureFixture[str]) -> None:
+    """robot loads files that need options, and prints what they made: the pendulum with
+    --actuated, --torque-limits and --position-limits (its hand 0.22 m past the elbow),
+    RicMonk with --grip-joint (its hook passive whatever its effort)."""
+    assert cli.main(["robot", str(PENDULUM), "--actuated", "joint2", "--torque-limits", "0.5",
+                     "--position-limits", "joint2=-2,2.5"]) == 0
+    text = capsys.readouterr().out
+    assert "joint joint2: actuated, effort 0.5 N m, position [-2, 2.5] rad" in text
+    assert "free hand link2_tip" in text and "arm link2: length 0.2200 m" in text
+    assert cli.main(["robot", str(RICMONK), "--grip-joint", "virtul_joint_hook_1",
+                     "--torque-limits", "6,6", "--shoulder-frame", "tail"]) == 0
+    text = capsys.readouterr().out
+    assert "grip joint virtul_joint_hook_1 (hand hook_1), free hand hook_2" in text
+    assert "joint virtul_joint_hook_1: passive" in text and "effort 6 N m" in text
+
+
+@pytest.mark.parametrize(("argv", "match"), [
+    (["robot", str(PENDULUM)], "no actuated joint"),
+    (["robot", str(PENDULUM), "--actuated", "elbow"], "unknown joint 'elbow'"),
+    (["robot", str(PENDULUM), "--actuated", ","], "comma-separated names"),
+    (["robot", str(PENDULUM), "--actuated", "joint2", "--torque-limits", "1,x"],
+     "comma-separated numbers"),
+    (["robot", str(PENDULUM), "--actuated", "joint2", "--torque-limits", "1,2"],
+     "torque_limits has 2 values for 1 actuated"),
+    (["robot", str(PENDULUM), "--actuated", "joint2", "--position-limits", "joint2=1"],
+     "JOINT=LOWER,UPPER"),
+    (["robot", str(PENDULUM), "--actuated", "joint2", "--position-limits", "joint2=1,0"],
+     "lower 1.0 must be < upper 0.0"),
+    (["robot", str(RICMONK), "--grip-joint", "Joint1"], "must hang from the root link"),
+    (["robot", str(URDF), "--free-hand-frame", "elbow"], "unknown frame 'elbow'"),
+    (["plan", "--actuated", "joint2"], "robot.actuated needs robot.urdf"),
+    (["plan", "--urdf", str(PENDULUM), "--grip-joint", "joint9"], "unknown joint 'joint9'"),
+])
+def test_robot_options_bad_values_exit_2(argv: list[str], match: str, tmp_path: Path,
+                                         capsys: pytest.CaptureFixture[str]) -> None:
+    """A bad load option of robot or plan exits 2 with one line naming the problem."""
+    line = _bad([*argv, "--out", str(tmp_path / "o")] if argv[0] == "plan" else argv, capsys)
+    assert match in line
+
+
+def test_plan_and_robot_share_the_load_options() -> None:
+    """plan and robot offer one option per [robot] load key, and those keys are exactly
+    load_robot's keyword arguments; plan's options land in the scenario's [robot]."""
+    parser = cli.build_parser()
+    sub = next(a for a in parser._actions if a.dest == "command").choices
+    wanted = {f"robot.{k}" for k in inspect.signature(load_robot).parameters if k != "source"}
+    assert set(ROBOT_OPTIONS) == {k.removeprefix("robot.") for k in wanted}
+    for name in ("plan", "robot"):
+        assert {a.dest for a in sub[name]._actions if a.dest.startswith("robot.")} == wanted
+    args = parser.parse_args(["plan", "--urdf", str(PENDULUM), "--actuated", "joint2",
+                              "--position-limits", "joint1=-3,3", "--position-limits",
+                              "joint2=-1,1"])
+    d, _ = scenario_dict(args)
+    assert d["robot"] == {"urdf": str(PENDULUM), "actuated": ["joint2"],
+                          "position_limits": {"joint1": [-3.0, 3.0], "joint2": [-1.0, 1.0]}}
 
 
 def test_no_arguments_prints_usage(capsys: pytest.CaptureFixture[str]) -> None:

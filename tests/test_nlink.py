@@ -147,28 +147,26 @@ def test_four_link_plan_files_plots_and_tracking(four_link_traj, tmp_path) -> No
 
 
 @pytest.mark.slow
-def test_double_pendulum_with_a_tip_plans_four_bars() -> None:
-    """double_pendulum_simple (a tip link 0.2 m past the elbow), with only ``actuated=``,
-    plans a verified 4-bar traverse hanging from two bars 0.2 m apart (Lobatto, 30 ms
-    steps: the 0.3 kg arm has 3e-4 kg m^2 about the elbow)."""
-    robot = load_robot(PENDULUMS / "double_pendulum_simple.urdf", actuated=("joint2",))
+@pytest.mark.filterwarnings("ignore:robot '2dof_planar'")  # the tip placed (tests/test_tip.py)
+@pytest.mark.parametrize(("name", "tip"), [("double_pendulum_simple.urdf", 0.2),
+                                           ("double_pendulum.urdf", 0.22),
+                                           ("double_pendulum_continuous.urdf", 0.22)])
+def test_double_pendulums_plan_four_bars(name: str, tip: float) -> None:
+    """Each example-robot-data double pendulum, with only ``actuated=``, plans a verified
+    4-bar traverse hanging from two bars 0.2 m apart (Lobatto, 30 ms steps: the 0.3 kg
+    arm has 1e-3 kg m^2 about the elbow). The simple one has a tip link 0.2 m past the
+    elbow; the other two end at the elbow and get a hand where link2's mesh ends, 0.22 m
+    past it. All three are drawn standing up (q = 0 upright) and hang by turning over."""
+    robot = load_robot(PENDULUMS / name, actuated=("joint2",))
+    assert list(robot.link_lengths.values()) == pytest.approx([0.1, tip], abs=1e-8)
     tr = Transcription(scheme="lobatto5", dt_goal=0.03, weights=CostWeights(tau=100.0))
     traj = plan_traverse(TraverseSpec(robot, BarLayout.equal(0.2, 4), start="two_bars",
                                       swing_knots=40, transcription=tr))
     assert traj.n_phases == 2 and traj.verification["max_hand_error"] < 1e-6
     assert traj.verification["max_state_error"] < 1e-3
-
-
-@pytest.mark.parametrize("name", ["double_pendulum.urdf", "double_pendulum_continuous.urdf"])
-def test_double_pendulums_without_a_tip_get_a_message(name: str) -> None:
-    """The two pendulums without a tip link load with ``actuated=`` (the continuous one
-    as unbounded revolute joints), but their free hand is the second link's frame on the
-    elbow axis: a traverse is refused, naming the hand, the joint and the fix."""
-    robot = load_robot(PENDULUMS / name, actuated=("joint2",))
-    assert robot.model.nq == 2 and robot.free_hand_frame == "link2"
-    with pytest.raises(ModelStructureError, match="free hand 'link2' sits on the axis of "
-                                               "'joint2'.*free_hand_frame="):
-        TraverseSpec(robot, BarLayout.equal(0.08, 4))
+    assert traj.verification["max_catch_position_jump"] < 1e-9
+    elbow = traj.frames[traj.roles["shoulder"]] @ robot.plane.vertical
+    assert np.max(elbow) < np.min(np.asarray(traj.bars)[:, 1]) - 0.05  # hanging, not over
 
 
 def test_two_dofs_gets_a_message_naming_what_it_lacks() -> None:

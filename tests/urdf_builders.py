@@ -63,3 +63,25 @@ def serial_chain(n: int, length: float = 0.5, mass: float = 1.0, effort: float =
                   '<gazebo><plugin name="ros_control" filename="libgazebo_ros_control.so"/>'
                   '</gazebo>']
     return f'<?xml version="1.0"?>\n<robot name="chain{n}">\n' + "\n".join(parts) + "\n</robot>\n"
+
+
+_LINK1 = ('<link name="arm1"><inertial><origin xyz="0 0 -0.25"/><mass value="1"/>'
+          '<inertia ixx="0.02" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/></inertial></link>')
+_JOINTS = ('<link name="bar"/><joint name="grip" type="revolute"><parent link="bar"/>'
+           '<child link="arm1"/><axis xyz="0 -1 0"/>'
+           '<limit effort="0" velocity="30" lower="-31" upper="31"/></joint>'
+           '<joint name="elbow" type="revolute"><parent link="arm1"/><child link="arm2"/>'
+           '<origin xyz="0 0 -0.5"/><axis xyz="0 -1 0"/>'
+           '<limit effort="10" velocity="30" lower="-31" upper="31"/></joint>')
+
+
+def tipless_chain(com: str, *geometry: str) -> str:
+    """URDF text of a two-link chain whose last link ``arm2`` ends at its joint ``elbow``.
+
+    ``arm2`` has 1 kg at ``com`` ("x y z" [m], in its frame at the elbow) and the given
+    ``<collision>``/``<visual>`` elements; the chain hangs in the x-z plane.
+    """
+    arm2 = (f'<link name="arm2"><inertial><origin xyz="{com}"/><mass value="1"/>'
+            '<inertia ixx="0.03" ixy="0" ixz="0" iyy="0.03" iyz="0" izz="0.03"/></inertial>'
+            + "".join(geometry) + "</link>")
+    return f'<robot name="tipless">{_LINK1}{arm2}{_JOINTS}</robot>'

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import functools
 import os
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -30,7 +31,7 @@ from monkeybar_pin.robot.identify import (
     plane_of_motion,
     torque_limits_of,
 )
-from monkeybar_pin.robot.tip import add_hand_tip
+from monkeybar_pin.robot.tip import with_hand_tip
 from monkeybar_pin.robot.urdf import (
     UrdfTree,
     check_inertias,
@@ -286,15 +287,14 @@ def _hand_frames(tree: UrdfTree, grip: str, plane: Plane, grip_frame: str | None
             free_hand_frame or default_free_hand(tree, grip, plane))
 
 
-def _with_tip(text: str, tree: UrdfTree, grip: str, plane: Plane, free_hand_frame: str | None,
-              source: str | os.PathLike[str]) -> tuple[str, UrdfTree]:
-    """``text`` and ``tree`` with a tip link on a tip-less last link (no free hand given)."""
-    if free_hand_frame is not None:
-        return text, tree
-    from_file = not (isinstance(source, str) and source.lstrip().startswith("<"))
-    base_dir = Path(source).resolve().parent if from_file else Path.cwd()
-    tipped = add_hand_tip(text, tree, grip, plane, base_dir)
-    return (text, tree) if tipped is text else (tipped, parse_urdf(tipped))
+def _given(**options: Any) -> dict[str, Any]:
+    """The load options given (not None); sequences kept as tuples, mappings as dicts."""
+    out = {k: v for k, v in options.items() if v is not None}
+    if "actuated" in out:
+        out["actuated"] = tuple(out["actuated"])
+    if "position_limits" in out:
+        out["position_limits"] = dict(out["position_limits"])
+    return out
 
 
 def _shoulder_frame(tree: UrdfTree, grip_frame: str, chain: Sequence[str],
@@ -367,18 +367,16 @@ def load_robot(
         FrameNotFound: ``grip_frame``, ``free_hand_frame`` or ``shoulder_frame`` is
             unknown.
     """
-    options = {k: v for k, v in dict(
-        grip_frame=grip_frame, free_hand_frame=free_hand_frame, shoulder_frame=shoulder_frame,
-        grip_joint=grip_joint, actuated=None if actuated is None else tuple(actuated),
-        torque_limits=torque_limits,
-        position_limits=None if position_limits is None else dict(position_limits),
-    ).items() if v is not None}
+    options = _given(grip_frame=grip_frame, free_hand_frame=free_hand_frame,
+                     shoulder_frame=shoulder_frame, grip_joint=grip_joint, actuated=actuated,
+                     torque_limits=torque_limits, position_limits=position_limits)
     text = with_position_limits(normalize_urdf(read_source(source)), position_limits or {})
     tree = parse_urdf(text)
     check_inertias(tree)
     grip, act = identify_joints(tree, grip_joint, actuated)
     plane = Plane.from_normal(*plane_of_motion(tree, grip))
-    text, tree = _with_tip(text, tree, grip, plane, free_hand_frame, source)
+    text, tree, note = ((text, tree, None) if free_hand_frame is not None
+                        else with_hand_tip(text, tree, grip, plane, source))
     model = _build_model(text)
     check_moving_mass(tree, grip, model)
     act = tuple(sorted(act, key=lambda n: model.joints[model.getJointId(n)].idx_v))
@@ -387,10 +385,13 @@ def load_robot(
     grip_frame, free_hand_frame = _hand_frames(tree, grip, plane, grip_frame, free_hand_frame)
     chain = chain_to(tree, grip, free_hand_frame)
     check_serial(tree, grip, chain)
-    return Robot(
+    robot = Robot(
         urdf=text, name=tree.name, model=model, plane=plane, grip_joint=grip,
         actuated_joints=act, torque_limits=limits, actuation=actuation,
         grip_frame=grip_frame, free_hand_frame=free_hand_frame,
         shoulder_frame=_shoulder_frame(tree, grip_frame, chain, act, shoulder_frame),
         chain_joints=chain, load_options=options,
     )
+    if note is not None:  # once the robot is valid: a refused file gets one error line
+        warnings.warn(note, stacklevel=2)
+    return robot

@@ -2,7 +2,7 @@
 
 CAD exports often end the chain at the last joint (example-robot-data's
 ``double_pendulum.urdf``): the last link's frame sits on its joint axis, and no link
-frame marks the hand. :func:`add_hand_tip` then adds a massless fixed link
+frame marks the hand. :func:`with_hand_tip` then adds a massless fixed link
 ``<link>_tip`` at the far end of the last link, on its *link axis*: the in-plane
 line from the joint through the link's centre of mass. Along that axis the hand is
 
@@ -13,15 +13,14 @@ line from the joint through the link's centre of mass. Along that axis the hand 
    mass: the end of a uniform rod.
 
 A link whose centre of mass lies on its joint axis gives no direction; it is left
-as it is (a traverse then refuses the robot, naming the fix). One warning says
-which rule placed the hand, and where.
+as it is (a traverse then refuses the robot, naming the fix). One warning (from
+:func:`~monkeybar_pin.robot.model.load_robot`) says which rule placed the hand, and where.
 """
 
 from __future__ import annotations
 
 import logging
 import os
-import warnings
 import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Any
@@ -30,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from monkeybar_pin.robot.identify import chain_to, default_free_hand
-from monkeybar_pin.robot.urdf import UrdfTree, rpy_matrix
+from monkeybar_pin.robot.urdf import UrdfTree, parse_urdf, rpy_matrix
 
 _TOL = 1e-9
 
@@ -118,8 +117,31 @@ def _unique(name: str, taken: set[str]) -> str:
     return name
 
 
+def with_hand_tip(text: str, tree: UrdfTree, grip: str, plane: Any,
+                  source: str | os.PathLike[str]) -> tuple[str, UrdfTree, str | None]:
+    """The URDF text and tree with a tip link on a tip-less last link, and the warning.
+
+    Args:
+        text: Normalised URDF text.
+        tree: Its parsed tree.
+        grip: The grip joint.
+        plane: The plane of motion.
+        source: What :func:`~monkeybar_pin.robot.model.load_robot` was given: a path
+            (meshes are found next to it) or the URDF text (next to the current
+            directory).
+
+    Returns:
+        ``(text, tree, note)``: as given and ``None`` if :func:`add_hand_tip` adds
+        nothing, else the new text and tree and the warning to give.
+    """
+    from_file = not (isinstance(source, str) and source.lstrip().startswith("<"))
+    base_dir = Path(source).resolve().parent if from_file else Path.cwd()
+    tipped, note = add_hand_tip(text, tree, grip, plane, base_dir)
+    return (text, tree, None) if note is None else (tipped, parse_urdf(tipped), note)
+
+
 def add_hand_tip(text: str, tree: UrdfTree, grip: str, plane: Any,
-                 base_dir: Path) -> str:
+                 base_dir: Path) -> tuple[str, str | None]:
     """``text`` with a fixed tip link at the free hand, if the chain's last link has none.
 
     Args:
@@ -130,20 +152,20 @@ def add_hand_tip(text: str, tree: UrdfTree, grip: str, plane: Any,
         base_dir: Directory of the URDF file (mesh paths are relative to it).
 
     Returns:
-        ``text`` unchanged if the default free hand lies off the last joint's axis (or
+        ``(text, None)`` if the default free hand lies off the last joint's axis (or
         its link's centre of mass lies on that axis); else the text with a link
         ``<link>_tip`` (no mass) fixed to the last link at the point the module's
-        rule gives, with one warning naming the rule and the distance [m].
+        rule gives, and the warning to give, naming the rule and the distance [m].
     """
     hand = default_free_hand(tree, grip, plane)
     chain = chain_to(tree, grip, hand)
     joint = tree.joints[chain[-1]]
     if len(chain) < 2 or joint.child != hand:
-        return text
+        return text, None
     com = tree.links[hand].com
     along = com - (com @ joint.axis) * joint.axis  # the link axis, normal to the joint axis
     if np.linalg.norm(along) < _TOL:
-        return text
+        return text, None
     u = along / np.linalg.norm(along)
     root = ET.fromstring(text)
     link = next(e for e in root.findall("link") if e.get("name") == hand)
@@ -162,9 +184,8 @@ def add_hand_tip(text: str, tree: UrdfTree, grip: str, plane: Any,
     ET.SubElement(fixed, "origin", {"xyz": xyz, "rpy": "0 0 0"})
     ET.SubElement(fixed, "parent", {"link": hand})
     ET.SubElement(fixed, "child", {"link": tip})
-    warnings.warn(
-        f"robot {tree.name!r}: link {hand!r} has no tip link past joint {joint.name!r}; its "
-        f"free hand {tip!r} is put {reach:.4f} m from the joint along the line through the "
-        f"link's centre of mass, at {rule}. Add a fixed tip link to the URDF, or pass "
-        "free_hand_frame=..., to place the hand yourself.", stacklevel=4)
-    return ET.tostring(root, encoding="unicode")
+    note = (f"robot {tree.name!r}: link {hand!r} has no tip link past joint {joint.name!r}; "
+            f"its free hand {tip!r} is put {reach:.4f} m from the joint along the line "
+            f"through the link's centre of mass, at {rule}. Add a fixed tip link to the "
+            "URDF, or pass free_hand_frame=..., to place the hand yourself.")
+    return ET.tostring(root, encoding="unicode"), note
