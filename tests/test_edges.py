@@ -1,4 +1,4 @@
-"""Catch edges (reset maps) against numeric Pinocchio."""
+"""Catch edges (reset maps) against numeric Pinocchio, for two-link and N-link robots."""
 
 from __future__ import annotations
 
@@ -6,12 +6,13 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 import pytest
+from urdf_builders import serial_chain
 
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.edges import CatchEdge, ImpactCatch, RestCatch
 from monkeybar_pin.robot.dynamics import free_root_model
 from monkeybar_pin.robot.editing import edit_robot
-from monkeybar_pin.robot.model import Robot, nominal_robot
+from monkeybar_pin.robot.model import Robot, load_robot, nominal_robot
 from monkeybar_pin.robot.rerooting import RootSwap, reroot
 
 NOMINAL = nominal_robot()
@@ -202,3 +203,102 @@ def test_invalid_edges_raise() -> None:
         ImpactCatch.from_robot(NOMINAL).impulse_margin(np.zeros(2), np.zeros(2))
     with pytest.raises(InvalidParameter, match="swap does not map"):
         RestCatch(NOMINAL, reroot(NOMINAL), RootSwap.of(ASYMMETRIC))
+
+
+CHAINS = {n: load_robot(serial_chain(n, 0.5)) for n in (3, 4)}
+N_LINK = pytest.mark.parametrize("robot", list(CHAINS.values()), ids=["3-link", "4-link"])
+
+
+def _chain_states(robot: Robot, seed: int, n: int = 8):
+    rng = np.random.default_rng(seed)
+    for _ in range(n):
+        yield rng.uniform(-np.pi, np.pi, robot.nq), rng.uniform(-4.0, 4.0, robot.nv)
+
+
+def _shared_frames(edge: CatchEdge) -> list[str]:
+    """The hands and the point masses at the joints: physical points, which a re-rooting
+    keeps (it re-expresses the arms' own frames at their new parent joints)."""
+    points = [n for n in edge.source.frame_names if n.startswith("hand") or n.endswith("_mass")]
+    assert set(points) <= set(edge.target.frame_names)
+    return points
+
+
+@N_LINK
+def test_n_link_rest_catch_keeps_every_link_in_place(robot: Robot) -> None:
+    """RestCatch of a 3- and a 4-link chain: the target, gripping the next bar with the old
+    free hand, puts both hands and every joint's mass where the source had them, its old
+    grip hand now the free hand; v_next = 0 and the potential energy is continuous."""
+    edge = RestCatch.from_robot(robot)
+    assert edge.target.grip_frame == robot.free_hand_frame
+    assert edge.target.free_hand_frame.startswith(robot.grip_frame)
+    assert edge.target.nq == robot.nq and len(_shared_frames(edge)) == robot.nq + 1
+    bar = np.array([0.7, 2.0])
+    for q, v in _chain_states(robot, 21):
+        out = edge.apply(np.concatenate([q, v]))
+        np.testing.assert_array_equal(out[robot.nq:], 0.0)
+        bar_next = bar + edge.world_offset(q)
+        np.testing.assert_allclose(_world(robot, q, bar, robot.free_hand_frame), bar_next,
+                                   atol=1e-12)
+        for frame in _shared_frames(edge):
+            np.testing.assert_allclose(_world(edge.target, out[:robot.nq], bar_next, frame),
+                                       _world(robot, q, bar, frame), atol=1e-9)
+        assert _potential(edge.target, out[:robot.nq], bar_next) == pytest.approx(
+            _potential(robot, q, bar), abs=1e-9)
+
+
+def _momentum_about(model: pin.Model, q: np.ndarray, v: np.ndarray, point: np.ndarray,
+                    normal: np.ndarray) -> float:
+    """Angular momentum [kg m^2/s] about ``point`` (world, free model frame) along ``normal``."""
+    data = model.createData()
+    pin.computeCentroidalMomentum(model, data, q, v)
+    com = pin.centerOfMass(model, data, q)
+    h = data.hg
+    return float(normal @ (h.angular + np.cross(com - point, h.linear)))
+
+
+@N_LINK
+def test_n_link_impact_obeys_the_impulse_equations(robot: Robot) -> None:
+    """ImpactCatch of a 3- and a 4-link chain (free planar root): the new grip hand stops,
+    M (v+ - v-) = J^T impulse with J the hand's plane Jacobian, the angular momentum about
+    the new grip point is conserved (the bar's impulse acts there), and kinetic energy
+    never grows."""
+    edge, model = ImpactCatch.from_robot(robot), free_root_model(robot)
+    rows = np.vstack([robot.plane.horizontal, robot.plane.vertical])
+    fid = model.getFrameId(robot.free_hand_frame)
+    for q, v in _chain_states(robot, 22):
+        qf, v_minus = np.r_[0.0, 0.0, q], np.r_[0.0, 0.0, v]
+        impulse, v_plus = (np.asarray(o).ravel() for o in edge.impulse_function()(q, v))
+        np.testing.assert_allclose(_velocity(model, qf, v_plus, robot.free_hand_frame), 0.0,
+                                   atol=1e-10)
+        M = pin.crba(model, model.createData(), qf)
+        J = rows @ pin.computeFrameJacobian(model, model.createData(), qf, fid, LWA)[:3]
+        np.testing.assert_allclose(M @ (v_plus - v_minus), J.T @ impulse, atol=1e-9)
+        data = model.createData()
+        pin.framesForwardKinematics(model, data, qf)
+        grip = data.oMf[fid].translation
+        assert _momentum_about(model, qf, v_plus, grip, robot.plane.normal) == pytest.approx(
+            _momentum_about(model, qf, v_minus, grip, robot.plane.normal), abs=1e-9)
+        assert _kinetic(model, qf, v_plus) <= _kinetic(model, qf, v_minus) + 1e-12
+
+
+@N_LINK
+def test_n_link_impact_state_is_the_same_motion_in_the_target(robot: Robot) -> None:
+    """After the impact the target's state (gripping with the old free hand) places both
+    hands and every joint's mass, and moves them at the free model's post-impact velocity;
+    its grip hand is still."""
+    edge, model = ImpactCatch.from_robot(robot), free_root_model(robot)
+    bar = np.array([-0.5, 1.0])
+    for q, v in _chain_states(robot, 23, 5):
+        qf = np.r_[0.0, 0.0, q]
+        vf = np.asarray(edge.impulse_function()(q, v)[1]).ravel()
+        x_next = edge.apply(np.concatenate([q, v]))
+        q_next, v_next = x_next[:robot.nq], x_next[robot.nq:]
+        for frame in _shared_frames(edge):
+            np.testing.assert_allclose(
+                _world(edge.target, q_next, bar + edge.world_offset(q), frame),
+                _world(robot, q, bar, frame), atol=1e-9)
+            np.testing.assert_allclose(_velocity(edge.target.model, q_next, v_next, frame),
+                                       _velocity(model, qf, vf, frame), atol=1e-9)
+        np.testing.assert_allclose(
+            _velocity(edge.target.model, q_next, v_next, edge.target.grip_frame), 0.0,
+            atol=1e-10)
