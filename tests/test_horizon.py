@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 from acrobot_oracle import AcrobotParams, gravity, mass_matrix
 
@@ -17,6 +19,7 @@ from monkeybar_pin.ocp.horizon import (
     widened,
 )
 from monkeybar_pin.robot.editing import edit_robot
+from monkeybar_pin.robot.model import load_robot
 
 
 @pytest.mark.parametrize("masses", [{}, {"shoulder": 3.0, "hand2": 2.0}])
@@ -29,6 +32,18 @@ def test_pendulum_period_matches_the_textbook_acrobot(robot, masses) -> None:
     stiffness = (gravity([eps, 0.0], p)[0] - gravity([-eps, 0.0], p)[0]) / (2 * eps)
     expected = 2 * math.pi * math.sqrt(mass_matrix([0.0, 0.0], p)[0, 0] / stiffness)
     assert pendulum_period(edited) == pytest.approx(expected, rel=1e-6)
+
+
+def test_a_robot_drawn_standing_up_swings_about_its_hanging_pose() -> None:
+    """double_pendulum_simple stands on its grip at q = 0 (centre of mass above it); its
+    period is that of the compound pendulum hanging below the grip, from the URDF's
+    numbers: I = sum(I_xx + m d^2) = 0.013693 kg m^2 about the grip, m d = 0.07 kg m."""
+    pendulum = load_robot(Path(pin.__file__).parents[4] / "share/example-robot-data/robots/"
+                          "double_pendulum_description/urdf/double_pendulum_simple.urdf",
+                          actuated=("joint2",))
+    inertia = 0.000177083 + 0.2 * 0.05**2 + 0.001015625 + 0.3 * 0.2**2
+    expected = 2 * math.pi * math.sqrt(inertia / ((0.2 * 0.05 + 0.3 * 0.2) * 9.81))
+    assert pendulum_period(pendulum) == pytest.approx(expected, rel=1e-6)
 
 
 def test_heavier_far_mass_slows_the_pendulum(robot) -> None:

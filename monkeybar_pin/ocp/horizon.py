@@ -18,6 +18,7 @@ import pinocchio as pin
 
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.dircol import PhaseSpec
+from monkeybar_pin.ocp.guess import wrap_centre
 from monkeybar_pin.robot.model import Robot
 
 AT_BOUND = 0.99
@@ -31,13 +32,15 @@ def pendulum_period(robot: Robot) -> float:
     The rigid body turning about the grip (only the grip joint moves, the relative
     joints locked): ``2 pi sqrt(M_gg / K_gg)`` with the grip's entry of the
     joint-space inertia ``M`` (Pinocchio's CRBA) and of the gravity stiffness
-    ``K`` (derivative of the generalized gravity, Pinocchio) at the dead hang.
+    ``K`` (derivative of the generalized gravity, Pinocchio) at the dead hang
+    (:func:`~monkeybar_pin.ocp.guess.wrap_centre`: turned over for a robot drawn
+    standing up).
 
     Raises:
         InvalidParameter: If the robot has no restoring gravity torque when hanging.
     """
     model, data = robot.model, robot.model.createData()
-    q0 = np.zeros(robot.nq)
+    q0 = np.array(wrap_centre(robot))
     g = model.joints[model.getJointId(robot.grip_joint)].idx_v
     inertia = float(pin.crba(model, data, q0)[g, g])
     stiffness = float(np.asarray(pin.computeGeneralizedGravityDerivatives(model, data, q0))[g, g])
