@@ -305,6 +305,8 @@ def test_robot_without_a_hand_is_not_a_plan_error(tmp_path: Path,
 PENDULUM = Path(pin.__file__).parents[4] / (
     "share/example-robot-data/robots/double_pendulum_description/urdf/double_pendulum.urdf")
 RICMONK = ROOT / "robots" / "ricmonk.urdf"
+TWO_DOFS = Path(pin.__file__).parents[4] / (
+    "share/example-robot-data/robots/asr_twodof_description/urdf/TwoDofs.urdf")
 
 
 @pytest.mark.filterwarnings("ignore:robot '2dof_planar'")  # its tip link (tests/test_tip.py)
@@ -338,6 +340,8 @@ def test_robot_takes_the_load_options(capsys: pytest.CaptureFixture[str]) -> Non
      "lower 1.0 must be < upper 0.0"),
     (["robot", str(RICMONK), "--grip-joint", "Joint1"], "must hang from the root link"),
     (["robot", str(URDF), "--free-hand-frame", "elbow"], "unknown frame 'elbow'"),
+    (["robot", str(TWO_DOFS), "--grip-joint", "J1"], "'J1' axis [0.0, 0.0, 1.0] (world) is not "
+                                                     "horizontal"),
     (["plan", "--actuated", "joint2"], "robot.actuated needs robot.urdf"),
     (["plan", "--urdf", str(PENDULUM), "--grip-joint", "joint9"], "unknown joint 'joint9'"),
 ])
