@@ -224,8 +224,9 @@ def solve_by_cost(spec: TraverseSpec, graph: PhaseGraph, progress: Progress | No
     may be cheaper). With rest catches the phases are independent given the poses, so
     this is the cheapest sequence of the solved phases over all pose sequences; with
     impact catches each kept plan carries its own end velocity. About
-    ``poses (poses + 1)`` times the solves of :func:`solve_sequential`, which it falls back to when no pose
-    of a bar can be reached (so that failure is diagnosed as usual).
+    ``poses (poses + 1)`` times the solves of :func:`solve_sequential`, which it
+    falls back to when no pose of a bar can be reached (so that failure is
+    diagnosed as usual).
     """
     paths: list[Path] = [(0.0, [], [])]
     tried: list[list[Attempt]] = [[] for _ in graph.phases]
