@@ -57,6 +57,23 @@ def test_filter_reduces_the_measurement_noise(robot, disturbance) -> None:  # no
     assert np.sqrt(np.mean(err[:, 2:] ** 2)) < 0.5 * np.sqrt(np.mean(raw[:, 2:] ** 2))
 
 
+def test_angles_alone_give_the_velocity(robot) -> None:  # noqa: ANN001
+    """Measuring the angles only (1 deg noise), the velocity estimate errs less than a
+    0.2 rad/s rate sensor and the velocities of the measurement are not used."""
+    opts = FilterOptions(period=0.005, accel_std=0.2, measure_velocity=False)
+    noise = Noise(0.0, np.deg2rad(1.0), 0.2, 0.005, seed=3)
+    t, est, meas, truth = _run(robot, opts, noise)
+    late = t > 0.3
+    err, raw = est[late] - truth[late], meas[late] - truth[late]
+    assert np.sqrt(np.mean(err[:, 2:] ** 2)) < 0.5 * np.sqrt(np.mean(raw[:, 2:] ** 2))
+    assert np.sqrt(np.mean(err[:, :2] ** 2)) < 0.5 * np.sqrt(np.mean(raw[:, :2] ** 2))
+    a, b = EKF(robot, opts), EKF(robot, opts)
+    for ekf, rate in ((a, 0.0), (b, 50.0)):
+        ekf.reset(truth[0])
+        ekf.update(np.r_[truth[0][:2] + 0.01, rate, -rate])
+    assert np.allclose(a.x, b.x) and np.allclose(a.P, b.P)
+
+
 def test_filter_resets_at_each_phase(robot) -> None:  # noqa: ANN001
     """A new phase (or the phase clock restarting) restarts the estimate from its start state."""
 

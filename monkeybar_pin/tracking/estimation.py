@@ -10,8 +10,10 @@ limits) and corrects with the measurement:
 
 with ``A`` from :func:`~monkeybar_pin.tracking.tvlqr.linearize`, white acceleration
 process noise (``Q_d`` its exact discretisation, standing for the model error) and
-``R`` the measurement noise. Angle residuals are wrapped. At every catch (a new phase,
-or the phase clock starting again) the filter is reset: its prior is the
+``R`` the measurement noise. Angle residuals are wrapped. With
+``measure_velocity=False`` only the angles are used (``H = [I, 0]``): the encoders are
+accurate, the rates noisy, and the model infers the velocity from the angles. At every
+catch (a new phase, or the phase clock starting again) the filter is reset: its prior is the
 controller's start state of the phase with :attr:`FilterOptions.initial_std`.
 :class:`Filtered` puts the filter in front of any controller.
 """
@@ -44,6 +46,8 @@ class FilterOptions:
         disturbance_std: Intensity of the random walk of the acceleration
             disturbance states [rad/s^2/sqrt(s)]; 0: no disturbance states.
         disturbance_prior: Standard deviation of the disturbance at a reset [rad/s^2].
+        measure_velocity: Correct with the measured velocities too; False: angles only
+            (the velocity is inferred through the model).
     """
 
     period: float = 0.005
@@ -53,6 +57,7 @@ class FilterOptions:
     initial_std: tuple[float, float] = (float(np.deg2rad(5.0)), 0.1)
     disturbance_std: float = 0.0
     disturbance_prior: float = 1.0
+    measure_velocity: bool = True
 
     def __post_init__(self) -> None:
         check_fields(self, ("period", "angle_std", "velocity_std"), check_positive)
@@ -80,7 +85,9 @@ class EKF:
         self.data = robot.model.createData()
         nq, nv = robot.nq, robot.nv
         self.nx, self.nd = nq + nv, (nv if options.disturbance_std > 0 else 0)
-        self.R = np.diag([options.angle_std**2] * nq + [options.velocity_std**2] * nv)
+        self.ny = nq + nv if options.measure_velocity else nq
+        self.R = np.diag([options.angle_std**2] * nq + [options.velocity_std**2] * nv)[
+            : self.ny, : self.ny]
         dt, sa2 = options.period, options.accel_std**2
         n = self.nx + self.nd
         self.Qd = np.zeros((n, n))
@@ -129,18 +136,21 @@ class EKF:
         self.P = F @ self.P @ F.T + self.Qd
 
     def update(self, y: ArrayLike) -> NDArray[np.float64]:
-        """Correct with the measurement ``y = [q, v]``; returns the estimate ``[q, v]``."""
-        nq, nx = self.robot.nq, self.nx
-        r = np.asarray(y, dtype=float) - self.z[:nx]
+        """Correct with the measurement ``y = [q, v]``; returns the estimate ``[q, v]``.
+
+        Without ``measure_velocity`` the velocities of ``y`` are ignored.
+        """
+        nq, ny = self.robot.nq, self.ny
+        r = (np.asarray(y, dtype=float) - self.z[: self.nx])[:ny]
         r[:nq] = wrap_angle(r[:nq])
-        S = self.P[:nx, :nx] + self.R
-        K = np.linalg.solve(S, self.P[:nx, :]).T
+        S = self.P[:ny, :ny] + self.R
+        K = np.linalg.solve(S, self.P[:ny, :]).T
         self.z = self.z + K @ r
         self.z[:nq] = wrap_angle(self.z[:nq])
         IK = np.eye(len(self.z))
-        IK[:, :nx] -= K
+        IK[:, :ny] -= K
         self.P = IK @ self.P @ IK.T + K @ self.R @ K.T
-        return self.z[:nx].copy()
+        return self.z[: self.nx].copy()
 
 
 class Filtered:

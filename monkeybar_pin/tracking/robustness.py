@@ -7,7 +7,9 @@ at least :attr:`ScoreOptions.threshold` of its seeded trials (deterministic swee
 one trial); the score of a sweep is the fraction of its levels passed and the overall
 score their mean. Trials of a level stop as soon as it can no longer pass. Every run
 has sampled control (``control_dt``); TVLQR and MPC see the state through the
-:class:`~monkeybar_pin.tracking.estimation.EKF`, tuned to the level's sensor noise. With
+:class:`~monkeybar_pin.tracking.estimation.EKF`, tuned to the level's sensor noise
+(angles only when the sensors are noisy), and with sensor noise their gains are the
+lower :data:`NOISE_WEIGHTS` ones (the controller designed for its sensor). With
 ``recover=True`` a missed catch is re-planned (:class:`~monkeybar_pin.tracking.recovery.Recovery`);
 a run counts as passed only without a miss, and the recovered runs are counted apart.
 """
@@ -31,7 +33,11 @@ from monkeybar_pin.tracking.perturb import PerturbationSpec
 from monkeybar_pin.tracking.protocols import Controller
 from monkeybar_pin.tracking.recovery import Recovery
 from monkeybar_pin.tracking.simulate import SimOptions, simulate
-from monkeybar_pin.tracking.tvlqr import TVLQRController
+from monkeybar_pin.tracking.tvlqr import TrackingWeights, TVLQRController
+
+NOISE_WEIGHTS = TrackingWeights(q=(1e3, 1e3, 10.0, 10.0), qf=(10.0,) * 4, hand=1e3)
+"""TVLQR weights for noisy sensors: the default final weights make gains of ~2e4 N m/rad
+in the last tens of milliseconds, which turn the estimate's error into saturated torque."""
 
 
 @dataclass(frozen=True)
@@ -177,34 +183,51 @@ Factory = Callable[[PerturbationSpec], Controller]
 def controller_factories(traj: Trajectory, names: tuple[str, ...], model: Robot,
                          control_dt: float, mpc: MPCOptions | None = None,
                          ) -> dict[str, Factory]:
-    """Per controller name, a maker of the controller of one level (filter tuned to it)."""
-    tvlqr = TVLQRController.from_trajectory(traj, model=model)
-    robots = tuple(ph.robot for ph in tvlqr.phases)
-    inner: dict[str, Controller] = {"tvlqr": tvlqr}
-    if "mpc" in names:
-        inner["mpc"] = MPCController(tvlqr, mpc or MPCOptions(
-            budget=None, catch=str(traj.scenario.get("catch", "rest"))))
+    """Per controller name, a maker of the controller of one level.
+
+    The filter and the gains are tuned to the level's sensor noise.
+    """
+    unknown = set(names) - set(CONTROLLERS)
+    if unknown:
+        raise InvalidParameter(f"unknown controllers {sorted(unknown)}; choose from "
+                               f"{CONTROLLERS}")
+    tvlqr = {noisy: TVLQRController.from_trajectory(
+        traj, NOISE_WEIGHTS if noisy else None, model=model) for noisy in (False, True)}
+    robots = tuple(ph.robot for ph in tvlqr[False].phases)
+    inner: dict[tuple[str, bool], Controller] = {}
+    for noisy, ctl in tvlqr.items():
+        inner["tvlqr", noisy] = ctl
+        if "mpc" in names:
+            inner["mpc", noisy] = MPCController(ctl, mpc or MPCOptions(
+                budget=None, catch=str(traj.scenario.get("catch", "rest"))))
     open_loop = TVLQRController.from_trajectory(traj, model=model, open_loop=True)
 
     def make(name: str) -> Factory:
         if name == "open_loop":
             return lambda spec: open_loop
-        ctl = inner[name]
-        return lambda spec: Filtered(ctl, robots, filter_for(spec, control_dt))
-
-    unknown = set(names) - set(CONTROLLERS)
-    if unknown:
-        raise InvalidParameter(f"unknown controllers {sorted(unknown)}; choose from "
-                               f"{CONTROLLERS}")
+        return lambda spec: Filtered(inner[name, noisy_sensor(spec)], robots,
+                                     filter_for(spec, control_dt))
     return {n: make(n) for n in names}
 
 
+def noisy_sensor(spec: PerturbationSpec) -> bool:
+    """Whether a level measures the state with noise."""
+    return spec.velocity_noise > 0 or spec.angle_noise_deg > 0
+
+
 def filter_for(spec: PerturbationSpec, period: float) -> FilterOptions:
-    """The EKF noise model for a level's sensor noise (floored where there is none)."""
+    """The EKF noise model for a level's sensor noise (floored where there is none).
+
+    With noisy sensors the filter measures the angles only and trusts the model
+    (``accel_std = 0.2`` rad/s^2): the rates are the noisy sensor, and the velocity
+    the model infers from 200 Hz angles errs less. Without noise it follows the
+    measurement (``accel_std = 20``).
+    """
+    noisy = noisy_sensor(spec)
     return FilterOptions(period=period,
                          angle_std=max(float(np.deg2rad(spec.angle_noise_deg)), 1e-4),
                          velocity_std=max(spec.velocity_noise, 1e-3),
-                         accel_std=1.0 if spec.velocity_noise > 0 else 20.0)
+                         accel_std=0.2 if noisy else 20.0, measure_velocity=not noisy)
 
 
 def _level(traj: Trajectory, make: Factory, sweep: Sweep, value: float, model: Robot,
