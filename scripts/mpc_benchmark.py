@@ -69,7 +69,8 @@ def stagewise(nlp: NLP, fixed: set[int],
     Returns the problem dictionary, for each new variable the index of the original
     variable it copies, for each new constraint the index of the original constraint
     (-1 for the gap-closing ones, ``-2 - i`` for a bound of variable ``i`` written as
-    a constraint) and the equality flags.
+    a constraint) and the equality flags (the bound on the hand's speed at the catch
+    is the one inequality).
     """
     prob = nlp.problem()
     w = prob["x"]
@@ -96,8 +97,9 @@ def stagewise(nlp: NLP, fixed: set[int],
         if pinned:
             new_g.append(w[pinned])
             con_map += [-2 - i for i in pinned]
-        if k == n - 1:
-            rows = list(range(catch.start, catch.stop))
+        if k == n - 1:  # the catch, and the bound on the hand's speed if the MPC has one
+            rows = [i for c in (catch, g_blocks.get("catch_speed")) if c is not None
+                    for i in range(c.start, c.stop)]
             new_g.append(g[rows])
             con_map += rows
             break
@@ -109,7 +111,9 @@ def stagewise(nlp: NLP, fixed: set[int],
         new_g.append(ca.substitute(g[rows], nxt[k], ys[k]))
         con_map += rows
     problem = {"x": ca.vertcat(*new_w), "f": f, "g": ca.vertcat(*new_g), "p": prob["p"]}
-    return problem, np.array(var_map), np.array(con_map), [True] * len(con_map)
+    b = nlp.bounds()
+    equality = [bool(i < 0 or b["lbg"][i] == b["ubg"][i]) for i in con_map]
+    return problem, np.array(var_map), np.array(con_map), equality
 
 
 def fatrop_solver(nlp: NLP, options: MPCOptions, bounds: dict[str, np.ndarray],
@@ -159,9 +163,7 @@ def _constraint_bounds(b: dict[str, np.ndarray], con_map: np.ndarray,
     own, moved = con_map >= 0, con_map <= -2
     lbg[own], ubg[own] = b["lbg"][con_map[own]], b["ubg"][con_map[own]]
     lbg[moved], ubg[moved] = b["lbx"][-2 - con_map[moved]], b["ubx"][-2 - con_map[moved]]
-    lbg[moved] = np.where(np.isfinite(lbg[moved]), lbg[moved], -1e20)
-    ubg[moved] = np.where(np.isfinite(ubg[moved]), ubg[moved], 1e20)
-    return lbg, ubg
+    return np.where(np.isfinite(lbg), lbg, -1e20), np.where(np.isfinite(ubg), ubg, 1e20)
 
 
 def time_fatrop(problems: list[tuple[NLP, dict[str, np.ndarray]]], options: MPCOptions,

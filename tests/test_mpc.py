@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from monkeybar_pin import BarLayout, TraverseSpec, plan_traverse
@@ -67,5 +68,50 @@ def test_options_are_validated(traj) -> None:  # noqa: ANN001
         MPCOptions(knots=2)
     with pytest.raises(InvalidParameter):
         MPCOptions(catch="glue")
+    with pytest.raises(InvalidParameter):
+        MPCOptions(catch_speed=-1.0)
     with pytest.raises(InvalidParameter, match="closed-loop"):
         MPCController(TVLQRController.from_trajectory(traj, open_loop=True))
+
+
+def _hand_speed(robot, q: np.ndarray, v: np.ndarray) -> float:  # noqa: ANN001
+    """Speed of the free hand [m/s] at ``(q, v)``."""
+    data = robot.model.createData()
+    pin.forwardKinematics(robot.model, data, q, v)
+    fid = robot.model.getFrameId(robot.free_hand_frame)
+    return float(np.linalg.norm(pin.getFrameVelocity(
+        robot.model, data, fid, pin.LOCAL_WORLD_ALIGNED).linear))
+
+
+@pytest.mark.parametrize("speed", [None, 0.2])
+def test_replan_arrives_at_the_bar_within_the_catch_speed(tvlqr, speed) -> None:  # noqa: ANN001
+    """From a perturbed state the re-plan ends with the hand on the bar, at rest
+    (``catch_speed=None``) or no faster than the bound."""
+    mpc = MPCController(tvlqr, MPCOptions(window=None, budget=None, codegen=False,
+                                          catch_speed=speed, max_iter=100))
+    ref = tvlqr.phases[1]
+    x = ref(0.5)[0] + np.r_[0.03, -0.03, 0.1, 0.0]
+    assert mpc.replan(1, 0.5, x)
+    plan = mpc.plan
+    assert plan is not None and np.allclose(np.r_[plan.q[0], plan.v[0]], x)
+    data = ref.robot.model.createData()
+    pin.framesForwardKinematics(ref.robot.model, data, plan.q[-1])
+    fid = ref.robot.model.getFrameId(ref.robot.free_hand_frame)
+    hand = data.oMf[fid].translation
+    assert np.hypot(hand[0] - ref.target[0], hand[2] - ref.target[1]) < 1e-5
+    v_end = _hand_speed(ref.robot, plan.q[-1], plan.v[-1])
+    if speed is None:
+        assert np.max(np.abs(plan.v[-1])) < 1e-6
+    else:
+        assert v_end <= speed + 1e-6
+
+
+def test_a_failed_replan_keeps_the_last_one(tvlqr) -> None:  # noqa: ANN001
+    """A re-plan that fails (or runs late) leaves the last adopted re-plan in force."""
+    mpc = MPCController(tvlqr, MPCOptions(window=None, budget=None, codegen=False))
+    ref = tvlqr.phases[1]
+    assert mpc.replan(1, 0.3, ref(0.3)[0])
+    adopted = mpc.plan
+    mpc._solve = lambda nlp: None  # type: ignore[method-assign]  # noqa: ARG005
+    assert not mpc.replan(1, 0.32, ref(0.32)[0])
+    assert mpc.plan is adopted and mpc.stats.failures == 1

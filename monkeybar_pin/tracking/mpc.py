@@ -4,14 +4,19 @@ Every :attr:`MPCOptions.period` the controller re-plans the rest of the current
 swing from the (estimated) state: the phase's own DIRCOL problem
 (:func:`~monkeybar_pin.ocp.phase.build_phase`, built once per phase and reused, so
 every re-plan is the same solver, optionally compiled to C) with the start state
-fixed to the measurement, the catch at the target bar as the end constraint and
+fixed to the measurement, the catch at the target bar as the end constraint (the
+free hand arriving no faster than :attr:`MPCOptions.catch_speed`, or at rest) and
 the nominal step ``dt_goal`` set so that the knots span the remaining time. The
 solve is warm-started from the previous re-plan (or the plan) and capped at
 :attr:`MPCOptions.max_iter` iterations; an iterate at the cap is used if it is
 feasible to :attr:`MPCOptions.max_violation`. Between re-plans the torque is the
 re-plan's feedforward plus the TVLQR gain of the plan, aligned so that both end at
 the catch. A solve that fails, or that takes longer than :attr:`MPCOptions.budget`
-(the real-time fallback), leaves the controller on TVLQR until the next re-plan.
+(the real-time fallback), is discarded: the controller keeps tracking the last
+adopted re-plan of the phase, or, before the first one, TVLQR on the plan. (Falling
+back to the plan after a re-plan had moved the catch switched between two
+references that end at different times and states, which missed catches under model
+error that either alone made.)
 """
 
 from __future__ import annotations
@@ -33,6 +38,7 @@ from monkeybar_pin.ocp.nlp import NLP
 from monkeybar_pin.ocp.phase import PhaseResult, build_phase, sample_result
 from monkeybar_pin.ocp.problem import CostWeights, SolverOptions, Transcription
 from monkeybar_pin.ocp.solve import SolveReport, solve_nlp
+from monkeybar_pin.tracking.recovery import constrain_catch_speed
 from monkeybar_pin.tracking.tvlqr import TVLQRController, wrap_angle
 
 _NO_COST = CostWeights(q=0.0, v=0.0, tau=0.0, dt=0.0)
@@ -49,13 +55,19 @@ class MPCOptions:
         tol: Solver tolerance.
         max_violation: An iterate at the cap is used if its constraint violation is
             below this.
-        budget: A re-plan taking longer than this wall time [s] is discarded and the
-            controller falls back to TVLQR; None disables the check (reproducible runs).
+        budget: A re-plan taking longer than this wall time [s] is discarded (the
+            controller keeps the last re-plan, or TVLQR on the plan before the first);
+            None disables the check (reproducible runs).
         min_horizon: No re-plan when less than this time [s] remains to the catch.
         window: Re-plan only when at most this time [s] remains to the catch (the
             approach to the bar); TVLQR before. None: over the whole swing.
         codegen: Compile the re-plan NLP to C (cached on disk).
         catch: The plan's catch edge (``"rest"``: the swing ends at rest).
+        catch_speed: None: a re-plan of a rest plan ends at rest, as the plan does; a
+            bound [m/s]: it may arrive moving, the free hand no faster than this (the
+            gripper of a rest plan stops the robot either way). A short horizon can
+            seldom bring the whole robot to rest from a perturbed state within the
+            iteration cap; reaching the bar slowly it can.
     """
 
     period: float = 0.02
@@ -68,6 +80,7 @@ class MPCOptions:
     window: float | None = 0.5
     codegen: bool = True
     catch: str = "rest"
+    catch_speed: float | None = 0.5
 
     def __post_init__(self) -> None:
         check_fields(self, ("period", "tol", "max_violation"), check_positive)
@@ -77,6 +90,8 @@ class MPCOptions:
         knots = 3 if self.knots is None else self.knots
         if not isinstance(knots, int) or knots < 3 or self.max_iter < 1:
             raise InvalidParameter("MPCOptions needs knots >= 3 and max_iter >= 1")
+        if self.catch_speed is not None:
+            check_nonneg("MPCOptions", "catch_speed", self.catch_speed)
         if self.catch not in CATCH_EDGES:
             raise InvalidParameter(f"catch must be one of {tuple(CATCH_EDGES)}, "
                                    f"got {self.catch!r}")
@@ -108,6 +123,9 @@ class MPCStats:
 
 class MPCController:
     """Re-plans the current swing at a fixed rate; TVLQR gains between re-plans.
+
+    Attributes:
+        plan: The last adopted re-plan of the current phase (None: TVLQR on the plan).
 
     Args:
         tvlqr: The plan's TVLQR controller (references, gains, fallback).
@@ -141,10 +159,13 @@ class MPCController:
             ref = self.tvlqr.phases[p]
             x0 = ref(0.0)[0]
             nq = ref.robot.nq
+            rest = CATCH_EDGES[self.opt.catch].rest_required
             spec = PhaseSpec(ref.robot, tuple(ref.target), self._knots(p),
                              (x0[:nq], x0[nq:]),
-                             end_at_rest=CATCH_EDGES[self.opt.catch].rest_required, index=p)
+                             end_at_rest=rest and self.opt.catch_speed is None, index=p)
             nlp, block = build_phase(spec, Transcription(weights=_NO_COST))
+            if rest and self.opt.catch_speed is not None:
+                constrain_catch_speed(nlp, block, self.opt.catch_speed, "mpc")
             self._tracking_cost(nlp, block)
             b, blk = nlp.bounds(), nlp.block(f"{block.prefix}/x")
             self._nlps[p] = (nlp, block, blk.take(b["lbx"]).copy(), blk.take(b["ubx"]).copy())
@@ -236,13 +257,11 @@ class MPCController:
         self.stats.solve_times.append(wall)
         if solved is None:
             self.stats.failures += 1
-            self.plan = None
             return False
         w, report = solved
         self.stats.iterations.append(report.iterations)
         if self.opt.budget is not None and wall > self.opt.budget:
             self.stats.late += 1
-            self.plan = None
             return False
         self.plan, self._t0 = self._result(nlp, block, w, report), s
         return True

@@ -22,8 +22,9 @@ from numpy.typing import NDArray
 
 from monkeybar_pin._checks import check_fields, check_nonneg, check_positive
 from monkeybar_pin.errors import InvalidParameter, PlanningFailed
-from monkeybar_pin.ocp.dircol import PhaseSpec
+from monkeybar_pin.ocp.dircol import PhaseBlock, PhaseSpec
 from monkeybar_pin.ocp.guess import seed_guess
+from monkeybar_pin.ocp.nlp import NLP
 from monkeybar_pin.ocp.phase import PhaseResult, build_phase, result_from, sample_result
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
 from monkeybar_pin.ocp.schemes import SCHEMES
@@ -64,6 +65,18 @@ _GUESSES = (("noise", 0), ("noise", 1), ("linear", 0))
 Wrap = Callable[[Controller, tuple[Robot, ...]], Controller]
 
 
+def constrain_catch_speed(nlp: NLP, block: PhaseBlock, speed: float, name: str) -> None:
+    """Bound the free hand's speed at the last knot of ``block`` by ``speed`` [m/s].
+
+    The swing may then arrive moving (a catch with velocity) instead of at rest.
+    """
+    robot = block.spec.robot
+    q, v = block.X[-1, : robot.nq].T, block.X[-1, robot.nq:].T
+    pdot = dynamics_of(robot).frame(robot.free_hand_frame).pdot(q, v)
+    nlp.constrain(f"{name}/catch_speed", ca.sumsqr(pdot), -np.inf, speed**2)
+    nlp.structure.append(("catch_speed",))
+
+
 class Recovery:
     """Re-plans a missed swing from the state at the miss (``simulate(recovery=...)``).
 
@@ -90,13 +103,8 @@ class Recovery:
         solver = SolverOptions(max_iter=300, verify=False)
         for guess, seed in _GUESSES:
             nlp, block = build_phase(spec, tr)
-            speed = self.options.catch_speed
-            if speed is not None:
-                robot = spec.robot
-                q, v = block.X[-1, : robot.nq].T, block.X[-1, robot.nq:].T
-                pdot = dynamics_of(robot).frame(robot.free_hand_frame).pdot(q, v)
-                nlp.constrain("recovery/catch_speed", ca.sumsqr(pdot), 0.0, speed**2)
-                nlp.structure.append(("catch_speed",))
+            if self.options.catch_speed is not None:
+                constrain_catch_speed(nlp, block, self.options.catch_speed, "recovery")
             seed_guess(nlp, block, guess, seed)
             try:
                 w, report = solve_nlp(nlp, solver)
