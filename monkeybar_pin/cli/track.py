@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -16,9 +17,19 @@ from monkeybar_pin.cli._common import (
 )
 from monkeybar_pin.errors import InvalidParameter, ScenarioError
 from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.robot.rerooting import rooted_at
+from monkeybar_pin.tracking.estimation import Filtered
 from monkeybar_pin.tracking.perturb import PerturbationSpec, exact_model_runs, monte_carlo
-from monkeybar_pin.tracking.robustness import ScoreOptions, score
+from monkeybar_pin.tracking.protocols import Controller
+from monkeybar_pin.tracking.robustness import (
+    NOISE_WEIGHTS,
+    ScoreOptions,
+    filter_for,
+    noisy_sensor,
+    score,
+)
 from monkeybar_pin.tracking.simulate import SimOptions
+from monkeybar_pin.tracking.tvlqr import TrackingWeights
 
 
 def add_parser(sub: Any) -> None:
@@ -33,6 +44,10 @@ def add_parser(sub: Any) -> None:
     add_field_options(sim, SimOptions, ("capture_radius", "control_dt", "delay", "torque_lag"),
                       defaults=True, dest_prefix="sim.")
     track.add_argument("--seed", type=int, default=0, help="Monte-Carlo seed")
+    track.add_argument("--filter", action="store_true",
+                       help="TVLQR sees the EKF estimate (angles only, and the lower noise "
+                       "weights, when the sensors are noisy); needs --control-dt > 0 "
+                       "(default 0.005 s with --filter)")
     track.add_argument("--robustness", action="store_true",
                        help="robustness scores instead: 21 levels of six perturbations, "
                        "--trials per level; writes robustness.json and robustness.png")
@@ -72,6 +87,21 @@ def run_robustness(args: argparse.Namespace, traj: Trajectory) -> int:
     return EXIT_OK
 
 
+def _filtered(traj: Trajectory, spec: PerturbationSpec, options: SimOptions,
+              ) -> tuple[SimOptions, Callable[[Controller], Controller], TrackingWeights | None]:
+    """``--filter``: sampled control, a fresh EKF per trial, noise weights if noisy."""
+    if options.control_dt == 0.0:
+        options = dataclasses.replace(options, control_dt=0.005)
+    source = traj.robot()
+    robots = tuple(rooted_at(source, traj.grip_hand[p]) for p in range(traj.n_phases))
+    fo = filter_for(spec, options.control_dt)
+
+    def wrap(ctl: Controller) -> Controller:
+        return Filtered(ctl, robots, fo)
+
+    return options, wrap, NOISE_WEIGHTS if noisy_sensor(spec) else None
+
+
 def run(args: argparse.Namespace) -> int:
     """Exact-model runs, then the Monte-Carlo report; exit 1 if TVLQR misses on the exact model."""
     traj = load_trajectory(args.trajectory)
@@ -81,13 +111,17 @@ def run(args: argparse.Namespace) -> int:
         return run_robustness(args, traj)
     spec = _spec(args, PerturbationSpec, "perturb.")
     options = _spec(args, SimOptions, "sim.")
+    wrap, weights = None, None
+    if args.filter:
+        options, wrap, weights = _filtered(traj, spec, options)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     say = (lambda *_: None) if args.quiet else print
     runs = exact_model_runs(traj, options)
     for name, run_ in runs.items():
         say(f"exact model, {name:<9}: {run_.summary()}")
-    report = monte_carlo(traj, spec, trials=args.trials, seed=args.seed, options=options)
+    report = monte_carlo(traj, spec, trials=args.trials, seed=args.seed, options=options,
+                         weights=weights, wrap=wrap)
     say(f"{args.trials} perturbed trials (seed {args.seed}, capture radius "
         f"{1e3 * options.capture_radius:g} mm; distance at the catch, or closest approach "
         "on a miss):")

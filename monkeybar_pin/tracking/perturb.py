@@ -14,7 +14,7 @@ perturbations under TVLQR and open loop and returns a :class:`RobustnessReport`.
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -29,6 +29,7 @@ from monkeybar_pin.robot.editing import edit_robot
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.urdf import parse_urdf
 from monkeybar_pin.tracking.noise import Noise
+from monkeybar_pin.tracking.protocols import Controller
 from monkeybar_pin.tracking.results import SimResult
 from monkeybar_pin.tracking.simulate import Plant, SimOptions, simulate
 from monkeybar_pin.tracking.tvlqr import TrackingWeights, TVLQRController
@@ -264,7 +265,8 @@ def exact_model_runs(traj: Trajectory, options: SimOptions | None = None,
 def monte_carlo(traj: Trajectory, spec: PerturbationSpec | None = None, *, trials: int = 20,
                 seed: int = 0, weights: TrackingWeights | None = None,
                 options: SimOptions | None = None, modes: tuple[str, ...] = ("tvlqr", "open_loop"),
-                model: Robot | None = None) -> RobustnessReport:
+                model: Robot | None = None,
+                wrap: Callable[[Controller], Controller] | None = None) -> RobustnessReport:
     """Track ``traj`` on ``trials`` seeded perturbed plants with each controller.
 
     Trial ``i`` draws its perturbation from ``numpy.random.default_rng([seed, i])``;
@@ -280,6 +282,8 @@ def monte_carlo(traj: Trajectory, spec: PerturbationSpec | None = None, *, trial
         options: Simulator settings (capture radius, tolerances).
         modes: Controllers to run: ``"tvlqr"`` and/or ``"open_loop"``.
         model: The planning model (default ``traj.robot()``).
+        wrap: Called on the TVLQR controller before each trial, e.g. to put a fresh
+            state filter in front of it (the open loop is not wrapped).
 
     Raises:
         InvalidParameter: ``trials < 1`` or an unknown mode.
@@ -302,7 +306,8 @@ def monte_carlo(traj: Trajectory, spec: PerturbationSpec | None = None, *, trial
     for pert in perts:
         plant = pert.plant(source)
         x0 = start + np.asarray(pert.initial_error)
-        for m, ctl in controllers.items():
+        for m, tvlqr in controllers.items():
+            ctl: Controller = wrap(tvlqr) if wrap is not None and m == "tvlqr" else tvlqr
             results[m].append(simulate(traj, ctl, plant, x0=x0, options=options,
                                        noise=pert.noise))
     stats = {m: ModeStats.from_results(m, r) for m, r in results.items()}
