@@ -141,7 +141,8 @@ def markdown(args: argparse.Namespace, all_scores: dict[str, RobustnessScores],
              "their gains are the lower noise weights); MPC re-plans at 50 Hz in the last "
              "0.5 s before each catch, the free hand arriving no faster than "
              f"{MPCOptions().catch_speed:g} m/s, and keeps its last re-plan when one fails "
-             "(no wall-clock budget here, so that the scores are reproducible).", "", "| sweep | varied | maximum |", "|---|---|---|"]
+             "(no wall-clock budget here, so that the scores are reproducible).", "",
+             "| sweep | varied | maximum |", "|---|---|---|"]
     lines += [f"| {s.name} | {s.label} | {s.maximum:g} {s.unit} |" for s in SWEEPS]
     for name, sc in all_scores.items():
         lines += ["", f"## {name}", "", *_score_table(sc), "",
