@@ -173,3 +173,21 @@ def test_impact_catch_stops_the_hand_and_loses_energy(ricmonk) -> None:
             target = edge.target
             kin = 0.5 * x[3:] @ pin.crba(target.model, target.data(), x[:3]) @ x[3:]
             assert kin == pytest.approx(after, abs=1e-9)
+
+
+@pytest.mark.slow
+def test_ricmonk_ladder_traverse_from_dead_hang_verifies() -> None:
+    """The published setting (``scenarios/ricmonk.toml``): from dead hang over 5 bars
+    0.34 m apart, every catch on its bar, re-integrated error below 1e-3, torques within
+    6 N m and speeds within 12 rad/s (to IPOPT's bound relaxation), with the joint
+    limits enforced. About 3.5 minutes on one core."""
+    from monkeybar_pin import load_scenario
+
+    spec = load_scenario(Path(__file__).resolve().parents[1] / "scenarios" / "ricmonk.toml")
+    assert len(spec.layout) == 5 and spec.start == "dead_hang"
+    traj = plan_traverse(spec)
+    assert traj.n_phases == 4
+    assert traj.verification["max_state_error"] < 1e-3
+    assert traj.verification["max_hand_error"] < 1e-6
+    assert np.abs(traj.tau).max() <= 6.0 + 1e-6 and np.abs(traj.v).max() <= 12.0 + 1e-6
+    assert spec.transcription.joint_limits and spec.transcription.max_speed == 12.0
