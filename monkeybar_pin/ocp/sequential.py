@@ -234,9 +234,10 @@ def solve_by_cost(spec: TraverseSpec, graph: PhaseGraph, progress: Progress | No
     for p in range(len(graph.phases)):
         best: dict[int, Path] = {}
         for cost, results, rounds in paths:
-            if reach_problem(phase_start(graph, p, results), spec.transcription) is not None:
+            start = phase_start(graph, p, results)
+            if reach_problem(start, spec.transcription) is not None:
                 continue
-            for pose in [None, *range(catch_pose_count(phase_start(graph, p, results)))]:
+            for pose in [None, *range(catch_pose_count(start))]:
                 res, done, outcome = solve_one(spec, graph, p, results, None, pose)
                 if outcome is not None:
                     tried[p] += outcome.attempts
