@@ -9,7 +9,10 @@ import pytest
 from monkeybar_pin import BarLayout, TraverseSpec, plan_traverse
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.robot.model import load_robot
+from monkeybar_pin.tracking.estimation import Filtered, FilterOptions
 from monkeybar_pin.tracking.mpc import MPCController, MPCOptions
+from monkeybar_pin.tracking.perturb import PerturbationSpec
 from monkeybar_pin.tracking.simulate import SimOptions, simulate
 from monkeybar_pin.tracking.tvlqr import TVLQRController
 
@@ -70,6 +73,8 @@ def test_options_are_validated(traj) -> None:  # noqa: ANN001
         MPCOptions(catch="glue")
     with pytest.raises(InvalidParameter):
         MPCOptions(catch_speed=-1.0)
+    with pytest.raises(InvalidParameter):
+        MPCOptions(trigger=-1.0)
     with pytest.raises(InvalidParameter, match="closed-loop"):
         MPCController(TVLQRController.from_trajectory(traj, open_loop=True))
 
@@ -115,3 +120,39 @@ def test_a_failed_replan_keeps_the_last_one(tvlqr) -> None:  # noqa: ANN001
     mpc._solve = lambda nlp: None  # type: ignore[method-assign]  # noqa: ARG005
     assert not mpc.replan(1, 0.32, ref(0.32)[0])
     assert mpc.plan is adopted and mpc.stats.failures == 1
+
+
+def _filtered(tvlqr, trigger):  # noqa: ANN001, ANN202
+    """MPC behind the EKF (angles and rates, 5 ms samples)."""
+    mpc = MPCController(tvlqr, MPCOptions(budget=None, codegen=False, trigger=trigger))
+    robots = tuple(ph.robot for ph in tvlqr.phases)
+    return mpc, Filtered(mpc, robots, FilterOptions(period=0.005))
+
+
+def test_no_replan_within_the_estimates_uncertainty(traj, tvlqr) -> None:  # noqa: ANN001
+    """On the exact model the estimate stays within its uncertainty of the plan: MPC
+    skips every re-plan and its torques are those of TVLQR on the same estimate."""
+    mpc, ctl = _filtered(tvlqr, MPCOptions().trigger)
+    res = simulate(traj, ctl, options=SAMPLED)
+    robots = tuple(ph.robot for ph in tvlqr.phases)
+    ref = simulate(traj, Filtered(tvlqr, robots, FilterOptions(period=0.005)),
+                   options=SAMPLED)
+    assert res.success and mpc.stats.skipped > 20 and not mpc.stats.solve_times
+    assert [ph.hand_error for ph in res.phases] == pytest.approx(
+        [ph.hand_error for ph in ref.phases], abs=1e-12)
+
+
+def test_a_model_error_triggers_replans(traj, tvlqr) -> None:  # noqa: ANN001
+    """With 30 % heavier, stiffer links the estimate leaves the plan: MPC re-plans, and
+    re-plans less often than with the gate open."""
+    model = load_robot(traj.urdf)
+    pert = PerturbationSpec(mass_error=0.3, inertia_error=0.3).sample(
+        model, np.random.default_rng(3))
+    counts = {}
+    gate = MPCOptions().trigger
+    for trigger in (gate, None):
+        mpc, ctl = _filtered(tvlqr, trigger)
+        res = simulate(traj, ctl, pert.plant(model), options=SAMPLED)
+        assert res.success
+        counts[trigger] = len(mpc.stats.solve_times)
+    assert 0 < counts[gate] < counts[None]

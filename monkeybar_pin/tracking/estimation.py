@@ -15,7 +15,9 @@ process noise (``Q_d`` its exact discretisation, standing for the model error) a
 accurate, the rates noisy, and the model infers the velocity from the angles. At every
 catch (a new phase, or the phase clock starting again) the filter is reset: its prior is the
 controller's start state of the phase with :attr:`FilterOptions.initial_std`.
-:class:`Filtered` puts the filter in front of any controller.
+:class:`Filtered` puts the filter in front of any controller, and tells a controller
+that is :class:`~monkeybar_pin.tracking.protocols.UncertaintyAware` the estimate's
+covariance.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from monkeybar_pin._checks import check_fields, check_nonneg, check_positive
 from monkeybar_pin.robot.model import Robot
-from monkeybar_pin.tracking.protocols import Controller
+from monkeybar_pin.tracking.protocols import Controller, UncertaintyAware
 from monkeybar_pin.tracking.tvlqr import dynamics, linearize, wrap_angle
 
 
@@ -103,6 +105,11 @@ class EKF:
     def x(self) -> NDArray[np.float64]:
         """The state estimate ``[q, v]``."""
         return self.z[: self.nx]
+
+    @property
+    def covariance(self) -> NDArray[np.float64]:
+        """The covariance of the estimate ``[q, v]`` [rad^2, (rad/s)^2]."""
+        return self.P[: self.nx, : self.nx].copy()
 
     def reset(self, prior: ArrayLike) -> None:
         """Restart from ``prior`` ``[q, v]`` (no disturbance) with the initial deviations."""
@@ -190,5 +197,7 @@ class Filtered:
             ekf.predict(self._u)
         est = ekf.update(x)
         self._phase, self._s = p, s
+        if isinstance(self.inner, UncertaintyAware):
+            self.inner.observe_covariance(ekf.covariance)
         self._u = np.asarray(self.inner.control(p, s, est), dtype=float)
         return self._u

@@ -17,6 +17,18 @@ adopted re-plan of the phase, or, before the first one, TVLQR on the plan. (Fall
 back to the plan after a re-plan had moved the catch switched between two
 references that end at different times and states, which missed catches under model
 error that either alone made.)
+
+Behind a state filter (:class:`~monkeybar_pin.tracking.estimation.Filtered`, which
+passes the estimate's covariance ``P``) a re-plan is triggered only when the estimate
+has left the tracked reference by far more than its uncertainty: when the squared
+Mahalanobis distance ``e^T P^-1 e`` of the deviation ``e`` from the reference (the
+last re-plan, or the plan) exceeds :attr:`MPCOptions.trigger`. Under sensor noise
+alone the closed loop wanders from the plan by more than the estimate's own
+uncertainty, by deviations that the TVLQR feedback absorbs; re-plans from those noisy
+estimates hit the iteration cap far more often and missed catches that TVLQR on the
+same estimate made. A model error moves the state much further (see
+:attr:`MPCOptions.trigger`) and still re-plans. Without a covariance every period
+re-plans.
 """
 
 from __future__ import annotations
@@ -68,6 +80,16 @@ class MPCOptions:
             gripper of a rest plan stops the robot either way). A short horizon can
             seldom bring the whole robot to rest from a perturbed state within the
             iteration cap; reaching the bar slowly it can.
+        trigger: Re-plan only when the squared Mahalanobis distance of the estimate
+            from the tracked reference, under the estimate's covariance, exceeds this;
+            None: re-plan every period. Needs a covariance
+            (:meth:`MPCController.observe_covariance`); without one every period
+            re-plans. The default (about 32 standard deviations) is measured on the
+            6-bar plan behind the scores' filters: with velocity noise alone
+            (0.04-0.24 rad/s) the distance stays below 40-80 in 90 % of the re-plan
+            instants, with a 15-30 % model error its median is 600-2500. (The
+            chi-square 99 % point, 13.3, re-planned on noise and lowered the
+            velocity-noise score below TVLQR's.)
     """
 
     period: float = 0.02
@@ -81,6 +103,7 @@ class MPCOptions:
     codegen: bool = True
     catch: str = "rest"
     catch_speed: float | None = 0.5
+    trigger: float | None = 1000.0
 
     def __post_init__(self) -> None:
         check_fields(self, ("period", "tol", "max_violation"), check_positive)
@@ -92,6 +115,8 @@ class MPCOptions:
             raise InvalidParameter("MPCOptions needs knots >= 3 and max_iter >= 1")
         if self.catch_speed is not None:
             check_nonneg("MPCOptions", "catch_speed", self.catch_speed)
+        if self.trigger is not None:
+            check_nonneg("MPCOptions", "trigger", self.trigger)
         if self.catch not in CATCH_EDGES:
             raise InvalidParameter(f"catch must be one of {tuple(CATCH_EDGES)}, "
                                    f"got {self.catch!r}")
@@ -113,12 +138,15 @@ class MPCStats:
         iterations: Iterations of every re-plan.
         failures: Re-plans that failed (no feasible iterate).
         late: Re-plans discarded for exceeding the budget.
+        skipped: Periods without a re-plan because the estimate was within its
+            uncertainty of the reference (:attr:`MPCOptions.trigger`).
     """
 
     solve_times: list[float] = field(default_factory=list)
     iterations: list[int] = field(default_factory=list)
     failures: int = 0
     late: int = 0
+    skipped: int = 0
 
 
 class MPCController:
@@ -142,6 +170,15 @@ class MPCController:
         self._phase, self._s, self._next = -1, np.inf, 0.0
         self.plan: PhaseResult | None = None
         self._t0 = 0.0
+        self._covariance: NDArray[np.float64] | None = None
+
+    def observe_covariance(self, covariance: NDArray[np.float64]) -> None:
+        """Take the covariance of the next state estimate [rad^2, (rad/s)^2].
+
+        Called by :class:`~monkeybar_pin.tracking.estimation.Filtered` before every
+        :meth:`control`; it gates the re-plans (:attr:`MPCOptions.trigger`).
+        """
+        self._covariance = np.asarray(covariance, dtype=float)
 
     @property
     def n_phases(self) -> int:
@@ -229,14 +266,22 @@ class MPCController:
                 return np.asarray(err.best_iterate, dtype=float), report
             return None
 
+    def _remaining(self, p: int, s: float) -> float:
+        """Time [s] from phase time ``s`` to the catch of the tracked reference."""
+        end = (self._t0 + self.plan.duration if self.plan is not None
+               else self.tvlqr.phases[p].duration)
+        return end - s
+
+    def _in_window(self, remaining: float) -> bool:
+        """Whether a re-plan is due with ``remaining`` [s] to the catch."""
+        return remaining >= self.opt.min_horizon and (self.opt.window is None
+                                                      or remaining <= self.opt.window)
+
     def replan(self, p: int, s: float, x: ArrayLike) -> bool:
         """Re-plan phase ``p`` from state ``x`` at phase time ``s`` [s]; True if adopted."""
         x = np.asarray(x, dtype=float)
-        ref = self.tvlqr.phases[p]
-        end = self._t0 + self.plan.duration if self.plan is not None else ref.duration
-        remaining = end - s
-        if remaining < self.opt.min_horizon or (self.opt.window is not None
-                                                  and remaining > self.opt.window):
+        remaining = self._remaining(p, s)
+        if not self._in_window(remaining):
             return False
         nlp, block, lb, ub = self._problem(p)
         n, pre = self._knots(p), block.prefix
@@ -279,6 +324,28 @@ class MPCController:
         return PhaseResult(block.spec, block.scheme.name, np.r_[0.0, np.cumsum(h)], X[:, :nq],
                            X[:, nq:], A, U, Um, h, report, None)
 
+    def _deviation(self, p: int, s: float, x: NDArray[np.float64],
+                   ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``(e, u)``: the state minus the tracked reference at ``s``, and its torque."""
+        if self.plan is None:
+            xr, u = self.tvlqr.phases[p](s)
+        else:
+            q, v, u = sample_result(self.plan, min(max(s - self._t0, 0.0),
+                                                   self.plan.duration))
+            xr = np.concatenate([q, v])
+        e = x - xr
+        nq = self.tvlqr.phases[p].robot.nq
+        e[:nq] = wrap_angle(e[:nq])
+        return e, u
+
+    def _significant(self, p: int, s: float, x: NDArray[np.float64]) -> bool:
+        """Whether the estimate is further from the reference than its uncertainty."""
+        P, trigger = self._covariance, self.opt.trigger
+        if P is None or trigger is None:
+            return True
+        e = self._deviation(p, s, x)[0]
+        return float(e @ np.linalg.solve(P, e)) > trigger
+
     def control(self, p: int, s: float, x: ArrayLike) -> NDArray[np.float64]:
         """Torque [N m] at phase time ``s`` [s] and (estimated) state ``x``."""
         x = np.asarray(x, dtype=float)
@@ -286,14 +353,15 @@ class MPCController:
             self.plan, self._next, self._t0 = None, 0.0, 0.0
         self._phase, self._s = p, s
         if s >= self._next - 1e-9:
-            self.replan(p, s, x)
+            if self._in_window(self._remaining(p, s)):
+                if self._significant(p, s, x):
+                    self.replan(p, s, x)
+                else:
+                    self.stats.skipped += 1
             self._next = s + self.opt.period
         if self.plan is None:
             return self.tvlqr.control(p, s, x)
         plan, ref = self.plan, self.tvlqr.phases[p]
-        tau = min(max(s - self._t0, 0.0), plan.duration)
-        q, v, u = sample_result(plan, tau)
-        e = x - np.concatenate([q, v])
-        e[: plan.q.shape[1]] = wrap_angle(e[: plan.q.shape[1]])
+        e, u = self._deviation(p, s, x)
         s_nominal = max(ref.duration - (self._t0 + plan.duration - s), 0.0)
         return u - self.tvlqr.gain(p, s_nominal) @ e

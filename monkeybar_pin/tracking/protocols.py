@@ -1,13 +1,16 @@
 """What the simulator asks of the objects it is given: controllers and recovery.
 
 :class:`Controller` gives the torques of a planned phase; :class:`Recoverer`
-re-plans a missed swing. Both are structural (``typing.Protocol``).
+re-plans a missed swing; a controller that is also :class:`UncertaintyAware` is told
+the covariance of the state estimate it is given (by
+:class:`~monkeybar_pin.tracking.estimation.Filtered`). All are structural
+(``typing.Protocol``).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Protocol
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -40,3 +43,11 @@ class Recoverer(Protocol):
 
         Returns ``(control, duration [s], knot times [s])``, or None to give up.
         """
+
+
+@runtime_checkable
+class UncertaintyAware(Protocol):
+    """A controller that uses the covariance of the state estimate it acts on."""
+
+    def observe_covariance(self, covariance: NDArray[np.float64]) -> None:
+        """Take the covariance of the next estimate ``[q, v]`` [rad^2, (rad/s)^2]."""
