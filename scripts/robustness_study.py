@@ -14,6 +14,7 @@ import argparse
 import pickle
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -30,12 +31,15 @@ from monkeybar_pin.tracking.robustness import (
     RobustnessScores,
     ScoreOptions,
     filter_for,
+    recover_misses,
     score,
 )
 from monkeybar_pin.tracking.simulate import SimOptions, simulate
 from monkeybar_pin.tracking.tvlqr import TVLQRController
 
 ROOT = Path(__file__).resolve().parents[1]
+MPC = MPCOptions(budget=None)
+"""The MPC of the scores: no wall-clock budget, so that they are reproducible."""
 HEIGHTS = [0.0, 0.2, -0.1, 0.3, 0.0, 0.1]
 
 
@@ -108,19 +112,30 @@ def _score_table(scores: RobustnessScores) -> list[str]:
             + ["| " + " | ".join(r) + " |" for r in rows[1:]])
 
 
-def _recovery(all_scores: dict[str, RobustnessScores]) -> tuple[int, int]:
-    missed = recovered = 0
-    for sc in all_scores.values():
+def recovery_counts(trajs: dict[str, Trajectory], all_scores: dict[str, RobustnessScores],
+                    mpc: MPCOptions) -> list[tuple[str, str, str, int, int]]:
+    """Re-run the missed runs of TVLQR and MPC in the model-error and delay sweeps.
+
+    Returns:
+        ``(plan, controller, sweep, missed, completed with recovery)`` per group.
+    """
+    rows = []
+    for plan, sc in all_scores.items():
         for c, res in sc.results.items():
             for name in ("model_error", "delay"):
-                if c != "open_loop" and name in res:
-                    missed += res[name].missed
-                    recovered += res[name].recovered
-    return missed, recovered
+                if c == "open_loop" or name not in res:
+                    continue
+                misses = res[name].misses
+                done = recover_misses(trajs[plan], c, name, misses, sc.options,
+                                      mpc=mpc) if misses else 0
+                rows.append((plan, c, name, len(misses), done))
+                print(f"recovery, {plan}, {c} {name}: {done} of {len(misses)}")
+    return rows
 
 
 def markdown(args: argparse.Namespace, all_scores: dict[str, RobustnessScores],
-             row: dict[str, float], timing: dict[str, float], wall: float) -> str:
+             row: dict[str, float], timing: dict[str, float], wall: float,
+             recovery: list[tuple[str, str, str, int, int]]) -> str:
     """The generated report."""
     opt = next(iter(all_scores.values())).options
     lines = ["# Robustness of the controllers", "",
@@ -147,7 +162,8 @@ def markdown(args: argparse.Namespace, all_scores: dict[str, RobustnessScores],
     for name, sc in all_scores.items():
         lines += ["", f"## {name}", "", *_score_table(sc), "",
                   f"Wall time {sc.wall_time:.0f} s."]
-    missed, recovered = _recovery(all_scores)
+    missed = sum(r[3] for r in recovery)
+    recovered = sum(r[4] for r in recovery)
     lines += ["", "## Velocity-measurement noise 0.2 rad/s + 1 deg", "",
               f"{args.noise_trials} trials on the first plan, with the default +-10% mass "
               "and inertia error and 1 deg initial error of `monkeybar track`; noise "
@@ -159,9 +175,14 @@ def markdown(args: argparse.Namespace, all_scores: dict[str, RobustnessScores],
               "| controller | all caught |", "|---|---|"]
     lines += [f"| {k} | {100 * v:.0f}% |" for k, v in row.items()]
     lines += ["", "## Recovery", "",
-              f"Runs of TVLQR and MPC with a missed catch in the model-error and delay "
-              f"sweeps (both plans): {missed}; completed by the recovery swing: "
-              f"{recovered} ({100 * recovered / max(missed, 1):.0f}%).", "",
+              "The runs of TVLQR and MPC with a missed catch in the model-error and delay "
+              "sweeps, run again with recovery (`recover_misses`: the grip is kept and a "
+              "new swing to the same bar is planned from the state at the miss): "
+              f"{missed} missed, {recovered} completed "
+              f"({100 * recovered / max(missed, 1):.0f}%).", "",
+              "| plan | controller | sweep | missed | completed |", "|---|---|---|---|---|"]
+    lines += [f"| {plan} | {c} | {name} | {m} | {d} |" for plan, c, name, m, d in recovery]
+    lines += ["",
               "## MPC re-plan time", "",
               f"Exact-model run on the first plan, re-planning over the whole swing with "
               f"20 knots, compiled IPOPT (C code, {timing['n']:.0f} re-plans, median "
@@ -198,12 +219,14 @@ def main(argv: list[str] | None = None) -> int:
         first = next(part for part in parts if part["row"])
         args.noise_trials = first["noise_trials"]
         args.argv = first["argv"]
+        rec = recovery_counts(plans(False), merged, MPC)
         text = markdown(args, merged, first["row"], first["timing"],
-                        sum(part["wall"] for part in parts))
+                        sum(part["wall"] for part in parts) + time.perf_counter() - t0, rec)
         (args.output or ROOT / "docs" / "robustness_control.md").write_text(text)
         return 0
-    opt = (ScoreOptions(levels=3, trials=1, sweeps=("model_error", "delay")) if args.quick
-           else ScoreOptions(levels=args.levels, trials=args.trials))
+    opt = (ScoreOptions(levels=3, trials=1, sweeps=("model_error", "delay"), recover=False)
+           if args.quick else ScoreOptions(levels=args.levels, trials=args.trials,
+                                           recover=False))
     if args.quick:
         args.noise_trials = 1
     trajs = all_plans = plans(args.quick)
@@ -213,7 +236,7 @@ def main(argv: list[str] | None = None) -> int:
     all_scores = {}
     for name, traj in trajs.items():
         all_scores[name] = score(traj, controllers, opt, progress=print,
-                                 mpc=MPCOptions(budget=None, codegen=not args.quick))
+                                 mpc=replace(MPC, codegen=not args.quick))
         print(name, all_scores[name].rows())
     first = next(iter(all_plans.values()))
     row, timing = {}, {k: float("nan") for k in ("n", "median", "p99", "max", "iterations",
@@ -230,8 +253,10 @@ def main(argv: list[str] | None = None) -> int:
                                             "wall": time.perf_counter() - t0}))
         return 0
     output = args.output or (None if args.quick else ROOT / "docs" / "robustness_control.md")
+    rec = recovery_counts(trajs, all_scores, replace(MPC, codegen=not args.quick))
     if output is not None:
-        output.write_text(markdown(args, all_scores, row, timing, time.perf_counter() - t0))
+        output.write_text(markdown(args, all_scores, row, timing, time.perf_counter() - t0,
+                                   rec))
         print(f"wrote {output}")
     return 0
 

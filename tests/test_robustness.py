@@ -10,7 +10,7 @@ import pytest
 from monkeybar_pin import BarLayout, TraverseSpec, cli, plan_traverse
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.trajectory import Trajectory
-from monkeybar_pin.tracking.robustness import SWEEPS, ScoreOptions, score
+from monkeybar_pin.tracking.robustness import SWEEPS, ScoreOptions, recover_misses, score
 
 
 @pytest.fixture(scope="module")
@@ -45,6 +45,21 @@ def test_severe_level_fails_and_stops_early(traj) -> None:  # noqa: ANN001
     res = score(traj, ("open_loop",), opts).results["open_loop"]["model_error"]
     assert res.passed == [True, False] and res.score == 0.5
     assert res.success[1] == 0.0 and res.missed == 1
+
+
+def test_misses_rerun_with_recovery_as_in_the_scoring(traj) -> None:  # noqa: ANN001
+    """The misses recorded without recovery, re-run with it, complete as many runs as a
+    scoring with recovery does; the misses are the same either way."""
+    opts = ScoreOptions(levels=2, trials=2, sweeps=("model_error",), recover=False)
+    plain = score(traj, ("tvlqr",), opts).results["tvlqr"]["model_error"]
+    assert plain.missed == len(plain.misses) >= 1 and plain.recovered == 0
+    assert all(value == 0.5 for value, _ in plain.misses)
+    again = score(traj, ("tvlqr",), ScoreOptions(levels=2, trials=2, sweeps=("model_error",))
+                  ).results["tvlqr"]["model_error"]
+    assert again.misses == plain.misses and again.passed == plain.passed
+    assert recover_misses(traj, "tvlqr", "model_error", plain.misses, opts) == again.recovered
+    with pytest.raises(InvalidParameter):
+        recover_misses(traj, "tvlqr", "wind", plain.misses, opts)
 
 
 def test_options_are_validated(traj) -> None:  # noqa: ANN001

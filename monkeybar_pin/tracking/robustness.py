@@ -32,6 +32,7 @@ from monkeybar_pin.tracking.mpc import MPCController, MPCOptions
 from monkeybar_pin.tracking.perturb import PerturbationSpec
 from monkeybar_pin.tracking.protocols import Controller
 from monkeybar_pin.tracking.recovery import Recovery
+from monkeybar_pin.tracking.results import SimResult
 from monkeybar_pin.tracking.simulate import SimOptions, simulate
 from monkeybar_pin.tracking.tvlqr import TrackingWeights, TVLQRController
 
@@ -127,6 +128,8 @@ class SweepResult:
         passed: Whether each level passed.
         missed: Runs with a missed catch (over all levels).
         recovered: Of those, runs that the recovery swing completed.
+        misses: ``(level value, trial)`` of every run with a missed catch (to re-run
+            it with recovery: :func:`recover_misses`).
     """
 
     values: list[float]
@@ -134,6 +137,7 @@ class SweepResult:
     passed: list[bool] = field(default_factory=list)
     missed: int = 0
     recovered: int = 0
+    misses: list[tuple[float, int]] = field(default_factory=list)
 
     @property
     def score(self) -> float:
@@ -230,30 +234,66 @@ def filter_for(spec: PerturbationSpec, period: float) -> FilterOptions:
                          accel_std=0.2 if noisy else 20.0, measure_velocity=not noisy)
 
 
-def _level(traj: Trajectory, make: Factory, sweep: Sweep, value: float, model: Robot,
-           options: ScoreOptions, recovery: Recovery | None, out: SweepResult) -> None:
-    """Run the trials of one level into ``out`` (stops once the level cannot pass)."""
+def _trial(traj: Trajectory, make: Factory, sweep: Sweep, value: float, trial: int,
+           model: Robot, options: ScoreOptions, recovery: Recovery | None) -> SimResult:
+    """One seeded trial of the level ``value`` of ``sweep``."""
     spec, sim = sweep.setup(value, options.control_dt)
     sim_options = replace(SimOptions(control_dt=options.control_dt, rtol=1e-7, atol=1e-7),
                           **sim)
+    pert = spec.sample(model, np.random.default_rng([options.seed, trial]))
+    ctl = make(spec)
+    x0 = ctl.start_state(0) + np.asarray(pert.initial_error)
+    return simulate(traj, ctl, pert.plant(model), x0=x0, options=sim_options,
+                    noise=pert.noise, recovery=recovery)
+
+
+def _level(traj: Trajectory, make: Factory, sweep: Sweep, value: float, model: Robot,
+           options: ScoreOptions, recovery: Recovery | None, out: SweepResult) -> None:
+    """Run the trials of one level into ``out`` (stops once the level cannot pass)."""
     trials = options.trials if sweep.random else 1
     allowed = int(np.floor((1.0 - options.threshold) * trials + 1e-9))
     done, good = 0, 0
     for i in range(trials):
-        pert = spec.sample(model, np.random.default_rng([options.seed, i]))
-        ctl = make(spec)
-        x0 = ctl.start_state(0) + np.asarray(pert.initial_error)
-        res = simulate(traj, ctl, pert.plant(model), x0=x0,
-                       options=sim_options, noise=pert.noise, recovery=recovery)
+        res = _trial(traj, make, sweep, value, i, model, options, recovery)
         clean = res.success and not res.missed
         done, good = done + 1, good + clean
         if not clean:
             out.missed += 1
             out.recovered += int(res.success)
+            out.misses.append((value, i))
         if done - good > allowed:
             break
     out.success.append(good / done)
     out.passed.append(done == trials and good >= options.threshold * trials - 1e-9)
+
+
+def recovery_of(model: Robot, options: ScoreOptions) -> Recovery:
+    """The recovery of missed catches in a scoring (behind its own state filter)."""
+    return Recovery(model, wrap=lambda c, robots: Filtered(
+        c, robots, FilterOptions(period=options.control_dt)))
+
+
+def recover_misses(traj: Trajectory, controller: str, sweep: str,
+                   misses: list[tuple[float, int]], options: ScoreOptions, *,
+                   model: Robot | None = None, mpc: MPCOptions | None = None) -> int:
+    """Re-run the missed trials of a scoring with recovery; the number completed.
+
+    The trials are those of ``SweepResult.misses`` (scored with ``recover=False``,
+    which leaves the misses the same: a level stops at the same runs either way).
+
+    Raises:
+        InvalidParameter: Unknown controller or sweep.
+    """
+    model = model or load_robot(traj.urdf)
+    found = [s for s in SWEEPS if s.name == sweep]
+    if not found:
+        raise InvalidParameter(f"unknown sweep {sweep!r}; choose from "
+                               f"{[s.name for s in SWEEPS]}")
+    make = controller_factories(traj, (controller,), model, options.control_dt,
+                                mpc)[controller]
+    recovery = recovery_of(model, options)
+    return sum(int(_trial(traj, make, found[0], value, trial, model, options,
+                          recovery).success) for value, trial in misses)
 
 
 def score(traj: Trajectory, controllers: tuple[str, ...] = CONTROLLERS,
@@ -281,10 +321,8 @@ def score(traj: Trajectory, controllers: tuple[str, ...] = CONTROLLERS,
     results: dict[str, dict[str, SweepResult]] = {}
     for name, make in makers.items():
         results[name] = {}
-        recovery = None
-        if options.recover and name != "open_loop":
-            recovery = Recovery(model, wrap=lambda c, robots: Filtered(
-                c, robots, FilterOptions(period=options.control_dt)))
+        recovery = (recovery_of(model, options)
+                    if options.recover and name != "open_loop" else None)
         for sweep in sweeps:
             values = np.linspace(0.0, sweep.maximum, options.levels).tolist()
             out = SweepResult(values)
