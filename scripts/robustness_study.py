@@ -154,9 +154,13 @@ def markdown(args: argparse.Namespace, all_scores: dict[str, RobustnessScores],
              f"sampled every {1e3 * opt.control_dt:g} ms (zero-order hold); TVLQR and MPC "
              "see the state through the EKF (angles only at the noisy-sensor levels, where "
              "their gains are the lower noise weights); MPC re-plans at 50 Hz in the last "
-             "0.5 s before each catch, the free hand arriving no faster than "
+             "0.5 s before each catch, when the estimate's squared Mahalanobis distance from "
+             f"the tracked reference exceeds {MPCOptions().trigger:g} (`MPCOptions.trigger`), "
+             "the free hand arriving no faster than "
              f"{MPCOptions().catch_speed:g} m/s, and keeps its last re-plan when one fails "
-             "(no wall-clock budget here, so that the scores are reproducible).", "",
+             "(no wall-clock budget here, so that the scores are reproducible). The levels "
+             "are scored without recovery; the missed runs are then run again with it "
+             "(Recovery, below).", "",
              "| sweep | varied | maximum |", "|---|---|---|"]
     lines += [f"| {s.name} | {s.label} | {s.maximum:g} {s.unit} |" for s in SWEEPS]
     for name, sc in all_scores.items():
