@@ -24,6 +24,7 @@ from monkeybar_pin.robot.model import load_robot
 from monkeybar_pin.tracking.estimation import Filtered, FilterOptions
 from monkeybar_pin.tracking.mpc import MPCController, MPCOptions
 from monkeybar_pin.tracking.perturb import PerturbationSpec
+from monkeybar_pin.tracking.recovery import RecoveryOptions
 from monkeybar_pin.tracking.robustness import (
     NOISE_WEIGHTS,
     SWEEPS,
@@ -160,7 +161,9 @@ def markdown(args: argparse.Namespace, all_scores: dict[str, RobustnessScores],
     lines += [f"| {k} | {100 * v:.0f}% |" for k, v in row.items()]
     lines += ["", "## Recovery", "",
               f"Runs of TVLQR and MPC with a missed catch in the model-error and delay "
-              f"sweeps (both plans): {missed}; completed by the recovery swing: "
+              f"sweeps (both plans): {missed}; completed by the recovery (up to "
+              f"{RecoveryOptions().attempts} swings per phase, each after the first "
+              f"re-aimed by the miss of the one before): "
               f"{recovered} ({100 * recovered / max(missed, 1):.0f}%).", "",
               "## MPC re-plan time", "",
               f"Exact-model run on the first plan, re-planning over the whole swing with "

@@ -13,6 +13,7 @@ from monkeybar_pin.robot.dynamics import dynamics_of
 from monkeybar_pin.robot.model import load_robot
 from monkeybar_pin.robot.rerooting import rooted_at
 from monkeybar_pin.tracking.estimation import Filtered, FilterOptions
+from monkeybar_pin.tracking.perturb import PerturbationSpec
 from monkeybar_pin.tracking.recovery import Recovery, RecoveryOptions
 from monkeybar_pin.tracking.simulate import SimOptions, simulate
 from monkeybar_pin.tracking.tvlqr import TVLQRController
@@ -76,6 +77,28 @@ def test_catch_with_velocity_bounds_the_hand_speed(traj) -> None:  # noqa: ANN00
     assert float(np.linalg.norm(np.array(pdot))) <= 0.3 + 1e-6
 
 
+def test_a_missed_recovery_is_re_aimed(traj) -> None:  # noqa: ANN001
+    """With 30 % mass and inertia error the first recovery swing misses too.
+
+    The second swing, aimed past the bar by the first one's closest-approach offset,
+    catches; aimed at the bar again (``aim_gain=0``) it misses as the first did.
+    """
+    model = load_robot(traj.urdf)
+    spec = PerturbationSpec(mass_error=0.3, inertia_error=0.3, length_error=0.012,
+                            initial_error_deg=0.0)
+    plant = spec.sample(model, np.random.default_rng([0, 7])).plant(model)
+    tvlqr = TVLQRController.from_trajectory(traj)
+    options = SimOptions(control_dt=0.005, rtol=1e-7, atol=1e-7)
+    runs = {gain: simulate(traj, tvlqr, plant, options=options, recovery=Recovery(
+        model, options=RecoveryOptions(attempts=2, aim_gain=gain))) for gain in (0.0, 1.0)}
+    plain, aimed = runs[0.0], runs[1.0]
+    assert [m.phase for m in plain.missed] == [m.phase for m in aimed.missed] == [1, 1]
+    assert not plain.success and not plain.phases[-1].caught
+    assert plain.phases[-1].miss_distance > options.capture_radius
+    assert aimed.success and aimed.recovered == 1
+    assert aimed.phases[1].hand_error < options.capture_radius
+
+
 def test_no_attempts_means_no_recovery(traj) -> None:  # noqa: ANN001
     """With zero attempts the run stops at the miss as without recovery."""
     weak = WeakSwing(TVLQRController.from_trajectory(traj), 1)
@@ -85,10 +108,12 @@ def test_no_attempts_means_no_recovery(traj) -> None:  # noqa: ANN001
 
 
 def test_options_are_validated() -> None:
-    """Negative attempts, too few knots or an unknown catch edge are refused."""
+    """Negative attempts, too few knots, a negative catch speed or aim gain are refused."""
     with pytest.raises(InvalidParameter):
         RecoveryOptions(attempts=-1)
     with pytest.raises(InvalidParameter):
         RecoveryOptions(knots=2)
     with pytest.raises(InvalidParameter):
         RecoveryOptions(catch_speed=-1.0)
+    with pytest.raises(InvalidParameter):
+        RecoveryOptions(aim_gain=-0.5)

@@ -35,8 +35,10 @@ class Recoverer(Protocol):
     attempts: int
 
     def retry(self, p: int, grip: str, x: NDArray[np.float64], target: NDArray[np.float64],
-              ) -> tuple[Control, float, NDArray[np.float64]] | None:
+              attempt: int = 0) -> tuple[Control, float, NDArray[np.float64]] | None:
         """A new swing of phase ``p`` from ``x`` to ``target`` (relative to the grip bar).
+
+        ``attempt`` counts the recovery swings of this miss before this one.
 
         Returns ``(control, duration [s], knot times [s])``, or None to give up.
         """

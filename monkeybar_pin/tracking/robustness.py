@@ -10,8 +10,9 @@ has sampled control (``control_dt``); TVLQR and MPC see the state through the
 :class:`~monkeybar_pin.tracking.estimation.EKF`, tuned to the level's sensor noise
 (angles only when the sensors are noisy), and with sensor noise their gains are the
 lower :data:`NOISE_WEIGHTS` ones (the controller designed for its sensor). With
-``recover=True`` a missed catch is re-planned (:class:`~monkeybar_pin.tracking.recovery.Recovery`);
-a run counts as passed only without a miss, and the recovered runs are counted apart.
+``recover=True`` a missed catch is re-planned (:class:`~monkeybar_pin.tracking.recovery.Recovery`,
+behind the level's filter: :func:`recovery_for`); a run counts as passed only without a
+miss, and the recovered runs are counted apart.
 """
 
 from __future__ import annotations
@@ -230,8 +231,14 @@ def filter_for(spec: PerturbationSpec, period: float) -> FilterOptions:
                          accel_std=0.2 if noisy else 20.0, measure_velocity=not noisy)
 
 
+def recovery_for(model: Robot, spec: PerturbationSpec, period: float) -> Recovery:
+    """The recovery of a level: the default :class:`Recovery` behind the level's filter."""
+    fo = filter_for(spec, period)
+    return Recovery(model, wrap=lambda ctl, robots: Filtered(ctl, robots, fo))
+
+
 def _level(traj: Trajectory, make: Factory, sweep: Sweep, value: float, model: Robot,
-           options: ScoreOptions, recovery: Recovery | None, out: SweepResult) -> None:
+           options: ScoreOptions, recover: bool, out: SweepResult) -> None:
     """Run the trials of one level into ``out`` (stops once the level cannot pass)."""
     spec, sim = sweep.setup(value, options.control_dt)
     sim_options = replace(SimOptions(control_dt=options.control_dt, rtol=1e-7, atol=1e-7),
@@ -243,6 +250,7 @@ def _level(traj: Trajectory, make: Factory, sweep: Sweep, value: float, model: R
         pert = spec.sample(model, np.random.default_rng([options.seed, i]))
         ctl = make(spec)
         x0 = ctl.start_state(0) + np.asarray(pert.initial_error)
+        recovery = recovery_for(model, spec, options.control_dt) if recover else None
         res = simulate(traj, ctl, pert.plant(model), x0=x0,
                        options=sim_options, noise=pert.noise, recovery=recovery)
         clean = res.success and not res.missed
@@ -281,15 +289,12 @@ def score(traj: Trajectory, controllers: tuple[str, ...] = CONTROLLERS,
     results: dict[str, dict[str, SweepResult]] = {}
     for name, make in makers.items():
         results[name] = {}
-        recovery = None
-        if options.recover and name != "open_loop":
-            recovery = Recovery(model, wrap=lambda c, robots: Filtered(
-                c, robots, FilterOptions(period=options.control_dt)))
+        recover = options.recover and name != "open_loop"
         for sweep in sweeps:
             values = np.linspace(0.0, sweep.maximum, options.levels).tolist()
             out = SweepResult(values)
             for value in values:
-                _level(traj, make, sweep, value, model, options, recovery, out)
+                _level(traj, make, sweep, value, model, options, recover, out)
             results[name][sweep.name] = out
             if progress is not None:
                 progress(f"{name} {sweep.name}: score {out.score:.3f} "

@@ -321,7 +321,8 @@ def simulate(traj: Trajectory, controller: Controller, plant: Plant | None = Non
             the gripper stops the robot) or ``"impact"``
             (:class:`~monkeybar_pin.ImpactCatch` on the plant); default: the plan's.
         recovery: On a miss, asked for a new swing to the same bar from the state
-            at the miss (the grip is kept), up to ``recovery.attempts`` times.
+            at the miss (the grip is kept), up to ``recovery.attempts`` times, each
+            from the miss of the one before (``attempt`` 0, 1, ...).
 
     Returns:
         The outcome of every phase run (the run stops at the first unrecovered
@@ -359,7 +360,7 @@ def simulate(traj: Trajectory, controller: Controller, plant: Plant | None = Non
                   noise=replace(noise, seed=noise.seed + p))
         for k in range(recovery.attempts if recovery is not None else 0):
             retry = None if out.caught or recovery is None else recovery.retry(
-                p, traj.grip_hand[p], out.x[-1], traj.bars[target] - traj.bars[grip])
+                p, traj.grip_hand[p], out.x[-1], traj.bars[target] - traj.bars[grip], k)
             if retry is None:
                 break
             missed.append(out)
