@@ -25,6 +25,7 @@ from monkeybar_pin.robot.model import load_robot
 from monkeybar_pin.tracking.estimation import Filtered, FilterOptions
 from monkeybar_pin.tracking.mpc import MPCController, MPCOptions
 from monkeybar_pin.tracking.perturb import PerturbationSpec
+from monkeybar_pin.tracking.recovery import RecoveryOptions
 from monkeybar_pin.tracking.robustness import (
     NOISE_WEIGHTS,
     SWEEPS,
@@ -181,7 +182,9 @@ def markdown(args: argparse.Namespace, all_scores: dict[str, RobustnessScores],
     lines += ["", "## Recovery", "",
               "The runs of TVLQR and MPC with a missed catch in the model-error and delay "
               "sweeps, run again with recovery (`recover_misses`: the grip is kept and a "
-              "new swing to the same bar is planned from the state at the miss): "
+              "new swing to the same bar is planned from the state at the miss, up to "
+              f"{RecoveryOptions().attempts} swings per phase, each after the first "
+              "re-aimed by the miss of the one before): "
               f"{missed} missed, {recovered} completed "
               f"({100 * recovered / max(missed, 1):.0f}%).", "",
               "| plan | controller | sweep | missed | completed |", "|---|---|---|---|---|"]

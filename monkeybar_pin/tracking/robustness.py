@@ -10,8 +10,9 @@ has sampled control (``control_dt``); TVLQR and MPC see the state through the
 :class:`~monkeybar_pin.tracking.estimation.EKF`, tuned to the level's sensor noise
 (angles only when the sensors are noisy), and with sensor noise their gains are the
 lower :data:`NOISE_WEIGHTS` ones (the controller designed for its sensor). With
-``recover=True`` a missed catch is re-planned (:class:`~monkeybar_pin.tracking.recovery.Recovery`);
-a run counts as passed only without a miss, and the recovered runs are counted apart.
+``recover=True`` a missed catch is re-planned (:class:`~monkeybar_pin.tracking.recovery.Recovery`,
+behind the level's filter: :func:`recovery_for`); a run counts as passed only without a
+miss, and the recovered runs are counted apart.
 """
 
 from __future__ import annotations
@@ -234,27 +235,34 @@ def filter_for(spec: PerturbationSpec, period: float) -> FilterOptions:
                          accel_std=0.2 if noisy else 20.0, measure_velocity=not noisy)
 
 
+def recovery_for(model: Robot, spec: PerturbationSpec, period: float) -> Recovery:
+    """The recovery of a level: the default :class:`Recovery` behind the level's filter."""
+    fo = filter_for(spec, period)
+    return Recovery(model, wrap=lambda ctl, robots: Filtered(ctl, robots, fo))
+
+
 def _trial(traj: Trajectory, make: Factory, sweep: Sweep, value: float, trial: int,
-           model: Robot, options: ScoreOptions, recovery: Recovery | None) -> SimResult:
-    """One seeded trial of the level ``value`` of ``sweep``."""
+           model: Robot, options: ScoreOptions, recover: bool) -> SimResult:
+    """One seeded trial of the level ``value`` of ``sweep`` (with recovery if asked)."""
     spec, sim = sweep.setup(value, options.control_dt)
     sim_options = replace(SimOptions(control_dt=options.control_dt, rtol=1e-7, atol=1e-7),
                           **sim)
     pert = spec.sample(model, np.random.default_rng([options.seed, trial]))
     ctl = make(spec)
     x0 = ctl.start_state(0) + np.asarray(pert.initial_error)
+    recovery = recovery_for(model, spec, options.control_dt) if recover else None
     return simulate(traj, ctl, pert.plant(model), x0=x0, options=sim_options,
                     noise=pert.noise, recovery=recovery)
 
 
 def _level(traj: Trajectory, make: Factory, sweep: Sweep, value: float, model: Robot,
-           options: ScoreOptions, recovery: Recovery | None, out: SweepResult) -> None:
+           options: ScoreOptions, recover: bool, out: SweepResult) -> None:
     """Run the trials of one level into ``out`` (stops once the level cannot pass)."""
     trials = options.trials if sweep.random else 1
     allowed = int(np.floor((1.0 - options.threshold) * trials + 1e-9))
     done, good = 0, 0
     for i in range(trials):
-        res = _trial(traj, make, sweep, value, i, model, options, recovery)
+        res = _trial(traj, make, sweep, value, i, model, options, recover)
         clean = res.success and not res.missed
         done, good = done + 1, good + clean
         if not clean:
@@ -265,12 +273,6 @@ def _level(traj: Trajectory, make: Factory, sweep: Sweep, value: float, model: R
             break
     out.success.append(good / done)
     out.passed.append(done == trials and good >= options.threshold * trials - 1e-9)
-
-
-def recovery_of(model: Robot, options: ScoreOptions) -> Recovery:
-    """The recovery of missed catches in a scoring (behind its own state filter)."""
-    return Recovery(model, wrap=lambda c, robots: Filtered(
-        c, robots, FilterOptions(period=options.control_dt)))
 
 
 def recover_misses(traj: Trajectory, controller: str, sweep: str,
@@ -291,9 +293,8 @@ def recover_misses(traj: Trajectory, controller: str, sweep: str,
                                f"{[s.name for s in SWEEPS]}")
     make = controller_factories(traj, (controller,), model, options.control_dt,
                                 mpc)[controller]
-    recovery = recovery_of(model, options)
-    return sum(int(_trial(traj, make, found[0], value, trial, model, options,
-                          recovery).success) for value, trial in misses)
+    return sum(int(_trial(traj, make, found[0], value, trial, model, options, True).success)
+               for value, trial in misses)
 
 
 def score(traj: Trajectory, controllers: tuple[str, ...] = CONTROLLERS,
@@ -321,13 +322,12 @@ def score(traj: Trajectory, controllers: tuple[str, ...] = CONTROLLERS,
     results: dict[str, dict[str, SweepResult]] = {}
     for name, make in makers.items():
         results[name] = {}
-        recovery = (recovery_of(model, options)
-                    if options.recover and name != "open_loop" else None)
+        recover = options.recover and name != "open_loop"
         for sweep in sweeps:
             values = np.linspace(0.0, sweep.maximum, options.levels).tolist()
             out = SweepResult(values)
             for value in values:
-                _level(traj, make, sweep, value, model, options, recovery, out)
+                _level(traj, make, sweep, value, model, options, recover, out)
             results[name][sweep.name] = out
             if progress is not None:
                 progress(f"{name} {sweep.name}: score {out.score:.3f} "
