@@ -144,8 +144,10 @@ def markdown(args: argparse.Namespace, all_scores: dict[str, RobustnessScores],
              + "`; do not edit by hand. Method: [tracking.md](tracking.md) (robustness "
              "scores, state filter, MPC, recovery).", "",
              f"Produced by `{' '.join(['scripts/robustness_study.py', *args.argv])}`, a "
-             f"reduced configuration: {opt.levels} levels per sweep from none to the maximum "
-             f"(the protocol's {ScoreOptions().levels}) and {opt.trials} seeded trial(s) per "
+             f"configuration with {opt.levels} levels per sweep from none to the maximum "
+             + ("(the protocol's number) " if opt.levels == ScoreOptions().levels else
+                f"(fewer than the protocol's {ScoreOptions().levels}) ")
+             + f"and {opt.trials} seeded trial(s) per "
              "level of a random sweep (one for the deterministic sweeps; "
              f"`ScoreOptions` defaults to {ScoreOptions().trials}), so that the study fits "
              "the CPU time of a shared two-core machine; a level passes when every catch "
