@@ -175,6 +175,8 @@ class Filtered:
     def __init__(self, controller: Controller, robots: tuple[Robot, ...],
                  options: FilterOptions) -> None:
         self.inner, self.options = controller, options
+        self._aware: UncertaintyAware | None = (
+            controller if isinstance(controller, UncertaintyAware) else None)
         self.filters = [EKF(r, options) for r in robots]
         self._phase, self._s = -1, np.inf
         self._u: NDArray[np.float64] | None = None
@@ -197,7 +199,7 @@ class Filtered:
             ekf.predict(self._u)
         est = ekf.update(x)
         self._phase, self._s = p, s
-        if isinstance(self.inner, UncertaintyAware):
-            self.inner.observe_covariance(ekf.covariance)
+        if self._aware is not None:
+            self._aware.observe_covariance(ekf.covariance)
         self._u = np.asarray(self.inner.control(p, s, est), dtype=float)
         return self._u

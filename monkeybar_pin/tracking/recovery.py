@@ -40,9 +40,14 @@ from monkeybar_pin.robot.dynamics import dynamics_of
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.rerooting import rooted_at
 from monkeybar_pin.tracking.protocols import Control, Controller
-from monkeybar_pin.tracking.tvlqr import PhaseReference, TrackingWeights, TVLQRController
+from monkeybar_pin.tracking.tvlqr import (
+    LOW_FINAL_WEIGHTS,
+    PhaseReference,
+    TrackingWeights,
+    TVLQRController,
+)
 
-RECOVERY_WEIGHTS = TrackingWeights(q=(1e3, 1e3, 10.0, 10.0), qf=(10.0,) * 4, hand=1e3)
+RECOVERY_WEIGHTS = LOW_FINAL_WEIGHTS
 """TVLQR weights of a recovery swing. A miss mostly means that the model is wrong, and
 then the default final weights make gains that saturate the torque in the last tenths
 of a second of the swing."""

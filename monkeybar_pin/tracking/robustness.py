@@ -35,9 +35,9 @@ from monkeybar_pin.tracking.protocols import Controller
 from monkeybar_pin.tracking.recovery import Recovery
 from monkeybar_pin.tracking.results import SimResult
 from monkeybar_pin.tracking.simulate import SimOptions, simulate
-from monkeybar_pin.tracking.tvlqr import TrackingWeights, TVLQRController
+from monkeybar_pin.tracking.tvlqr import LOW_FINAL_WEIGHTS, TVLQRController
 
-NOISE_WEIGHTS = TrackingWeights(q=(1e3, 1e3, 10.0, 10.0), qf=(10.0,) * 4, hand=1e3)
+NOISE_WEIGHTS = LOW_FINAL_WEIGHTS
 """TVLQR weights for noisy sensors: the default final weights make gains of ~2e4 N m/rad
 in the last tens of milliseconds, which turn the estimate's error into saturated torque."""
 

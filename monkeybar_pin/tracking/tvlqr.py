@@ -162,6 +162,12 @@ class TrackingWeights:
         return np.diag(states(self.q)), np.diag(r), np.diag(states(self.qf))
 
 
+LOW_FINAL_WEIGHTS = TrackingWeights(q=(1e3, 1e3, 10.0, 10.0), qf=(10.0,) * 4, hand=1e3)
+"""Weights with low final gains. The default final weights make gains of ~2e4 N m/rad
+in the last tens of milliseconds of a swing, which saturate the torque when the state
+is uncertain (noisy sensors) or the model is wrong (a recovery swing)."""
+
+
 @dataclass(frozen=True, eq=False)
 class PhaseReference:
     """One phase of the plan as piecewise polynomials of the phase time.
