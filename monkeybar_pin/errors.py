@@ -171,12 +171,16 @@ class PlanningFailed(MonkeybarError):
         diagnosis: One line explaining it (e.g. the torque the step needs).
         tried: What the planner tried for the step, one entry per attempt.
         phase: The failed phase's spec (with its start state), or ``None``.
+        trajectory: The best plan reached, for inspection, when the solves converged
+            but its re-integration missed the tolerance (``reason="verification"``),
+            else ``None``.
     """
 
     def __init__(self, status: str, stats: dict[str, Any], best_iterate: Any, *,
                  step: int | None = None, bars: tuple[int, int] | None = None,
                  reason: str | None = None, diagnosis: str | None = None,
-                 tried: tuple[str, ...] = (), phase: Any = None) -> None:
+                 tried: tuple[str, ...] = (), phase: Any = None,
+                 trajectory: Any = None) -> None:
         self.status = status
         self.stats = stats
         self.best_iterate = best_iterate
@@ -186,6 +190,7 @@ class PlanningFailed(MonkeybarError):
         self.diagnosis = diagnosis
         self.tried = tried
         self.phase = phase
+        self.trajectory = trajectory
         where = ""
         if step is not None:
             where = f"step {step}" + (f" (bar {bars[0]} -> {bars[1]})" if bars else "") + ": "
@@ -197,6 +202,12 @@ class PlanningFailed(MonkeybarError):
         kept = (f" The last iterate is .best_iterate (monkeybar plan saves it as "
                 f"OUT.failed/{FAILED_ITERATE_FILE}, beside the output folder OUT)."
                 if best_iterate is not None else "")
+        if reason == "verification":  # the solves converged; the re-integration did not pass
+            text = (f"the plan is not verified: {diagnosis or status}{tries}. The plan is "
+                    "kept for inspection (.trajectory; monkeybar plan writes it as "
+                    "OUT.failed/trajectory.npz)")
+            super().__init__(text)
+            return
         if diagnosis:  # the physical reason first; the solver's status only if it ran
             ran = f" ({solver})" if iters is not None else ""
             text = f"{where}cannot be planned: {diagnosis}{ran}{tries}."

@@ -39,6 +39,8 @@ from monkeybar_pin.ocp.phase import solve_phase
 from monkeybar_pin.ocp.graph import TraverseSpec
 from monkeybar_pin.ocp.planner import plan_traverse
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
+from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.errors import PlanningFailed
 
 
 def _peak_mb() -> float:
@@ -126,24 +128,38 @@ def traverse_case(robot: Robot, bars: int, scheme: str, mode: str, catch: str,
 
 
 KNOT_VARIANTS: dict[str, dict[str, Any]] = {
-    "hermite_simpson": {"max_state_error": None},
+    "hermite_simpson": {"refinements": 0},
     "hermite_simpson + refinement": {},
-    "lobatto5": {"max_state_error": None, "transcription": Transcription(scheme="lobatto5")},
+    "lobatto5": {"refinements": 0, "transcription": Transcription(scheme="lobatto5")},
 }
 """Planner settings compared at the paper's knots (graph mode, rest catches)."""
 
 
+def _plan_or_unverified(spec: TraverseSpec) -> Trajectory:
+    """The plan, or (without refinement) the converged plan that missed the tolerance."""
+    try:
+        return plan_traverse(spec)
+    except PlanningFailed as err:
+        if err.trajectory is None:
+            raise
+        return err.trajectory
+
+
 def knot_accuracy(repeats: int) -> list[dict[str, Any]]:
-    """The nine traverses under each of :data:`KNOT_VARIANTS`: error, knots, time."""
+    """The nine traverses under each of :data:`KNOT_VARIANTS`: error, knots, time.
+
+    Without refinement a plan may converge above the tolerance; it is then not a
+    success, and its error is what the row reports.
+    """
     rows = []
     for case, (robot, layout) in traverse_cases().items():
         for variant, kwargs in KNOT_VARIANTS.items():
             spec = TraverseSpec(robot, layout, **kwargs)
-            plan_traverse(spec)  # builds (or reuses) the solvers
+            _plan_or_unverified(spec)  # builds (or reuses) the solvers
             runs, walls = [], []
             for _ in range(repeats):
                 t0 = time.perf_counter()
-                runs.append(plan_traverse(spec))
+                runs.append(_plan_or_unverified(spec))
                 walls.append(time.perf_counter() - t0)
             traj = runs[-1]
             knots = [traj.phase_slice(p).stop - traj.phase_slice(p).start

@@ -42,7 +42,7 @@ def _both_modes(robot, layout, **kwargs):
 
 def _check_paper_knots(robot, layout, scheme: str) -> None:
     """Both modes at 30 + 4 x 20 knots, no refinement: checked, knots kept, same plan."""
-    graph, seq = _both_modes(robot, layout, max_state_error=None,
+    graph, seq = _both_modes(robot, layout, refinements=0,
                              transcription=Transcription(scheme=scheme))
     for traj in (graph, seq):
         _check(traj, layout, 1e-3)

@@ -61,8 +61,10 @@ def test_link_parameter_variants_reuse_solver_and_dynamics(monkeypatch) -> None:
 
     nominal = nominal_robot()
     layout = BarLayout.equal(1.5, 3)
-    # No refinement: every variant keeps the knots, hence the structure.
-    first = plan_traverse(TraverseSpec(nominal, layout, catch="impact", max_state_error=None))
+    # No refinement: every variant keeps the knots, hence the structure; the plans
+    # are held to 5e-3 (a plan above its tolerance would raise).
+    first = plan_traverse(TraverseSpec(nominal, layout, catch="impact", refinements=0,
+                                       max_state_error=5e-3))
     builds, runs = [], []
     real_nlpsol = solve_mod.ca.nlpsol
     monkeypatch.setattr(solve_mod.ca, "nlpsol",
@@ -73,8 +75,8 @@ def test_link_parameter_variants_reuse_solver_and_dynamics(monkeypatch) -> None:
                            inertias={"arm2": 0.12})]
     for variant in variants:
         traj = plan_traverse(TraverseSpec(variant, layout, catch="impact",
-                                          max_state_error=None))
-        assert traj.verification["max_state_error"] < 5e-3
+                                          refinements=0, max_state_error=5e-3))
+        assert traj.stats["success"] and traj.verification["max_state_error"] <= 5e-3
         assert abs(traj.stats["total_effort"] - first.stats["total_effort"]) > 1e-3
     assert builds == [] and runs == []
 

@@ -20,12 +20,10 @@ from monkeybar_pin.cli._common import (
 from monkeybar_pin.errors import ScenarioError
 from monkeybar_pin.io.outputs import write_text_atomic
 from monkeybar_pin.io.scenario import load_options
-from monkeybar_pin.ocp.verify import verify_trajectory
+from monkeybar_pin.ocp.verify import DEFAULT_TOLERANCE, judge, verify_trajectory
 from monkeybar_pin.robot.editing import edit_robot
 from monkeybar_pin.robot.model import load_robot
 
-STATE_TOL = 1e-2  #: Verification bound on the re-integrated state error [rad, rad/s].
-HAND_TOL = 1e-6  #: Verification bound on the final hand-to-bar distance [m].
 _SET_TABLES = {"mass": "masses", "inertia": "inertias", "length": "arm_lengths",
                "effort": "efforts"}
 
@@ -70,19 +68,26 @@ def view_cmd(args: argparse.Namespace) -> int:
 
 
 def verify_cmd(args: argparse.Namespace) -> int:
-    """Re-integrate every phase; exit 1 if one misses the state or hand bound."""
+    """Re-integrate every phase; exit 1 if one misses the plan's own tolerances.
+
+    The state tolerance is the one the plan was held to (recorded in the file; the
+    default :data:`~monkeybar_pin.ocp.verify.DEFAULT_TOLERANCE` for files that
+    predate it), so ``plan`` and ``verify`` agree on every file.
+    """
     traj = load_trajectory(args.trajectory)
-    ok = True
-    for p, rep in enumerate(verify_trajectory(traj)):
-        good = rep.max_state_error < STATE_TOL and rep.hand_error < HAND_TOL
-        ok &= good
-        grip, target = (int(i) for i in traj.phase_bars[p])
+    tol = float(traj.verification.get("tolerance", DEFAULT_TOLERANCE))
+    reports = verify_trajectory(traj)
+    bars = [(int(b[0]), int(b[1])) for b in traj.phase_bars]
+    verdict = judge(reports, tol, traj.robot().reach, bars)
+    for p, rep in enumerate(reports):
+        good = rep.max_state_error <= tol and rep.hand_error <= verdict.hand_tolerance
+        grip, target = bars[p]
         print(f"phase {p}: bar {grip} -> {target}  state error {rep.max_state_error:.2e}  "
               f"hand error {rep.hand_error:.2e} m  torque margin {rep.torque_margin:.3f} N m  "
               f"{'ok' if good else 'FAILED'}")
-    print("verified" if ok else
-          f"NOT verified (bounds: state error < {STATE_TOL:g}, hand error < {HAND_TOL:g} m)")
-    return EXIT_OK if ok else EXIT_UNVERIFIED
+    print(f"verified (state error <= {tol:g}, hand error <= {verdict.hand_tolerance:.3g} m)"
+          if verdict.verified else f"NOT verified: {verdict.message}")
+    return EXIT_OK if verdict.verified else EXIT_UNVERIFIED
 
 
 def parse_sets(items: Sequence[str]) -> dict[str, dict[str, float]]:

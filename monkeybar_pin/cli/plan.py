@@ -121,16 +121,24 @@ def scenario_dict(args: argparse.Namespace) -> tuple[dict[str, Any], Path]:
 def _failed(stage: Path, out: Path, spec: TraverseSpec, err: PlanningFailed, t0: float,
             say: Any) -> int:
     """Write the failure report into ``<out>.failed/``; ``out`` itself is left as it was."""
+    written = ["summary.json"]
     if err.best_iterate is not None:
         np.save(stage / FAILED_ITERATE_FILE, np.asarray(err.best_iterate, dtype=float))
-    write_json(stage / "summary.json", {
-        "success": False, "mode": spec.mode, "status": err.status, "message": str(err),
-        "scenario": spec.to_dict(), "stats": err.stats,
-        "wall_time": time.perf_counter() - t0, "versions": package_versions()})
+        written.append(FAILED_ITERATE_FILE)
+    if err.trajectory is not None:  # converged but not verified: the plan, for inspection
+        traj = err.trajectory
+        traj.save(stage / "trajectory.npz")
+        written.insert(0, "trajectory.npz")
+        record = {**summary(traj, spec), "message": str(err)}
+    else:
+        record = {"success": False, "mode": spec.mode, "status": err.status,
+                  "message": str(err), "scenario": spec.to_dict(), "stats": err.stats,
+                  "versions": package_versions()}
+    write_json(stage / "summary.json", {**record, "wall_time": time.perf_counter() - t0})
     report = failure_dir(out)
     with uninterruptible():
         publish(stage, report)
-    say(f"failure report (summary.json, {FAILED_ITERATE_FILE}) in {report}; {out} is unchanged")
+    say(f"failure report ({', '.join(written)}) in {report}; {out} is unchanged")
     print(f"monkeybar plan: {err}", file=sys.stderr)
     return EXIT_FAILED
 

@@ -42,9 +42,6 @@ from monkeybar_pin.ocp.planner import plan_traverse
 from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.model import Robot, load_robot
 
-VERIFIED_TOL = 1e-2
-"""A plan whose re-integrated state error exceeds this [rad, rad/s] is "unverified"."""
-
 RESULT_COLUMNS = ("status", "effort", "duration", "peak_torque", "verified_error",
                   "iterations")
 """Row entries that depend only on the case (equal across serial and parallel runs)."""
@@ -101,8 +98,13 @@ def _reports(stats: dict[str, Any]) -> list[dict[str, Any]]:
 
 
 def _metrics(traj: Trajectory) -> dict[str, Any]:
+    """The row entries of a plan.
+
+    Its status is ``"ok"`` only for a success: converged and verified within the
+    case's own ``max_state_error``.
+    """
     err = float(traj.verification["max_state_error"])
-    return {"status": "ok" if err <= VERIFIED_TOL else "unverified",
+    return {"status": "ok" if traj.stats.get("success") else "unverified",
             "effort": float(traj.stats["total_effort"]), "duration": float(traj.duration),
             "peak_torque": float(np.abs(traj.tau).max()), "verified_error": err,
             "iterations": int(traj.stats["iterations"]),
@@ -131,7 +133,10 @@ def run_case(task: CaseTask) -> tuple[dict[str, Any], Trajectory | None]:
     except UnreachableBar as err:
         row["status"], message = "unreachable", str(err)
     except PlanningFailed as err:
-        row["status"], message = "failed", str(err)
+        if err.trajectory is not None:  # converged, re-integration above the tolerance
+            row.update(_metrics(err.trajectory))
+        row["status"], message = ("unverified" if err.trajectory is not None else "failed",
+                                  str(err))
     except (InvalidParameter, RobotDescriptionError) as err:
         row["status"], message = "invalid", str(err)
     for key in (*RESULT_COLUMNS, "solver_builds"):

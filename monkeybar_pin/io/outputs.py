@@ -45,13 +45,18 @@ def _phase_record(traj: Trajectory, p: int) -> dict[str, Any]:
 
 
 def summary(traj: Trajectory, spec: TraverseSpec) -> dict[str, Any]:
-    """The ``summary.json`` record of a successful plan (format in docs/file_formats.md)."""
+    """The ``summary.json`` record of a plan (format in docs/file_formats.md).
+
+    ``success`` and ``status`` are the trajectory's own: the solves converged and the
+    re-integration passed the tolerance the plan was held to.
+    """
     st, ver = traj.stats, traj.verification
     report = st.get("report")
     phases = [_phase_record(traj, p) for p in range(traj.n_phases)]
     cost = (report or {}).get("cost") if report else sum(
         (ph.get("cost") or 0.0) for ph in phases)
-    return {"success": True, "mode": st.get("mode", spec.mode), "status": "Solve_Succeeded",
+    return {"success": bool(st.get("success", False)), "mode": st.get("mode", spec.mode),
+            "status": st.get("status", "unknown"),
             "scenario": spec.to_dict(), "phases": phases, "cost": cost,
             "total_effort": st.get("total_effort"), "duration": st.get("duration"),
             "iterations": st.get("iterations"), "solve_time": st.get("solve_time"),

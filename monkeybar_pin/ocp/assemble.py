@@ -9,6 +9,7 @@ from monkeybar_pin.ocp.graph import PhaseGraph, TraverseSpec
 from monkeybar_pin.ocp.phase import PhaseResult
 from monkeybar_pin.ocp.stats import PlanStats
 from monkeybar_pin.ocp.trajectory import ROLES, Trajectory
+from monkeybar_pin.ocp.verify import judge
 from monkeybar_pin.robot.model import Robot
 
 
@@ -85,21 +86,12 @@ def assemble(spec: TraverseSpec, graph: PhaseGraph, results: list[PhaseResult],
         cols["q_world"].append(np.hstack([grip_xz, q_src]))
     cat = {k: np.concatenate(v) for k, v in cols.items()}
     world = {k: np.concatenate(v) for k, v in frames.items()}
-    reports = [r.verification for r in results if r.verification is not None]
-    jumps = [max(float(np.linalg.norm(world[f][results_end(results, p)] -
-                                      world[f][results_end(results, p) + 1]))
-                 for f in names) for p in range(len(results) - 1)]
-    verification = {
-        "phases": [r.to_dict() for r in reports],
-        "max_state_error": max((r.max_state_error for r in reports), default=float("nan")),
-        "max_hand_error": max((r.hand_error for r in reports), default=float("nan")),
-        "min_torque_margin": min((r.torque_margin for r in reports), default=float("nan")),
-        "max_catch_position_jump": max(jumps, default=0.0),
-    }
+    verification, converged, status = _verification(spec, graph, results, stats, world, names)
     efforts = [r.effort for r in results]
     totals = stats.to_dict()
     totals.update({
-        "success": True,
+        "success": converged and bool(verification["verified"]),
+        "status": status,
         "phase_efforts": efforts,
         "total_effort": float(sum(efforts)),
         "phase_durations": [r.duration for r in results],
@@ -119,6 +111,35 @@ def assemble(spec: TraverseSpec, graph: PhaseGraph, results: list[PhaseResult],
         urdf=source.urdf, plane_normal=source.plane.normal, scenario=spec.to_dict(),
         stats=totals, verification=verification, stages=cat["stages"], roles=roles,
         robot_options=dict(source.load_options))
+
+
+def _verification(spec: TraverseSpec, graph: PhaseGraph, results: list[PhaseResult],
+                  stats: PlanStats, world: dict[str, np.ndarray], names: list[str],
+                  ) -> tuple[dict[str, object], bool, str]:
+    """The plan's verification record, whether its solves converged, and its status.
+
+    The status is ``"Verified"`` (converged and within ``spec.max_state_error``),
+    ``"Unverified"`` (converged, above it) or the solver's status.
+    """
+    reports = [r.verification for r in results if r.verification is not None]
+    jumps = [max(float(np.linalg.norm(world[f][results_end(results, p)] -
+                                      world[f][results_end(results, p) + 1]))
+                 for f in names) for p in range(len(results) - 1)]
+    phase_bars = [(i, i + 1) for i in graph.grip_bars]
+    verdict = judge(reports if len(reports) == len(results) else [], spec.max_state_error,
+                    spec.robot.reach, phase_bars)
+    verification = {
+        "phases": [r.to_dict() for r in reports],
+        "max_state_error": max((r.max_state_error for r in reports), default=float("nan")),
+        "max_hand_error": max((r.hand_error for r in reports), default=float("nan")),
+        "min_torque_margin": min((r.torque_margin for r in reports), default=float("nan")),
+        "max_catch_position_jump": max(jumps, default=0.0),
+        **verdict.to_dict(),
+    }
+    converged = all(r.success for r in stats.reports)
+    status = ("Verified" if converged and verdict.verified
+              else "Unverified" if converged else stats.reports[-1].status)
+    return verification, converged, status
 
 
 def results_end(results: list[PhaseResult], p: int) -> int:

@@ -40,6 +40,7 @@ from monkeybar_pin.ocp.layout import BarLayout
 from monkeybar_pin.ocp.nlp import NLP, Templates
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
 from monkeybar_pin.ocp.schemes import get_scheme
+from monkeybar_pin.ocp.verify import DEFAULT_TOLERANCE
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.rerooting import RootSwap, reroot
 
@@ -73,9 +74,11 @@ class TraverseSpec:
             rest-catch phases one by one and starts the whole NLP from them, which
             keeps the graph in the same basin as the sequential plan; ``"direct"``
             seeds every phase from ``guess`` and solves the whole NLP at once.
-        max_state_error: Verification tolerance [rad, rad/s]: a phase whose
-            re-integrated per-interval error exceeds it is re-planned with 1.5 times
-            as many knots (``None`` disables refinement).
+        max_state_error: Verification tolerance [rad, rad/s]: the one bound on the
+            re-integrated per-interval state error. A phase above it is refined
+            (up to ``refinements`` rounds), and a plan still above it is not a
+            success: :func:`~monkeybar_pin.ocp.planner.plan_traverse` raises
+            :class:`~monkeybar_pin.errors.PlanningFailed` with the plan attached.
         refinements: Largest number of such refinement rounds per solve stage: per
             phase in sequential mode; in graph mode the phase-by-phase seeds are
             refined up to this many times, then the whole graph up to this many
@@ -103,7 +106,7 @@ class TraverseSpec:
     guess: GuessKind = "auto"
     seed: int = 0
     graph_seed: GraphSeed = "phases"
-    max_state_error: float | None = 1e-3
+    max_state_error: float = DEFAULT_TOLERANCE
     refinements: int = 3
     retry_budget: float = 30.0
     catch_poses: CatchPoses = "hanging"
@@ -115,9 +118,10 @@ class TraverseSpec:
                 f"catch must be one of {tuple(CATCH_EDGES)}, got {self.catch!r}")
         if not isinstance(self.layout, BarLayout):
             raise InvalidParameter("layout must be a BarLayout")
-        if self.max_state_error is not None and not 0 < self.max_state_error < math.inf:
-            raise InvalidParameter("max_state_error must be > 0 and finite, or None, got "
-                                   f"{shown(self.max_state_error)}")
+        if not (isinstance(self.max_state_error, (int, float))
+                and 0 < self.max_state_error < math.inf):
+            raise InvalidParameter("max_state_error must be a tolerance > 0 and finite "
+                                   f"[rad, rad/s], got {shown(self.max_state_error)}")
         if self.max_impulse is not None and not 0 < self.max_impulse < math.inf:
             raise InvalidParameter(
                 f"max_impulse must be > 0 N s and finite, or None, got {shown(self.max_impulse)}")

@@ -29,6 +29,7 @@ from monkeybar_pin.ocp.sequential import (
 from monkeybar_pin.ocp.solve import SolveReport, solve_nlp
 from monkeybar_pin.ocp.stats import PlanStats, SeedStats
 from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.verify import verify_phase
 
 WARM_START_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-6,
                     "warm_start_bound_push": 1e-9, "warm_start_mult_bound_push": 1e-9}
@@ -203,4 +204,42 @@ def plan_traverse(spec: TraverseSpec, warm: Trajectory | None = None,
     else:
         results, stats = _phases(spec, graph, arrays, progress=progress)
     stats = replace(stats, warm_start=warm is not None, wall_time=time.perf_counter() - t0)
-    return assemble(given, graph, results, stats)
+    traj = assemble(given, graph, [verified(r) for r in results], stats)
+    if not traj.stats["success"]:
+        raise unverified(traj, stats)
+    return traj
+
+
+def verified(result: PhaseResult) -> PhaseResult:
+    """``result`` with its re-integration report (computed if the solve skipped it)."""
+    if result.verification is not None:
+        return result
+    sp = result.spec
+    ver = verify_phase(sp.robot, result.scheme, result.q, result.v, result.tau, result.h,
+                       sp.target, result.tau_mid)
+    return replace(result, verification=ver)
+
+
+def unverified(traj: Trajectory, stats: PlanStats) -> PlanningFailed:
+    """The failure of a plan whose solves converged but whose re-integration missed.
+
+    Names the worst phase and interval, the error, the tolerance and what was tried;
+    the plan is attached as :attr:`PlanningFailed.trajectory`.
+    """
+    ver = traj.verification
+    worst = ver.get("worst_phase")
+    tried = [f"{stats.mode} plan"]
+    if stats.mode == "graph":
+        tried.append(f"{stats.refinement_rounds} whole-graph refinement rounds")
+        if stats.fallback is not None:
+            tried.append(f"fallback: {stats.fallback}")
+    else:
+        tried.append("refinement rounds per phase " + "/".join(map(str, stats.refinements)))
+    knots = [int(np.count_nonzero(traj.phase == p)) for p in range(traj.n_phases)]
+    tried.append("knots " + "/".join(map(str, knots)))
+    bars = None if worst is None else (int(traj.phase_bars[worst][0]),
+                                       int(traj.phase_bars[worst][1]))
+    return PlanningFailed("Unverified", {"verification": {k: v for k, v in ver.items()
+                                                          if k != "phases"}}, None,
+                          step=worst, bars=bars, reason="verification",
+                          diagnosis=ver.get("message"), tried=tuple(tried), trajectory=traj)

@@ -41,8 +41,7 @@ Progress = Callable[[str], None]
 def needs_refinement(spec: TraverseSpec, result: PhaseResult) -> bool:
     """Whether ``result`` re-integrates with an error above ``spec.max_state_error``."""
     ver = result.verification
-    return (spec.max_state_error is not None and ver is not None
-            and ver.max_state_error > spec.max_state_error)
+    return ver is not None and not ver.max_state_error <= spec.max_state_error
 
 
 def report_phase(progress: Progress | None, label: str, p: int, graph: PhaseGraph,

@@ -8,6 +8,7 @@ next knot.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -18,6 +19,16 @@ from monkeybar_pin.ocp.schemes import get_scheme
 from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.rerooting import rooted_at
+
+DEFAULT_TOLERANCE = 1e-3
+"""Default verification tolerance on the per-interval state error [rad, rad/s]
+(:attr:`~monkeybar_pin.ocp.graph.TraverseSpec.max_state_error`); the one bound the
+planner, ``monkeybar verify``, sweeps, co-design and the study scripts hold a plan to."""
+
+HAND_TOLERANCE = 1e-6
+"""Largest distance of the free hand from its target bar at a catch, per metre of
+the robot's reach [m/m]: the catch is an equality constraint of the NLP, met to the
+solver's tolerance."""
 
 
 @dataclass(frozen=True)
@@ -121,3 +132,73 @@ def verify_trajectory(traj: Trajectory) -> list[VerificationReport]:
                                     np.diff(traj.time[s]), traj.bars[target] - traj.bars[grip],
                                     mid))
     return reports
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """Whether a plan's re-integration passes its tolerances, and where it is worst.
+
+    Attributes:
+        verified: Every phase's state error is at most ``tolerance`` and its hand
+            error at most ``hand_tolerance``.
+        tolerance: State-error tolerance [rad, rad/s].
+        hand_tolerance: Hand-error tolerance [m].
+        worst_phase: Phase with the largest state error (``None`` without phases).
+        worst_interval: Its worst interval.
+        worst_error: That interval's error [rad, rad/s].
+        message: One line: what failed and where ("" when verified).
+    """
+
+    verified: bool
+    tolerance: float
+    hand_tolerance: float
+    worst_phase: int | None
+    worst_interval: int | None
+    worst_error: float
+    message: str
+
+    def to_dict(self) -> dict[str, object]:
+        """JSON-serialisable form."""
+        return asdict(self)
+
+
+def hand_tolerance(reach: float) -> float:
+    """Hand-error tolerance [m] of a robot of ``reach`` [m] (:data:`HAND_TOLERANCE`)."""
+    return HAND_TOLERANCE * reach
+
+
+def judge(reports: Sequence[VerificationReport], tolerance: float, reach: float,
+          phase_bars: Sequence[tuple[int, int]] | None = None) -> Verdict:
+    """The verdict on a plan's phases against ``tolerance`` [rad, rad/s].
+
+    Args:
+        reports: One report per phase.
+        tolerance: Largest allowed per-interval state error.
+        reach: The robot's reach [m] (scales the hand tolerance).
+        phase_bars: ``(grip, target)`` bars per phase, for the message.
+
+    Returns:
+        The verdict; a plan with no phase is not verified.
+    """
+    hand_tol = hand_tolerance(reach)
+    if not reports:
+        return Verdict(False, tolerance, hand_tol, None, None, float("nan"), "no phase")
+    worst = max(range(len(reports)), key=lambda p: reports[p].max_state_error)
+    errs = reports[worst].interval_errors
+    k = int(np.argmax(errs)) if errs else None
+    err = reports[worst].max_state_error
+    bad_state = [p for p, r in enumerate(reports) if not r.max_state_error <= tolerance]
+    bad_hand = [p for p, r in enumerate(reports) if not r.hand_error <= hand_tol]
+    parts = []
+    if bad_state:
+        bars = "" if phase_bars is None else \
+            f" (bar {phase_bars[worst][0]} -> {phase_bars[worst][1]})"
+        parts.append(f"phase {worst}{bars} re-integrates with a state error of {err:.3g} "
+                     f"at interval {k}, above the tolerance {tolerance:g}"
+                     + (f" ({len(bad_state)} of {len(reports)} phases above it)"
+                        if len(bad_state) > 1 else ""))
+    if bad_hand:
+        h = max(bad_hand, key=lambda p: reports[p].hand_error)
+        parts.append(f"phase {h} ends {reports[h].hand_error:.3g} m from its bar "
+                     f"(tolerance {hand_tol:.3g} m)")
+    return Verdict(not parts, tolerance, hand_tol, worst, k, err, "; ".join(parts))
