@@ -17,6 +17,7 @@ from monkeybar_pin.ocp.graph import TraverseSpec
 from monkeybar_pin.ocp.layout import BarLayout
 from monkeybar_pin.ocp.planner import plan_traverse
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
+from monkeybar_pin.ocp.scales import resolved
 from monkeybar_pin.robot.editing import edit_robot
 from monkeybar_pin.robot.model import load_robot
 
@@ -49,14 +50,17 @@ def test_torque_starved_step_gets_the_torque_diagnosis(starved_failure) -> None:
 
 @pytest.mark.slow
 def test_needed_torque_suffices(robot, starved_failure) -> None:
-    """With the limit raised to 1.1 x the diagnosed torque the same step is solved
-    (relaxed scale at most one, real problem solved from it, limit kept)."""
+    """With the limit raised to 1.1 x the diagnosed torque the same step, under the same
+    cost (the starved plan's weights: default weights follow the torque limit), is
+    solved (relaxed scale at most one, real problem solved from it, limit kept)."""
     needed = starved_failure.stats["diagnosis"]["needed_torque"][0]
+    weak = edit_robot(robot, efforts={"shoulder_joint": STARVED})
+    tr = resolved(Transcription(), weak)
     enough = edit_robot(robot, efforts={"shoulder_joint": 1.1 * needed})
     spec = PhaseSpec(enough, (1.5, 0.0), 30, (np.zeros(2), np.zeros(2)))
-    relaxed = relaxed_step(spec, Transcription(), SolverOptions())
+    relaxed = relaxed_step(spec, tr, SolverOptions())
     assert relaxed is not None and relaxed[0][0] <= 1.1 * needed * (1 + 1e-3)
-    res = rescue(spec, Transcription(), SolverOptions(), relaxed[1])
+    res = rescue(spec, tr, SolverOptions(), relaxed[1])
     assert res is not None and res.verification is not None
     assert res.verification.torque_margin > -1e-6 and res.verification.hand_error < 1e-6
 

@@ -28,6 +28,7 @@ from monkeybar_pin.ocp.horizon import at_bound, max_duration, pendulum_period, w
 from monkeybar_pin.ocp.phase import PhaseResult, build_phase, result_from
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
 from monkeybar_pin.ocp.retry import HORIZON_PERIODS, Attempt
+from monkeybar_pin.ocp.scales import resolved
 from monkeybar_pin.ocp.solve import solve_nlp
 
 RELAXED_WEIGHT = 1e3
@@ -58,7 +59,8 @@ class Diagnosis:
 
 def widest(spec: PhaseSpec, tr: Transcription) -> PhaseSpec:
     """``spec`` widened to last up to ``HORIZON_PERIODS`` pendulum periods."""
-    dt = tr.dt_goal if spec.dt_goal is None else spec.dt_goal
+    tr = resolved(tr, spec.robot)
+    dt = tr.step if spec.dt_goal is None else spec.dt_goal
     scale = HORIZON_PERIODS * pendulum_period(spec.robot) / max_duration(spec, dt)
     return widened(spec, dt, max(scale, 1.0))
 
@@ -126,6 +128,7 @@ def rescue(spec: PhaseSpec, tr: Transcription, solver: SolverOptions,
 def diagnose(spec: PhaseSpec, tr: Transcription, solver: SolverOptions,
              relaxed: tuple[NDArray[np.float64], PhaseResult] | None) -> Diagnosis:
     """The reason ``spec`` failed, from geometry and the relaxed solve (see the module)."""
+    tr = resolved(tr, spec.robot)
     reach = reach_problem(spec, tr)
     limits = tuple(float(x) for x in spec.robot.torque_limits)
     if reach is not None:
@@ -135,7 +138,7 @@ def diagnose(spec: PhaseSpec, tr: Transcription, solver: SolverOptions,
                          f"{HORIZON_PERIODS:g} pendulum periods the solver found no motion",
                          torque_limits=limits)
     needed, res = relaxed
-    horizon = 2 * (res.spec.knots - 1) * float(res.spec.dt_goal or tr.dt_goal)
+    horizon = 2 * (res.spec.knots - 1) * float(res.spec.dt_goal or tr.step)
     joints = spec.robot.actuated_joints
     if np.any(needed > np.asarray(limits) * (1 + TORQUE_SLACK)):
         j = int(np.argmax(needed / np.asarray(limits)))
@@ -143,7 +146,7 @@ def diagnose(spec: PhaseSpec, tr: Transcription, solver: SolverOptions,
                          f"limit {limits[j]:.1f} N m (over up to {horizon:.1f} s, "
                          f"{HORIZON_PERIODS:g} pendulum periods)",
                          tuple(float(x) for x in needed), limits, horizon)
-    if at_bound(res.duration, res.spec, float(res.spec.dt_goal or tr.dt_goal)):
+    if at_bound(res.duration, res.spec, float(res.spec.dt_goal or tr.step)):
         return Diagnosis("time", f"the motion needs more than {horizon:.1f} s "
                          f"({HORIZON_PERIODS:g} pendulum periods)", tuple(needed), limits,
                          horizon)

@@ -242,7 +242,7 @@ def phase_numbers(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> 
     phase serves another of the same structure.
     """
     robot, n = spec.robot, spec.knots
-    dt = tr.dt_goal if spec.dt_goal is None else spec.dt_goal
+    dt = tr.step if spec.dt_goal is None else spec.dt_goal
     for block in nlp.variables:
         if block.name.startswith(f"{prefix}/"):
             nlp.set_bounds(block.name, -np.inf, np.inf, 0.0)
@@ -250,11 +250,11 @@ def phase_numbers(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> 
     nlp.set_parameter(f"{prefix}/theta", nonzero_parameters(robot))
     nlp.set_parameter(f"{prefix}/target", spec.target)
     nlp.set_parameter(f"{prefix}/dt_goal", dt)
-    nlp.set_parameter(f"{prefix}/weights", [wv.q, wv.v, wv.tau, wv.dt, wv.qf, wv.vf])
+    nlp.set_parameter(f"{prefix}/weights", wv.values())
     nlp.set_bounds(f"{prefix}/x", *_state_bounds(spec, tr))
     limits = _torque_bounds(np.asarray(robot.torque_limits, dtype=float))
     nlp.set_bounds(f"{prefix}/u", -limits, limits, 0.0)
-    if get_scheme(tr.scheme).uses_midpoint:
+    if get_scheme(tr.scheme_name).uses_midpoint:
         nlp.set_bounds(f"{prefix}/um", -limits, limits, 0.0)
     if tr.time_mode == "per_interval":
         nlp.set_bounds(f"{prefix}/h", dt / 2, 2 * dt, dt)
@@ -323,7 +323,7 @@ def add_phase(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> Phas
     """
     robot = spec.robot
     sym = parametric_dynamics_of(robot)
-    scheme = get_scheme(tr.scheme)
+    scheme = get_scheme(tr.scheme_name)
     nq, nv, nu = robot.nq, robot.nv, robot.nu
     n = spec.knots
     S = ca.DM(robot.actuation)

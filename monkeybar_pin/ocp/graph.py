@@ -39,6 +39,7 @@ from monkeybar_pin.ocp.guess import (
 from monkeybar_pin.ocp.layout import BarLayout
 from monkeybar_pin.ocp.nlp import NLP, Templates
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
+from monkeybar_pin.ocp.scales import resolved
 from monkeybar_pin.ocp.schemes import get_scheme
 from monkeybar_pin.ocp.verify import DEFAULT_TOLERANCE
 from monkeybar_pin.robot.model import Robot
@@ -113,6 +114,8 @@ class TraverseSpec:
 
     def __post_init__(self) -> None:
         check_types(self)
+        # The step, scheme and weights left unset come from the robot's own scales.
+        object.__setattr__(self, "transcription", resolved(self.transcription, self.robot))
         if self.catch not in CATCH_EDGES:
             raise InvalidParameter(
                 f"catch must be one of {tuple(CATCH_EDGES)}, got {self.catch!r}")
@@ -215,7 +218,7 @@ def nlp_size(spec: TraverseSpec, knots: Sequence[int]) -> int:
         spec: The traverse.
         knots: Knots of each phase.
     """
-    robot, scheme = spec.robot, get_scheme(spec.transcription.scheme)
+    robot, scheme = spec.robot, get_scheme(spec.transcription.scheme_name)
     nx, nu = robot.nq + robot.nv, robot.nu
     per_interval = (nu if scheme.uses_midpoint else 0) + nx * len(scheme.interior)
     shared = spec.transcription.time_mode == "shared"

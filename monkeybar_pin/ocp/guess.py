@@ -189,7 +189,7 @@ def seed_guess(nlp: NLP, block: PhaseBlock, kind: str = "noise", seed: int = 0,
     elif kind in ("linear", "pump"):
         qg = goal_configuration(robot, spec.target) if goal is None else np.asarray(goal)
         s = np.linspace(0.0, 1.0, n)[:, None]
-        duration = (n - 1) * (0.05 if spec.dt_goal is None else spec.dt_goal)
+        duration = (n - 1) * float(nlp.parameter_value(f"{block.prefix}/dt_goal")[0])
         q, qdot = q0 + s * (qg - q0), np.repeat(((qg - q0) / duration)[None], n, 0)
         if kind == "pump":
             phase = 2 * np.pi * swings * s[:, 0]

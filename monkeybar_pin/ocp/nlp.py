@@ -190,6 +190,10 @@ class NLP:
         i = _index(self.parameters, name)
         self._p0[i] = _shaped(value, self.parameters[i].shape)
 
+    def parameter_value(self, name: str) -> NDArray[np.float64]:
+        """The current value of parameter block ``name`` (flat)."""
+        return self._p0[_index(self.parameters, name)].copy()
+
     def set_constraint_bounds(self, name: str, lb: ArrayLike = 0.0, ub: ArrayLike = 0.0) -> None:
         """Overwrite the bounds of constraint block ``name``."""
         i = _index(self.constraints, name)

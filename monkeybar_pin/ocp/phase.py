@@ -19,6 +19,7 @@ from monkeybar_pin.ocp.dircol import (
 from monkeybar_pin.ocp.guess import WarmStart, seed_guess, warm_guess
 from monkeybar_pin.ocp.nlp import NLP, Templates
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
+from monkeybar_pin.ocp.scales import resolved
 from monkeybar_pin.ocp.schemes import cubic_hermite, get_scheme
 from monkeybar_pin.ocp.solve import SolveReport, solve_nlp
 from monkeybar_pin.ocp.verify import VerificationReport, verify_phase
@@ -124,9 +125,10 @@ def refine(result: PhaseResult, transcription: Transcription = Transcription(),
     previous solution, resampled, keeps the solver in the same local optimum. The
     returned report also counts the solves that produced ``result``.
     """
+    transcription = resolved(transcription, result.spec.robot)
     spec = result.spec
     intervals = int(np.ceil(factor * (spec.knots - 1)))
-    dt = (spec.dt_goal or transcription.dt_goal) * (spec.knots - 1) / intervals
+    dt = (spec.dt_goal or transcription.step) * (spec.knots - 1) / intervals
     new = replace(spec, knots=intervals + 1, dt_goal=dt)
     nlp, block = build_phase(new, transcription)
     warm_guess(nlp, block, resample(result, intervals + 1))
@@ -146,6 +148,7 @@ def build_phase(spec: PhaseSpec, transcription: Transcription = Transcription(),
     a later phase of the same structure (another target, start, robot variant...)
     gets a copy with its own numbers.
     """
+    transcription = resolved(transcription, spec.robot)
     key = phase_structure(spec, transcription)
     hit = TEMPLATES.get(key)
     if hit is not None:
@@ -223,8 +226,9 @@ def solve_phase(spec: PhaseSpec, transcription: Transcription = Transcription(),
         PlanningFailed: If IPOPT fails.
         UnreachableBar: Raised by :class:`PhaseSpec` before any solve.
     """
+    transcription = resolved(transcription, spec.robot)
     first: PhaseResult | None = None
-    seed_scheme = get_scheme(transcription.scheme).continuation_from
+    seed_scheme = get_scheme(transcription.scheme_name).continuation_from
     if seed_scheme is not None and warm is None:
         first = solve_phase(spec, replace(transcription, scheme=seed_scheme),
                             replace(solver, verify=False), guess=guess, seed=seed,

@@ -66,7 +66,7 @@ def warm_arrays(spec: TraverseSpec, warm: Trajectory,
         sl = warm.phase_slice(p)
         n = sl.stop - sl.start
         knots.append(n)
-        dts.append(spec.transcription.dt_goal * (ph.knots - 1) / (n - 1))
+        dts.append(spec.transcription.step * (ph.knots - 1) / (n - 1))
         mid = warm.tau_mid[sl][:-1]
         arrays.append(WarmStart(np.hstack([warm.q[sl], warm.v[sl]]), warm.tau[sl],
                                 None if np.isnan(mid).all() else mid,
@@ -91,7 +91,7 @@ def _refine_graph(spec: TraverseSpec, results: list[PhaseResult], stats: PlanSta
         earlier.append(report)
         knots, dts, warm = [], [], []
         for r in results:
-            n, dt = r.spec.knots, r.spec.dt_goal or spec.transcription.dt_goal
+            n, dt = r.spec.knots, r.spec.dt_goal or spec.transcription.step
             if needs_refinement(spec, r):
                 intervals = int(np.ceil(1.5 * (n - 1)))
                 dt, n = dt * (n - 1) / intervals, intervals + 1

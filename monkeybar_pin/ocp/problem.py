@@ -29,6 +29,11 @@ GuessKind = Literal["noise", "linear"]
 class CostWeights:
     """Weights of the paper's quadratic cost (eq. 12) and of the alternatives.
 
+    A weight left ``None`` comes from the robot's scales when the plan is set up
+    (:func:`monkeybar_pin.ocp.scales.resolved`): the paper's weights (1, 0.1, 0.01,
+    100, 0, 0) rescaled to the robot's step and torque scale, which gives exactly
+    those numbers for the paper's 1 m, 25 N m robot. A number is used as given.
+
     The quadratic objective is
     ``sum_k 1/2 (q_k^T Q_q q_k + v_k^T Q_v v_k + R_tau |tau_k|^2 + R_dt (h_k - dt_goal)^2)
     + 1/2 x_N^T Q_f x_N``; ``min_time`` minimises the duration [s] plus
@@ -43,17 +48,30 @@ class CostWeights:
         vf: Terminal weight on the final velocities [s^2/rad^2].
     """
 
-    q: float = 1.0
-    v: float = 0.1
-    tau: float = 0.01
-    dt: float = 100.0
-    qf: float = 0.0
-    vf: float = 0.0
+    q: float | None = None
+    v: float | None = None
+    tau: float | None = None
+    dt: float | None = None
+    qf: float | None = None
+    vf: float | None = None
 
     def __post_init__(self) -> None:
         check_types(self)
-        check_fields(self, ("q", "v", "tau", "dt", "qf", "vf"), check_finite_nonneg,
-                     "CostWeights")
+        given = tuple(n for n in ("q", "v", "tau", "dt", "qf", "vf")
+                      if getattr(self, n) is not None)
+        check_fields(self, given, check_finite_nonneg, "CostWeights")
+
+    def values(self) -> list[float]:
+        """``[q, v, tau, dt, qf, vf]`` as numbers.
+
+        Raises:
+            InvalidParameter: If a weight is still ``None`` (not yet resolved for a robot).
+        """
+        out = [self.q, self.v, self.tau, self.dt, self.qf, self.vf]
+        if any(x is None for x in out):
+            raise InvalidParameter("CostWeights has unset weights: resolve them for the "
+                                   "robot first (monkeybar_pin.ocp.scales.resolved)")
+        return [float(x) for x in out if x is not None]
 
 
 @dataclass(frozen=True)
@@ -61,15 +79,19 @@ class Transcription:
     """How a phase becomes an NLP.
 
     Attributes:
-        scheme: ``"hermite_simpson"`` (default, the paper's DIRCOL), ``"trapezoidal"``
+        scheme: ``"hermite_simpson"`` (the paper's DIRCOL), ``"trapezoidal"``
             or ``"lobatto5"`` (Hermite-Simpson's knots and torques, the dynamics
-            collocated at five Lobatto nodes per interval: order 8 instead of 4).
+            collocated at five Lobatto nodes per interval: order 8 instead of 4);
+            ``None`` (default): from the robot's scales (Hermite-Simpson unless
+            the robot's fastest motion needs Lobatto, :mod:`monkeybar_pin.ocp.scales`).
         time_mode: ``"per_interval"`` (a time step per interval, the paper) or
             ``"shared"`` (one phase duration split evenly).
         objective: ``"quadratic"`` (eq. 12), ``"min_time"`` or ``"effort"``.
         dynamics: ``"explicit"`` (ABA, ``xdot = f(x, u)``) or ``"implicit"``
             (accelerations as variables with ``M(q) a + b(q, v) = S tau``).
         dt_goal: Nominal time step [s]; steps are bounded to [dt_goal/2, 2 dt_goal].
+            ``None`` (default): from the robot's pendulum period and torques
+            (50 ms for the paper's robot, :mod:`monkeybar_pin.ocp.scales`).
         weights: Cost weights.
         joint_limits: Enforce the URDF joint position limits (of the joints that have
             a range: ``lower = upper = 0`` reads as no limit).
@@ -81,16 +103,40 @@ class Transcription:
             the target [m]; 0 disables the constraint.
     """
 
-    scheme: SchemeName = "hermite_simpson"
+    scheme: SchemeName | None = None
     time_mode: TimeMode = "per_interval"
     objective: Objective = "quadratic"
     dynamics: DynamicsForm = "explicit"
-    dt_goal: float = 0.05
+    dt_goal: float | None = None
     weights: CostWeights = field(default_factory=CostWeights)
     joint_limits: bool = False
     velocity_limits: bool = False
     max_speed: float | None = None
     clearance: float = 0.0
+
+    @property
+    def step(self) -> float:
+        """The nominal step [s] (``dt_goal``) of a transcription resolved for a robot.
+
+        Raises:
+            InvalidParameter: If ``dt_goal`` is still ``None``.
+        """
+        if self.dt_goal is None:
+            raise InvalidParameter("Transcription.dt_goal is unset: resolve it for the robot "
+                                   "first (monkeybar_pin.ocp.scales.resolved)")
+        return float(self.dt_goal)
+
+    @property
+    def scheme_name(self) -> str:
+        """The collocation scheme of a transcription resolved for a robot.
+
+        Raises:
+            InvalidParameter: If ``scheme`` is still ``None``.
+        """
+        if self.scheme is None:
+            raise InvalidParameter("Transcription.scheme is unset: resolve it for the robot "
+                                   "first (monkeybar_pin.ocp.scales.resolved)")
+        return self.scheme
 
     def __post_init__(self) -> None:
         check_types(self)
@@ -99,10 +145,13 @@ class Transcription:
                    "objective": ("quadratic", "min_time", "effort"),
                    "dynamics": ("explicit", "implicit")}
         for name, allowed in choices.items():
+            if name == "scheme" and self.scheme is None:
+                continue
             if getattr(self, name) not in allowed:
                 raise InvalidParameter(
                     f"Transcription.{name} must be one of {allowed}, got {getattr(self, name)!r}")
-        if not (isinstance(self.dt_goal, (int, float)) and math.isfinite(self.dt_goal)
+        if self.dt_goal is not None and not (
+                isinstance(self.dt_goal, (int, float)) and math.isfinite(self.dt_goal)
                 and self.dt_goal > 0):
             raise InvalidParameter(
                 f"dt_goal must be a positive time step [s], got {self.dt_goal!r}")

@@ -37,6 +37,7 @@ from monkeybar_pin.ocp.guess import goal_configurations
 from monkeybar_pin.ocp.horizon import at_bound, horizon_scales, pendulum_period, widened
 from monkeybar_pin.ocp.phase import PhaseResult, solve_phase
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
+from monkeybar_pin.ocp.scales import resolved
 
 Finish = Callable[[PhaseResult], tuple[PhaseResult, int]]
 """Turns a solved phase into the kept one (and its refinement rounds)."""
@@ -143,7 +144,8 @@ def rungs(spec: PhaseSpec, tr: Transcription, guess: str, seed: int,
         seed: The phase's seed.
         pose: Required catch pose, or ``None`` (hanging preferred).
     """
-    dt0 = tr.dt_goal if spec.dt_goal is None else spec.dt_goal
+    tr = resolved(tr, spec.robot)
+    dt0 = tr.step if spec.dt_goal is None else spec.dt_goal
     goals = [pose] if pose is not None else list(range(catch_pose_count(spec)))
     period = pendulum_period(spec.robot)
     first = resolved_guess(spec, guess) if pose is None else "linear"
@@ -179,7 +181,7 @@ def merit(result: PhaseResult, tr: Transcription) -> float:
 
 def _solve(spec: PhaseSpec, tr: Transcription, solver: SolverOptions,
            rung: Rung) -> PhaseResult:
-    ph = widened(spec, tr.dt_goal if spec.dt_goal is None else spec.dt_goal, rung.scale)
+    ph = widened(spec, tr.step if spec.dt_goal is None else spec.dt_goal, rung.scale)
     goal = None if rung.goal is None else goal_configurations(spec.robot, spec.target)[rung.goal]
     return solve_phase(ph, tr, solver, guess=rung.guess, seed=rung.seed, goal=goal,
                        swings=rung.swings)
@@ -192,7 +194,7 @@ def _attempt(spec: PhaseSpec, tr: Transcription, solver: SolverOptions, rung: Ru
         res = _solve(spec, tr, solver, rung)
     except PlanningFailed as err:
         return None, Attempt(rung, err.status, False, solve_time=time.perf_counter() - t0), err
-    dt = res.spec.dt_goal if res.spec.dt_goal is not None else tr.dt_goal
+    dt = res.spec.dt_goal if res.spec.dt_goal is not None else tr.step
     return res, Attempt(rung, res.report.status, True, branch_index(spec, res.q[-1]),
                         at_bound(res.duration, res.spec, dt), res.effort, res.duration,
                         time.perf_counter() - t0), None
@@ -217,6 +219,7 @@ def solve_step(spec: PhaseSpec, tr: Transcription, solver: SolverOptions, *,
             finishing fails counts as a failed rung.
     """
     t0 = time.perf_counter()
+    tr = resolved(tr, spec.robot)
     wanted = HANGING if pose is None else pose
     first = Rung(guess, seed) if pose is None else Rung("linear", seed, pose)
     res, att, error = _attempt(spec, tr, solver, first)
