@@ -176,8 +176,11 @@ def run(args: argparse.Namespace) -> int:
         check_interrupt()  # a Ctrl-C that a library swallowed stops here
         say(line)
 
-    say(f"planning {len(spec.layout) - 1} phases over {len(spec.layout)} bars "
-        f"({spec.mode}, {spec.catch} catch, {spec.transcription.scheme})")
+    n_phases = len(spec.layout) - (1 if spec.start == "dead_hang" else 2)
+    tr = spec.transcription
+    say(f"planning {n_phases} phase{'s' if n_phases != 1 else ''} over {len(spec.layout)} "
+        f"bars ({spec.mode}, {spec.catch} catch, {tr.scheme}, {1e3 * tr.step:g} ms steps, "
+        f"tolerance {spec.max_state_error:g})")
     t0 = time.perf_counter()
     with partial(staging_dir(out)) as stage:
         try:
@@ -199,13 +202,17 @@ def run(args: argparse.Namespace) -> int:
 def _print_totals(say: Any, traj: Any, result: dict[str, Any], out: Path) -> None:
     ver = result["verification"]
     final = "graph NLP" if result["mode"] == "graph" else "phases"
-    rows = [("mode", result["mode"]), ("phases", traj.n_phases),
+    fallback = (result.get("ladder") or {}).get("fallback")
+    mode = result["mode"] if fallback is None else \
+        f"{result['mode']} (graph NLP failed; fallback: {fallback})"
+    rows = [("mode", mode), ("phases", traj.n_phases),
             ("duration [s]", f"{result['duration']:.3f}"),
             ("total effort", f"{result['total_effort']:.3f}"),
             ("iterations", result["iterations"]),
             ("solve time [s]", f"{result['total_solve_time']:.3f} (seeding "
              f"{result['seed_solve_time']:.3f} + {final} {result['solve_time']:.3f})"),
-            ("max state error", f"{ver.get('max_state_error', math.nan):.2e}"),
+            ("max state error", f"{ver.get('max_state_error', math.nan):.2e} "
+             f"(tolerance {ver.get('tolerance', math.nan):g})"),
             ("max hand error [m]", f"{ver.get('max_hand_error', math.nan):.2e}"),
             ("min torque margin [N m]", f"{ver.get('min_torque_margin', math.nan):.3f}"),
             ("output", str(out))]

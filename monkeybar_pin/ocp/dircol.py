@@ -70,6 +70,10 @@ class PhaseSpec:
         index: Step index, used in error messages.
         dt_goal: Nominal time step of this phase [s], overriding the transcription's
             (a refined phase keeps its duration bounds with more knots).
+        steps: Nominal step of each interval [s] (``knots - 1`` of them) of a
+            refined, non-uniform mesh, or ``None``: every interval's is ``dt_goal``.
+            Each step is bounded to [steps/2, 2 steps]; ``dt_goal`` stays the
+            phase's time scale in the cost.
     """
 
     robot: Robot
@@ -80,12 +84,20 @@ class PhaseSpec:
     other_bars: tuple[tuple[float, float], ...] = ()
     index: int = 0
     dt_goal: float | None = None
+    steps: tuple[float, ...] | None = None
 
     def __post_init__(self) -> None:
         check_types(self)
         if self.dt_goal is not None and not (math.isfinite(self.dt_goal) and self.dt_goal > 0):
             raise InvalidParameter(
                 f"dt_goal must be a positive time step [s], got {self.dt_goal!r}")
+        if self.steps is not None:
+            steps = tuple(float(x) for x in self.steps)
+            if len(steps) != self.knots - 1 or not all(math.isfinite(x) and x > 0
+                                                        for x in steps):
+                raise InvalidParameter(f"steps must be {self.knots - 1} positive time steps "
+                                       f"[s] (one per interval), got {len(steps)}")
+            object.__setattr__(self, "steps", steps)
         object.__setattr__(self, "target", _vec2("target", self.target))
         object.__setattr__(self, "other_bars",
                            tuple(_vec2("other bar", b) for b in self.other_bars))
@@ -210,13 +222,25 @@ def _state_bounds(spec: PhaseSpec, tr: Transcription) -> tuple[NDArray[np.float6
     return lbx, ubx, guess_x
 
 
+def nominal_steps(spec: PhaseSpec, tr: Transcription) -> NDArray[np.float64]:
+    """Nominal step of each interval of ``spec`` [s]: its ``steps``, else ``dt_goal``."""
+    if spec.steps is not None:
+        return np.asarray(spec.steps, dtype=float)
+    dt = tr.step if spec.dt_goal is None else spec.dt_goal
+    return np.full(spec.knots - 1, float(dt))
+
+
 def _steps(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> ca.SX:
-    """Time-step symbols: one per interval, or one shared duration (see phase_numbers)."""
+    """Time-step symbols: one per interval, or one shared duration (see phase_numbers).
+
+    In shared mode each interval takes its nominal share of the duration (the
+    ``{prefix}/share`` parameter: equal shares on a uniform mesh).
+    """
     n = spec.knots
     if tr.time_mode == "per_interval":
         return nlp.variable(f"{prefix}/h", n - 1, 1)
     T = nlp.variable(f"{prefix}/T", 1, 1)
-    return ca.repmat(T / (n - 1), n - 1, 1)
+    return T * nlp.parameter(f"{prefix}/share", n - 1, 1)
 
 
 def _clears(spec: PhaseSpec, tr: Transcription) -> bool:
@@ -241,7 +265,7 @@ def phase_numbers(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> 
     what a phase of one :func:`phase_structure` differs by, so an NLP built for one
     phase serves another of the same structure.
     """
-    robot, n = spec.robot, spec.knots
+    robot = spec.robot
     dt = tr.step if spec.dt_goal is None else spec.dt_goal
     for block in nlp.variables:
         if block.name.startswith(f"{prefix}/"):
@@ -250,6 +274,8 @@ def phase_numbers(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> 
     nlp.set_parameter(f"{prefix}/theta", nonzero_parameters(robot))
     nlp.set_parameter(f"{prefix}/target", spec.target)
     nlp.set_parameter(f"{prefix}/dt_goal", dt)
+    steps = nominal_steps(spec, tr)
+    nlp.set_parameter(f"{prefix}/steps", steps)
     nlp.set_parameter(f"{prefix}/weights", wv.values())
     nlp.set_bounds(f"{prefix}/x", *_state_bounds(spec, tr))
     limits = _torque_bounds(np.asarray(robot.torque_limits, dtype=float))
@@ -257,9 +283,11 @@ def phase_numbers(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> 
     if get_scheme(tr.scheme_name).uses_midpoint:
         nlp.set_bounds(f"{prefix}/um", -limits, limits, 0.0)
     if tr.time_mode == "per_interval":
-        nlp.set_bounds(f"{prefix}/h", dt / 2, 2 * dt, dt)
+        nlp.set_bounds(f"{prefix}/h", steps / 2, 2 * steps, steps)
     else:
-        nlp.set_bounds(f"{prefix}/T", (n - 1) * dt / 2, (n - 1) * 2 * dt, (n - 1) * dt)
+        total = float(np.sum(steps))
+        nlp.set_parameter(f"{prefix}/share", steps / total)
+        nlp.set_bounds(f"{prefix}/T", total / 2, 2 * total, total)
     if _clears(spec, tr):
         nlp.set_parameter(f"{prefix}/other_bars", np.asarray(spec.other_bars))
         nlp.set_constraint_bounds(f"{prefix}/clearance", tr.clearance**2, np.inf)
@@ -282,8 +310,14 @@ def _clearance(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str, X: ca.
 
 
 def _objective(nlp: NLP, tr: Transcription, scheme: Scheme, X: ca.SX, U: ca.SX,
-               Um: ca.SX | None, H: ca.SX, p_w: ca.SX, p_dt: ca.SX) -> ca.SX:
-    """Set the phase's cost term in ``nlp``; returns the effort ``int tau^2 dt``."""
+               Um: ca.SX | None, H: ca.SX, p_w: ca.SX, p_dt: ca.SX, p_steps: ca.SX) -> ca.SX:
+    """Set the phase's cost term in ``nlp``; returns the effort ``int tau^2 dt``.
+
+    ``p_steps`` are the intervals' nominal steps: the step drift is measured against
+    them, and each knot's state term is weighted by its interval's nominal step over
+    ``dt_goal`` (1 on a uniform mesh, the paper's sum over knots), so refining a
+    stretch of the mesh does not re-weight it.
+    """
     nq = (X.shape[1]) // 2
     usq = ca.sum2(U * U)
     umsq = ca.sum2(Um * Um) if Um is not None else None
@@ -295,15 +329,16 @@ def _objective(nlp: NLP, tr: Transcription, scheme: Scheme, X: ca.SX, U: ca.SX,
     if tr.objective == "min_time":
         nlp.minimize(ca.sum1(H) + w_tau * effort)
         return effort
-    drift = 0.5 * w_dt * ca.sumsqr(H - p_dt)
+    drift = 0.5 * w_dt * ca.sumsqr(H - p_steps)
     if tr.objective == "effort":
         nlp.minimize(effort + drift)
         return effort
     # The torque term is the scheme's quadrature of tau^2 divided by dt_goal: the
     # paper's sum over knots for smooth torques, but it also sees the Hermite-Simpson
     # midpoint torques, which a knot-only sum leaves free.
-    running = 0.5 * (w_q * ca.sumsqr(X[:-1, :nq]) + w_v * ca.sumsqr(X[:-1, nq:])
-                     + w_tau * effort / p_dt)
+    share = p_steps / p_dt
+    running = 0.5 * (w_q * ca.dot(share, ca.sum2(X[:-1, :nq] ** 2))
+                     + w_v * ca.dot(share, ca.sum2(X[:-1, nq:] ** 2)) + w_tau * effort / p_dt)
     terminal = 0.5 * (w_qf * ca.sumsqr(X[-1, :nq]) + w_vf * ca.sumsqr(X[-1, nq:]))
     nlp.minimize(running + drift + terminal)
     return effort
@@ -334,6 +369,7 @@ def add_phase(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> Phas
     p_theta = expand_theta(nlp.parameter(f"{prefix}/theta", sum(mask), 1), mask)
     p_target = nlp.parameter(f"{prefix}/target", 2, 1)
     p_dt = nlp.parameter(f"{prefix}/dt_goal", 1, 1)
+    p_steps = nlp.parameter(f"{prefix}/steps", n - 1, 1)
     p_w = nlp.parameter(f"{prefix}/weights", 6, 1)
 
     X = nlp.variable(f"{prefix}/x", n, nq + nv)
@@ -359,7 +395,7 @@ def add_phase(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> Phas
     if _clears(spec, tr):
         inner = ([col.Xm] if col.Xm is not None else []) + list(col.Z)
         _clearance(nlp, spec, tr, prefix, X, inner, p_theta)
-    effort = _objective(nlp, tr, scheme, X, U, Um, H, p_w, p_dt)
+    effort = _objective(nlp, tr, scheme, X, U, Um, H, p_w, p_dt, p_steps)
     nlp.close_segment(key, marks)
     phase_numbers(nlp, spec, tr, prefix)
     return PhaseBlock(spec, scheme, prefix, X, U, Um, H, A, col.Am, col.Xm, effort, col.Z,

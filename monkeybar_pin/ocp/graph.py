@@ -238,13 +238,16 @@ def check_size(spec: TraverseSpec, knots: Sequence[int]) -> None:
 
 
 def build_graph(spec: TraverseSpec, knots: Sequence[int] | None = None,
-                dt_goals: Sequence[float | None] | None = None) -> PhaseGraph:
+                dt_goals: Sequence[float | None] | None = None,
+                steps: Sequence[tuple[float, ...] | None] | None = None) -> PhaseGraph:
     """Lay out the phases and edges of ``spec`` (checks reachability of every step).
 
     Args:
         spec: The traverse.
         knots: Knots per phase, overriding ``swing_up_knots``/``swing_knots``.
         dt_goals: Nominal step per phase [s] (``None``: the transcription's).
+        steps: Nominal steps per interval of each phase [s] (a refined mesh), or
+            ``None``.
 
     Raises:
         ProblemTooLarge: The plan's NLP would exceed :data:`MAX_NLP_VARIABLES`.
@@ -278,7 +281,8 @@ def build_graph(spec: TraverseSpec, knots: Sequence[int] | None = None,
         ph = PhaseSpec(robot, tuple(target), knots[p], fixed,
                        end_at_rest=edge_cls.rest_required or last,
                        other_bars=others, index=p,
-                       dt_goal=None if dt_goals is None else dt_goals[p])
+                       dt_goal=None if dt_goals is None else dt_goals[p],
+                       steps=None if steps is None else steps[p])
         phases.append(ph)
         starts.append(q_start)
         if not last:

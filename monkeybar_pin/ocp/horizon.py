@@ -50,7 +50,9 @@ def pendulum_period(robot: Robot) -> float:
 
 
 def max_duration(spec: PhaseSpec, dt_goal: float) -> float:
-    """Largest duration of ``spec`` at the nominal step ``dt_goal`` [s]."""
+    """Largest duration of ``spec`` at the nominal step ``dt_goal`` [s] (or its own steps)."""
+    if spec.steps is not None:
+        return 2 * float(sum(spec.steps))
     return 2 * dt_goal * (spec.knots - 1)
 
 
@@ -84,8 +86,10 @@ def widened(spec: PhaseSpec, dt_goal: float, scale: float) -> PhaseSpec:
     """
     if scale == 1.0:
         return spec
+    if spec.steps is not None:  # a refined mesh widens as its mean step
+        dt_goal = float(np.mean(spec.steps))
     intervals = int(np.ceil(scale * (spec.knots - 1)))
-    return replace(spec, knots=intervals + 1,
+    return replace(spec, knots=intervals + 1, steps=None,
                    dt_goal=dt_goal * scale * (spec.knots - 1) / intervals)
 
 

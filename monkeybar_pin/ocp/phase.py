@@ -13,6 +13,7 @@ from monkeybar_pin.ocp.dircol import (
     PhaseBlock,
     PhaseSpec,
     add_phase,
+    nominal_steps,
     phase_numbers,
     phase_structure,
 )
@@ -95,12 +96,18 @@ def sample_result(result: PhaseResult, t: float,
     return q, v, scheme.torque(s, h, result.tau[k], result.tau[k + 1], um)
 
 
-def resample(result: PhaseResult, knots: int) -> WarmStart:
-    """The result on ``knots`` equally spaced knots, by :func:`sample_result`.
+def resample(result: PhaseResult, knots: int | NDArray[np.float64]) -> WarmStart:
+    """The result on new knots, by :func:`sample_result`.
+
+    Args:
+        result: A solved phase.
+        knots: A knot count (equally spaced over the phase) or the new knot times
+            from the phase start [s] (first 0, last the duration).
 
     Used to warm-start a refined phase.
     """
-    t_new = np.linspace(0.0, result.duration, knots)
+    t_new = (np.linspace(0.0, result.duration, int(knots)) if isinstance(knots, int)
+             else np.asarray(knots, dtype=float))
     h_new = np.diff(t_new)
 
     def at(t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -117,21 +124,86 @@ def resample(result: PhaseResult, knots: int) -> WarmStart:
     return WarmStart(x, u, um, h_new, a)
 
 
-def refine(result: PhaseResult, transcription: Transcription = Transcription(),
-           solver: SolverOptions = SolverOptions(), factor: float = 1.5) -> PhaseResult:
-    """Re-plan a phase with ``factor`` times as many intervals, warm-started from it.
+REFINE_SAFETY = 4.0
+"""A split interval aims at ``tolerance / REFINE_SAFETY``; merged ones stay below it too."""
+MAX_SPLIT = 8
+"""Most pieces one interval is split into in one refinement round."""
 
-    The nominal step shrinks by the same factor, so the duration bounds stay; the
-    previous solution, resampled, keeps the solver in the same local optimum. The
-    returned report also counts the solves that produced ``result``.
+
+def remesh(result: PhaseResult, tolerance: float, nominal: NDArray[np.float64],
+           ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """A new mesh for ``result`` from its re-integrated interval errors.
+
+    Error equidistribution: interval ``k`` of error ``e_k`` is split into
+    ``m = ceil((S e_k / tol) ** (1 / p))`` equal pieces (``p``: the scheme's local
+    order, ``S``: :data:`REFINE_SAFETY`), so each piece is predicted at ``tol / S``;
+    a pair of neighbouring intervals whose merged error is predicted below
+    ``tol / S`` (``2**p max(e)``), and neither of which is split or next to a
+    split, becomes one interval. Nothing else changes.
+
+    Args:
+        result: The verified phase (its ``verification`` holds the interval errors).
+        tolerance: The tolerance [rad, rad/s].
+        nominal: The phase's nominal steps [s], one per interval.
+
+    Returns:
+        The new knot times from the phase start [s] and the new nominal steps [s].
+    """
+    assert result.verification is not None
+    errors = np.asarray(result.verification.interval_errors, dtype=float)
+    order = get_scheme(result.scheme).local_order
+    target = tolerance / REFINE_SAFETY
+    pieces = np.ones(len(errors), dtype=int)
+    bad = errors > target
+    pieces[bad] = np.minimum(MAX_SPLIT, np.maximum(2, np.ceil(
+        (errors[bad] / target) ** (1.0 / order)).astype(int)))
+    split = pieces > 1
+    near = split | np.r_[split[1:], False] | np.r_[False, split[:-1]]
+    times, steps = [0.0], []
+    k = 0
+    t = result.time
+    while k < len(errors):
+        m = pieces[k]
+        if (m == 1 and k + 1 < len(errors) and not near[k] and not near[k + 1]
+                and 2.0**order * max(errors[k], errors[k + 1]) < target):
+            times.append(float(t[k + 2]))
+            steps.append(float(nominal[k] + nominal[k + 1]))
+            k += 2
+            continue
+        h = t[k + 1] - t[k]
+        times += [float(t[k] + h * j / m) for j in range(1, m)] + [float(t[k + 1])]
+        steps += [float(nominal[k] / m)] * m
+        k += 1
+    return np.array(times), np.array(steps)
+
+
+def refine(result: PhaseResult, transcription: Transcription = Transcription(),
+           solver: SolverOptions = SolverOptions(), factor: float = 1.5,
+           tolerance: float | None = None) -> PhaseResult:
+    """Re-plan a phase on a finer mesh, warm-started from it.
+
+    With ``tolerance`` [rad, rad/s] the mesh is refined where the re-integration
+    error is (:func:`remesh`: intervals split by their own error, needless ones
+    merged; the phase's duration bounds stay). Without it every interval is
+    split: ``factor`` times as many,
+    the nominal step shrunk by the same factor. The previous solution, resampled,
+    keeps the solver in the same local optimum. The returned report also counts
+    the solves that produced ``result``.
     """
     transcription = resolved(transcription, result.spec.robot)
     spec = result.spec
-    intervals = int(np.ceil(factor * (spec.knots - 1)))
-    dt = (spec.dt_goal or transcription.step) * (spec.knots - 1) / intervals
-    new = replace(spec, knots=intervals + 1, dt_goal=dt)
+    if tolerance is not None and result.verification is not None:
+        times, steps = remesh(result, tolerance, nominal_steps(spec, transcription))
+        new = replace(spec, knots=len(times), steps=tuple(steps),
+                      dt_goal=spec.dt_goal or transcription.step)
+        warm = resample(result, times)
+    else:
+        intervals = int(np.ceil(factor * (spec.knots - 1)))
+        dt = (spec.dt_goal or transcription.step) * (spec.knots - 1) / intervals
+        new = replace(spec, knots=intervals + 1, dt_goal=dt, steps=None)
+        warm = resample(result, intervals + 1)
     nlp, block = build_phase(new, transcription)
-    warm_guess(nlp, block, resample(result, intervals + 1))
+    warm_guess(nlp, block, warm)
     w, report = solve_nlp(nlp, solver)
     return result_from(nlp, block, w, combined(report, result.report), solver.verify)
 

@@ -17,9 +17,10 @@ import numpy as np
 
 from monkeybar_pin.errors import InvalidParameter, PlanningFailed
 from monkeybar_pin.ocp.assemble import assemble
+from monkeybar_pin.ocp.dircol import nominal_steps
 from monkeybar_pin.ocp.graph import PhaseGraph, TraverseSpec, build_graph, build_traverse
 from monkeybar_pin.ocp.guess import WarmStart
-from monkeybar_pin.ocp.phase import PhaseResult, resample, result_from
+from monkeybar_pin.ocp.phase import PhaseResult, remesh, resample, result_from
 from monkeybar_pin.ocp.sequential import (
     Progress,
     needs_refinement,
@@ -75,6 +76,7 @@ def warm_arrays(spec: TraverseSpec, warm: Trajectory,
 
 
 def _refine_graph(spec: TraverseSpec, results: list[PhaseResult], stats: PlanStats,
+                  progress: Progress | None = None,
                   ) -> tuple[PhaseGraph | None, list[PhaseResult], PlanStats]:
     """Re-solve the whole graph with refined phases until every phase verifies.
 
@@ -86,23 +88,39 @@ def _refine_graph(spec: TraverseSpec, results: list[PhaseResult], stats: PlanSta
     graph = None
     earlier: list[SolveReport] = []
     report = stats.reports[0]
+    tr = spec.transcription
     while rounds < spec.refinements and any(needs_refinement(spec, r) for r in results):
         rounds += 1
         earlier.append(report)
-        knots, dts, warm = [], [], []
+        knots: list[int] = []
+        dts: list[float] = []
+        steps: list[tuple[float, ...] | None] = []
+        warm: list[WarmStart] = []
         for r in results:
-            n, dt = r.spec.knots, r.spec.dt_goal or spec.transcription.step
+            dt = r.spec.dt_goal or tr.step
             if needs_refinement(spec, r):
-                intervals = int(np.ceil(1.5 * (n - 1)))
-                dt, n = dt * (n - 1) / intervals, intervals + 1
-                warm.append(resample(r, n))
+                times, nominal = remesh(r, spec.max_state_error, nominal_steps(r.spec, tr))
+                knots.append(len(times))
+                steps.append(tuple(nominal))
+                warm.append(resample(r, times))
             else:
+                knots.append(r.spec.knots)
+                steps.append(r.spec.steps)
                 warm.append(r.warm_start())
-            knots.append(n)
             dts.append(dt)
-        graph = build_graph(spec, knots, dts)
+        if progress is not None:
+            changed = [f"phase {p} {r.spec.knots} -> {n} knots" for p, (r, n)
+                       in enumerate(zip(results, knots, strict=True)) if r.spec.knots != n]
+            progress(f"graph refinement round {rounds}: " + ", ".join(changed))
+        graph = build_graph(spec, knots, dts, steps)
         results, report = _solve_graph(spec, graph, warm)
     return graph, results, stats.after_refinement(report, rounds, earlier)
+
+
+def graph_of(spec: TraverseSpec, results: list[PhaseResult]) -> PhaseGraph:
+    """The graph of ``spec`` on the meshes of solved phases (knots, steps)."""
+    return build_graph(spec, [r.spec.knots for r in results], [r.spec.dt_goal for r in results],
+                       [r.spec.steps for r in results])
 
 
 def _warm_solver(spec: TraverseSpec) -> TraverseSpec:
@@ -125,16 +143,19 @@ def _plan_graph(spec: TraverseSpec, graph: PhaseGraph, arrays: list[WarmStart] |
                                               label="seeded")
         seeding = SeedStats(seed_stats.reports, seed_stats.refinements)
         tried = {"attempts": seed_stats.attempts, "ladder_times": seed_stats.ladder_times}
-        graph = build_graph(spec, [r.spec.knots for r in seeds],
-                            [r.spec.dt_goal for r in seeds])
+        graph = graph_of(spec, seeds)
         arrays = [r.warm_start() for r in seeds]
         spec = _warm_solver(spec)  # the seeds solve every phase; start IPOPT close to them
     try:
         results, report = _solve_graph(spec, graph, arrays)
-        refined, results, stats = _refine_graph(spec, results, PlanStats.graph(report))
-    except PlanningFailed:
+        refined, results, stats = _refine_graph(spec, results, PlanStats.graph(report),
+                                                progress)
+    except PlanningFailed as err:
         if given.retry_budget <= 0 or given_arrays is not None:
             raise
+        if progress is not None:
+            progress(f"graph NLP failed ({err.status}): re-seeding it phase by phase with "
+                     f"{given.catch} catches")
         return _graph_fallback(given, progress)
     if progress is not None:
         rep = results[0].report
@@ -162,12 +183,16 @@ def _graph_fallback(spec: TraverseSpec, progress: Progress | None,
     seeds, seed_stats = _phases(seq, base, progress=progress, label="re-seeded")
     tried: dict[str, Any] = {"attempts": seed_stats.attempts,
                              "ladder_times": seed_stats.ladder_times}
-    graph = build_graph(spec, [r.spec.knots for r in seeds], [r.spec.dt_goal for r in seeds])
+    graph = graph_of(spec, seeds)
     warm = _warm_solver(spec)
     try:
         results, report = _solve_graph(warm, graph, [r.warm_start() for r in seeds])
-        refined, results, stats = _refine_graph(warm, results, PlanStats.graph(report))
-    except PlanningFailed:
+        refined, results, stats = _refine_graph(warm, results, PlanStats.graph(report),
+                                                progress)
+    except PlanningFailed as err:
+        if progress is not None:
+            progress(f"graph NLP failed again ({err.status}): keeping the phase-by-phase "
+                     "plan (sequential)")
         return base, seeds, replace(seed_stats, fallback="sequential", **tried)
     seeding = SeedStats(seed_stats.reports, seed_stats.refinements)
     return refined or graph, results, replace(stats, seeding=seeding,

@@ -202,7 +202,8 @@ def _attempt(spec: PhaseSpec, tr: Transcription, solver: SolverOptions, rung: Ru
 
 def solve_step(spec: PhaseSpec, tr: Transcription, solver: SolverOptions, *,
                guess: str, seed: int, budget: float, pose: int | None = None,
-               finish: Finish | None = None) -> StepOutcome:
+               finish: Finish | None = None,
+               report: Callable[[Attempt], None] | None = None) -> StepOutcome:
     """Solve one phase, climbing the ladder when the plain solve is not good.
 
     Args:
@@ -217,6 +218,8 @@ def solve_step(spec: PhaseSpec, tr: Transcription, solver: SolverOptions, *,
         finish: Applied to each result before it is kept (verified refinement);
             returns the finished result and its refinement rounds. A result whose
             finishing fails counts as a failed rung.
+        report: Called with each rung's :class:`Attempt` after the first (the
+            ladder's progress).
     """
     t0 = time.perf_counter()
     tr = resolved(tr, spec.robot)
@@ -239,6 +242,8 @@ def solve_step(spec: PhaseSpec, tr: Transcription, solver: SolverOptions, *,
             break
         res, att, _ = _attempt(spec, tr, solver, rung)
         attempts.append(att)
+        if report is not None:
+            report(att)
     best = min(kept, key=lambda r: merit(r[0], tr)) if kept else None
     return StepOutcome(None if best is None else best[0], tuple(attempts),
                        error if best is None else None, time.perf_counter() - t0,

@@ -58,11 +58,14 @@ def report_phase(progress: Progress | None, label: str, p: int, graph: PhaseGrap
 
 
 def refined(spec: TraverseSpec, res: PhaseResult) -> tuple[PhaseResult, int]:
-    """``res`` re-planned with more knots until it verifies (up to ``spec.refinements``)."""
+    """``res`` re-planned on a mesh refined where its error is, until it verifies.
+
+    Up to ``spec.refinements`` rounds (:func:`~monkeybar_pin.ocp.phase.refine`).
+    """
     done = 0
     while done < spec.refinements and needs_refinement(spec, res):
         done += 1
-        res = refine(res, spec.transcription, spec.solver)
+        res = refine(res, spec.transcription, spec.solver, tolerance=spec.max_state_error)
     return res, done
 
 
@@ -79,13 +82,15 @@ def phase_start(graph: PhaseGraph, p: int, results: list[PhaseResult]) -> PhaseS
 
 def solve_one(spec: TraverseSpec, graph: PhaseGraph, p: int, results: list[PhaseResult],
                warm: list[WarmStart] | None, pose: int | None = None,
+               progress: Progress | None = None,
                ) -> tuple[PhaseResult | None, int, StepOutcome | None]:
     """Solve phase ``p`` from the end of the previous one, refining it as needed.
 
     Without a warm start the phase goes through the retry ladder
     (:func:`~monkeybar_pin.ocp.retry.solve_step`), ending in catch pose ``pose`` if
-    given. Returns the result (``None`` if the ladder kept nothing), the refinement
-    rounds and the ladder's outcome (``None`` for a warm start that converged).
+    given; each rung after the first is a ``progress`` line. Returns the result
+    (``None`` if the ladder kept nothing), the refinement rounds and the ladder's
+    outcome (``None`` for a warm start that converged).
     """
     ph = phase_start(graph, p, results)
     outcome = None
@@ -97,9 +102,16 @@ def solve_one(spec: TraverseSpec, graph: PhaseGraph, p: int, results: list[Phase
             w, report = solve_nlp(nlp, spec.solver)
             res = result_from(nlp, block, w, report, spec.solver.verify)
     if res is None:
+        i = graph.grip_bars[p]
+
+        def rung(att: Attempt) -> None:
+            if progress is not None:
+                progress(f"  phase {p} (bar {i} -> {i + 1}) retry: {att.label()} "
+                         f"({1e3 * att.solve_time:.0f} ms)")
+
         outcome = solve_step(ph, spec.transcription, spec.solver, guess=spec.guess,
                              seed=spec.seed + p, budget=spec.retry_budget, pose=pose,
-                             finish=lambda r: refined(spec, r))
+                             finish=lambda r: refined(spec, r), report=rung)
         return outcome.result, outcome.refinements, outcome
     return (*refined(spec, res), outcome)
 
@@ -188,13 +200,16 @@ def solve_sequential(spec: TraverseSpec, graph: PhaseGraph,
     while p < len(graph.phases):
         pose = forced[p][-1] if p in forced else None
         check_reach(spec, graph, p, results)
-        res, done, outcome = solve_one(spec, graph, p, results, warm, pose)
+        res, done, outcome = solve_one(spec, graph, p, results, warm, pose, progress)
         if outcome is not None:
             tried[p] += outcome.attempts
             ladder_time[p] += outcome.wall_time
         if res is None:
             back = backtrack(graph, p, results, forced)
             if back is not None:
+                if progress is not None:
+                    progress(f"  phase {p} cannot start from phase {back}'s catch pose: "
+                             f"re-solving phase {back} into another")
                 del results[back:], refinements[back:]
                 p = back
                 continue
@@ -237,7 +252,7 @@ def solve_by_cost(spec: TraverseSpec, graph: PhaseGraph, progress: Progress | No
             if reach_problem(start, spec.transcription) is not None:
                 continue
             for pose in [None, *range(catch_pose_count(start))]:
-                res, done, outcome = solve_one(spec, graph, p, results, None, pose)
+                res, done, outcome = solve_one(spec, graph, p, results, None, pose, progress)
                 if outcome is not None:
                     tried[p] += outcome.attempts
                     ladder_time[p] += outcome.wall_time

@@ -291,6 +291,7 @@ class MPCController:
         nlp.set_bounds(f"{pre}/x", lb, ub)
         nlp.set_bounds(f"{pre}/h", dt / 2, 2 * dt)
         nlp.set_parameter(f"{pre}/dt_goal", dt)
+        nlp.set_parameter(f"{pre}/steps", np.full(n - 1, dt))
         warm = self._guess(p, s, x, remaining)
         warm_guess(nlp, block, warm)
         reference = self._reference(p, s, remaining)
