@@ -128,18 +128,29 @@ REFINE_SAFETY = 4.0
 """A split interval aims at ``tolerance / REFINE_SAFETY``; merged ones stay below it too."""
 MAX_SPLIT = 8
 """Most pieces one interval is split into in one refinement round."""
+SPLIT_ORDER = 3
+"""Largest error order assumed when splitting. Near a switching torque or an active
+speed bound the error of a collocated solution shrinks far more slowly than the
+scheme's smooth-solution order (measured on RicMonk's swing-up: Lobatto's errors
+of 2e-2 fell by only 2-4x per halving), and the solver moves such corners between
+rounds, so the split count is sized for cubic convergence."""
+MERGE_MARGIN = 100.0
+"""A merge must be predicted (at the scheme's own order) this far below the target:
+coarsening lets the solver move the motion, so only stretches resolved far beyond
+the tolerance are merged."""
 
 
 def remesh(result: PhaseResult, tolerance: float, nominal: NDArray[np.float64],
            ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """A new mesh for ``result`` from its re-integrated interval errors.
 
-    Error equidistribution: interval ``k`` of error ``e_k`` is split into
-    ``m = ceil((S e_k / tol) ** (1 / p))`` equal pieces (``p``: the scheme's local
-    order, ``S``: :data:`REFINE_SAFETY`), so each piece is predicted at ``tol / S``;
-    a pair of neighbouring intervals whose merged error is predicted below
-    ``tol / S`` (``2**p max(e)``), and neither of which is split or next to a
-    split, becomes one interval. Nothing else changes.
+    Error equidistribution: interval ``k`` of error ``e_k`` above ``tol / S``
+    (:data:`REFINE_SAFETY`) is split into ``m = ceil((S e_k / tol) ** (1 / p))``
+    equal pieces, ``p`` the scheme's local order capped at :data:`SPLIT_ORDER`
+    (at most :data:`MAX_SPLIT`), so each piece is predicted at ``tol / S``; a pair
+    of neighbouring intervals whose merged error is predicted (``2**p max(e)``, the
+    scheme's own order) :data:`MERGE_MARGIN` times below ``tol / S``, and neither
+    within two intervals of a split, becomes one interval. Nothing else changes.
 
     Args:
         result: The verified phase (its ``verification`` holds the interval errors).
@@ -152,20 +163,24 @@ def remesh(result: PhaseResult, tolerance: float, nominal: NDArray[np.float64],
     assert result.verification is not None
     errors = np.asarray(result.verification.interval_errors, dtype=float)
     order = get_scheme(result.scheme).local_order
+    split_order = min(order, SPLIT_ORDER)
     target = tolerance / REFINE_SAFETY
     pieces = np.ones(len(errors), dtype=int)
     bad = errors > target
     pieces[bad] = np.minimum(MAX_SPLIT, np.maximum(2, np.ceil(
-        (errors[bad] / target) ** (1.0 / order)).astype(int)))
+        (errors[bad] / target) ** (1.0 / split_order)).astype(int)))
     split = pieces > 1
-    near = split | np.r_[split[1:], False] | np.r_[False, split[:-1]]
+    near = split.copy()
+    for shift in (1, 2):  # merges stay two intervals away from any split
+        near[shift:] |= split[:-shift]
+        near[:-shift] |= split[shift:]
     times, steps = [0.0], []
     k = 0
     t = result.time
     while k < len(errors):
         m = pieces[k]
         if (m == 1 and k + 1 < len(errors) and not near[k] and not near[k + 1]
-                and 2.0**order * max(errors[k], errors[k + 1]) < target):
+                and 2.0**order * max(errors[k], errors[k + 1]) < target / MERGE_MARGIN):
             times.append(float(t[k + 2]))
             steps.append(float(nominal[k] + nominal[k + 1]))
             k += 2

@@ -1,0 +1,90 @@
+"""Error-driven mesh refinement: split where the re-integrated error is, merge only far below."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from monkeybar_pin.ocp.dircol import PhaseSpec
+from monkeybar_pin.ocp.graph import TraverseSpec
+from monkeybar_pin.ocp.layout import BarLayout
+from monkeybar_pin.ocp.phase import (
+    MAX_SPLIT,
+    REFINE_SAFETY,
+    PhaseResult,
+    remesh,
+)
+from monkeybar_pin.ocp.planner import plan_traverse
+from monkeybar_pin.ocp.solve import SolveReport
+from monkeybar_pin.ocp.verify import VerificationReport
+from monkeybar_pin.robot.editing import edit_robot
+
+TOL = 1e-3
+
+
+def _result(robot, errors: list[float], scheme: str = "hermite_simpson") -> PhaseResult:
+    """A phase of ``len(errors)`` unequal intervals with the given re-integration errors."""
+    n = len(errors) + 1
+    h = 0.05 * (1.0 + 0.5 * np.sin(np.arange(n - 1)))
+    time = np.concatenate([[0.0], np.cumsum(h)])
+    zeros = np.zeros((n, robot.nq))
+    spec = PhaseSpec(robot, (1.5, 0.0), n, (np.zeros(robot.nq), np.zeros(robot.nv)))
+    report = SolveReport("Solve_Succeeded", True, 1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1, 1)
+    ver = VerificationReport(tuple(errors), max(errors), 0.0, 1.0)
+    return PhaseResult(spec, scheme, time, zeros, zeros, zeros, np.zeros((n, robot.nu)),
+                       np.zeros((n - 1, robot.nu)), h, report, ver)
+
+
+def test_only_intervals_above_the_target_are_split(robot) -> None:
+    """A large error splits its own interval into more pieces than a small excess does;
+    intervals within the target are kept as they are (same knot times); the phase keeps
+    its duration and its nominal steps add up to the same total."""
+    errors = [1e-5, 1e-5, 2e-3, 1e-5, 5e-2, 1e-5, 1e-5]
+    res = _result(robot, errors)
+    nominal = np.full(len(errors), 0.05)
+    times, steps = remesh(res, TOL, nominal)
+    assert times[0] == 0.0 and times[-1] == pytest.approx(res.duration, abs=1e-15)
+    assert np.sum(steps) == pytest.approx(np.sum(nominal))
+    assert np.all(np.diff(times) > 0) and len(steps) == len(times) - 1
+    pieces = [int(np.sum((times > res.time[k] + 1e-12) & (times < res.time[k + 1] - 1e-12))) + 1
+              for k in range(len(errors))]
+    assert pieces[0] == pieces[1] == pieces[3] == pieces[5] == pieces[6] == 1
+    assert 2 <= pieces[2] < pieces[4] <= MAX_SPLIT
+    # the predicted error of each piece (cubic convergence assumed) meets the target
+    assert errors[4] / pieces[4] ** 3 <= TOL / REFINE_SAFETY
+    for k in (0, 1, 3, 5, 6):
+        assert np.any(np.isclose(times, res.time[k]))
+
+
+def test_needless_intervals_are_merged_far_from_any_split(robot) -> None:
+    """Runs of intervals resolved far beyond the tolerance are merged in pairs, but not
+    next to an interval that needs splitting; nothing is merged at ordinary errors."""
+    tiny = 1e-12
+    res = _result(robot, [tiny] * 8 + [5e-3] + [tiny] * 3)
+    times, steps = remesh(res, TOL, np.full(12, 0.05))
+    assert len(times) - 1 < 12  # the first run was coarsened...
+    assert np.any(np.isclose(steps, 0.1))
+    for k in (7, 8, 9, 10):  # ...but not within two intervals of the split
+        assert np.any(np.isclose(times, res.time[k]))
+    ordinary = _result(robot, [1e-4] * 12)
+    t2, s2 = remesh(ordinary, TOL, np.full(12, 0.05))
+    np.testing.assert_allclose(t2, ordinary.time)
+
+
+@pytest.mark.slow
+def test_refinement_verifies_with_fewer_knots_than_uniform_splitting(robot) -> None:
+    """The paper's 1:2 robot needs refinement at its default knots (one swing-up
+    interval re-integrates at 0.13): the refined plan verifies below the tolerance in
+    at most two rounds, and adds knots only where the error was: each refined phase
+    has under three quarters of the knots of a uniform mesh at its finest step."""
+    heavy = edit_robot(robot, masses={"shoulder": 1.0, "hand1": 2.0, "hand2": 2.0})
+    spec = TraverseSpec(heavy, BarLayout.equal(1.5, 3), mode="sequential")
+    traj = plan_traverse(spec)
+    assert traj.stats["success"] and traj.verification["max_state_error"] <= TOL
+    assert max(traj.stats["refinements"]) <= 2
+    assert max(traj.stats["refinements"]) >= 1
+    for p in range(traj.n_phases):
+        if traj.stats["refinements"][p]:
+            t = traj.time[traj.phase_slice(p)]
+            h = np.diff(t)
+            assert len(h) < 0.75 * (t[-1] - t[0]) / h.min()
