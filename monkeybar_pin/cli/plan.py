@@ -204,7 +204,7 @@ def _print_totals(say: Any, traj: Any, result: dict[str, Any], out: Path) -> Non
     final = "graph NLP" if result["mode"] == "graph" else "phases"
     fallback = (result.get("ladder") or {}).get("fallback")
     mode = result["mode"] if fallback is None else \
-        f"{result['mode']} (graph NLP failed; fallback: {fallback})"
+        f"{result['mode']} (after the graph NLP, fallback: {fallback})"
     rows = [("mode", mode), ("phases", traj.n_phases),
             ("duration [s]", f"{result['duration']:.3f}"),
             ("total effort", f"{result['total_effort']:.3f}"),

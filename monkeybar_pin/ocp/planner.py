@@ -157,15 +157,39 @@ def _plan_graph(spec: TraverseSpec, graph: PhaseGraph, arrays: list[WarmStart] |
             progress(f"graph NLP failed ({err.status}): re-seeding it phase by phase with "
                      f"{given.catch} catches")
         return _graph_fallback(given, progress)
-    if progress is not None:
-        rep = results[0].report
-        worst = max((r.verification.max_state_error for r in results
-                     if r.verification is not None), default=float("nan"))
-        progress(f"graph NLP ({rep.n_variables} variables, {len(results)} phases): "
-                 f"{rep.status}, {rep.iterations} iterations, "
-                 f"{1e3 * rep.solve_time:.0f} ms, {stats.refinement_rounds} "
-                 f"refinement rounds, verified error {worst:.1e}")
+    _report_graph(progress, results, stats)
+    if seeding is not None and given.catch == "rest" and _keeps_seeds(given, results, seeds):
+        if progress is not None:
+            progress("graph NLP does not verify: keeping its verified phase-by-phase seeds "
+                     "(sequential)")
+        return (graph_of(given, seeds), seeds,
+                replace(seed_stats, fallback="sequential (graph NLP unverified)", **tried))
     return refined or graph, results, replace(stats, seeding=seeding, **tried)
+
+
+def _report_graph(progress: Progress | None, results: list[PhaseResult],
+                  stats: PlanStats) -> None:
+    """One progress line for a whole-graph solve (nothing without ``progress``)."""
+    if progress is None:
+        return
+    rep = results[0].report
+    worst = max((r.verification.max_state_error for r in results
+                 if r.verification is not None), default=float("nan"))
+    progress(f"graph NLP ({rep.n_variables} variables, {len(results)} phases): "
+             f"{rep.status}, {rep.iterations} iterations, "
+             f"{1e3 * rep.solve_time:.0f} ms, {stats.refinement_rounds} "
+             f"refinement rounds, verified error {worst:.1e}")
+
+
+def _keeps_seeds(spec: TraverseSpec, results: list[PhaseResult],
+                 seeds: list[PhaseResult]) -> bool:
+    """Whether a graph plan that does not verify gives way to seeds that all do.
+
+    Phase-by-phase seeds with the traverse's own catch are a plan of the same
+    traverse; a verified plan is kept over an unverified optimum.
+    """
+    return (any(needs_refinement(spec, r) for r in results)
+            and not any(needs_refinement(spec, r) for r in seeds))
 
 
 def _graph_fallback(spec: TraverseSpec, progress: Progress | None,
@@ -194,6 +218,12 @@ def _graph_fallback(spec: TraverseSpec, progress: Progress | None,
             progress(f"graph NLP failed again ({err.status}): keeping the phase-by-phase "
                      "plan (sequential)")
         return base, seeds, replace(seed_stats, fallback="sequential", **tried)
+    if _keeps_seeds(spec, results, seeds):
+        if progress is not None:
+            progress("graph NLP does not verify: keeping the verified phase-by-phase plan "
+                     "(sequential)")
+        return base, seeds, replace(seed_stats, fallback="sequential (graph NLP unverified)",
+                                    **tried)
     seeding = SeedStats(seed_stats.reports, seed_stats.refinements)
     return refined or graph, results, replace(stats, seeding=seeding,
                                               fallback=f"{spec.catch} seeds", **tried)

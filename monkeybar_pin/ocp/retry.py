@@ -203,7 +203,8 @@ def _attempt(spec: PhaseSpec, tr: Transcription, solver: SolverOptions, rung: Ru
 def solve_step(spec: PhaseSpec, tr: Transcription, solver: SolverOptions, *,
                guess: str, seed: int, budget: float, pose: int | None = None,
                finish: Finish | None = None,
-               report: Callable[[Attempt], None] | None = None) -> StepOutcome:
+               report: Callable[[Attempt], None] | None = None,
+               tolerance: float | None = None) -> StepOutcome:
     """Solve one phase, climbing the ladder when the plain solve is not good.
 
     Args:
@@ -220,6 +221,9 @@ def solve_step(spec: PhaseSpec, tr: Transcription, solver: SolverOptions, *,
             finishing fails counts as a failed rung.
         report: Called with each rung's :class:`Attempt` after the first (the
             ladder's progress).
+        tolerance: Verification tolerance [rad, rad/s]: a finished result still
+            above it does not stop the ladder, and any verified result is kept
+            before an unverified one (``None``: every result counts as verified).
     """
     t0 = time.perf_counter()
     tr = resolved(tr, spec.robot)
@@ -235,7 +239,9 @@ def solve_step(spec: PhaseSpec, tr: Transcription, solver: SolverOptions, *,
             except PlanningFailed as err:
                 attempts[-1] = replace(att, status=f"refinement: {err.status}", success=False)
             else:
-                if att.pose == wanted:
+                if not _verifies(kept[-1][0], tolerance):
+                    attempts[-1] = replace(att, status="refinement: Unverified")
+                elif att.pose == wanted:
                     break
         rung = next(ladder, None)
         if rung is None or budget <= 0 or time.perf_counter() - t0 > budget:
@@ -244,10 +250,17 @@ def solve_step(spec: PhaseSpec, tr: Transcription, solver: SolverOptions, *,
         attempts.append(att)
         if report is not None:
             report(att)
-    best = min(kept, key=lambda r: merit(r[0], tr)) if kept else None
+    good = [r for r in kept if _verifies(r[0], tolerance)] or kept
+    best = min(good, key=lambda r: merit(r[0], tr)) if good else None
     return StepOutcome(None if best is None else best[0], tuple(attempts),
                        error if best is None else None, time.perf_counter() - t0,
                        0 if best is None else best[1])
+
+
+def _verifies(result: PhaseResult, tolerance: float | None) -> bool:
+    """Whether ``result`` re-integrates within ``tolerance`` (always, without one)."""
+    ver = result.verification
+    return tolerance is None or ver is None or ver.max_state_error <= tolerance
 
 
 def first_failure(outcome: StepOutcome) -> PlanningFailed:

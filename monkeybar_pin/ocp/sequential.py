@@ -111,7 +111,8 @@ def solve_one(spec: TraverseSpec, graph: PhaseGraph, p: int, results: list[Phase
 
         outcome = solve_step(ph, spec.transcription, spec.solver, guess=spec.guess,
                              seed=spec.seed + p, budget=spec.retry_budget, pose=pose,
-                             finish=lambda r: refined(spec, r), report=rung)
+                             finish=lambda r: refined(spec, r), report=rung,
+                             tolerance=spec.max_state_error)
         return outcome.result, outcome.refinements, outcome
     return (*refined(spec, res), outcome)
 
