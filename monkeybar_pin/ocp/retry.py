@@ -213,7 +213,9 @@ def solve_step(spec: PhaseSpec, tr: Transcription, solver: SolverOptions, *,
         solver: IPOPT options.
         guess: The traverse's guess kind (first rung).
         seed: The phase's seed.
-        budget: Wall-time budget of the ladder [s]; 0 runs the first rung only.
+        budget: Wall-time budget of the rungs after the first [s], counted from the
+            end of the first rung (its solve and refinement), so that a robot whose
+            one solve is slow still gets its retries; 0 runs the first rung only.
         pose: Required catch pose (a result ending in another is not kept), or
             ``None``: the hanging pose is preferred, another is kept only when cheaper.
         finish: Applied to each result before it is kept (verified refinement);
@@ -230,6 +232,7 @@ def solve_step(spec: PhaseSpec, tr: Transcription, solver: SolverOptions, *,
     wanted = HANGING if pose is None else pose
     first = Rung(guess, seed) if pose is None else Rung("linear", seed, pose)
     res, att, error = _attempt(spec, tr, solver, first)
+    retries: float | None = None  # when the retries began (the budget is theirs)
     attempts, kept = [att], []
     ladder = iter(rungs(spec, tr, guess, seed, pose))
     while True:
@@ -244,7 +247,8 @@ def solve_step(spec: PhaseSpec, tr: Transcription, solver: SolverOptions, *,
                 elif att.pose == wanted:
                     break
         rung = next(ladder, None)
-        if rung is None or budget <= 0 or time.perf_counter() - t0 > budget:
+        retries = time.perf_counter() if retries is None else retries
+        if rung is None or budget <= 0 or time.perf_counter() - retries > budget:
             break
         res, att, _ = _attempt(spec, tr, solver, rung)
         attempts.append(att)
