@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import signal
+import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -35,6 +38,11 @@ def add_parsers(sub: Any) -> None:
     view = sub.add_parser("view", help="show a saved trajectory in MeshCat")
     view.add_argument("trajectory", help="trajectory .npz")
     view.add_argument("--html", help="write a self-contained HTML file instead")
+    view.add_argument("--host", default="127.0.0.1",
+                      help="address the page is served on (default 127.0.0.1: this machine "
+                      "only; 0.0.0.0: every interface)")
+    view.add_argument("--port", type=int, default=None,
+                      help="web port (default: the first free one from 7000)")
     view.set_defaults(func=view_cmd)
 
     verify = sub.add_parser("verify", help="re-integrate a saved trajectory phase by phase")
@@ -50,21 +58,49 @@ def add_parsers(sub: Any) -> None:
     robot.set_defaults(func=robot_cmd)
 
 
+class _Stop(Exception):
+    """SIGTERM or SIGHUP reached ``view``."""
+
+
+@contextmanager
+def _stopped_by_signals() -> Iterator[None]:
+    """Turn SIGTERM and SIGHUP into :class:`_Stop` in the block (main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def stop(signum: int, frame: object) -> None:
+        raise _Stop(signal.Signals(signum).name)
+
+    old = {sig: signal.signal(sig, stop) for sig in (signal.SIGTERM, signal.SIGHUP)}
+    try:
+        yield
+    finally:
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
+
+
 def view_cmd(args: argparse.Namespace) -> int:
-    """Serve the plan in MeshCat until Ctrl-C, or write a self-contained HTML page."""
+    """Serve the plan in MeshCat until Ctrl-C, SIGTERM or SIGHUP, or write an HTML page.
+
+    The server ends with the command, however it is stopped.
+    """
+    if args.port is not None and not 0 < args.port < 65536:
+        raise ScenarioError(f"--port must be in 1..65535, got {args.port}")
     traj = load_trajectory(args.trajectory)
     from monkeybar_pin.viz.viewer import TrajectoryViewer, static_html  # meshcat loads here
 
     if args.html:
         print(static_html(traj, args.html))
         return EXIT_OK
-    with TrajectoryViewer(traj) as viewer:
-        print(f"MeshCat viewer at {viewer.url} (Ctrl-C to stop)", flush=True)
+    with _stopped_by_signals():
         try:
-            while True:
-                viewer.play()
-                time.sleep(1.0)
-        except KeyboardInterrupt:
+            with TrajectoryViewer(traj, host=args.host, port=args.port) as viewer:
+                print(f"MeshCat viewer at {viewer.url} (Ctrl-C to stop)", flush=True)
+                while True:
+                    viewer.play()
+                    time.sleep(1.0)
+        except (KeyboardInterrupt, _Stop):
             pass
     return EXIT_OK
 

@@ -31,7 +31,7 @@ from monkeybar_pin.robot.identify import (
     plane_of_motion,
     torque_limits_of,
 )
-from monkeybar_pin.robot.tip import with_hand_tip
+from monkeybar_pin.robot.tip import source_dir, with_hand_tip, with_resolved_meshes
 from monkeybar_pin.robot.urdf import (
     UrdfTree,
     check_inertias,
@@ -117,6 +117,14 @@ class Robot:
     shoulder_frame: str | None
     chain_joints: tuple[str, ...]
     load_options: Mapping[str, Any] = field(default_factory=dict, repr=False)
+
+    def __repr__(self) -> str:
+        """One line: name, joints, actuation and hands (not the URDF text)."""
+        limits = ", ".join(f"{j}: {u:g} N m" for j, u in zip(
+            self.actuated_joints, np.asarray(self.torque_limits).tolist(), strict=True))
+        return (f"Robot({self.name!r}, nq={self.nq}, grip_joint={self.grip_joint!r}, "
+                f"actuated={{{limits}}}, grip_frame={self.grip_frame!r}, "
+                f"free_hand_frame={self.free_hand_frame!r}, reach={self.reach:.4g} m)")
 
     @property
     def nq(self) -> int:
@@ -371,6 +379,7 @@ def load_robot(
                      shoulder_frame=shoulder_frame, grip_joint=grip_joint, actuated=actuated,
                      torque_limits=torque_limits, position_limits=position_limits)
     text = with_position_limits(normalize_urdf(read_source(source)), position_limits or {})
+    text = with_resolved_meshes(text, source_dir(source))  # found again wherever it is drawn
     tree = parse_urdf(text)
     check_inertias(tree)
     grip, act = identify_joints(tree, grip_joint, actuated)

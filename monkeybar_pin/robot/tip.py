@@ -8,7 +8,8 @@ line from the joint through the link's centre of mass. Along that axis the hand 
 
 1. at the farthest point of the link's collision geometry (its visual geometry if
    it has none): boxes, cylinders and spheres exactly, meshes by their vertices
-   (read with trimesh, ``package://`` and relative paths resolved next to the URDF);
+   (read with trimesh; file names resolved by :func:`resolve_mesh`, the rule the
+   viewer's meshes follow too);
 2. else (no geometry, or no mesh file found) at twice the distance of the centre of
    mass: the end of a uniform rod.
 
@@ -19,7 +20,6 @@ as it is (a traverse then refuses the robot, naming the fix). One warning (from
 
 from __future__ import annotations
 
-import logging
 import os
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -38,23 +38,75 @@ def _floats(text: str | None, default: tuple[float, ...]) -> NDArray[np.float64]
     return np.array([float(v) for v in text.split()] if text else default, dtype=float)
 
 
+def resolve_mesh(filename: str, base_dir: Path) -> Path | None:
+    """The mesh file a URDF ``<mesh filename>`` names, if it exists.
+
+    Tried in order: the path itself if absolute (``file://`` stripped); then, for
+    ``base_dir`` and each of its parents ``D``, ``D / rest`` and ``D / package /
+    rest`` for ``package://package/rest`` (a package found above the URDF, as
+    example-robot-data installs them), or ``D / path`` for a relative path.
+
+    Args:
+        filename: The ``filename`` attribute.
+        base_dir: Directory of the URDF file (the current directory for URDF text).
+
+    Returns:
+        The absolute path of the first existing candidate, or None.
+    """
+    name = filename.strip()
+    for prefix in ("file://", "model://"):
+        if name.startswith(prefix):
+            name = name[len(prefix):]
+    if name.startswith("package://"):
+        package, _, rest = name[len("package://"):].partition("/")
+        tails = [Path(rest), Path(package) / rest] if rest else []
+    else:
+        path = Path(name)
+        if path.is_absolute():
+            return path if path.is_file() else None
+        tails = [path]
+    base = base_dir.resolve()
+    for folder in (base, *base.parents):
+        for tail in tails:
+            candidate = folder / tail
+            if candidate.is_file():
+                return candidate
+    return None
+
+
+def with_resolved_meshes(text: str, base_dir: Path) -> str:
+    """``text`` with every ``<mesh filename>`` that :func:`resolve_mesh` finds made absolute.
+
+    Unresolved names are kept as written (the viewer draws them as simple shapes).
+    The text is returned unchanged if it has no mesh to rewrite.
+    """
+    if "<mesh" not in text:
+        return text
+    root = ET.fromstring(text)
+    changed = False
+    for mesh in root.iter("mesh"):
+        found = resolve_mesh(mesh.get("filename", ""), base_dir)
+        if found is not None and mesh.get("filename") != str(found):
+            mesh.set("filename", str(found))
+            changed = True
+    return ET.tostring(root, encoding="unicode") if changed else text
+
+
+def source_dir(source: str | os.PathLike[str]) -> Path:
+    """Directory meshes of ``source`` are found from: the file's, or the current one for text."""
+    from_file = not (isinstance(source, str) and source.lstrip().startswith("<"))
+    return Path(source).resolve().parent if from_file else Path.cwd()
+
+
 def _mesh_vertices(elem: ET.Element, base_dir: Path) -> NDArray[np.float64] | None:
     """Vertices [m] of a ``<mesh>`` in its geometry frame (scaled), or None if unreadable."""
-    import trimesh  # heavy optional dependencies: only a tip-less last link with a mesh
-    import yourdfpy  # needs them
-
-    name = elem.get("filename", "")
-    log = logging.getLogger("yourdfpy.urdf")
-    level = log.level
-    log.setLevel(logging.ERROR)  # an unresolved file is reported by our own warning
-    try:
-        path = yourdfpy.filename_handler_magic(name, dir=str(base_dir))
-    finally:
-        log.setLevel(level)
-    if not os.path.isfile(path):
+    path = resolve_mesh(elem.get("filename", ""), base_dir)
+    if path is None:
         return None
+    import trimesh  # a heavy dependency: only a tip-less last link with a mesh needs it
+
     try:
-        mesh = trimesh.load(path, force="mesh")
+        mesh = trimesh.load(str(path), force="mesh")
     except Exception:  # trimesh's loaders raise many types; the rod rule takes over
         return None
     vertices = np.asarray(getattr(mesh, "vertices", np.zeros((0, 3))), dtype=float)
@@ -134,9 +186,7 @@ def with_hand_tip(text: str, tree: UrdfTree, grip: str, plane: Any,
         ``(text, tree, note)``: as given and ``None`` if :func:`add_hand_tip` adds
         nothing, else the new text and tree and the warning to give.
     """
-    from_file = not (isinstance(source, str) and source.lstrip().startswith("<"))
-    base_dir = Path(source).resolve().parent if from_file else Path.cwd()
-    tipped, note = add_hand_tip(text, tree, grip, plane, base_dir)
+    tipped, note = add_hand_tip(text, tree, grip, plane, source_dir(source))
     return (text, tree, None) if note is None else (tipped, parse_urdf(tipped), note)
 
 

@@ -16,8 +16,11 @@ default camera, placed along the plane normal, sees the plane head-on.
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
 import subprocess
+import sys
 from pathlib import Path
 from typing import IO, Any
 
@@ -33,6 +36,7 @@ from monkeybar_pin._files import atomic_write
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.dynamics import free_root_model, free_root_visuals
+from monkeybar_pin.viz._server import LOOPBACK
 
 BAR_RADIUS = 0.02  # [m]
 BAR_LENGTH = 0.3  # [m]
@@ -56,6 +60,53 @@ _SEEK_JS = """
 """
 
 
+SERVER_START_TIMEOUT = 30.0  # [s] for the server to print its URLs
+
+
+def start_server(host: str = LOOPBACK, port: int | None = None,
+                 ) -> tuple[subprocess.Popen[bytes], str, str]:
+    """Start a MeshCat server (:mod:`monkeybar_pin.viz._server`) that ends with this process.
+
+    Args:
+        host: Address the web page is served on (the command socket stays on loopback).
+        port: Web port; ``None``: the first free one from 7000.
+
+    Returns:
+        ``(process, zmq_url, web_url)``.
+
+    Raises:
+        InvalidParameter: The server could not start (the port is taken, the host is
+            not an address of this machine), with its last error line.
+    """
+    args = [sys.executable, "-u", "-m", "monkeybar_pin.viz._server", "--host", host,
+            "--parent", str(os.getpid())]
+    if port is not None:
+        args += ["--port", str(int(port))]
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            start_new_session=True)
+    assert proc.stdout is not None and proc.stderr is not None
+    lines: dict[str, str] = {}
+    for raw in proc.stdout:
+        key, _, value = raw.decode("utf-8").strip().partition("=")
+        lines[key] = value
+        if {"zmq_url", "web_url"} <= set(lines):
+            return proc, lines["zmq_url"], lines["web_url"]
+    proc.wait()
+    errors = [ln for ln in proc.stderr.read().decode("utf-8", "replace").splitlines()
+              if ln.strip() and not ln.startswith(("Traceback", "  "))]
+    proc.stdout.close()
+    proc.stderr.close()
+    where = f"{host}:{port}" if port is not None else host
+    raise InvalidParameter(f"cannot start the MeshCat server on {where}: "
+                           f"{errors[-1] if errors else f'exit code {proc.returncode}'}")
+
+
+def _connect(zmq_url: str) -> meshcat.Visualizer:
+    """A meshcat client of the server at ``zmq_url``, without meshcat's "open" message."""
+    with contextlib.redirect_stdout(io.StringIO()):
+        return meshcat.Visualizer(zmq_url=zmq_url)
+
+
 def _translation(p: NDArray[np.float64]) -> NDArray[np.float64]:
     T = np.eye(4)
     T[:3, 3] = p
@@ -68,17 +119,21 @@ class TrajectoryViewer:
     Args:
         traj: The trajectory to show.
         zmq_url: An existing MeshCat server (``tcp://127.0.0.1:6000``); ``None``
-            starts one on loopback, terminated by :meth:`close`.
+            starts one (:func:`start_server`), terminated by :meth:`close`.
         open: Open the page in a web browser.
         fps: Animation frame rate [1/s]; frames are sampled at ``1 / fps`` [s].
         trace: Draw the path of the free hand of each phase as a line.
+        host: Address a started server serves the page on (default loopback only;
+            ``0.0.0.0``: every interface).
+        port: Web port of a started server (default: the first free one from 7000).
 
     Raises:
-        InvalidParameter: ``fps <= 0``.
+        InvalidParameter: ``fps <= 0``, or the server cannot start on ``host:port``.
     """
 
     def __init__(self, traj: Trajectory, zmq_url: str | None = None, open: bool = False,
-                 fps: float = 30.0, trace: bool = True) -> None:
+                 fps: float = 30.0, trace: bool = True, host: str = LOOPBACK,
+                 port: int | None = None) -> None:
         if not fps > 0.0:
             raise InvalidParameter(f"fps must be > 0 frames/s, got {fps}")
         self.traj, self.fps = traj, float(fps)
@@ -86,8 +141,14 @@ class TrajectoryViewer:
         self.model = free_root_model(self.robot)
         self.visual_model = free_root_visuals(self.robot, self.model)
         self._data = self.model.createData()
-        self.vis = meshcat.Visualizer(zmq_url=zmq_url)
-        self.server_proc: subprocess.Popen[bytes] | None = self.vis.window.server_proc
+        self.server_proc: subprocess.Popen[bytes] | None = None
+        if zmq_url is None:
+            self.server_proc, zmq_url, _ = start_server(host, port)
+        try:
+            self.vis = _connect(zmq_url)
+        except BaseException:
+            self._stop_server()
+            raise
         try:
             self.viz = MeshcatVisualizer(self.model, None, self.visual_model)
             self.viz.initViewer(viewer=self.vis, open=open)
@@ -220,6 +281,9 @@ class TrajectoryViewer:
     def close(self) -> None:
         """Disconnect and terminate the MeshCat server this viewer started (if any)."""
         self.vis.window.zmq_socket.close(linger=0)
+        self._stop_server()
+
+    def _stop_server(self) -> None:
         proc, self.server_proc = self.server_proc, None
         if proc is not None and proc.poll() is None:
             proc.terminate()
