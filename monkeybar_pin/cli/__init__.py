@@ -1,4 +1,4 @@
-"""The ``monkeybar`` command line: plan, view, verify, track a traverse, inspect a robot, sweep.
+"""The ``monkeybar`` command line: plan, view, verify, track and export a traverse; robot, sweep.
 
 Exit codes: 0 success, 1 verification failed (``verify``; ``track``: TVLQR
 misses a bar on the exact model), 2 bad input (one line on stderr), 3 planning
@@ -12,7 +12,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from monkeybar_pin.cli import _interrupt, inspect, plan, sweep, track
+from monkeybar_pin.cli import _interrupt, export, inspect, plan, sweep, track
 from monkeybar_pin.cli._common import EXIT_BAD_INPUT, Parser, UsageError
 from monkeybar_pin.errors import MonkeybarError
 
@@ -25,6 +25,7 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_parser(sub)
     inspect.add_parsers(sub)
     track.add_parser(sub)
+    export.add_parser(sub)
     sweep.add_parser(sub)
     return parser
 

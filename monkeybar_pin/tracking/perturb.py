@@ -28,6 +28,7 @@ from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.editing import edit_robot
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.urdf import parse_urdf
+from monkeybar_pin.tracking.mpc import MPCController, MPCOptions
 from monkeybar_pin.tracking.noise import Noise
 from monkeybar_pin.tracking.protocols import Controller
 from monkeybar_pin.tracking.results import SimResult
@@ -139,11 +140,12 @@ class ModeStats:
     """Monte-Carlo outcome of one controller.
 
     Attributes:
-        name: ``"tvlqr"`` or ``"open_loop"``.
+        name: The controller (``"tvlqr"``, ``"open_loop"`` or ``"mpc"``).
         caught: ``(trials, catches)`` whether each catch succeeded (False if not reached).
         distance: ``(trials, catches)`` hand-to-bar distance [m]: at the catch if
             caught, else the closest approach of the failed phase; NaN if not reached.
-        peak_torque: Largest applied ``|u|`` per trial [N m].
+        peak_torque: Largest applied ``|u|`` per trial [N m] (the table gives its
+            median / max over the trials).
         results: The simulated runs.
     """
 
@@ -195,7 +197,7 @@ class ModeStats:
 
 @dataclass(frozen=True, eq=False)
 class RobustnessReport:
-    """TVLQR versus open loop over the same seeded perturbations.
+    """Controllers (TVLQR, open loop, MPC) over the same seeded perturbations.
 
     Attributes:
         modes: Per controller, its :class:`ModeStats`.
@@ -222,7 +224,7 @@ class RobustnessReport:
         """Header and one row per controller of the summary table."""
         n = next(iter(self.modes.values())).caught.shape[1]
         head = (["controller", "all caught"] + [f"catch {k + 1}" for k in range(n)]
-                + ["median [mm]", "p90 [mm]", "max [mm]", "peak torque [N m]"])
+                + ["median [mm]", "p90 [mm]", "max [mm]", "peak |u| median / max [N m]"])
         out = [head]
         for m in self.modes.values():
             med, p90, top = (1e3 * d for d in m.distance_quantiles())
@@ -249,24 +251,90 @@ class RobustnessReport:
         """JSON-serialisable summary."""
         return {"trials": self.trials, "seed": self.seed, "wall_time": self.wall_time,
                 "spec": vars(self.spec).copy(), "capture_radius": self.options.capture_radius,
-                "overrun": self.options.overrun,
+                "overrun": self.options.overrun, "sim_options": vars(self.options).copy(),
                 "modes": {k: m.to_dict() for k, m in self.modes.items()},
                 "perturbations": [p.to_dict() for p in self.perturbations]}
 
 
+CONTROLLERS = ("tvlqr", "open_loop", "mpc")
+"""Controllers :func:`monte_carlo` and :func:`exact_model_runs` run by name."""
+
+
+def controllers_for(traj: Trajectory, modes: tuple[str, ...], *,
+                    weights: TrackingWeights | None = None, model: Robot | None = None,
+                    mpc: MPCOptions | None = None) -> dict[str, Controller]:
+    """The named controllers of ``traj``: TVLQR, feedforward only, MPC around TVLQR.
+
+    Args:
+        traj: The plan.
+        modes: Names from :data:`CONTROLLERS`.
+        weights: TVLQR weights (also MPC's tracking cost and gains).
+        model: The planning model (default ``traj.robot()``).
+        mpc: MPC settings (default :func:`mpc_options`).
+
+    Raises:
+        InvalidParameter: No mode, or an unknown one.
+    """
+    unknown = [m for m in modes if m not in CONTROLLERS]
+    if unknown or not modes:
+        raise InvalidParameter(f"controllers must be among {', '.join(CONTROLLERS)}, "
+                               f"got {', '.join(modes) or 'none'}")
+    source = model or traj.robot()
+    out: dict[str, Controller] = {}
+    closed: TVLQRController | None = None
+    for m in modes:
+        if m == "open_loop":
+            out[m] = TVLQRController.from_trajectory(traj, weights, model=source,
+                                                     open_loop=True)
+            continue
+        if closed is None:
+            closed = TVLQRController.from_trajectory(traj, weights, model=source)
+        out[m] = closed if m == "tvlqr" else MPCController(closed, mpc or mpc_options(traj))
+    return out
+
+
+def mpc_options(traj: Trajectory) -> MPCOptions:
+    """The MPC settings of the command line and the scores: the plan's catch, no budget.
+
+    Without a wall-clock budget a re-plan is never discarded for being slow, so a run
+    gives the same result on a loaded machine.
+    """
+    return MPCOptions(budget=None, catch=str(traj.scenario.get("catch", "rest")))
+
+
 def exact_model_runs(traj: Trajectory, options: SimOptions | None = None,
+                     modes: tuple[str, ...] = ("tvlqr", "open_loop"), *,
+                     weights: TrackingWeights | None = None, mpc: MPCOptions | None = None,
+                     wrap: Callable[[Controller], Controller] | None = None,
+                     progress: Callable[[str], None] | None = None,
                      ) -> dict[str, SimResult]:
-    """TVLQR and feedforward-only tracking of ``traj`` on its own planning model."""
-    return {mode: simulate(traj, TVLQRController.from_trajectory(
-                traj, open_loop=mode == "open_loop"), options=options)
-            for mode in ("tvlqr", "open_loop")}
+    """Each controller of ``modes`` tracking ``traj`` on its own planning model.
+
+    Args:
+        traj: The plan.
+        options: Simulator settings.
+        modes: Names from :data:`CONTROLLERS`.
+        weights: TVLQR weights.
+        mpc: MPC settings.
+        wrap: Called on each feedback controller before its run (e.g. a state filter).
+        progress: Called with the controller's name after each run.
+    """
+    out = {}
+    for m, ctl in controllers_for(traj, modes, weights=weights, mpc=mpc).items():
+        used = wrap(ctl) if wrap is not None and m != "open_loop" else ctl
+        out[m] = simulate(traj, used, options=options)
+        if progress is not None:
+            progress(m)
+    return out
 
 
 def monte_carlo(traj: Trajectory, spec: PerturbationSpec | None = None, *, trials: int = 20,
                 seed: int = 0, weights: TrackingWeights | None = None,
                 options: SimOptions | None = None, modes: tuple[str, ...] = ("tvlqr", "open_loop"),
                 model: Robot | None = None,
-                wrap: Callable[[Controller], Controller] | None = None) -> RobustnessReport:
+                wrap: Callable[[Controller], Controller] | None = None,
+                mpc: MPCOptions | None = None,
+                progress: Callable[[str], None] | None = None) -> RobustnessReport:
     """Track ``traj`` on ``trials`` seeded perturbed plants with each controller.
 
     Trial ``i`` draws its perturbation from ``numpy.random.default_rng([seed, i])``;
@@ -280,35 +348,35 @@ def monte_carlo(traj: Trajectory, spec: PerturbationSpec | None = None, *, trial
         seed: Monte-Carlo seed.
         weights: TVLQR weights.
         options: Simulator settings (capture radius, tolerances).
-        modes: Controllers to run: ``"tvlqr"`` and/or ``"open_loop"``.
+        modes: Controllers to run, from :data:`CONTROLLERS` (``"mpc"`` re-plans
+            around the TVLQR controller).
         model: The planning model (default ``traj.robot()``).
-        wrap: Called on the TVLQR controller before each trial, e.g. to put a fresh
-            state filter in front of it (the open loop is not wrapped).
+        wrap: Called on each feedback controller (TVLQR, MPC) before each trial, e.g.
+            to put a fresh state filter in front of it (the open loop is not wrapped).
+        mpc: MPC settings (default :func:`mpc_options`).
+        progress: Called with the controller's name after each simulated run.
 
     Raises:
         InvalidParameter: ``trials < 1`` or an unknown mode.
     """
     if trials < 1:
         raise InvalidParameter(f"trials must be >= 1, got {trials}")
-    unknown = set(modes) - {"tvlqr", "open_loop"}
-    if unknown or not modes:
-        raise InvalidParameter(f"modes must be 'tvlqr' and/or 'open_loop', got {modes}")
     t0 = time.perf_counter()
     spec = spec or PerturbationSpec()
     options = options or SimOptions()
     source = model or traj.robot()
-    controllers = {m: TVLQRController.from_trajectory(traj, weights, model=source,
-                                                      open_loop=m == "open_loop")
-                   for m in modes}
+    controllers = controllers_for(traj, modes, weights=weights, model=source, mpc=mpc)
     perts = tuple(spec.sample(source, np.random.default_rng([seed, i])) for i in range(trials))
     results: dict[str, list[SimResult]] = {m: [] for m in modes}
     start = controllers[modes[0]].start_state(0)
     for pert in perts:
         plant = pert.plant(source)
         x0 = start + np.asarray(pert.initial_error)
-        for m, tvlqr in controllers.items():
-            ctl: Controller = wrap(tvlqr) if wrap is not None and m == "tvlqr" else tvlqr
+        for m, base in controllers.items():
+            ctl = wrap(base) if wrap is not None and m != "open_loop" else base
             results[m].append(simulate(traj, ctl, plant, x0=x0, options=options,
                                        noise=pert.noise))
+            if progress is not None:
+                progress(m)
     stats = {m: ModeStats.from_results(m, r) for m, r in results.items()}
     return RobustnessReport(stats, spec, perts, options, seed, time.perf_counter() - t0)

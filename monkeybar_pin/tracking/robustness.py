@@ -30,7 +30,7 @@ from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.model import Robot, load_robot
 from monkeybar_pin.tracking.estimation import Filtered, FilterOptions
 from monkeybar_pin.tracking.mpc import MPCController, MPCOptions
-from monkeybar_pin.tracking.perturb import PerturbationSpec
+from monkeybar_pin.tracking.perturb import PerturbationSpec, mpc_options
 from monkeybar_pin.tracking.protocols import Controller
 from monkeybar_pin.tracking.recovery import Recovery
 from monkeybar_pin.tracking.results import SimResult
@@ -203,8 +203,7 @@ def controller_factories(traj: Trajectory, names: tuple[str, ...], model: Robot,
     for noisy, ctl in tvlqr.items():
         inner["tvlqr", noisy] = ctl
         if "mpc" in names:
-            inner["mpc", noisy] = MPCController(ctl, mpc or MPCOptions(
-                budget=None, catch=str(traj.scenario.get("catch", "rest"))))
+            inner["mpc", noisy] = MPCController(ctl, mpc or mpc_options(traj))
     open_loop = TVLQRController.from_trajectory(traj, model=model, open_loop=True)
 
     def make(name: str) -> Factory:
@@ -300,7 +299,8 @@ def recover_misses(traj: Trajectory, controller: str, sweep: str,
 def score(traj: Trajectory, controllers: tuple[str, ...] = CONTROLLERS,
           options: ScoreOptions | None = None, *, model: Robot | None = None,
           mpc: MPCOptions | None = None,
-          progress: Callable[[str], None] | None = None) -> RobustnessScores:
+          progress: Callable[[str], None] | None = None,
+          tick: Callable[[], None] | None = None) -> RobustnessScores:
     """Robustness scores of ``controllers`` on ``traj``.
 
     Args:
@@ -310,6 +310,8 @@ def score(traj: Trajectory, controllers: tuple[str, ...] = CONTROLLERS,
         model: The planning model (default ``load_robot(traj.urdf)``).
         mpc: MPC settings (default: no wall-clock budget, for reproducible scores).
         progress: Called with one line per finished sweep.
+        tick: Called after each level (``len(controllers) * len(sweeps) * levels``
+            calls in all; for a progress bar).
 
     Raises:
         InvalidParameter: Unknown controllers or sweeps.
@@ -328,6 +330,8 @@ def score(traj: Trajectory, controllers: tuple[str, ...] = CONTROLLERS,
             out = SweepResult(values)
             for value in values:
                 _level(traj, make, sweep, value, model, options, recover, out)
+                if tick is not None:
+                    tick()
             results[name][sweep.name] = out
             if progress is not None:
                 progress(f"{name} {sweep.name}: score {out.score:.3f} "
