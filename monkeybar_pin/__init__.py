@@ -36,6 +36,7 @@ from monkeybar_pin.robot.model import (
     ricmonk_robot,
 )
 from monkeybar_pin.robot.rerooting import RootSwap, reroot
+from monkeybar_pin.tracking.mpc import MPCController, MPCOptions
 from monkeybar_pin.tracking.perturb import PerturbationSpec, RobustnessReport, monte_carlo
 from monkeybar_pin.tracking.simulate import Plant, SimOptions, SimResult, simulate
 from monkeybar_pin.tracking.tvlqr import TrackingWeights, TVLQRController, open_loop_controller
@@ -49,6 +50,8 @@ __all__ = [
     "FrameNotFound",
     "ImpactCatch",
     "InvalidParameter",
+    "MPCController",
+    "MPCOptions",
     "MonkeybarError",
     "PerturbationSpec",
     "PhaseResult",

@@ -223,11 +223,19 @@ def test_csv_columns_and_values(tmp_path) -> None:
     path = tr.to_csv(tmp_path / "plan.csv")
     with open(path, newline="") as fh:
         rows = list(csv.reader(fh))
-    assert rows[0] == ["time [s]", "phase", "grip_hand", "q_0 [rad]", "q_1 [rad]",
-                       "v_0 [rad/s]", "v_1 [rad/s]", "tau_0 [N m]"]
+    assert rows[0] == ["time [s]", "phase", "grip_hand", "q_grip [rad]", "q_shoulder_joint [rad]",
+                       "v_grip [rad/s]", "v_shoulder_joint [rad/s]", "tau_shoulder_joint [N m]"]
     assert len(rows) == 1 + len(tr.time)
     assert rows[15][1:3] == ["1", "hand2"]
-    np.testing.assert_array_equal(np.array([r[3:5] for r in rows[1:]], float), tr.q)
+    data = np.array([r[3:] for r in rows[1:]], float)
+    # source angles in both phases (q_world), phase-local ones mapped back in phase 1
+    np.testing.assert_allclose(data[:, :2], tr.q_world[:, 2:], rtol=0, atol=1e-12)
+    s0, s1 = tr.phase_slice(0), tr.phase_slice(1)
+    np.testing.assert_array_equal(data[s0, :2], tr.q[s0])
+    np.testing.assert_array_equal(data[s0, 2:], np.c_[tr.v[s0], tr.tau[s0]])
+    # hand2-rooted phase: theta2 = -phi2, so the shoulder rate and torque change sign
+    np.testing.assert_allclose(data[s1, 3], -tr.v[s1, 1], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(data[s1, 4], -tr.tau[s1, 0], rtol=0, atol=1e-12)
     np.testing.assert_array_equal(np.array([r[0] for r in rows[1:]], float), tr.time)
 
 

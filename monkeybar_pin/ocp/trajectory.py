@@ -347,20 +347,43 @@ class Trajectory:
                 err, (EOFError, zipfile.BadZipFile)) else str(err) or type(err).__name__)
         raise InvalidParameter(f"not a valid trajectory file: {str(path)!r} ({reason})")
 
+    def _source_columns(self) -> tuple[tuple[str, ...], tuple[str, ...], NDArray[np.float64],
+                                       NDArray[np.float64], NDArray[np.float64]]:
+        """Joint names, actuated names, and ``q, v, tau`` at the knots in source coordinates.
+
+        Each phase's knots are mapped from its rooted model to the source URDF's
+        coordinates (:func:`~monkeybar_pin.robot.rerooting.to_source`): the angles are
+        :attr:`q_world` without the root position.
+        """
+        from monkeybar_pin.robot.rerooting import joint_names, rooted_at, to_source
+
+        source = self.robot()
+        q, v, tau = np.zeros_like(self.q), np.zeros_like(self.v), np.zeros_like(self.tau)
+        for p in range(self.n_phases):
+            A, a0, T = to_source(source, rooted_at(source, self.grip_hand[p]))
+            s = self.phase_slice(p)
+            q[s], v[s], tau[s] = self.q[s] @ A.T + a0, self.v[s] @ A.T, self.tau[s] @ T.T
+        return joint_names(source), tuple(source.actuated_joints), q, v, tau
+
     def csv_header(self) -> list[str]:
-        """CSV column names, with units."""
-        nq, nv, nu = self.q.shape[1], self.v.shape[1], self.tau.shape[1]
-        return (["time [s]", "phase", "grip_hand"] + [f"q_{i} [rad]" for i in range(nq)]
-                + [f"v_{i} [rad/s]" for i in range(nv)] + [f"tau_{i} [N m]" for i in range(nu)])
+        """CSV column names, with units: the source URDF's joints (see :meth:`to_csv`)."""
+        joints, actuated = self._source_columns()[:2]
+        return (["time [s]", "phase", "grip_hand"] + [f"q_{j} [rad]" for j in joints]
+                + [f"v_{j} [rad/s]" for j in joints] + [f"tau_{j} [N m]" for j in actuated])
 
     def _csv_rows(self) -> Iterator[list[str]]:
+        _, _, q, v, tau = self._source_columns()
         for k in range(len(self.time)):
-            nums = np.concatenate([self.q[k], self.v[k], self.tau[k]])
+            nums = np.concatenate([q[k], v[k], tau[k]])
             yield ([repr(float(self.time[k])), str(int(self.phase[k])),
                     self.grip_hand[int(self.phase[k])]] + [repr(float(x)) for x in nums])
 
     def to_csv(self, path: str | os.PathLike[str]) -> Path:
         """Write one row per knot (time, phase, grip hand, q, v, tau), atomically.
+
+        Columns are named after the source URDF's joints and hold the source robot's
+        coordinates in every phase (the angles of :attr:`q_world`, their rates, and the
+        torques of its actuated joints), as ``monkeybar export`` writes them.
 
         Returns:
             The path written.

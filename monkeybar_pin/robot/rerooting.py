@@ -314,3 +314,24 @@ class RootSwap:
         Ei = np.round(np.linalg.inv(self.E)) + 0.0
         return RootSwap(Ei, _wrap(-Ei @ self.e0), self.target, self.source)
 
+
+
+def joint_names(robot: Robot) -> tuple[str, ...]:
+    """Names of ``robot``'s moving joints in the order of its coordinates ``q``."""
+    m = robot.model
+    return tuple(m.names[j] for j in sorted(range(1, m.njoints), key=lambda j: m.joints[j].idx_q))
+
+
+def to_source(source: Robot, rooted: Robot,
+              ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """``(A, a0, T)`` mapping a state and torque of ``rooted`` to ``source``'s coordinates.
+
+    ``q_src = A q + a0`` [rad], ``v_src = A v`` [rad/s] and ``u_src = T u`` [N m],
+    where ``rooted`` is ``source`` or its :func:`reroot` (``T = S_src^T E^T S``, by
+    virtual work, ``E`` the swap from source to rooted).
+    """
+    if rooted is source:
+        return np.eye(source.nq), np.zeros(source.nq), np.eye(source.nu)
+    forward = RootSwap.between(source, rooted)  # q_rooted = E q_src + e0
+    back = forward.inverse()
+    return back.E, back.e0, source.actuation.T @ forward.E.T @ rooted.actuation

@@ -41,8 +41,7 @@ from numpy.typing import NDArray
 from monkeybar_pin._files import atomic_write
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.trajectory import Trajectory
-from monkeybar_pin.robot.model import Robot
-from monkeybar_pin.robot.rerooting import RootSwap, rooted_at
+from monkeybar_pin.robot.rerooting import joint_names, rooted_at, to_source
 from monkeybar_pin.tracking.tvlqr import TrackingWeights, TVLQRController
 
 FORMAT = "monkeybar_pin.export"
@@ -161,25 +160,6 @@ class PlanExport:
         return atomic_write(path, write_csv)
 
 
-@dataclass(frozen=True)
-class _PhaseMap:
-    """Phase coordinates -> source coordinates: ``q = A q_p + a0``, ``v = A v_p``, ``u = T u_p``."""
-
-    A: NDArray[np.float64]
-    a0: NDArray[np.float64]
-    T: NDArray[np.float64]
-
-
-def _phase_map(source: Robot, rooted: Robot) -> _PhaseMap:
-    if rooted is source:
-        return _PhaseMap(np.eye(source.nq), np.zeros(source.nq), np.eye(source.nu))
-    forward = RootSwap.between(source, rooted)  # q_p = E q_src + e0
-    back = forward.inverse()  # q_src = E^-1 (q_p - e0)
-    # virtual work: tau_src = E^T tau_p (generalised forces); keep the actuated ones
-    T = source.actuation.T @ forward.E.T @ rooted.actuation
-    return _PhaseMap(back.E, back.e0, T)
-
-
 def fixed_rate_times(traj: Trajectory, rate: float) -> NDArray[np.float64]:
     """``time[0] + i / rate`` for every ``i`` with the time inside the plan [s].
 
@@ -212,7 +192,7 @@ def export_plan(traj: Trajectory, rate: float = 500.0, *, gains: bool = True,
     times = fixed_rate_times(traj, rate)
     source = traj.robot()
     rooted = [rooted_at(source, traj.grip_hand[p]) for p in range(traj.n_phases)]
-    maps = [_phase_map(source, r) for r in rooted]
+    maps = [to_source(source, r) for r in rooted]
     ctl = TVLQRController.from_trajectory(traj, weights, model=source) if gains else None
     starts = [float(traj.time[traj.phase_slice(p).start]) for p in range(traj.n_phases)]
     n, nq, nu = len(times), source.nq, source.nu
@@ -221,16 +201,15 @@ def export_plan(traj: Trajectory, rate: float = 500.0, *, gains: bool = True,
     phase = np.zeros(n, dtype=np.int64)
     for i, t in enumerate(times):
         qp, vp, up, p = traj.sample(float(t))
-        m = maps[p]
-        q[i], v[i], tau[i], phase[i] = m.A @ qp + m.a0, m.A @ vp, m.T @ up, p
+        A, a0, T = maps[p]
+        q[i], v[i], tau[i], phase[i] = A @ qp + a0, A @ vp, T @ up, p
         if K is not None and ctl is not None:
-            # u_p = u_ff - K_p (x_p - x_ref,p), x_p = blockdiag(Ai, Ai) (x - x_ref)
-            Ai = np.linalg.inv(m.A)
+            # u_p = u_ff - K_p (x_p - x_ref,p), x_p - x_ref,p = blockdiag(Ai, Ai) (x - x_ref)
+            Ai = np.linalg.inv(A)
             M = np.block([[Ai, np.zeros((nq, nq))], [np.zeros((nq, nq)), Ai]])
-            K[i] = m.T @ ctl.gain(p, float(t) - starts[p]) @ M
+            K[i] = T @ ctl.gain(p, float(t) - starts[p]) @ M
     actuated = tuple(source.actuated_joints)
-    joints = tuple(source.model.names[j] for j in sorted(
-        range(1, source.model.njoints), key=lambda j: source.model.joints[j].idx_q))
+    joints = joint_names(source)
     return PlanExport(float(rate), times, phase, tuple(traj.grip_hand[p] for p in phase),
                       joints, actuated, q, v, tau, K, traj.phase_bars.copy(),
                       traj.bars.copy(), source.name)
