@@ -126,9 +126,9 @@ def test_joints_are_labelled_by_name_and_role(traj) -> None:
 
 
 def test_strobe_legend_does_not_cover_the_robot(traj) -> None:
-    """The strobe's legend sits right of the axes, so no drawn robot lies under it."""
+    """The strobe's legend sits above the axes, so no drawn robot lies under it."""
     fig = plots.plot_strobe(traj)
     fig.canvas.draw()
     ax = fig.axes[0]
     legend = ax.get_legend().get_window_extent()
-    assert legend.x0 >= ax.get_window_extent().x1
+    assert legend.y0 >= ax.get_window_extent().y1 - 1

@@ -277,7 +277,7 @@ def controllers_for(traj: Trajectory, modes: tuple[str, ...], *,
     """
     unknown = [m for m in modes if m not in CONTROLLERS]
     if unknown or not modes:
-        raise InvalidParameter(f"controllers must be among {', '.join(CONTROLLERS)}, "
+        raise InvalidParameter(f"modes must be among {', '.join(CONTROLLERS)}, "
                                f"got {', '.join(modes) or 'none'}")
     source = model or traj.robot()
     out: dict[str, Controller] = {}

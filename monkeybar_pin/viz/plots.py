@@ -117,42 +117,92 @@ def plot_torque(traj: Trajectory, path: str | os.PathLike[str] | None = None) ->
     return _finish(fig, path)
 
 
+def strobe_points(traj: Trajectory, knots: list[int]) -> list[np.ndarray]:
+    """Plane points (n, 2) [m] of the robot at each knot: grip hand, every joint, free hand.
+
+    The source robot with its free planar root at ``q_world[k]``, so an N-link robot
+    gives N + 1 points (its first grip hand, each chain joint after the grip joint, its
+    free hand), anchored at the source grip hand's plane position ``q_world[k, :2]``.
+    """
+    import pinocchio as pin
+
+    from monkeybar_pin.robot.dynamics import free_root_model
+
+    robot = traj.robot()
+    model = free_root_model(robot)
+    data = model.createData()
+    grip_id = model.getFrameId(robot.grip_frame, pin.FrameType.BODY)
+    free_id = model.getFrameId(robot.free_hand_frame, pin.FrameType.BODY)
+    joint_ids = [model.getJointId(j) for j in robot.chain_joints[1:]]
+    out = []
+    for k in knots:
+        pin.framesForwardKinematics(model, data, traj.q_world[k])
+        grip = data.oMf[grip_id].translation
+        pts = [grip, *(data.oMi[j].translation for j in joint_ids), data.oMf[free_id].translation]
+        rel = np.array(pts) - grip
+        out.append(np.column_stack([traj.q_world[k, 0] + rel @ robot.plane.horizontal,
+                                    traj.q_world[k, 1] + rel @ robot.plane.vertical]))
+    return out
+
+
+def bar_marker_radius(traj: Trajectory) -> float:
+    """Radius [m] of the bar markers: 4 cm, less for a small layout or robot.
+
+    At most a tenth of the closest bar spacing and 3 % of the robot's reach, so the
+    markers of a 0.2 m layout do not cover the robot.
+    """
+    bars = traj.bars
+    gaps = [float(np.linalg.norm(a - b)) for i, a in enumerate(bars) for b in bars[i + 1:]]
+    reach = float(np.max(np.linalg.norm(traj.frames[traj.roles["free_hand"]]
+                                        - traj.frames[traj.roles["grip_hand"]], axis=1)))
+    return min(0.04, 0.1 * min(gaps, default=np.inf), 0.03 * max(reach, 1e-3))
+
+
 def plot_strobe(traj: Trajectory, path: str | os.PathLike[str] | None = None,
                 every: int = 2) -> Figure:
-    """Stroboscopic side view: grip hand, shoulder, free hand every ``every`` knots; bars.
+    """Stroboscopic side view of every joint of the robot every ``every`` knots; bars.
 
     Plane coordinates: x along the plane's horizontal, z up [m], anchored at the
-    source grip hand's plane position from ``q_world``. ``ax.lines[i]`` is
-    the robot at knot ``i * every`` (then the final knot if not already drawn).
+    source grip hand's plane position from ``q_world``. ``ax.lines[i]`` is the robot
+    at knot ``i * every`` (then the final knot if not already drawn), through
+    :func:`strobe_points`: grip hand, each joint, free hand. The bar markers
+    (:func:`bar_marker_radius`) and the figure's height follow the layout, so the
+    strip is filled whatever the robot's size.
 
     Raises:
         InvalidParameter: ``every < 1``.
     """
     if every < 1:
         raise InvalidParameter(f"every must be >= 1 knot, got {every}")
-    normal = traj.plane_normal / np.linalg.norm(traj.plane_normal)
-    horizontal = np.cross([0.0, 0.0, 1.0], normal)
-    fig, ax = plt.subplots(figsize=(8, 5))
     knots = list(range(0, len(traj.time), every))
     if knots[-1] != len(traj.time) - 1:
         knots.append(len(traj.time) - 1)
+    lines = strobe_points(traj, knots)
+    radius = bar_marker_radius(traj)
+    pts = np.concatenate([*lines, traj.bars])
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    pad = 0.05 * float(max(hi - lo)) + 2 * radius
+    lo, hi = lo - pad, hi + pad
+    width = 9.0
+    aspect = float((hi[1] - lo[1]) / (hi[0] - lo[0]))
+    height = float(np.clip(0.85 * width * aspect + 1.3, 2.6, 9.0))
+    fig, ax = plt.subplots(figsize=(width, height))
     cmap = plt.get_cmap("viridis")
-    for n, k in enumerate(knots):
-        grip = traj.roles["grip_hand"]
-        rel = np.array([traj.frames[traj.roles[r]][k] - traj.frames[grip][k]
-                        for r in ("grip_hand", "shoulder", "free_hand")])
-        ax.plot(traj.q_world[k, 0] + rel @ horizontal, traj.q_world[k, 1] + rel[:, 2], "-o",
-                ms=3, lw=1.5,
+    for n, xy in enumerate(lines):
+        ax.plot(xy[:, 0], xy[:, 1], "-o", ms=3, lw=1.5,
                 color=cmap(n / max(len(knots) - 1, 1)), alpha=0.8,
                 label="robot (early -> late)" if n == 0 else None)
     for b, (x, z) in enumerate(traj.bars):
-        ax.add_patch(plt.Circle((x, z), 0.04, color="0.2", zorder=5,
+        ax.add_patch(plt.Circle((x, z), radius, color="0.2", zorder=5,
                                 label="bar" if b == 0 else None))
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
     ax.set_aspect("equal")
-    ax.autoscale_view()
-    ax.set(xlabel="x (plane horizontal) [m]", ylabel="z (vertical) [m]",
-           title=f"Stroboscopic view (every {every} knots)")
-    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)  # off the robot
+    ax.set(xlabel="x (plane horizontal) [m]", ylabel="z (vertical) [m]")
+    ax.set_title(f"Stroboscopic view (every {every} knots)", loc="left")
+    # above the axes, right of the title: off the robot
+    ax.legend(loc="lower right", bbox_to_anchor=(1.0, 1.0), ncol=2, frameon=False,
+              borderaxespad=0.2)
     ax.grid(alpha=0.3)
     return _finish(fig, path)
 
