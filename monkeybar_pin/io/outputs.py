@@ -30,18 +30,64 @@ def phase_line(traj: Trajectory, p: int) -> str:
             f"effort {eff:9.3f} N^2 m^2 s  verified error {err:.2e}")
 
 
+def _solve_record(rep: dict[str, Any] | None) -> dict[str, Any] | None:
+    """Status, iterations, solve time [s] and cost of one solve report (None if absent)."""
+    if not rep:
+        return None
+    return {k: rep.get(k) for k in ("status", "iterations", "solve_time", "cost")}
+
+
 def _phase_record(traj: Trajectory, p: int) -> dict[str, Any]:
+    """Phase ``p``'s own numbers (docs/file_formats.md, ``summary.json``).
+
+    Sequential mode solves each phase on its own: ``status``, ``iterations``,
+    ``solve_time`` and ``cost`` are that solve's. Graph mode solves all phases in one
+    NLP, whose iterations, time and cost do not split by phase: they are ``None``
+    here (the whole-graph values are the summary's own), and ``seed`` holds the
+    phase's own seeding solve when there was one.
+    """
     st, ver = traj.stats, traj.verification
-    rep = (st["phases"][p] if "phases" in st else st.get("report")) or {}
-    return {"index": p, "bars": [int(i) for i in traj.phase_bars[p]],
-            "grip_hand": traj.grip_hand[p], "status": rep.get("status"),
-            "iterations": rep.get("iterations"), "solve_time": rep.get("solve_time"),
-            "cost": rep.get("cost"),
-            "duration": st.get("phase_durations", [None] * traj.n_phases)[p],
-            "effort": st.get("phase_efforts", [None] * traj.n_phases)[p],
-            "verification": {k: v for k, v in
-                             (ver.get("phases") or [{}] * traj.n_phases)[p].items()
-                             if k != "interval_errors"}}
+    own = st["phases"][p] if "phases" in st and p < len(st["phases"]) else None
+    seeds = st.get("seed_phases") or []
+    graph = st.get("report") or {}
+    record: dict[str, Any] = {
+        "index": p, "bars": [int(i) for i in traj.phase_bars[p]],
+        "grip_hand": traj.grip_hand[p],
+        "solved": "alone" if own is not None else "in the graph NLP",
+        "status": (own or graph).get("status"),
+        "iterations": None, "solve_time": None, "cost": None,
+        "duration": st.get("phase_durations", [None] * traj.n_phases)[p],
+        "effort": st.get("phase_efforts", [None] * traj.n_phases)[p],
+        "verification": {k: v for k, v in
+                         (ver.get("phases") or [{}] * traj.n_phases)[p].items()
+                         if k != "interval_errors"}}
+    if own is not None:
+        record |= {k: own.get(k) for k in ("iterations", "solve_time", "cost")}
+    if p < len(seeds) and len(seeds) == traj.n_phases:
+        record["seed"] = _solve_record(seeds[p])
+    return record
+
+
+def iteration_counts(traj: Trajectory) -> dict[str, Any]:
+    """IPOPT iterations behind a plan: ``total`` and its parts.
+
+    Sequential mode: ``phases`` (each phase's solve, continuation and refinement
+    included). Graph mode: ``seed`` (each phase's seeding solve), ``graph`` (the last
+    whole-graph solve) and ``earlier_graph`` (the whole-graph solves before the last
+    refinement round). ``total`` is their sum; the summary's ``iterations`` is the
+    count of the solves that gave the plan (all but the seeding).
+    """
+    st = traj.stats
+    if "phases" in st:
+        parts: dict[str, Any] = {"phases": [int(r.get("iterations") or 0) for r in st["phases"]]}
+        total = sum(parts["phases"])
+    else:
+        parts = {"seed": [int(r.get("iterations") or 0) for r in st.get("seed_phases") or []],
+                 "graph": int((st.get("report") or {}).get("iterations") or 0),
+                 "earlier_graph": [int(r.get("iterations") or 0)
+                                   for r in st.get("earlier_reports") or []]}
+        total = sum(parts["seed"]) + parts["graph"] + sum(parts["earlier_graph"])
+    return {"total": total, **parts}
 
 
 def summary(traj: Trajectory, spec: TraverseSpec) -> dict[str, Any]:
@@ -54,7 +100,8 @@ def summary(traj: Trajectory, spec: TraverseSpec) -> dict[str, Any]:
     return {"success": True, "mode": st.get("mode", spec.mode), "status": "Solve_Succeeded",
             "scenario": spec.to_dict(), "phases": phases, "cost": cost,
             "total_effort": st.get("total_effort"), "duration": st.get("duration"),
-            "iterations": st.get("iterations"), "solve_time": st.get("solve_time"),
+            "iterations": st.get("iterations"), "iteration_counts": iteration_counts(traj),
+            "solve_time": st.get("solve_time"),
             "seed_solve_time": st.get("seed_solve_time", 0.0),
             "total_solve_time": st.get("total_solve_time", st.get("solve_time")),
             "wall_time": st.get("wall_time"),
