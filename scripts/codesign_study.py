@@ -157,7 +157,7 @@ def main(argv: list[str] | None = None) -> int:
     for name, layout in ladders(args.bars).items():
         t0 = time.perf_counter()
         results[name] = optimize_design(TraverseSpec(nominal_robot(), layout), FREE,
-                                        constraints=CONSTRAINTS)
+                                        objective="effort", constraints=CONSTRAINTS)
         print(f"{name}: {results[name].values}, effort {results[name].nominal_effort:.1f} -> "
               f"{results[name].effort:.1f} (re-planned {results[name].replanned_effort:.1f}), "
               f"{time.perf_counter() - t0:.0f} s")

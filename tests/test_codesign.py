@@ -46,7 +46,7 @@ def test_codesign_replans_from_exported_urdf(tmp_path: Path) -> None:
     spec = TraverseSpec(nominal_robot(), BarLayout.equal(1.5, 3))
     result = optimize_design(spec, free={"arm2.length": (0.8, 1.2), "hand2.mass": (0.5, 1.5),
                                          "shoulder.mass": (0.5, 1.5)},
-                             constraints={"total_mass": None})
+                             objective="effort", constraints={"total_mass": None})
     assert result.status == "Solve_Succeeded"
     assert result.effort < result.nominal_effort
     assert result.values["hand2.mass"] + result.values["shoulder.mass"] == pytest.approx(2.0)

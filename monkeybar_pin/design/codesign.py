@@ -7,6 +7,13 @@ rooting enter the traverse NLP as parameters; here they become exact expressions
 of the design (:mod:`monkeybar_pin.design.designmap`). Optional equality
 constraints fix the total mass or the total arm length. The optimum is written as
 an edited URDF (yourdfpy) and re-planned from scratch on it, as a check.
+
+The objective optimised is the traverse's own (``spec.transcription.objective``)
+unless one is given; the result names it and reports, for the nominal and the
+re-planned robot, both the effort and the objective's value, flags the parameters
+that end at a bound (:attr:`DesignResult.at_bounds`), and
+:meth:`DesignResult.write_urdf` writes beside the URDF the scenario that re-plans it
+with the same objective (``monkeybar plan <stem>.toml``).
 """
 
 from __future__ import annotations
@@ -14,13 +21,14 @@ from __future__ import annotations
 import os
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import casadi as ca
 import numpy as np
 
+from monkeybar_pin._fields import field_table
 from monkeybar_pin.design.designmap import DesignMap, fit_design_maps
 from monkeybar_pin.design.params import (
     apply_design,
@@ -33,7 +41,7 @@ from monkeybar_pin.errors import InvalidParameter, PlanningFailed
 from monkeybar_pin.ocp.graph import PhaseGraph, TraverseSpec, build_graph, build_traverse
 from monkeybar_pin.ocp.nlp import NLP
 from monkeybar_pin.ocp.planner import plan_traverse, warm_arrays
-from monkeybar_pin.ocp.problem import Objective
+from monkeybar_pin.ocp.problem import CostWeights, Objective, SolverOptions, Transcription
 from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.model import Robot, load_robot
 from monkeybar_pin.robot.parametric import theta_mask
@@ -41,6 +49,9 @@ from monkeybar_pin.robot.rerooting import reroot
 
 REPLAN_TOL = 0.01
 """Relative effort difference between co-design and re-plan that ends the rounds."""
+
+BOUND_TOL = 1e-4
+"""A value within this fraction of its bound range from a bound is reported at that bound."""
 
 CONSTRAINTS = ("total_mass", "total_length")
 """Equality constraints of :func:`optimize_design`: the sum of the free masses [kg] or
@@ -64,6 +75,11 @@ class DesignResult:
         iterations: Its iterations.
         wall_time: Wall time of :func:`optimize_design` [s].
         rounds: Co-design solves run (see ``rounds`` of :func:`optimize_design`).
+        objective: The objective optimised (``"effort"``, ``"quadratic"`` or
+            ``"min_time"``); :attr:`effort`, :attr:`nominal_effort` and
+            :attr:`replanned_effort` are efforts whichever it is.
+        bounds: ``(low, high)`` per parameter.
+        spec: The traverse of the re-plan (the optimum robot, the same objective).
     """
 
     values: dict[str, float]
@@ -78,10 +94,63 @@ class DesignResult:
     iterations: int
     wall_time: float
     rounds: int = 1
+    objective: str = "effort"
+    bounds: dict[str, tuple[float, float]] = field(default_factory=dict)
+    spec: TraverseSpec | None = None
+
+    @property
+    def nominal_cost(self) -> float:
+        """The objective's value on the nominal robot's plan."""
+        return plan_cost(self.nominal_plan)
+
+    @property
+    def replanned_cost(self) -> float:
+        """The objective's value on the re-plan of the optimum."""
+        return plan_cost(self.replanned)
+
+    @property
+    def at_bounds(self) -> dict[str, str]:
+        """Parameters whose optimum sits at a bound: name -> ``"lower"`` or ``"upper"``.
+
+        Within :data:`BOUND_TOL` of the bound range; the bound, not the traverse,
+        then decides the value (widen it to learn more).
+        """
+        out = {}
+        for name, (lo, hi) in self.bounds.items():
+            tol = BOUND_TOL * max(hi - lo, 1e-12)
+            v = self.values[name]
+            if v - lo <= tol:
+                out[name] = "lower"
+            elif hi - v <= tol:
+                out[name] = "upper"
+        return out
+
+    def report(self) -> dict[str, Any]:
+        """Both objectives, which one was optimised, and the values at their bounds."""
+        return {"objective": self.objective,
+                "values": dict(self.values), "nominal": dict(self.nominal),
+                "bounds": {k: list(v) for k, v in self.bounds.items()},
+                "at_bounds": self.at_bounds,
+                "effort": {"nominal": self.nominal_effort, "codesign": self.effort,
+                           "replanned": self.replanned_effort},
+                "cost": {"nominal": self.nominal_cost, "replanned": self.replanned_cost},
+                "status": self.status, "iterations": self.iterations, "rounds": self.rounds,
+                "wall_time": self.wall_time}
 
     def write_urdf(self, path: str | os.PathLike[str]) -> Path:
-        """Write the optimum's URDF to ``path`` (atomically); returns the path."""
-        return write_text(path, self.urdf)
+        """Write the optimum's URDF to ``path`` (atomically) and its scenario beside it.
+
+        The scenario ``<stem>.toml`` (:func:`scenario_toml`) re-plans the URDF with the
+        traverse and objective of the co-design, so ``monkeybar plan <stem>.toml``
+        reproduces :attr:`replanned_effort`.
+
+        Returns:
+            The URDF's path.
+        """
+        out = write_text(path, self.urdf)
+        if self.spec is not None:
+            write_text(out.with_suffix(".toml"), scenario_toml(self.spec, out.name, self))
+        return out
 
     @property
     def replan_difference(self) -> float:
@@ -187,8 +256,76 @@ def _solve(nlp: NLP, maps: Mapping[str, DesignMap], masks: Mapping[str, tuple[bo
     return x[:nlp.n_variables], x[nlp.n_variables:], dict(solver.stats())
 
 
+def plan_cost(traj: Trajectory) -> float:
+    """The objective value of a plan: its graph NLP's cost, or the sum of its phases'."""
+    st = traj.stats
+    if st.get("report"):
+        return float(st["report"]["cost"])
+    return float(sum(r["cost"] for r in st.get("phases", [])))
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int | float):
+        return repr(float(value)) if isinstance(value, float) else str(value)
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise TypeError(f"no TOML form for {type(value).__name__}")
+
+
+def _scalars(obj: Any, cls: type) -> dict[str, Any]:
+    """The plain (TOML-able, not None, not nested) fields of a spec."""
+    out = {}
+    for name, info in field_table(cls).items():
+        value = getattr(obj, name)
+        if info.nested is None and value is not None and not isinstance(value, dict):
+            out[name] = value
+    return out
+
+
+def scenario_toml(spec: TraverseSpec, urdf: str, result: DesignResult | None = None) -> str:
+    """A scenario file that plans ``spec`` with the robot read from the file ``urdf``.
+
+    Args:
+        spec: The traverse (its robot's load options, layout, plan, transcription and
+            solver settings are written).
+        urdf: The URDF path as the scenario names it (relative to the scenario file).
+        result: The co-design, summarised in the comment at the top.
+    """
+    lines = []
+    if result is not None:
+        lines += [f"# Co-design optimum, objective {result.objective!r}: re-plan with",
+                  f"#   monkeybar plan <this file>   (effort {result.replanned_effort:.6g} "
+                  f"N^2 m^2 s, objective {result.replanned_cost:.6g})"]
+        for name, side in result.at_bounds.items():
+            lines.append(f"# {name} = {result.values[name]:.6g} is at its {side} bound")
+    lines += ["[robot]", f"urdf = {_toml_value(urdf)}"]
+    for key, value in spec.robot.load_options.items():
+        if isinstance(value, Mapping):
+            pairs = ", ".join(f"{k} = {_toml_value(list(v))}" for k, v in value.items())
+            lines.append(f"{key} = {{ {pairs} }}")
+        else:
+            shown = list(value) if isinstance(value, tuple) else value
+            lines.append(f"{key} = {_toml_value(shown)}")
+    lines += ["", "[bars]", "positions = " + _toml_value([list(map(float, b))
+                                                            for b in spec.layout.bars])]
+    lines += ["", "[plan]"] + [f"{k} = {_toml_value(v)}"
+                               for k, v in _scalars(spec, TraverseSpec).items()]
+    tr = spec.transcription
+    lines += ["", "[transcription]"] + [f"{k} = {_toml_value(v)}"
+                                        for k, v in _scalars(tr, Transcription).items()]
+    lines += ["", "[transcription.weights]"] + [
+        f"{k} = {_toml_value(v)}" for k, v in _scalars(tr.weights, CostWeights).items()]
+    lines += ["", "[solver]"] + [f"{k} = {_toml_value(v)}"
+                                 for k, v in _scalars(spec.solver, SolverOptions).items()]
+    return "\n".join(lines) + "\n"
+
+
 def optimize_design(spec: TraverseSpec, free: Mapping[str, Sequence[float]],
-                    objective: Objective = "effort",
+                    objective: Objective | None = None,
                     constraints: Mapping[str, float | None] | None = None,
                     rounds: int = 3) -> DesignResult:
     """Optimise link parameters and the whole traverse in one NLP.
@@ -198,7 +335,9 @@ def optimize_design(spec: TraverseSpec, free: Mapping[str, Sequence[float]],
         free: Bounds ``(low, high)`` per design parameter ``"<link>.<field>"``
             [kg, m, kg m^2], e.g. ``{"arm2.length": (0.6, 1.4)}``.
         objective: The traverse objective (a :class:`Transcription` objective:
-            ``"effort"``, ``"quadratic"`` or ``"min_time"``).
+            ``"effort"``, ``"quadratic"`` or ``"min_time"``); default: the traverse's
+            own (``spec.transcription.objective``), so the nominal plan is the one
+            ``plan_traverse(spec)`` gives.
         constraints: Equality constraints by name (:data:`CONSTRAINTS`), each with its
             value or ``None`` for the nominal robot's, e.g. ``{"total_mass": None}``.
         rounds: Largest number of co-design solves. The first starts from the
@@ -219,7 +358,8 @@ def optimize_design(spec: TraverseSpec, free: Mapping[str, Sequence[float]],
     names, low, high = _check(spec.robot, free, constraints)
     if isinstance(rounds, bool) or not isinstance(rounds, int) or rounds < 1:
         raise InvalidParameter(f"rounds must be an integer >= 1, got {rounds!r}")
-    spec = replace(spec, transcription=replace(spec.transcription, objective=objective))
+    if objective is not None:
+        spec = replace(spec, transcription=replace(spec.transcription, objective=objective))
     nominal_plan = plan_traverse(spec)
     nominal = current_design(spec.robot, names)
     box = (np.array(low), np.array(high))
@@ -253,7 +393,8 @@ def optimize_design(spec: TraverseSpec, free: Mapping[str, Sequence[float]],
     return DesignResult(values, nominal, effort, float(nominal_plan.stats["total_effort"]),
                         float(plan.stats["total_effort"]), urdf, nominal_plan, plan,
                         str(stats.get("return_status")), int(stats.get("iter_count", -1)),
-                        time.perf_counter() - t0, done)
+                        time.perf_counter() - t0, done, spec.transcription.objective,
+                        dict(zip(names, zip(low, high, strict=True), strict=True)), current)
 
 
 def _effort_at(spec: TraverseSpec, knots: list[int], dts: list[float], w: np.ndarray) -> float:
