@@ -299,7 +299,7 @@ def test_robot_without_a_hand_is_not_a_plan_error(tmp_path: Path,
     scenario.write_text(f'[robot]\nurdf = "{urdf}"\n[bars]\nspacing = 0.3\ncount = 4\n')
     line = _bad(["plan", str(scenario), "--quiet", "--out", str(tmp_path / "o")], capsys)
     assert line.startswith("monkeybar: error: robot ") and "has no hand past its last joint" in line
-    assert "[plan]" not in line and "free_hand_frame=" in line
+    assert "[plan]" not in line and "--free-hand-frame NAME ([robot] free_hand_frame" in line
 
 
 PENDULUM = Path(pin.__file__).parents[4] / (
@@ -395,7 +395,7 @@ def test_plan_options_have_help() -> None:
     helps = {o: a.help for a in plan._actions for o in a.option_strings}
     for option in ("--mode", "--catch", "--scheme"):
         assert helps[option] and len(helps[option]) > 20, option
-    words = {4: "four", 5: "five", 6: "six"}
+    words = {4: "four", 5: "five", 6: "six", 7: "seven", 8: "eight"}
     usage = (ROOT / "docs" / "usage.md").read_text()
     assert f"has {words[len(sub.choices)]} subcommands" in usage
 

@@ -42,8 +42,9 @@ def test_torque_starved_step_gets_the_torque_diagnosis(starved_failure) -> None:
     needed = err.stats["diagnosis"]["needed_torque"][0]
     assert needed > 2 * STARVED
     text = str(err)
-    assert "bar 0 -> 1" in text and f"needs {needed:.1f} N m" in text
+    assert "bar 0 -> 1" in text and f"at most {needed:.1f} N m" in text
     assert f"limit {STARVED:.1f} N m" in text and FAILED_ITERATE_FILE in text
+    assert "upper bound" in text and "needs" not in text
     assert err.tried and err.stats["attempts"]
 
 

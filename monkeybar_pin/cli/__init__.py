@@ -10,10 +10,12 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 from collections.abc import Sequence
 
 from monkeybar_pin.cli import _interrupt, export, inspect, plan, sweep, track
 from monkeybar_pin.cli._common import EXIT_BAD_INPUT, Parser, UsageError
+from monkeybar_pin.cli._messages import for_command_line, one_line, show_warning
 from monkeybar_pin.errors import MonkeybarError
 
 
@@ -40,8 +42,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         The exit code (0 ok, 1 not verified, 2 bad input, 3 planning failed,
         130 interrupted).
     """
-    if argv is None:  # the command itself (not a call from Python): take over Ctrl-C
+    if argv is None:  # the command itself (not a call from Python): Ctrl-C and warnings
         _interrupt.install()
+        warnings.showwarning = show_warning
     try:
         parser = build_parser()
         if not (sys.argv[1:] if argv is None else argv):
@@ -58,10 +61,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as err:  # --help
         return int(err.code or 0) if isinstance(err.code, int) else EXIT_BAD_INPUT
     except MonkeybarError as err:
-        print(f"monkeybar: error: {err}", file=sys.stderr)
+        print(f"monkeybar: error: {one_line(for_command_line(str(err)))}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except OSError as err:
-        print(f"monkeybar: error: {err}", file=sys.stderr)
+        print(f"monkeybar: error: {one_line(str(err))}", file=sys.stderr)
         return EXIT_BAD_INPUT
 
 

@@ -12,7 +12,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 
+from monkeybar_pin._xml import indented
 from monkeybar_pin.cli._common import (
     EXIT_OK,
     EXIT_UNVERIFIED,
@@ -25,7 +27,8 @@ from monkeybar_pin.io.outputs import write_text_atomic
 from monkeybar_pin.io.scenario import load_options
 from monkeybar_pin.ocp.verify import verify_trajectory
 from monkeybar_pin.robot.editing import edit_robot
-from monkeybar_pin.robot.model import load_robot
+from monkeybar_pin.robot.model import Robot, load_robot
+from monkeybar_pin.robot.urdf import parse_urdf
 
 STATE_TOL = 1e-2  #: Verification bound on the re-integrated state error [rad, rad/s].
 HAND_TOL = 1e-6  #: Verification bound on the final hand-to-bar distance [m].
@@ -144,6 +147,39 @@ def parse_sets(items: Sequence[str]) -> dict[str, dict[str, float]]:
     return edits
 
 
+def arm_lines(robot: Robot) -> list[str]:
+    """One line per arm: its length and the moving body it carries (fixed links merged).
+
+    Each moving joint's body is the child link with everything welded to it (a point
+    mass at the hand, a motor at the shoulder): its mass [kg], the distance of its
+    centre of mass from the joint [m], and its inertia about the plane normal at the
+    centre of mass and at the joint [kg m^2], as the dynamics use them.
+    """
+    m = robot.model
+    data = m.createData()
+    pin.forwardKinematics(m, data, np.zeros(robot.nq))
+    tree = parse_urdf(robot.urdf)
+    out = []
+    lengths = robot.link_lengths
+    for j in robot.chain_joints:
+        jid = m.getJointId(j)
+        body = m.inertias[jid]
+        n = data.oMi[jid].rotation.T @ robot.plane.normal  # plane normal, joint frame
+        c = np.asarray(body.lever)
+        d = float(np.linalg.norm(c - (c @ n) * n))
+        i_com = float(n @ np.asarray(body.inertia) @ n)
+        child = tree.joints[j].child
+        welded = [f.name for f in m.frames if f.parentJoint == jid and f.name != child
+                  and f.type == pin.FrameType.BODY]
+        parts = f" + {', '.join(welded)}" if welded else ""
+        length = f"length {lengths[child]:.4f} m, " if child in lengths else ""
+        out.append(f"arm {child}: {length}body ({child}{parts}) mass {body.mass:.4g} kg, "
+                   f"centre of mass {d:.4f} m from joint {j}, inertia about the plane "
+                   f"normal {i_com:.4g} kg m^2 at the centre of mass, "
+                   f"{i_com + body.mass * d * d:.4g} kg m^2 at the joint")
+    return out
+
+
 def robot_cmd(args: argparse.Namespace) -> int:
     """Print the robot's joints, links, lengths and reach; optionally write it edited."""
     robot = load_robot(args.urdf, **load_options(robot_options(args)))
@@ -164,12 +200,15 @@ def robot_cmd(args: argparse.Namespace) -> int:
         lo, hi = m.lowerPositionLimit[idx], m.upperPositionLimit[idx]
         kind = f"actuated, effort {limits[j]:g} N m" if j in limits else "passive"
         print(f"  joint {j}: {kind}, position [{lo:.4g}, {hi:.4g}] rad")
-    for name, mass in robot.masses.items():
-        print(f"  link {name}: mass {mass:g} kg")
-    for name, length in robot.link_lengths.items():
-        print(f"  arm {name}: length {length:.4f} m")
+    links = parse_urdf(robot.urdf).links
+    for name, link in links.items():
+        diag = ", ".join(f"{x:.4g}" for x in np.diag(link.inertia))
+        print(f"  link {name}: mass {link.mass:.4g} kg, inertia diagonal [{diag}] kg m^2 "
+              "(about its centre of mass, inertial frame)")
+    for line in arm_lines(robot):
+        print(f"  {line}")
     print(f"reach {robot.reach:.4f} m")
     if args.out:
-        write_text_atomic(Path(args.out), robot.urdf)
+        write_text_atomic(Path(args.out), indented(robot.urdf))
         print(f"wrote {args.out}")
     return EXIT_OK

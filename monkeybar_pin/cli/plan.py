@@ -25,6 +25,7 @@ from monkeybar_pin.cli._common import (
     write_json,
 )
 from monkeybar_pin.cli._interrupt import check_interrupt, partial, uninterruptible
+from monkeybar_pin.cli._messages import for_command_line
 from monkeybar_pin.errors import FAILED_ITERATE_FILE, PlanningFailed
 from monkeybar_pin.io.outputs import (
     check_output_dir,
@@ -131,7 +132,7 @@ def _failed(stage: Path, out: Path, spec: TraverseSpec, err: PlanningFailed, t0:
     with uninterruptible():
         publish(stage, report)
     say(f"failure report (summary.json, {FAILED_ITERATE_FILE}) in {report}; {out} is unchanged")
-    print(f"monkeybar plan: {err}", file=sys.stderr)
+    print(f"monkeybar plan: {for_command_line(str(err))}", file=sys.stderr)
     return EXIT_FAILED
 
 

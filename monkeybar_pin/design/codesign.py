@@ -29,6 +29,7 @@ import casadi as ca
 import numpy as np
 
 from monkeybar_pin._fields import field_table
+from monkeybar_pin._xml import indented
 from monkeybar_pin.design.designmap import DesignMap, fit_design_maps
 from monkeybar_pin.design.params import (
     apply_design,
@@ -147,7 +148,7 @@ class DesignResult:
         Returns:
             The URDF's path.
         """
-        out = write_text(path, self.urdf)
+        out = write_text(path, indented(self.urdf))
         if self.spec is not None:
             write_text(out.with_suffix(".toml"), scenario_toml(self.spec, out.name, self))
         return out

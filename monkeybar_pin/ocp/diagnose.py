@@ -5,8 +5,10 @@ When every rung of a phase's retry ladder (:mod:`monkeybar_pin.ocp.retry`) fails
 with the torque limit as a variable: ``|tau_j| <= c_j`` [N m], ``sum_j c_j``
 minimised (a large weight over the phase's own cost; the robot's own limits play
 no part, so the answer does not depend on them). If a ``c_j`` exceeds its limit,
-the step needs more torque than the robot has: the diagnosis says how much (a
-local optimum of the relaxed problem: a torque that suffices, not a proven least). If
+the diagnosis is torque: the limit was not enough in any attempt, and ``c_j`` is a
+torque that suffices (a local optimum of the relaxed problem: an upper bound on the
+torque the step needs, not the least; a plan below it may exist, the ladder did not
+find one at the limit). If
 it does not, the relaxed solution satisfies the real limits and seeds a last
 solve of the real phase (a rescue); should that fail too, the active bounds of
 the relaxed solution name the reason (the duration window: time; joint limits).
@@ -43,8 +45,9 @@ class Diagnosis:
     Attributes:
         reason: ``"torque"``, ``"reach"``, ``"time"``, ``"joint_limits"`` or ``None``.
         text: One line for the error message.
-        needed_torque: Torque per actuated joint the relaxed problem needed [N m],
-            or ``None`` (not solved).
+        needed_torque: Torque per actuated joint with which the relaxed problem found
+            a motion [N m]: enough, an upper bound on what the step needs (not the
+            least); ``None`` if not solved.
         torque_limits: The robot's limits [N m].
         horizon: Largest duration of the relaxed problem [s], or ``None``.
     """
@@ -139,9 +142,11 @@ def diagnose(spec: PhaseSpec, tr: Transcription, solver: SolverOptions,
     joints = spec.robot.actuated_joints
     if np.any(needed > np.asarray(limits) * (1 + TORQUE_SLACK)):
         j = int(np.argmax(needed / np.asarray(limits)))
-        return Diagnosis("torque", f"needs {needed[j]:.1f} N m at joint {joints[j]!r}, "
-                         f"limit {limits[j]:.1f} N m (over up to {horizon:.1f} s, "
-                         f"{HORIZON_PERIODS:g} pendulum periods)",
+        return Diagnosis("torque", f"the torque limit {limits[j]:.1f} N m at joint "
+                         f"{joints[j]!r} was not enough; a motion with at most "
+                         f"{needed[j]:.1f} N m there exists (over up to {horizon:.1f} s, "
+                         f"{HORIZON_PERIODS:g} pendulum periods): enough, an upper bound "
+                         "on the torque needed, not the least",
                          tuple(float(x) for x in needed), limits, horizon)
     if at_bound(res.duration, res.spec, float(res.spec.dt_goal or tr.dt_goal)):
         return Diagnosis("time", f"the motion needs more than {horizon:.1f} s "
@@ -151,7 +156,7 @@ def diagnose(spec: PhaseSpec, tr: Transcription, solver: SolverOptions,
     if tr.joint_limits and np.any((res.q <= lo + 1e-6) | (res.q >= hi - 1e-6)):
         return Diagnosis("joint_limits", "the motion presses against the joint limits",
                          tuple(needed), limits, horizon)
-    return Diagnosis(None, f"a motion within the limits exists (needs {max(needed):.1f} "
+    return Diagnosis(None, f"a motion within the limits exists (at most {max(needed):.1f} "
                      "N m) but the solver did not converge to it", tuple(needed), limits,
                      horizon)
 
