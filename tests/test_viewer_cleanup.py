@@ -146,3 +146,34 @@ def test_package_meshes_drawn_in_viewer() -> None:
         geom = free_root_visuals(r, free_root_model(r))
         paths = [g.meshPath for g in geom.geometryObjects]
         assert paths and all(p.endswith(".stl") and Path(p).is_file() for p in paths), paths
+
+
+def _decoded(html: str) -> list[dict]:
+    import base64
+
+    import umsgpack
+
+    blobs = re.findall(r"base64,([A-Za-z0-9+/=]+)\"", html)
+    return [umsgpack.unpackb(base64.b64decode(b)) for b in blobs]
+
+
+def test_offline_page_is_the_server_page() -> None:
+    """The page built in process has the commands a MeshCat server gives (no server run)."""
+    from monkeybar_pin.viz.viewer import TrajectoryViewer
+
+    traj = make_trajectory()
+    pages = []
+    for offline in (False, True):
+        with TrajectoryViewer(traj, fps=10, offline=offline) as viewer:
+            assert (viewer.server_proc is None) == offline
+            viewer.set_animation(play=True)
+            pages.append(viewer.static_html())
+    live, offline_page = (_decoded(p) for p in pages)
+    assert [(c["type"], c["path"]) for c in live] == [(c["type"], c["path"])
+                                                    for c in offline_page]
+    for a, b in zip(live, offline_page, strict=True):
+        if a["type"] in ("set_transform", "set_property"):
+            assert a == b
+        if a["type"] == "set_animation":
+            assert a["animations"] == b["animations"] and a["options"] == b["options"]
+    assert "new MeshCat.Viewer" in pages[1] and "viewer.animator.seek(t)" in pages[1]

@@ -2,16 +2,18 @@
 
 At a catch the free hand grips the next bar and the other hand lets go. The next
 phase uses the model rooted at the new grip hand: :func:`reroot` derives it from the
-same URDF by reversing the kinematic chain (through yourdfpy), so there is one robot
-description and nothing is derived by hand. :class:`RootSwap` is the affine map
-``q_B = E q_A + e0``, ``v_B = E v_A`` between the coordinates of the two rootings,
-identified numerically from the two Pinocchio models. See ``docs/conventions.md``.
+same URDF by reversing the kinematic chain (editing the XML itself, with no URDF or
+mesh library), so there is one robot description and nothing is derived by hand.
+:class:`RootSwap` is the affine map ``q_B = E q_A + e0``, ``v_B = E v_A`` between the
+coordinates of the two rootings, identified numerically from the two Pinocchio models.
+See ``docs/conventions.md``.
 """
 
 from __future__ import annotations
 
 import copy
 import functools
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -22,9 +24,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from monkeybar_pin.errors import InvalidParameter, ModelStructureError
 from monkeybar_pin.robot.dynamics import dynamics_of
-from monkeybar_pin.robot.editing import _load
 from monkeybar_pin.robot.model import Robot, load_robot
-from monkeybar_pin.robot.urdf import parse_urdf
+from monkeybar_pin.robot.urdf import parse_urdf, rpy_matrix
 
 _TOL = 1e-9
 _CASADI = (ca.SX, ca.MX, ca.DM)
@@ -35,14 +36,50 @@ def _wrap(angle: ArrayLike) -> NDArray[np.float64]:
     return np.pi - np.mod(np.pi - np.asarray(angle, dtype=float), 2.0 * np.pi)
 
 
-def _reroot_text(text: str, grip_joint: str, grip_frame: str, free_hand: str) -> tuple[str, str]:
-    """URDF text rooted at ``free_hand``, and the name of the new free-hand frame."""
-    import yourdfpy  # heavy optional dependency, loaded on first use (see editing._load)
+def _rpy(R: NDArray[np.float64]) -> NDArray[np.float64]:
+    """URDF roll-pitch-yaw [rad] of a rotation matrix, ``R = Rz(y) Ry(p) Rx(r)``."""
+    cos_pitch = float(np.hypot(R[2, 1], R[2, 2]))
+    pitch = float(np.arctan2(-R[2, 0], cos_pitch))  # exact near +-pi/2, unlike arcsin
+    if cos_pitch > 1e-9:
+        return np.array([np.arctan2(R[2, 1], R[2, 2]), pitch, np.arctan2(R[1, 0], R[0, 0])])
+    return np.array([np.arctan2(-R[1, 2], R[1, 1]), pitch, 0.0])  # gimbal lock: yaw 0
 
+
+def _numbers(values: ArrayLike) -> str:
+    return " ".join(repr(float(v) + 0.0) for v in np.asarray(values, dtype=float))
+
+
+def _set_origin(elem: ET.Element, pose: NDArray[np.float64]) -> None:
+    """Give ``elem`` the ``<origin>`` of the 4x4 ``pose`` (first child, replacing any)."""
+    for old in elem.findall("origin"):
+        elem.remove(old)
+    origin = ET.Element("origin", {"xyz": _numbers(pose[:3, 3]), "rpy": _numbers(_rpy(pose))})
+    elem.insert(0, origin)
+
+
+def _origin_of(elem: ET.Element) -> NDArray[np.float64]:
+    """The 4x4 pose of ``elem``'s ``<origin>`` (identity without one)."""
+    origin = elem.find("origin")
+    pose = np.eye(4)
+    if origin is not None:
+        pose[:3, :3] = rpy_matrix(np.array([float(v) for v in
+                                            (origin.get("rpy") or "0 0 0").split()]))
+        pose[:3, 3] = [float(v) for v in (origin.get("xyz") or "0 0 0").split()]
+    return pose
+
+
+def _reroot_text(text: str, grip_joint: str, grip_frame: str, free_hand: str) -> tuple[str, str]:
+    """URDF text rooted at ``free_hand``, and the name of the new free-hand frame.
+
+    Edits the XML alone (ElementTree): every element of a kept link or joint is
+    copied, with new origins, axes, parent and child links, and swapped limits for
+    reversed joints. Materials are kept; transmissions and other robot-level tags,
+    which name joints of the old rooting, are not.
+    """
     tree = parse_urdf(text)
-    urdf = _load(text)
-    old_joints = {j.name: j for j in urdf.robot.joints}
-    old_links = {lk.name: lk for lk in urdf.robot.links}
+    source = ET.fromstring(text)
+    old_joints = {e.get("name"): e for e in source.findall("joint")}
+    old_links = {e.get("name"): e for e in source.findall("link")}
     poses = tree.link_poses()
     grip = tree.joints[grip_joint]
 
@@ -69,44 +106,53 @@ def _reroot_text(text: str, grip_joint: str, grip_frame: str, free_hand: str) ->
     zero = {n: shift @ flip @ poses[n] @ corr[n] for n in keep}  # new dead hang, world
     zero[tree.root] = np.eye(4)
 
-    def joint(old: str, parent: str, child: str, axis_world: NDArray[np.float64]) -> Any:
+    def joint(old: str, parent: str, child: str, axis_world: NDArray[np.float64]) -> ET.Element:
         new = copy.deepcopy(old_joints[old])
-        new.parent, new.child = parent, child
-        new.origin = np.linalg.inv(zero[parent]) @ zero[child]
-        if new.type != "fixed":
-            new.axis = zero[child][:3, :3].T @ flip[:3, :3] @ axis_world
+        for tag, name in (("parent", parent), ("child", child)):
+            found = new.find(tag)
+            elem = found if found is not None else ET.SubElement(new, tag)
+            elem.attrib = {"link": name}
+        _set_origin(new, np.linalg.inv(zero[parent]) @ zero[child])
+        if new.get("type") != "fixed":
+            axis = new.find("axis")
+            axis = axis if axis is not None else ET.SubElement(new, "axis")
+            axis.attrib = {"xyz": _numbers(zero[child][:3, :3].T @ flip[:3, :3] @ axis_world)}
         return new
 
     reversed_names = {j.name for j in path}
     joints = [joint(grip_joint, tree.root, free_hand, normal)]
     for j in path:
         new = joint(j.name, j.child, j.parent, world_axis(j.name))
-        if new.limit is not None and new.limit.lower is not None and new.limit.upper is not None:
-            new.limit.lower, new.limit.upper = -new.limit.upper, -new.limit.lower
+        limit = new.find("limit")
+        if limit is not None and limit.get("lower") is not None and limit.get("upper") is not None:
+            lower, upper = float(limit.get("lower", "0")), float(limit.get("upper", "0"))
+            limit.set("lower", repr(-upper + 0.0))
+            limit.set("upper", repr(-lower + 0.0))
         joints.append(new)
     for j in tree.joints.values():
         if j.name not in reversed_names and j.name != grip_joint and j.child in keep:
             joints.append(joint(j.name, j.parent, j.child, world_axis(j.name)))
-    links = [old_links[tree.root]]
+    links = [copy.deepcopy(old_links.get(tree.root, ET.Element("link", {"name": tree.root})))]
     for name in keep:
         lk = copy.deepcopy(old_links[name])
         inv = np.linalg.inv(corr[name])
-        for part in [lk.inertial, *lk.visuals, *lk.collisions]:
-            if part is not None:
-                part.origin = inv @ (np.eye(4) if part.origin is None else part.origin)
+        for part in [*lk.findall("inertial"), *lk.findall("visual"), *lk.findall("collision")]:
+            _set_origin(part, inv @ _origin_of(part))
         links.append(lk)
     new_free = grip_frame
     if not np.allclose(corr[grip_frame], np.eye(4), atol=_TOL):  # old grip point left its link
         new_free = f"{grip_frame}_grip_point"
-        links.append(yourdfpy.Link(name=new_free))
-        marker = yourdfpy.Joint(name=f"{new_free}_fixed", type="fixed", parent=grip_frame,
-                                child=new_free, origin=np.linalg.inv(corr[grip_frame]))
+        links.append(ET.Element("link", {"name": new_free}))
+        marker = ET.Element("joint", {"name": f"{new_free}_fixed", "type": "fixed"})
+        _set_origin(marker, np.asarray(np.linalg.inv(corr[grip_frame]), dtype=float))
+        ET.SubElement(marker, "parent", {"link": grip_frame})
+        ET.SubElement(marker, "child", {"link": new_free})
         joints.append(marker)
-    robot = yourdfpy.Robot(name=urdf.robot.name, links=links, joints=joints,
-                           materials=urdf.robot.materials)
-    out = yourdfpy.URDF(robot=robot, build_scene_graph=False, load_meshes=False,
-                        filename_handler=yourdfpy.filename_handler_null)  # meshes verbatim
-    return out.write_xml_string().decode("utf-8"), new_free
+    robot = ET.Element("robot", {"name": source.get("name", "")})
+    robot.extend(copy.deepcopy(m) for m in source.findall("material"))
+    robot.extend(links)
+    robot.extend(joints)
+    return ET.tostring(robot, encoding="unicode"), new_free
 
 
 @functools.lru_cache(maxsize=64)

@@ -4,9 +4,10 @@ The robot is the source URDF (rooted at its first grip hand) with a free planar 
 ``[x, z, theta1]``
 (:func:`~monkeybar_pin.robot.dynamics.free_root_model`), drawn with the URDF's own
 visuals; the bars are cylinders along the plane normal. :class:`TrajectoryViewer`
-streams the scene to a MeshCat server on loopback; :func:`static_html` writes a
-self-contained page (three.js inlined) that plays the animation, or freezes at
-``#t=<seconds>``.
+streams the scene to a MeshCat server (:mod:`monkeybar_pin.viz._server`, loopback
+unless told otherwise); :func:`static_html` writes a self-contained page (three.js
+inlined) that plays the animation, or freezes at ``#t=<seconds>``, built in this
+process without a server.
 This module is the only one that imports meshcat.
 
 Scene layout: ``/meshcat`` is shifted by minus the centre of the layout, so the
@@ -101,6 +102,98 @@ def start_server(host: str = LOOPBACK, port: int | None = None,
                            f"{errors[-1] if errors else f'exit code {proc.returncode}'}")
 
 
+_PAGE = """
+<!DOCTYPE html>
+<html>
+    <head> <meta charset=utf-8> <title>MeshCat</title> </head>
+    <body>
+        <div id="meshcat-pane">
+        </div>
+        <script>
+            {mainminjs}
+        </script>
+        <script>
+            var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
+            {commands}
+        </script>
+         <style>
+            body {{margin: 0; }}
+            #meshcat-pane {{
+                width: 100vw;
+                height: 100vh;
+                overflow: hidden;
+            }}
+        </style>
+        <script id="embedded-json"></script>
+    </body>
+</html>
+"""
+
+
+class SceneRecorder:
+    """A meshcat window that keeps the scene in this process: no server, no socket.
+
+    It stores each command as meshcat's server does (the same scene tree, the same
+    msgpack bytes) and :meth:`get_scene` writes the same self-contained page, so a
+    static page needs no server process.
+    """
+
+    server_proc = None
+
+    def __init__(self) -> None:
+        from meshcat.servers.tree import SceneTree
+
+        self.tree = SceneTree()
+
+    def send(self, command: Any) -> None:
+        """Record one drawing command (``SetObject``, ``SetTransform``, ...)."""
+        import umsgpack
+        from meshcat.servers.tree import SceneTree, find_node
+
+        data = command.lower()
+        path = [p for p in str(data["path"]).split("/") if p]
+        packed = umsgpack.packb(data)
+        kind = data["type"]
+        if kind == "delete":
+            if not path:
+                self.tree = SceneTree()
+            else:
+                parent = find_node(self.tree, path[:-1])
+                parent.pop(path[-1], None)
+            return
+        node = find_node(self.tree, path)
+        if kind == "set_transform":
+            node.transform = packed
+        elif kind == "set_object":
+            node.object, node.properties = packed, []
+        elif kind == "set_property":
+            node.properties.append(packed)
+        elif kind == "set_animation":
+            node.animation = packed
+        else:
+            raise InvalidParameter(f"unknown meshcat command {kind!r}")
+
+    def get_scene(self) -> str:
+        """The recorded scene as one self-contained HTML page (meshcat's viewer inlined)."""
+        import base64
+
+        from meshcat.servers.tree import walk
+
+        def command(blob: bytes) -> str:
+            return ('\nfetch("data:application/octet-binary;base64,'
+                    f'{base64.b64encode(blob).decode("utf-8")}")\n'
+                    "    .then(res => res.arrayBuffer())\n"
+                    "    .then(buffer => viewer.handle_command_bytearray("
+                    "new Uint8Array(buffer)));\n    ")
+
+        parts = []
+        for node in walk(self.tree):
+            blobs = [node.object, *node.properties, node.transform, node.animation]
+            parts += [command(b) for b in blobs if b is not None]
+        js = (Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js").read_text()
+        return _PAGE.format(mainminjs=js, commands="".join(parts))
+
+
 def _connect(zmq_url: str) -> meshcat.Visualizer:
     """A meshcat client of the server at ``zmq_url``, without meshcat's "open" message."""
     with contextlib.redirect_stdout(io.StringIO()):
@@ -126,6 +219,8 @@ class TrajectoryViewer:
         host: Address a started server serves the page on (default loopback only;
             ``0.0.0.0``: every interface).
         port: Web port of a started server (default: the first free one from 7000).
+        offline: Keep the scene in this process (:class:`SceneRecorder`) instead of
+            a server: for :meth:`static_html` alone (no browser can connect).
 
     Raises:
         InvalidParameter: ``fps <= 0``, or the server cannot start on ``host:port``.
@@ -133,7 +228,7 @@ class TrajectoryViewer:
 
     def __init__(self, traj: Trajectory, zmq_url: str | None = None, open: bool = False,
                  fps: float = 30.0, trace: bool = True, host: str = LOOPBACK,
-                 port: int | None = None) -> None:
+                 port: int | None = None, offline: bool = False) -> None:
         if not fps > 0.0:
             raise InvalidParameter(f"fps must be > 0 frames/s, got {fps}")
         self.traj, self.fps = traj, float(fps)
@@ -142,13 +237,16 @@ class TrajectoryViewer:
         self.visual_model = free_root_visuals(self.robot, self.model)
         self._data = self.model.createData()
         self.server_proc: subprocess.Popen[bytes] | None = None
-        if zmq_url is None:
-            self.server_proc, zmq_url, _ = start_server(host, port)
-        try:
-            self.vis = _connect(zmq_url)
-        except BaseException:
-            self._stop_server()
-            raise
+        if offline:
+            self.vis = meshcat.Visualizer(window=SceneRecorder())
+        else:
+            if zmq_url is None:
+                self.server_proc, zmq_url, _ = start_server(host, port)
+            try:
+                self.vis = _connect(zmq_url)
+            except BaseException:
+                self._stop_server()
+                raise
         try:
             self.viz = MeshcatVisualizer(self.model, None, self.visual_model)
             self.viz.initViewer(viewer=self.vis, open=open)
@@ -165,7 +263,13 @@ class TrajectoryViewer:
 
     @property
     def url(self) -> str:
-        """URL of the MeshCat page."""
+        """URL of the MeshCat page.
+
+        Raises:
+            InvalidParameter: An offline viewer has no page to visit.
+        """
+        if isinstance(self.vis.window, SceneRecorder):
+            raise InvalidParameter("an offline viewer has no URL; use static_html()")
         return str(self.vis.url())
 
     def _plane_points(self) -> NDArray[np.float64]:
@@ -280,7 +384,9 @@ class TrajectoryViewer:
 
     def close(self) -> None:
         """Disconnect and terminate the MeshCat server this viewer started (if any)."""
-        self.vis.window.zmq_socket.close(linger=0)
+        socket = getattr(self.vis.window, "zmq_socket", None)
+        if socket is not None:
+            socket.close(linger=0)
         self._stop_server()
 
     def _stop_server(self) -> None:
@@ -308,12 +414,13 @@ def static_html(traj: Trajectory, path: str | os.PathLike[str], fps: float = 30.
     """Write a self-contained HTML page (three.js inlined) that plays ``traj``.
 
     Opening ``path`` plays the traverse once; ``path#t=0.8`` (or ``?t=0.8``) shows
-    it frozen at 0.8 s. A temporary MeshCat server on loopback assembles the page.
+    it frozen at 0.8 s. The scene is assembled in this process (:class:`SceneRecorder`),
+    as a MeshCat server would, without starting one.
 
     Returns:
         The path written (atomically).
     """
-    with TrajectoryViewer(traj, fps=fps) as viewer:
+    with TrajectoryViewer(traj, fps=fps, offline=True) as viewer:
         viewer.set_animation(play=True)
         html = viewer.static_html()
     def write(fh: IO[bytes]) -> None:
