@@ -42,6 +42,7 @@ from monkeybar_pin.ocp.planner import plan_traverse
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
 from monkeybar_pin.ocp.schemes import SCHEME_NAMES
 from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.viz.worker import DrawingWorker
 
 _PLAN_FIELDS = ("start", "catch", "mode", "swing_up_knots", "swing_knots", "max_impulse",
                 "guess", "seed", "graph_seed", "max_state_error", "refinements",
@@ -136,12 +137,17 @@ def _failed(stage: Path, out: Path, spec: TraverseSpec, err: PlanningFailed, t0:
     return EXIT_FAILED
 
 
-def _write(stage: Path, traj: Trajectory, spec: TraverseSpec, html: bool) -> dict[str, Any]:
+def _write(stage: Path, traj: Trajectory, spec: TraverseSpec, html: bool,
+           worker: DrawingWorker | None = None) -> dict[str, Any]:
     """Write every output of a successful plan into ``stage``; return the summary record."""
     traj.save(stage / "trajectory.npz")
+    if worker is not None:  # it draws while this process writes the rest
+        worker.draw(stage / "trajectory.npz", stage, html)
     traj.to_csv(stage / "trajectory.csv")
     result = summary(traj, spec)
     write_json(stage / "summary.json", result)
+    if worker is not None and worker.wait():
+        return result
     from monkeybar_pin.viz.plots import save_all  # matplotlib loads only when drawing
 
     save_all(traj, stage)
@@ -172,14 +178,15 @@ def run(args: argparse.Namespace) -> int:
     say(f"planning {len(spec.layout) - 1} phases over {len(spec.layout)} bars "
         f"({spec.mode}, {spec.catch} catch, {spec.transcription.scheme})")
     t0 = time.perf_counter()
-    with partial(staging_dir(out)) as stage:
+    worker = DrawingWorker()  # imports the drawing libraries while this process plans
+    with partial(staging_dir(out)) as stage, worker:
         try:
             traj = plan_traverse(spec, progress=progress)
         except PlanningFailed as err:
             check_interrupt()  # a solve stopped by Ctrl-C is an interruption, not a failure
             return _failed(stage, out, spec, err, t0, say)
         check_interrupt()
-        result = _write(stage, traj, spec, not args.no_html)
+        result = _write(stage, traj, spec, not args.no_html, worker)
         with uninterruptible():
             publish(stage, out)
             shutil.rmtree(failure_dir(out), ignore_errors=True)  # stale after a success
