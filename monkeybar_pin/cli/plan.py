@@ -178,7 +178,7 @@ def run(args: argparse.Namespace) -> int:
     say(f"planning {len(spec.layout) - 1} phases over {len(spec.layout)} bars "
         f"({spec.mode}, {spec.catch} catch, {spec.transcription.scheme})")
     t0 = time.perf_counter()
-    worker = DrawingWorker()  # imports the drawing libraries while this process plans
+    worker = DrawingWorker(not args.no_html)  # imports the drawing libraries during the plan
     with partial(staging_dir(out)) as stage, worker:
         try:
             traj = plan_traverse(spec, progress=progress)

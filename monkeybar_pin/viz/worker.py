@@ -29,13 +29,15 @@ from pathlib import Path
 class DrawingWorker:
     """A worker process that draws one saved plan (see the module docstring)."""
 
-    def __init__(self) -> None:
+    def __init__(self, html: bool = True) -> None:
+        """Start the worker; ``html``: it will draw the page too (it imports meshcat)."""
         env = {**os.environ, "PYTHONWARNINGS": "ignore"}  # its warnings are not the user's
         self.error: str | None = None
         self._sent = False
         try:
             self.proc: subprocess.Popen[str] | None = subprocess.Popen(
-                [sys.executable, "-m", "monkeybar_pin.viz.worker"], stdin=subprocess.PIPE,
+                [sys.executable, "-m", "monkeybar_pin.viz.worker", "html" if html else "plots"],
+                stdin=subprocess.PIPE,
                 stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=env)
         except OSError as err:
             self.proc, self.error = None, str(err)
@@ -107,7 +109,9 @@ def main() -> None:
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the command handles Ctrl-C and stops us
     import monkeybar_pin.viz.plots  # noqa: F401  (the imports are the point: done early)
-    import monkeybar_pin.viz.viewer  # noqa: F401
+
+    if sys.argv[1:] != ["plots"]:
+        import monkeybar_pin.viz.viewer  # noqa: F401
 
     line = sys.stdin.readline()
     if not line.strip():
