@@ -8,9 +8,10 @@ everything in one convention, whatever the phase:
   are the source robot's coordinates with the plane as the world: the first one is
   the angle of the source robot's first link about the plane normal from the
   source's dead hang (the source grip joint's coordinate; in a phase where the
-  other hand grips it is that link's world angle, no joint turns it), the others the
-  source URDF's relative joint angles [rad], so an encoder reads the same value in
-  every phase. A phase planned on the re-rooted robot is mapped back with its
+  other hand grips it is that link's world angle, no joint turns it; defined up to
+  a multiple of 2 pi, which may change at a catch), the others the source URDF's
+  relative joint angles [rad], so an encoder reads the same value in every phase.
+  A phase planned on the re-rooted robot is mapped back with its
   :class:`~monkeybar_pin.robot.rerooting.RootSwap`.
 * **Torques** are those of the source URDF's actuated joints [N m] (the re-rooted
   model's, mapped by the transpose of the swap).
@@ -50,9 +51,10 @@ CONVENTIONS = (
     "Angles: the source URDF's coordinates with the plane of motion as the world. The "
     "first joint's angle is the source robot's first link angle about the plane normal "
     "from the source's dead hang (in phases where the other hand grips, that link's "
-    "world angle: no motor turns it); the others are the source URDF's relative joint "
-    "angles [rad]. Velocities [rad/s] are their rates. Torques [N m] act on the source "
-    "URDF's actuated joints (positive about the joint axis). Gains K [N m/rad, N m s/rad]: "
+    "world angle: no motor turns it; up to a multiple of 2 pi); the others are the "
+    "source URDF's relative joint angles [rad]. Velocities [rad/s] are their rates. "
+    "Torques [N m] act on the source URDF's actuated joints (positive about the joint "
+    "axis). Gains K [N m/rad, N m s/rad]: "
     "u = u_ff - K ([q, v] - [q_ref, v_ref]), angle errors wrapped to (-pi, pi]. "
     "grip_hand names the frame holding a bar in each row; grip_bar and target_bar index "
     "'bars' (plane x, z [m]). At a catch time the later phase is given.")
