@@ -91,6 +91,8 @@ def test_usage_exit_codes_listed_once() -> None:
     ("pass free_hand_frame=...", "pass --free-hand-frame NAME ([robot] free_hand_frame in a "
      "scenario)"),
     ("pass max_impulse=...", "pass --max-impulse X"),
+    ("robot.torque_limits needs robot.urdf",
+     "robot.torque_limits (--torque-limits) needs robot.urdf (--urdf)"),
 ])
 def test_for_command_line(message: str, expected: str) -> None:
     assert for_command_line(message) == expected
