@@ -92,7 +92,7 @@ def test_usage_exit_codes_listed_once() -> None:
      "scenario)"),
     ("pass max_impulse=...", "pass --max-impulse X"),
     ("robot.torque_limits needs robot.urdf",
-     "robot.torque_limits (--torque-limits) needs robot.urdf (--urdf)"),
+     "robot.torque_limits needs robot.urdf (on the command line: --torque-limits, --urdf)"),
 ])
 def test_for_command_line(message: str, expected: str) -> None:
     assert for_command_line(message) == expected

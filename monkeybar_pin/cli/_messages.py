@@ -20,7 +20,7 @@ _KEYWORDS = {**{k: _METAVARS[kind] for k, kind in ROBOT_OPTIONS.items()},
              "max_iter": "N", "max_impulse": "X"}
 _ASSIGN = re.compile(r"\b(" + "|".join(_KEYWORDS) + r")=(\(\.\.\.\)|\.\.\.|\([^)]*\))")
 _BARE = re.compile(r"\((" + "|".join(_KEYWORDS) + r")\)")
-_SCENARIO_KEY = re.compile(r"\brobot\.(" + "|".join(["urdf", *ROBOT_OPTIONS]) + r")\b(?! \()")
+_SCENARIO_KEY = re.compile(r"\brobot\.(" + "|".join(["urdf", *ROBOT_OPTIONS]) + r")\b")
 _ITERATE = re.compile(r"The last iterate is \.best_iterate \(monkeybar plan saves it as "
                       r"([^,]+), beside the output folder OUT\)\.")
 
@@ -41,13 +41,15 @@ def for_command_line(message: str) -> str:
 
     ``pass grip_joint=...`` becomes ``pass --grip-joint NAME ([robot] grip_joint in a
     scenario)``, ``actuated=(...)`` ``--actuated J1,J2 (...)``, ``(max_iter)``
-    ``(--max-iter)``, a scenario key ``robot.urdf`` gets its option ``robot.urdf
-    (--urdf)``, and the ``.best_iterate`` sentence names the file that ``monkeybar
-    plan`` writes.
+    ``(--max-iter)``, scenario keys ``robot.<key>`` are followed by their options
+    ``(on the command line: --urdf, ...)``, and the ``.best_iterate`` sentence names
+    the file that ``monkeybar plan`` writes.
     """
     text = _ASSIGN.sub(_option, message)
     text = _BARE.sub(lambda m: f"({flag(m[1])})", text)
-    text = _SCENARIO_KEY.sub(lambda m: f"robot.{m[1]} ({flag(m[1])})", text)
+    keys = list(dict.fromkeys(_SCENARIO_KEY.findall(text)))
+    if keys:
+        text += f" (on the command line: {', '.join(flag(k) for k in keys)})"
     return _ITERATE.sub(r"The last iterate is saved as \1, beside the output folder OUT.", text)
 
 
