@@ -13,9 +13,20 @@ from monkeybar_pin.viz import worker as worker_mod
 from monkeybar_pin.viz.worker import DrawingWorker
 
 
-def test_worker_draws_a_saved_plan(tmp_path: Path) -> None:
+@pytest.fixture(params=["fork", "spawn"])
+def how(request, monkeypatch) -> str:
+    """Both kinds of worker: a fork of this process, and a new interpreter."""
+    if request.param == "spawn":
+        monkeypatch.setattr(worker_mod, "_fork_is_safe", lambda: False)
+    else:
+        assert worker_mod._fork_is_safe()
+    return request.param
+
+
+def test_worker_draws_a_saved_plan(tmp_path: Path, how: str) -> None:
     npz = make_trajectory().save(tmp_path / "trajectory.npz")
     with DrawingWorker() as worker:
+        assert (worker._pid is not None) == (how == "fork")
         worker.draw(npz, tmp_path, html=True)
         assert worker.wait(), worker.error
     for name in ("plots/joint_angles.png", "plots/torque.png", "plots/strobe.png",
@@ -23,26 +34,37 @@ def test_worker_draws_a_saved_plan(tmp_path: Path) -> None:
         assert (tmp_path / name).stat().st_size > 1000, name
 
 
-def test_worker_reports_an_error(tmp_path: Path) -> None:
+def test_worker_reports_an_error(tmp_path: Path, how: str) -> None:
     with DrawingWorker() as worker:
         worker.draw(tmp_path / "missing.npz", tmp_path, html=False)
         assert not worker.wait()
     assert worker.error and "missing.npz" in worker.error
 
 
-def test_worker_without_a_plan_exits(tmp_path: Path) -> None:
-    worker = DrawingWorker()
-    proc = worker.proc
-    worker.close()  # the plan failed: nothing to draw
-    assert proc is not None and proc.returncode == 0
-    assert not worker.wait()
+def test_worker_without_a_plan_exits(how: str) -> None:
+    worker = DrawingWorker(html=False)
+    pid = worker._pid if how == "fork" else worker._proc.pid
+    worker.close()  # the plan failed: nothing to draw; close() reaps the worker
+    assert not Path(f"/proc/{pid}").exists()
+    assert not worker.wait() and worker.error
+
+
+def test_stuck_worker_is_given_up(tmp_path: Path, monkeypatch) -> None:
+    """No report in time: the command is told, and the worker is ended."""
+    monkeypatch.setattr(worker_mod, "draw", lambda *a: __import__("time").sleep(60))
+    npz = make_trajectory().save(tmp_path / "trajectory.npz")
+    worker = DrawingWorker(html=False)
+    pid = worker._pid
+    worker.draw(npz, tmp_path, html=False)
+    assert not worker.wait(timeout=3.0) and "no report" in worker.error
+    assert pid is not None and not Path(f"/proc/{pid}").exists()
 
 
 @pytest.mark.parametrize("works", [True, False])
 def test_plan_writes_every_output_either_way(tmp_path: Path, monkeypatch, works: bool) -> None:
     """With the worker, or drawing in the command when the worker fails."""
     if not works:
-        monkeypatch.setattr(worker_mod.DrawingWorker, "wait", lambda self: False)
+        monkeypatch.setattr(worker_mod.DrawingWorker, "wait", lambda self, timeout=0: False)
     out = tmp_path / "plan"
     assert cli.main(["plan", "--bars", "1.5,1.4", "--quiet", "--out", str(out)]) == 0
     for name in ("trajectory.npz", "trajectory.csv", "summary.json", "animation.html",
