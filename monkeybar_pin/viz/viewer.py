@@ -22,6 +22,7 @@ import io
 import os
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 from typing import IO, Any
 
@@ -83,20 +84,21 @@ def start_server(host: str = LOOPBACK, port: int | None = None,
             "--parent", str(os.getpid())]
     if port is not None:
         args += ["--port", str(int(port))]
-    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            start_new_session=True)
-    assert proc.stdout is not None and proc.stderr is not None
-    lines: dict[str, str] = {}
-    for raw in proc.stdout:
-        key, _, value = raw.decode("utf-8").strip().partition("=")
-        lines[key] = value
-        if {"zmq_url", "web_url"} <= set(lines):
-            return proc, lines["zmq_url"], lines["web_url"]
-    proc.wait()
-    errors = [ln for ln in proc.stderr.read().decode("utf-8", "replace").splitlines()
-              if ln.strip() and not ln.startswith(("Traceback", "  "))]
-    proc.stdout.close()
-    proc.stderr.close()
+    with tempfile.TemporaryFile() as log:  # its log: never a pipe that could fill up
+        proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=log,
+                                start_new_session=True)
+        assert proc.stdout is not None
+        lines: dict[str, str] = {}
+        for raw in proc.stdout:
+            key, _, value = raw.decode("utf-8").strip().partition("=")
+            lines[key] = value
+            if {"zmq_url", "web_url"} <= set(lines):
+                return proc, lines["zmq_url"], lines["web_url"]
+        proc.wait()
+        proc.stdout.close()
+        log.seek(0)
+        errors = [ln for ln in log.read().decode("utf-8", "replace").splitlines()
+                  if ln.strip() and not ln.startswith(("Traceback", "  "))]
     where = f"{host}:{port}" if port is not None else host
     raise InvalidParameter(f"cannot start the MeshCat server on {where}: "
                            f"{errors[-1] if errors else f'exit code {proc.returncode}'}")
