@@ -3,10 +3,10 @@ and the scenario beside the URDF that reproduces the re-plan."""
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 
 import pytest
+import tomllib
 
 from monkeybar_pin import BarLayout, TraverseSpec, load_scenario, nominal_robot, plan_traverse
 from monkeybar_pin.design.codesign import optimize_design, plan_cost

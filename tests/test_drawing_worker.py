@@ -3,6 +3,8 @@ command's own drawing when the worker cannot."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -18,9 +20,32 @@ def how(request, monkeypatch) -> str:
     """Both kinds of worker: a fork of this process, and a new interpreter."""
     if request.param == "spawn":
         monkeypatch.setattr(worker_mod, "_fork_is_safe", lambda: False)
-    else:
-        assert worker_mod._fork_is_safe()
+    elif not worker_mod._fork_is_safe():  # an earlier test left a thread (tqdm's monitor)
+        pytest.skip("other threads run in this process; test_fork_in_a_fresh_process forks")
     return request.param
+
+
+def test_fork_in_a_fresh_process(tmp_path: Path) -> None:
+    """The command's case: a process whose only other thread is the Ctrl-C watcher forks."""
+    npz = make_trajectory().save(tmp_path / "trajectory.npz")
+    code = f"""
+import threading
+from pathlib import Path
+from monkeybar_pin.cli import _interrupt
+from monkeybar_pin.viz import worker as w
+assert _interrupt.install()
+assert [t.name for t in threading.enumerate()][1:] == ["monkeybar-sigint"], threading.enumerate()
+with w.DrawingWorker() as d:
+    assert d._pid is not None
+    d.draw(Path({str(npz)!r}), Path({str(tmp_path)!r}))
+    assert d.wait(), d.error
+print("forked and drew")
+"""
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=300)
+    assert res.returncode == 0 and "forked and drew" in res.stdout, res.stderr
+    assert (tmp_path / "animation.html").stat().st_size > 1e5
+    assert (tmp_path / "plots" / "strobe.png").stat().st_size > 1000
 
 
 def test_worker_draws_a_saved_plan(tmp_path: Path, how: str) -> None:
@@ -49,15 +74,26 @@ def test_worker_without_a_plan_exits(how: str) -> None:
     assert not worker.wait() and worker.error
 
 
-def test_stuck_worker_is_given_up(tmp_path: Path, monkeypatch) -> None:
-    """No report in time: the command is told, and the worker is ended."""
-    monkeypatch.setattr(worker_mod, "draw", lambda *a: __import__("time").sleep(60))
+def test_stuck_worker_is_given_up(tmp_path: Path) -> None:
+    """No report in time: the command is told, and the (forked) worker is ended."""
     npz = make_trajectory().save(tmp_path / "trajectory.npz")
-    worker = DrawingWorker(html=False)
-    pid = worker._pid
-    worker.draw(npz, tmp_path, html=False)
-    assert not worker.wait(timeout=3.0) and "no report" in worker.error
-    assert pid is not None and not Path(f"/proc/{pid}").exists()
+    code = f"""
+import time
+from pathlib import Path
+from monkeybar_pin.viz import worker as w
+w.draw = lambda *a: time.sleep(60)  # the fork inherits it: a worker that never reports
+d = w.DrawingWorker(html=False)
+pid = d._pid
+assert pid is not None
+d.draw(Path({str(npz)!r}), Path({str(tmp_path)!r}), html=False)
+t0 = time.monotonic()
+assert not d.wait(timeout=2.0) and "no report" in d.error, d.error
+assert time.monotonic() - t0 < 10 and not Path(f"/proc/{{pid}}").exists()
+print("given up")
+"""
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=300)
+    assert res.returncode == 0 and "given up" in res.stdout, res.stderr
 
 
 @pytest.mark.parametrize("works", [True, False])
