@@ -8,7 +8,7 @@ streams the scene to a MeshCat server (:mod:`monkeybar_pin.viz._server`, loopbac
 unless told otherwise); :func:`static_html` writes a self-contained page (three.js
 inlined) that plays the animation, or freezes at ``#t=<seconds>``, built in this
 process without a server.
-This module is the only one that imports meshcat.
+This module and its server process (`_server`) are the only ones that import meshcat.
 
 Scene layout: ``/meshcat`` is shifted by minus the centre of the layout, so the
 orbit target (the world origin of three.js) is the middle of the bars and the
