@@ -231,11 +231,7 @@ def nominal_steps(spec: PhaseSpec, tr: Transcription) -> NDArray[np.float64]:
 
 
 def _steps(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> ca.SX:
-    """Time-step symbols: one per interval, or one shared duration (see phase_numbers).
-
-    In shared mode each interval takes its nominal share of the duration (the
-    ``{prefix}/share`` parameter: equal shares on a uniform mesh).
-    """
+    """Time-step symbols: one per interval, or a shared duration split by nominal share."""
     n = spec.knots
     if tr.time_mode == "per_interval":
         return nlp.variable(f"{prefix}/h", n - 1, 1)

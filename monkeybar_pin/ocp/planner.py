@@ -158,7 +158,7 @@ def _plan_graph(spec: TraverseSpec, graph: PhaseGraph, arrays: list[WarmStart] |
                      f"{given.catch} catches")
         return _graph_fallback(given, progress)
     _report_graph(progress, results, stats)
-    if seeding is not None and given.catch == "rest" and _keeps_seeds(given, results, seeds):
+    if seeding is not None and given.catch == rest.catch and _keeps_seeds(given, results, seeds):
         if progress is not None:
             progress("graph NLP does not verify: keeping its verified phase-by-phase seeds "
                      "(sequential)")

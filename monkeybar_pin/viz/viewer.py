@@ -4,10 +4,11 @@ The robot is the source URDF (rooted at its first grip hand) with a free planar 
 ``[x, z, theta1]``
 (:func:`~monkeybar_pin.robot.dynamics.free_root_model`), drawn with the URDF's own
 visuals; the bars are cylinders along the plane normal. :class:`TrajectoryViewer`
-streams the scene to a MeshCat server on loopback; :func:`static_html` writes a
-self-contained page (three.js inlined) that plays the animation, or freezes at
-``#t=<seconds>``.
-This module is the only one that imports meshcat.
+streams the scene to a MeshCat server (:mod:`monkeybar_pin.viz._server`, loopback
+unless told otherwise); :func:`static_html` writes a self-contained page (three.js
+inlined) that plays the animation, or freezes at ``#t=<seconds>``, built in this
+process without a server.
+This module and its server process (`_server`) are the only ones that import meshcat.
 
 Scene layout: ``/meshcat`` is shifted by minus the centre of the layout, so the
 orbit target (the world origin of three.js) is the middle of the bars and the
@@ -16,6 +17,8 @@ default camera, placed along the plane normal, sees the plane head-on.
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
 import subprocess
 from pathlib import Path
@@ -33,6 +36,8 @@ from monkeybar_pin._files import atomic_write
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.dynamics import free_root_model, free_root_visuals
+from monkeybar_pin.viz._server import LOOPBACK
+from monkeybar_pin.viz.server_process import start_server
 
 BAR_RADIUS = 0.02  # [m]
 BAR_LENGTH = 0.3  # [m]
@@ -56,6 +61,104 @@ _SEEK_JS = """
 """
 
 
+_PAGE = """
+<!DOCTYPE html>
+<html>
+    <head> <meta charset=utf-8> <title>MeshCat</title> </head>
+    <body>
+        <div id="meshcat-pane">
+        </div>
+        <script>
+            {mainminjs}
+        </script>
+        <script>
+            var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
+            {commands}
+        </script>
+         <style>
+            body {{margin: 0; }}
+            #meshcat-pane {{
+                width: 100vw;
+                height: 100vh;
+                overflow: hidden;
+            }}
+        </style>
+        <script id="embedded-json"></script>
+    </body>
+</html>
+"""
+
+
+class SceneRecorder:
+    """A meshcat window that keeps the scene in this process: no server, no socket.
+
+    It stores each command as meshcat's server does (the same scene tree, the same
+    msgpack bytes) and :meth:`get_scene` writes the same self-contained page, so a
+    static page needs no server process.
+    """
+
+    server_proc = None
+
+    def __init__(self) -> None:
+        from meshcat.servers.tree import SceneTree
+
+        self.tree = SceneTree()
+
+    def send(self, command: Any) -> None:
+        """Record one drawing command (``SetObject``, ``SetTransform``, ...)."""
+        import umsgpack
+        from meshcat.servers.tree import SceneTree, find_node
+
+        data = command.lower()
+        path = [p for p in str(data["path"]).split("/") if p]
+        packed = umsgpack.packb(data)
+        kind = data["type"]
+        if kind == "delete":
+            if not path:
+                self.tree = SceneTree()
+            else:
+                parent = find_node(self.tree, path[:-1])
+                parent.pop(path[-1], None)
+            return
+        node = find_node(self.tree, path)
+        if kind == "set_transform":
+            node.transform = packed
+        elif kind == "set_object":
+            node.object, node.properties = packed, []
+        elif kind == "set_property":
+            node.properties.append(packed)
+        elif kind == "set_animation":
+            node.animation = packed
+        else:
+            raise InvalidParameter(f"unknown meshcat command {kind!r}")
+
+    def get_scene(self) -> str:
+        """The recorded scene as one self-contained HTML page (meshcat's viewer inlined)."""
+        import base64
+
+        from meshcat.servers.tree import walk
+
+        def command(blob: bytes) -> str:
+            return ('\nfetch("data:application/octet-binary;base64,'
+                    f'{base64.b64encode(blob).decode("utf-8")}")\n'
+                    "    .then(res => res.arrayBuffer())\n"
+                    "    .then(buffer => viewer.handle_command_bytearray("
+                    "new Uint8Array(buffer)));\n    ")
+
+        parts = []
+        for node in walk(self.tree):
+            blobs = [node.object, *node.properties, node.transform, node.animation]
+            parts += [command(b) for b in blobs if b is not None]
+        js = (Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js").read_text()
+        return _PAGE.format(mainminjs=js, commands="".join(parts))
+
+
+def _connect(zmq_url: str) -> meshcat.Visualizer:
+    """A meshcat client of the server at ``zmq_url``, without meshcat's "open" message."""
+    with contextlib.redirect_stdout(io.StringIO()):
+        return meshcat.Visualizer(zmq_url=zmq_url)
+
+
 def _translation(p: NDArray[np.float64]) -> NDArray[np.float64]:
     T = np.eye(4)
     T[:3, 3] = p
@@ -68,17 +171,24 @@ class TrajectoryViewer:
     Args:
         traj: The trajectory to show.
         zmq_url: An existing MeshCat server (``tcp://127.0.0.1:6000``); ``None``
-            starts one on loopback, terminated by :meth:`close`.
+            starts one (:func:`~monkeybar_pin.viz.server_process.start_server`),
+            terminated by :meth:`close`.
         open: Open the page in a web browser.
         fps: Animation frame rate [1/s]; frames are sampled at ``1 / fps`` [s].
         trace: Draw the path of the free hand of each phase as a line.
+        host: Address a started server serves the page on (default loopback only;
+            ``0.0.0.0``: every interface).
+        port: Web port of a started server (default: the first free one from 7000).
+        offline: Keep the scene in this process (:class:`SceneRecorder`) instead of
+            a server: for :meth:`static_html` alone (no browser can connect).
 
     Raises:
-        InvalidParameter: ``fps <= 0``.
+        InvalidParameter: ``fps <= 0``, or the server cannot start on ``host:port``.
     """
 
     def __init__(self, traj: Trajectory, zmq_url: str | None = None, open: bool = False,
-                 fps: float = 30.0, trace: bool = True) -> None:
+                 fps: float = 30.0, trace: bool = True, host: str = LOOPBACK,
+                 port: int | None = None, offline: bool = False) -> None:
         if not fps > 0.0:
             raise InvalidParameter(f"fps must be > 0 frames/s, got {fps}")
         self.traj, self.fps = traj, float(fps)
@@ -86,8 +196,17 @@ class TrajectoryViewer:
         self.model = free_root_model(self.robot)
         self.visual_model = free_root_visuals(self.robot, self.model)
         self._data = self.model.createData()
-        self.vis = meshcat.Visualizer(zmq_url=zmq_url)
-        self.server_proc: subprocess.Popen[bytes] | None = self.vis.window.server_proc
+        self.server_proc: subprocess.Popen[bytes] | None = None
+        if offline:
+            self.vis = meshcat.Visualizer(window=SceneRecorder())
+        else:
+            if zmq_url is None:
+                self.server_proc, zmq_url, _ = start_server(host, port)
+            try:
+                self.vis = _connect(zmq_url)
+            except BaseException:
+                self._stop_server()
+                raise
         try:
             self.viz = MeshcatVisualizer(self.model, None, self.visual_model)
             self.viz.initViewer(viewer=self.vis, open=open)
@@ -104,7 +223,13 @@ class TrajectoryViewer:
 
     @property
     def url(self) -> str:
-        """URL of the MeshCat page."""
+        """URL of the MeshCat page.
+
+        Raises:
+            InvalidParameter: An offline viewer has no page to visit.
+        """
+        if isinstance(self.vis.window, SceneRecorder):
+            raise InvalidParameter("an offline viewer has no URL; use static_html()")
         return str(self.vis.url())
 
     def _plane_points(self) -> NDArray[np.float64]:
@@ -219,7 +344,12 @@ class TrajectoryViewer:
 
     def close(self) -> None:
         """Disconnect and terminate the MeshCat server this viewer started (if any)."""
-        self.vis.window.zmq_socket.close(linger=0)
+        socket = getattr(self.vis.window, "zmq_socket", None)
+        if socket is not None:
+            socket.close(linger=0)
+        self._stop_server()
+
+    def _stop_server(self) -> None:
         proc, self.server_proc = self.server_proc, None
         if proc is not None and proc.poll() is None:
             proc.terminate()
@@ -244,12 +374,13 @@ def static_html(traj: Trajectory, path: str | os.PathLike[str], fps: float = 30.
     """Write a self-contained HTML page (three.js inlined) that plays ``traj``.
 
     Opening ``path`` plays the traverse once; ``path#t=0.8`` (or ``?t=0.8``) shows
-    it frozen at 0.8 s. A temporary MeshCat server on loopback assembles the page.
+    it frozen at 0.8 s. The scene is assembled in this process (:class:`SceneRecorder`),
+    as a MeshCat server would, without starting one.
 
     Returns:
         The path written (atomically).
     """
-    with TrajectoryViewer(traj, fps=fps) as viewer:
+    with TrajectoryViewer(traj, fps=fps, offline=True) as viewer:
         viewer.set_animation(play=True)
         html = viewer.static_html()
     def write(fh: IO[bytes]) -> None:

@@ -1,0 +1,108 @@
+"""The drawing worker: plots and page of a saved plan from a second process, and the
+command's own drawing when the worker cannot."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from synthetic_trajectory import make_trajectory
+
+from monkeybar_pin import cli
+from monkeybar_pin.viz import worker as worker_mod
+from monkeybar_pin.viz.worker import DrawingWorker
+
+
+@pytest.fixture(params=["fork", "spawn"])
+def how(request, monkeypatch) -> str:
+    """Both kinds of worker: a fork of this process, and a new interpreter."""
+    if request.param == "spawn":
+        monkeypatch.setattr(worker_mod, "_fork_is_safe", lambda: False)
+    elif not worker_mod._fork_is_safe():  # an earlier test left a thread (tqdm's monitor)
+        pytest.skip("other threads run in this process; test_fork_in_a_fresh_process forks")
+    return request.param
+
+
+def test_fork_in_a_fresh_process(tmp_path: Path) -> None:
+    """The command's case: a process whose only other thread is the Ctrl-C watcher forks."""
+    npz = make_trajectory().save(tmp_path / "trajectory.npz")
+    code = f"""
+import threading
+from pathlib import Path
+from monkeybar_pin.cli import _interrupt
+from monkeybar_pin.viz import worker as w
+assert _interrupt.install()
+assert [t.name for t in threading.enumerate()][1:] == ["monkeybar-sigint"], threading.enumerate()
+with w.DrawingWorker() as d:
+    assert d._pid is not None
+    d.draw(Path({str(npz)!r}), Path({str(tmp_path)!r}))
+    assert d.wait(), d.error
+print("forked and drew")
+"""
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=300)
+    assert res.returncode == 0 and "forked and drew" in res.stdout, res.stderr
+    assert (tmp_path / "animation.html").stat().st_size > 1e5
+    assert (tmp_path / "plots" / "strobe.png").stat().st_size > 1000
+
+
+def test_worker_draws_a_saved_plan(tmp_path: Path, how: str) -> None:
+    npz = make_trajectory().save(tmp_path / "trajectory.npz")
+    with DrawingWorker() as worker:
+        assert (worker._pid is not None) == (how == "fork")
+        worker.draw(npz, tmp_path, html=True)
+        assert worker.wait(), worker.error
+    for name in ("plots/joint_angles.png", "plots/torque.png", "plots/strobe.png",
+                 "animation.html"):
+        assert (tmp_path / name).stat().st_size > 1000, name
+
+
+def test_worker_reports_an_error(tmp_path: Path, how: str) -> None:
+    with DrawingWorker() as worker:
+        worker.draw(tmp_path / "missing.npz", tmp_path, html=False)
+        assert not worker.wait()
+    assert worker.error and "missing.npz" in worker.error
+
+
+def test_worker_without_a_plan_exits(how: str) -> None:
+    worker = DrawingWorker(html=False)
+    pid = worker._pid if how == "fork" else worker._proc.pid
+    worker.close()  # the plan failed: nothing to draw; close() reaps the worker
+    assert not Path(f"/proc/{pid}").exists()
+    assert not worker.wait() and worker.error
+
+
+def test_stuck_worker_is_given_up(tmp_path: Path) -> None:
+    """No report in time: the command is told, and the (forked) worker is ended."""
+    npz = make_trajectory().save(tmp_path / "trajectory.npz")
+    code = f"""
+import time
+from pathlib import Path
+from monkeybar_pin.viz import worker as w
+w.draw = lambda *a: time.sleep(60)  # the fork inherits it: a worker that never reports
+d = w.DrawingWorker(html=False)
+pid = d._pid
+assert pid is not None
+d.draw(Path({str(npz)!r}), Path({str(tmp_path)!r}), html=False)
+t0 = time.monotonic()
+assert not d.wait(timeout=2.0) and "no report" in d.error, d.error
+assert time.monotonic() - t0 < 10 and not Path(f"/proc/{{pid}}").exists()
+print("given up")
+"""
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=300)
+    assert res.returncode == 0 and "given up" in res.stdout, res.stderr
+
+
+@pytest.mark.parametrize("works", [True, False])
+def test_plan_writes_every_output_either_way(tmp_path: Path, monkeypatch, works: bool) -> None:
+    """With the worker, or drawing in the command when the worker fails."""
+    if not works:
+        monkeypatch.setattr(worker_mod.DrawingWorker, "wait", lambda self, timeout=0: False)
+    out = tmp_path / "plan"
+    assert cli.main(["plan", "--bars", "1.5,1.4", "--quiet", "--out", str(out)]) == 0
+    for name in ("trajectory.npz", "trajectory.csv", "summary.json", "animation.html",
+                 "plots/joint_angles.png", "plots/torque.png", "plots/strobe.png"):
+        assert (out / name).stat().st_size > 0, name
