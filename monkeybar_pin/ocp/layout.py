@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -12,6 +13,23 @@ from monkeybar_pin._fields import check_types, shown
 from monkeybar_pin.errors import InvalidParameter
 
 PAPER_MIXED_SPACINGS = (1.3, 1.5, 1.1, 1.9, 1.4)
+
+MAX_BARS = 1000
+"""Largest number of bars of a layout (documented in ``docs/usage.md``).
+
+Checked before anything that grows with the bar count is built. In graph mode the
+NLP size limit (``monkeybar_pin.ocp.graph.MAX_NLP_VARIABLES``) already stops near
+360 bars at the default knots; in sequential mode each phase is its own small NLP
+(0.1 to 1 s), so 1000 bars are a long but finite run, and more is almost surely
+a typing error (``--count 10000``) or a layout in the wrong unit.
+"""
+
+
+def _check_count(n_bars: int, what: str) -> None:
+    if n_bars > MAX_BARS:
+        raise InvalidParameter(f"{what}: a layout of {n_bars:,} bars is above the limit of "
+                               f"{MAX_BARS:,} bars (monkeybar_pin.ocp.layout.MAX_BARS); "
+                               "plan the traverse in parts")
 
 
 @dataclass(frozen=True)
@@ -27,6 +45,7 @@ class BarLayout:
 
     def __post_init__(self) -> None:
         check_types(self)
+        _check_count(len(self.bars), "BarLayout.bars")
         try:
             arr = np.asarray(self.bars, dtype=float)
         except (TypeError, ValueError):
@@ -46,8 +65,26 @@ class BarLayout:
         Args:
             spacings: Horizontal distance from each bar to the next (B - 1 values).
             heights: Height of each bar (B values); default all 0.
+
+        Raises:
+            InvalidParameter: More than :data:`MAX_BARS` bars, a spacing that is not a
+                number > 0, or not one height per bar.
         """
-        spacings = [float(s) for s in spacings]
+        if isinstance(spacings, (str, bytes)) or not hasattr(spacings, "__len__"):
+            raise InvalidParameter(f"spacings must be a sequence of numbers [m], got "
+                                   f"{shown(spacings)}")
+        _check_count(len(spacings) + 1, "spacings")
+        if any(isinstance(s, (bool, str, bytes)) for s in spacings):
+            raise InvalidParameter(f"bar spacings must be numbers [m], got {shown(spacings)}")
+        try:
+            values = [float(s) for s in spacings]
+        except (TypeError, ValueError):
+            raise InvalidParameter(f"bar spacings must be numbers [m], got "
+                                   f"{shown(spacings)}") from None
+        if not all(math.isfinite(s) for s in values):
+            raise InvalidParameter(f"bar spacings must be finite numbers [m], got "
+                                   f"{shown(spacings)}")
+        spacings = values
         if any(s <= 0 for s in spacings):
             raise InvalidParameter(f"bar spacings must be > 0 [m], got {spacings}")
         x = np.concatenate([[0.0], np.cumsum(spacings)])
@@ -60,9 +97,15 @@ class BarLayout:
     @classmethod
     def equal(cls, spacing: float, n_bars: int,
               heights: Sequence[float] | None = None) -> BarLayout:
-        """``n_bars`` bars ``spacing`` [m] apart."""
-        if not isinstance(n_bars, int) or n_bars < 2:
+        """``n_bars`` bars ``spacing`` [m] apart.
+
+        Raises:
+            InvalidParameter: ``n_bars`` not an integer from 2 to :data:`MAX_BARS`, or
+                a bad spacing.
+        """
+        if isinstance(n_bars, bool) or not isinstance(n_bars, int) or n_bars < 2:
             raise InvalidParameter(f"n_bars must be an integer >= 2, got {n_bars!r}")
+        _check_count(n_bars, "n_bars")
         return cls.from_spacings([spacing] * (n_bars - 1), heights)
 
     @property

@@ -18,7 +18,14 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from monkeybar_pin.errors import InertiaError, InvalidParameter, MalformedURDF, URDFNotFound
+from monkeybar_pin.errors import (
+    InertiaError,
+    InvalidParameter,
+    MalformedURDF,
+    ModelStructureError,
+    URDFNotFound,
+)
+from monkeybar_pin.robot.urdf_tree import check_tree
 
 UNBOUNDED = 1e6  # [rad] position limit written for a continuous joint
 
@@ -190,8 +197,17 @@ def _joint(elem: ET.Element) -> JointInfo:
     what = f"joint {name!r} <limit>"
     effort = None if limit is None else _attr(limit, "effort", what, 0.0)
     if limit is not None:
-        for key in ("lower", "upper", "velocity"):
-            _attr(limit, key, what, 0.0)
+        lower, upper, _ = (_attr(limit, key, what, 0.0) for key in ("lower", "upper", "velocity"))
+        if elem.get("type") == "revolute" and lower > upper:
+            raise MalformedURDF(f"{what}: lower={lower:g} > upper={upper:g} [rad] is an empty "
+                                "range; give lower <= upper (or override it with "
+                                "position_limits)")
+    mimic = elem.find("mimic")
+    if mimic is not None and elem.get("type") != "fixed":
+        raise ModelStructureError(
+            f"joint {name!r} is a <mimic> joint (of {mimic.get('joint')!r}): mimic joints are "
+            "not supported, and reading it as an independent joint would add a motor the "
+            "robot does not have; make it fixed, or remove the <mimic> tag to drive it")
     for key in ("damping", "friction"):
         _attr(elem.find("dynamics"), key, f"joint {name!r} <dynamics>", 0.0)
     if effort is not None and effort < 0.0:
@@ -255,7 +271,10 @@ def parse_urdf(text: str) -> UrdfTree:
 
     Raises:
         MalformedURDF: Not well-formed XML, no ``<robot>`` root, unnamed or
-            duplicate links, joints referring to unknown links, not one root.
+            duplicate links or joints, joints referring to unknown links, a link with
+            two parents, a loop of joints, not one root, a revolute range with
+            lower > upper.
+        ModelStructureError: A moving ``<mimic>`` joint.
     """
     try:
         root = ET.fromstring(text)
@@ -268,10 +287,15 @@ def parse_urdf(text: str) -> UrdfTree:
     names = [lk.name for lk in links]
     if not names or "" in names or len(set(names)) != len(names):
         raise MalformedURDF("URDF links must exist and have unique, non-empty names")
+    joint_names = [j.name for j in joints]
+    if "" in joint_names or len(set(joint_names)) != len(joint_names):
+        twice = sorted({n for n in joint_names if joint_names.count(n) > 1})
+        raise MalformedURDF(f"URDF joints must have unique, non-empty names, got {twice or ['']}")
     implicit = _undeclared_root(names, joints)
     if implicit is not None:
         links.insert(0, LinkInfo(implicit, 0.0, np.zeros((3, 3))))
         names.insert(0, implicit)
+    check_tree(names, [(j.name, j.parent, j.child) for j in joints])
     roots = sorted(set(names) - {j.child for j in joints})
     if len(roots) != 1:
         raise MalformedURDF(f"URDF must have exactly one root link, found {roots}")
