@@ -10,6 +10,7 @@ applied through ``edit_robot`` (yourdfpy), so a design is always a real URDF.
 from __future__ import annotations
 
 import math
+import numbers
 import os
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
@@ -19,6 +20,7 @@ import numpy as np
 
 from monkeybar_pin.errors import InvalidParameter, LinkNotFound
 from monkeybar_pin.robot.editing import edit_robot, edit_urdf
+from monkeybar_pin.robot.identify import fixed_to_root
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.urdf import parse_urdf
 
@@ -56,8 +58,9 @@ class DesignParameter:
         """The parameter called ``name`` of ``robot``, checked.
 
         Raises:
-            InvalidParameter: Not ``<link>.<field>``, unknown field, or a length of a
-                link without a child joint.
+            InvalidParameter: Not ``<link>.<field>``, unknown field, a link welded to
+                the root (the bar: nothing of it moves), or a length of a link without a
+                child joint.
             LinkNotFound: Unknown link.
         """
         link, dot, field = str(name).rpartition(".")
@@ -69,6 +72,12 @@ class DesignParameter:
         tree = parse_urdf(robot.urdf)
         if link not in tree.links:
             raise LinkNotFound(link, tree.links)
+        if fixed_to_root(tree, link):
+            moving = [n for n in tree.links if not fixed_to_root(tree, n)]
+            raise InvalidParameter(
+                f"link {link!r} is welded to the root (the bar the robot hangs from), so its "
+                f"{field} moves nothing and {name!r} cannot be a design parameter; choose a "
+                f"moving link: {', '.join(moving)}")
         param.value_of(robot)  # a length needs a child joint
         return param
 
@@ -76,8 +85,12 @@ class DesignParameter:
         """``value`` as a float, if physical for this field.
 
         Raises:
-            InvalidParameter: Not finite, a negative mass, or a length or inertia <= 0.
+            InvalidParameter: Not a real number (booleans and text are not), not
+                finite, a negative mass, or a length or inertia <= 0.
         """
+        if isinstance(value, (bool, np.bool_, str, bytes)) or not isinstance(value, numbers.Real):
+            raise InvalidParameter(f"{self.name} must be a number [{UNITS[self.field]}], got "
+                                   f"{type(value).__name__} {value!r}")
         v = float(value)
         if not math.isfinite(v):
             raise InvalidParameter(f"{self.name} must be finite, got {value!r}")

@@ -55,10 +55,13 @@ def _load(urdf_text: str) -> yourdfpy.URDF:
 
 
 def _number(what: str, value: Any, unit: str, *, positive: bool) -> float:
-    """``value`` as a finite float, > 0 (``positive``) or >= 0, else :class:`InvalidParameter`."""
+    """``value`` as a finite float, > 0 (``positive``) or >= 0, else :class:`InvalidParameter`.
+
+    Booleans and text are not numbers (``True`` is not 1 kg).
+    """
     bound = "> 0" if positive else ">= 0"
     try:
-        number = float(value)
+        number = math.nan if isinstance(value, (bool, np.bool_, str, bytes)) else float(value)
     except (TypeError, ValueError):
         number = math.nan
     if not (math.isfinite(number) and (number > 0.0 if positive else number >= 0.0)):
