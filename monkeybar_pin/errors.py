@@ -56,6 +56,14 @@ class InertiaError(RobotDescriptionError):
     """
 
 
+class UnitsError(RobotDescriptionError):
+    """The robot's size and mass cannot both be in metres and kilograms.
+
+    Raised for a URDF written in millimetres or centimetres (see
+    ``monkeybar_pin.robot.load_checks.MIN_DENSITY``).
+    """
+
+
 class NameNotFound(MonkeybarError, KeyError):
     """A link, joint or frame name is not in the robot.
 

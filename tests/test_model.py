@@ -336,7 +336,7 @@ def test_bad_overrides() -> None:
         load_robot(NOMINAL, actuated=("elbow",))
     with pytest.raises(ModelStructureError, match="joint 'hand2_fixed' is fixed"):
         load_robot(NOMINAL, actuated=("hand2_fixed",))
-    with pytest.raises(ModelStructureError, match="grip joint 'shoulder_joint' is actuated"):
+    with pytest.raises(ModelStructureError, match="'shoulder_joint' is named both as grip_joint"):
         load_robot(NOMINAL, grip_joint="shoulder_joint", actuated=("shoulder_joint",))
     with pytest.raises(InvalidParameter, match="torque_limits has 2 values for 1 actuated"):
         load_robot(NOMINAL, torque_limits=[1.0, 2.0])

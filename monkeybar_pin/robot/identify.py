@@ -80,6 +80,14 @@ def identify_joints(
             raise JointNotFound(name, names)
         if name not in revolute:
             raise ModelStructureError(f"joint {name!r} is fixed; it cannot grip or be actuated")
+    if actuated is not None and grip_joint in actuated:
+        raise ModelStructureError(f"joint {grip_joint!r} is named both as grip_joint (passive) "
+                                  "and in actuated")
+    if grip_joint is not None and not fixed_to_root(tree, tree.joints[grip_joint].parent):
+        raise ModelStructureError(
+            f"grip_joint {grip_joint!r} hangs from the moving link "
+            f"{tree.joints[grip_joint].parent!r}, not from the root link {tree.root!r} (the "
+            "bar) or a link welded to it; name the joint between the bar and the first arm")
     if actuated is None:
         act = [n for n in revolute if (tree.joints[n].effort or 0.0) > 0.0 and n != grip_joint]
     else:
@@ -228,7 +236,8 @@ def default_grip_frame(tree: UrdfTree, grip: str) -> str:
 def default_free_hand(tree: UrdfTree, grip: str, plane: Any) -> str:
     """The leaf link farthest (in the plane) from the grip joint at dead hang.
 
-    Leaves named ``*hand*``, ``*hook*`` or ``*grip*`` are preferred, so a sensor link
+    Only leaves moved by every joint (:func:`end_links`) count, when there are any.
+    Among them, leaves named ``*hand*``, ``*hook*`` or ``*grip*`` are preferred, so a sensor link
     sticking out further does not pass for the hand.
 
     Raises:
@@ -236,6 +245,8 @@ def default_free_hand(tree: UrdfTree, grip: str, plane: Any) -> str:
     """
     poses = tree.link_poses()
     leaves = [n for n in tree.subtree_links(tree.joints[grip].child) if not tree.child_joints(n)]
+    ends = end_links(tree, grip)  # a leaf on the grip hand or the shoulder is no free hand
+    leaves = [n for n in leaves if n in ends] or leaves
     named = [n for n in leaves if any(word in n.lower() for word in _HAND_WORDS)]
     leaves = named or leaves
     dist = {n: float(np.linalg.norm(plane.to_plane(poses[n][:3, 3]))) for n in leaves}
@@ -247,6 +258,54 @@ def default_free_hand(tree: UrdfTree, grip: str, plane: Any) -> str:
             "grip; pass free_hand_frame=..."
         )
     return farthest[0]
+
+
+def _moving_path(tree: UrdfTree, link: str) -> set[str]:
+    by_child = {j.child: j for j in tree.joints.values()}
+    out = set()
+    while link in by_child:
+        joint = by_child[link]
+        if joint.type != "fixed":
+            out.add(joint.name)
+        link = joint.parent
+    return out
+
+
+def end_links(tree: UrdfTree, grip: str) -> list[str]:
+    """Links moved by every moving joint (the far end of a serial chain), in file order."""
+    moving = {j.name for j in tree.joints.values() if j.type != "fixed"}
+    return [n for n in tree.subtree_links(tree.joints[grip].child)
+            if _moving_path(tree, n) >= moving]
+
+
+def check_hands(tree: UrdfTree, grip: str, grip_frame: str, free_hand_frame: str) -> None:
+    """Check that the grip frame is on the grip axis and the free hand ends the chain.
+
+    Raises:
+        ModelStructureError: A grip frame not moved by the grip joint alone or off its
+            axis (it would halve the reach), or a free-hand frame that is not moved by
+            every joint of a serial robot (the grip hand, the shoulder...).
+    """
+    poses = tree.link_poses()
+    joint = tree.joints[grip]
+    frame = poses[joint.parent] @ joint.origin
+    axis = frame[:3, :3] @ joint.axis
+    path = _moving_path(tree, grip_frame)
+    offset = poses[grip_frame][:3, 3] - frame[:3, 3]
+    off_axis = float(np.linalg.norm(offset - (offset @ axis) * axis))
+    if path != {grip} or off_axis > 1e-6:
+        where = (f"is moved by {sorted(path)}" if path != {grip}
+                 else f"is {off_axis:.4g} m from its axis")
+        raise ModelStructureError(
+            f"grip_frame {grip_frame!r} {where}: the hand on the bar must sit on the grip "
+            f"joint {grip!r}'s axis, on the link it moves ({joint.child!r} or a link welded "
+            "to it at the joint)")
+    ends = end_links(tree, grip)
+    if ends and free_hand_frame not in ends:
+        moved = sorted(_moving_path(tree, free_hand_frame))
+        raise ModelStructureError(
+            f"free_hand_frame {free_hand_frame!r} is moved only by {moved}: the swinging hand "
+            f"must be moved by every joint; links at the end of the chain: {', '.join(ends)}")
 
 
 def chain_to(tree: UrdfTree, grip: str, tip: str) -> tuple[str, ...]:

@@ -23,6 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 from monkeybar_pin.errors import FrameNotFound, MalformedURDF, URDFNotFound
 from monkeybar_pin.robot.identify import (
     chain_to,
+    check_hands,
     check_moving_mass,
     check_serial,
     default_free_hand,
@@ -31,6 +32,7 @@ from monkeybar_pin.robot.identify import (
     plane_of_motion,
     torque_limits_of,
 )
+from monkeybar_pin.robot.load_checks import check_load_options, check_units
 from monkeybar_pin.robot.tip import with_hand_tip
 from monkeybar_pin.robot.urdf import (
     UrdfTree,
@@ -287,16 +289,6 @@ def _hand_frames(tree: UrdfTree, grip: str, plane: Plane, grip_frame: str | None
             free_hand_frame or default_free_hand(tree, grip, plane))
 
 
-def _given(**options: Any) -> dict[str, Any]:
-    """The load options given (not None); sequences kept as tuples, mappings as dicts."""
-    out = {k: v for k, v in options.items() if v is not None}
-    if "actuated" in out:
-        out["actuated"] = tuple(out["actuated"])
-    if "position_limits" in out:
-        out["position_limits"] = dict(out["position_limits"])
-    return out
-
-
 def _shoulder_frame(tree: UrdfTree, grip_frame: str, chain: Sequence[str],
                     actuated: Sequence[str], given: str | None) -> str | None:
     """The given frame, a ``*shoulder*`` link (not the grip frame), else the first actuated link.
@@ -366,23 +358,32 @@ def load_robot(
         JointNotFound: An override names an unknown joint.
         FrameNotFound: ``grip_frame``, ``free_hand_frame`` or ``shoulder_frame`` is
             unknown.
+        InvalidParameter: An option of the wrong kind, naming it (a string where a
+            sequence of names belongs, a joint named twice, a NaN or non-positive
+            torque limit, an empty position range), see
+            :func:`~monkeybar_pin.robot.load_checks.check_load_options`.
+        UnitsError: A robot too large for its mass to be in metres and kilograms (a
+            URDF in millimetres), see :data:`~monkeybar_pin.robot.load_checks.MIN_DENSITY`.
     """
-    options = _given(grip_frame=grip_frame, free_hand_frame=free_hand_frame,
-                     shoulder_frame=shoulder_frame, grip_joint=grip_joint, actuated=actuated,
-                     torque_limits=torque_limits, position_limits=position_limits)
-    text = with_position_limits(normalize_urdf(read_source(source)), position_limits or {})
+    options = check_load_options(dict(
+        grip_frame=grip_frame, free_hand_frame=free_hand_frame, shoulder_frame=shoulder_frame,
+        grip_joint=grip_joint, actuated=actuated, torque_limits=torque_limits,
+        position_limits=position_limits))
+    text = with_position_limits(normalize_urdf(read_source(source)),
+                                options.get("position_limits", {}))
     tree = parse_urdf(text)
     check_inertias(tree)
-    grip, act = identify_joints(tree, grip_joint, actuated)
+    grip, act = identify_joints(tree, grip_joint, options.get("actuated"))
     plane = Plane.from_normal(*plane_of_motion(tree, grip))
     text, tree, note = ((text, tree, None) if free_hand_frame is not None
                         else with_hand_tip(text, tree, grip, plane, source))
     model = _build_model(text)
     check_moving_mass(tree, grip, model)
     act = tuple(sorted(act, key=lambda n: model.joints[model.getJointId(n)].idx_v))
-    limits = torque_limits_of(tree, act, torque_limits)
+    limits = torque_limits_of(tree, act, options.get("torque_limits"))
     actuation = _selection_matrix(model, act)
     grip_frame, free_hand_frame = _hand_frames(tree, grip, plane, grip_frame, free_hand_frame)
+    check_hands(tree, grip, grip_frame, free_hand_frame)
     chain = chain_to(tree, grip, free_hand_frame)
     check_serial(tree, grip, chain)
     robot = Robot(
@@ -392,6 +393,7 @@ def load_robot(
         shoulder_frame=_shoulder_frame(tree, grip_frame, chain, act, shoulder_frame),
         chain_joints=chain, load_options=options,
     )
+    check_units(robot.name, robot.reach, sum(robot.body_masses.values()))
     if note is not None:  # once the robot is valid: a refused file gets one error line
         warnings.warn(note, stacklevel=2)
     return robot
