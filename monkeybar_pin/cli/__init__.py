@@ -3,7 +3,7 @@
 Exit codes: 0 success, 1 verification failed (``verify``; ``track``: TVLQR
 misses a bar on the exact model), 2 bad input (one line on stderr), 3 planning
 failed (``plan``; the report goes to OUT.failed/, OUT is left as it was),
-130 interrupted (Ctrl-C; nothing partial is left behind).
+130 interrupted (Ctrl-C; SIGTERM 143, SIGHUP 129; nothing partial is left behind).
 """
 
 from __future__ import annotations
@@ -50,7 +50,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(args.func(args))
     except KeyboardInterrupt:
         _interrupt.report()
-        return _interrupt.EXIT_INTERRUPTED
+        return _interrupt.exit_code()
     except UsageError as err:
         print(err, file=sys.stderr)
         return EXIT_BAD_INPUT

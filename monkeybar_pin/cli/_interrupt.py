@@ -13,6 +13,10 @@ running :data:`GRACE` seconds later (inside a solve, or the exception was
 swallowed), a timer thread removes the registered partial outputs, prints the
 one line and ends the process with exit code 130. Publishing finished output
 holds the same lock, so it is never cut in half.
+
+SIGTERM and SIGHUP (a ``kill``, a closed terminal) are handled the same way, with
+exit code 128 + the signal's number (143, 129). A signal the parent set to be
+ignored (``nohup``) stays ignored.
 """
 
 from __future__ import annotations
@@ -35,11 +39,13 @@ MESSAGE = "monkeybar: interrupted"
 
 _LOCK = threading.RLock()
 _PARTIAL: set[Path] = set()
-_STATE = {"interrupted": False, "reported": False}
+_STATE: dict[str, Any] = {"interrupted": False, "reported": False, "signal": signal.SIGINT}
+_ALSO = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP") if hasattr(signal, name))
+_ROUTED: set[int] = set()
 
 
 def install() -> bool:
-    """Route SIGINT to the watcher thread (main thread, POSIX only).
+    """Route SIGINT, SIGTERM and SIGHUP to the watcher thread (main thread, POSIX only).
 
     Returns:
         Whether the watcher runs (else Python's default ``KeyboardInterrupt``).
@@ -48,17 +54,45 @@ def install() -> bool:
             signal, "pthread_sigmask") or signal.getsignal(signal.SIGINT) is not (
             signal.default_int_handler):
         return False
-    signal.signal(signal.SIGINT, _handler)  # for a SIGINT that reaches a thread of a library
-    signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-    threading.Thread(target=_watch, name="monkeybar-sigint", daemon=True).start()
+    routed = {signal.SIGINT} | {s for s in _ALSO if signal.getsignal(s) is signal.SIG_DFL}
+    for signum in routed:  # for a signal that reaches a thread of a library
+        signal.signal(signum, _handler)
+    signal.pthread_sigmask(signal.SIG_BLOCK, routed)
+    _ROUTED.update(routed)
+    threading.Thread(target=_watch, args=(frozenset(routed),), name="monkeybar-signals",
+                     daemon=True).start()
     return True
 
 
+def exit_code() -> int:
+    """Exit code of an interrupted command: 128 + the signal's number (130 for Ctrl-C)."""
+    return 128 + int(_STATE["signal"])
+
+
+@contextmanager
+def default_termination() -> Iterator[None]:
+    """A block in which SIGTERM and SIGHUP have their default effect (end the process).
+
+    For starting helper processes and threads (a local Dask cluster) that must stay
+    killable: they inherit the signal mask of the thread that starts them.
+    """
+    unblock = _ROUTED & set(_ALSO)
+    if unblock:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, unblock)
+    try:
+        yield
+    finally:
+        if unblock:
+            signal.pthread_sigmask(signal.SIG_BLOCK, unblock)
+
+
 def _handler(signum: int, frame: Any) -> None:
-    """Python's SIGINT handler: note the Ctrl-C, start the exit timer, interrupt."""
+    """Python's handler: note the signal (the first counts), start the exit timer, interrupt."""
     with _LOCK:
         first = not _STATE["interrupted"]
         _STATE["interrupted"] = True
+        if first and signum in _ALSO:
+            _STATE["signal"] = signum
     if first:
         threading.Thread(target=_force_exit, daemon=True).start()
     if frame is not None and "casadi" in Path(frame.f_code.co_filename).parts:
@@ -66,8 +100,11 @@ def _handler(signum: int, frame: Any) -> None:
     raise KeyboardInterrupt
 
 
-def _watch() -> None:
-    signal.sigwait({signal.SIGINT})
+def _watch(signals: frozenset[int]) -> None:
+    signum = signal.sigwait(signals)
+    with _LOCK:
+        if not _STATE["interrupted"]:
+            _STATE["signal"] = signum
     _thread.interrupt_main(signal.SIGINT)  # runs _handler in the main thread
 
 
@@ -78,15 +115,17 @@ def _force_exit() -> None:
         if not _STATE["reported"]:
             report()
             sys.stdout.flush()
-            os._exit(EXIT_INTERRUPTED)
+            os._exit(exit_code())
 
 
 def report() -> None:
-    """Print the one line of an interrupted command (once)."""
+    """Print the one line of an interrupted command (once), naming SIGTERM or SIGHUP."""
     with _LOCK:
         if not _STATE["reported"]:
             _STATE["reported"] = True
-            print(MESSAGE, file=sys.stderr, flush=True)
+            signum = int(_STATE["signal"])
+            extra = "" if signum == signal.SIGINT else f" ({signal.Signals(signum).name})"
+            print(MESSAGE + extra, file=sys.stderr, flush=True)
 
 
 def interrupted() -> bool:

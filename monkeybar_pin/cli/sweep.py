@@ -7,6 +7,7 @@ from collections import Counter
 from typing import Any
 
 from monkeybar_pin.cli._common import EXIT_OK
+from monkeybar_pin.cli._interrupt import default_termination
 from monkeybar_pin.design.runner import sweep
 from monkeybar_pin.design.sweep_file import load_sweep
 from monkeybar_pin.errors import ScenarioError
@@ -42,8 +43,9 @@ def run(args: argparse.Namespace) -> int:
         if len(parts) != 2:
             raise ScenarioError(f"--axes takes two comma-separated columns, got {args.axes!r}")
         axes = (parts[0], parts[1])
-    rows = sweep(spec, args.out, workers=args.workers, scheduler=args.scheduler,
-                 progress=not args.quiet, metric=args.metric, axes=axes)
+    with default_termination():  # a local cluster's processes stay killable
+        rows = sweep(spec, args.out, workers=args.workers, scheduler=args.scheduler,
+                     progress=not args.quiet, metric=args.metric, axes=axes)
     if not args.quiet:
         counts = Counter(r["status"] for r in rows)
         print(f"{len(rows)} cases: " + ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
