@@ -97,7 +97,7 @@ def option_name(field: str) -> str:
 def add_field_options(parser: argparse.ArgumentParser | Any, cls: type,
                       names: Iterable[str] | None = None, *, defaults: bool = False,
                       choices: dict[str, tuple[Any, ...]] | None = None,
-                      dest_prefix: str = "") -> list[str]:
+                      dest_prefix: str = "", option_prefix: str = "") -> list[str]:
     """Add one option per scalar field of the dataclass ``cls``, typed and documented.
 
     Args:
@@ -107,6 +107,7 @@ def add_field_options(parser: argparse.ArgumentParser | Any, cls: type,
         defaults: Use the dataclass defaults (else ``None``: "not given").
         choices: Allowed values of fields that are not ``Literal`` (e.g. registries).
         dest_prefix: Prefix of the ``argparse`` destinations.
+        option_prefix: Prefix of the option names (``"weight_"``: ``--weight-tau``).
 
     Returns:
         The field names added.
@@ -127,7 +128,7 @@ def add_field_options(parser: argparse.ArgumentParser | Any, cls: type,
             if allowed:
                 kw["choices"] = allowed
         kw["default"] = info.default if defaults else None
-        parser.add_argument(option_name(name), **kw)
+        parser.add_argument(option_name(option_prefix + name), **kw)
         added.append(name)
     return added
 

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from monkeybar_pin._fields import field_table
 from monkeybar_pin._files import package_versions
 from monkeybar_pin.cli._common import (
     EXIT_FAILED,
@@ -21,11 +22,13 @@ from monkeybar_pin.cli._common import (
     add_field_options,
     add_robot_options,
     floats,
+    option_name,
     robot_options,
     write_json,
 )
 from monkeybar_pin.cli._interrupt import check_interrupt, partial, uninterruptible
-from monkeybar_pin.errors import FAILED_ITERATE_FILE, PlanningFailed
+from monkeybar_pin.cli.inspect import parse_sets
+from monkeybar_pin.errors import FAILED_ITERATE_FILE, PlanningFailed, ScenarioError
 from monkeybar_pin.io.outputs import (
     check_output_dir,
     failure_dir,
@@ -38,39 +41,66 @@ from monkeybar_pin.io.scenario import default_scenario, read_scenario, scenario_
 from monkeybar_pin.ocp.edges import CATCH_EDGES
 from monkeybar_pin.ocp.graph import TraverseSpec
 from monkeybar_pin.ocp.planner import plan_traverse
-from monkeybar_pin.ocp.problem import SolverOptions, Transcription
+from monkeybar_pin.ocp.problem import CostWeights, SolverOptions, Transcription
 from monkeybar_pin.ocp.schemes import SCHEME_NAMES
 from monkeybar_pin.ocp.trajectory import Trajectory
 
-_PLAN_FIELDS = ("start", "catch", "mode", "swing_up_knots", "swing_knots", "max_impulse",
-                "guess", "seed", "graph_seed", "max_state_error", "refinements",
-                "retry_budget", "catch_poses")
-_SECTION_OPTIONS: dict[str, tuple[type, tuple[str, ...]]] = {
-    "transcription": (Transcription, ("scheme", "time_mode", "objective", "dynamics",
-                                      "dt_goal", "joint_limits", "clearance")),
-    "solver": (SolverOptions, ("max_iter", "tol", "codegen")),
+_SECTION_OPTIONS: dict[str, tuple[type, str]] = {  # scenario section -> (spec, option prefix)
+    "transcription": (Transcription, ""),
+    "transcription.weights": (CostWeights, "weight_"),
+    "solver": (SolverOptions, ""),
 }
+"""The scenario tables whose every scalar field is a ``plan`` option (``[solver]``'s
+``print_level`` is ``--print-level``, ``[transcription.weights]``'s ``tau`` is
+``--weight-tau``)."""
+_OUTPUT_OPTIONS = ("out", "no_html", "quiet")
+"""Options that change what is written or printed, not the plan."""
+
+
+def _plan_fields() -> list[str]:
+    """The scalar :class:`TraverseSpec` fields: each is a ``plan`` option."""
+    return [name for name, info in field_table(TraverseSpec).items() if info.nested is None]
 
 
 def add_parser(sub: Any) -> None:
-    """The ``plan`` subcommand: scenario, overrides derived from the spec fields, output."""
+    """The ``plan`` subcommand: scenario, overrides derived from the spec fields, output.
+
+    Every key of a scenario has its option: ``--urdf``, the ``load_robot`` options
+    and ``--set`` (``[robot]``), ``--spacing``, ``--count``, ``--bars``,
+    ``--positions`` and ``--heights`` (``[bars]``), one option per field of
+    :class:`TraverseSpec`, :class:`Transcription`, :class:`CostWeights` (``--weight-*``)
+    and :class:`SolverOptions`, and ``--ipopt NAME=VALUE`` (``[solver.ipopt]``).
+    """
     plan = sub.add_parser("plan", help="plan a traverse from a scenario file")
     plan.add_argument("scenario", nargs="?", help="scenario TOML (default: the built-in default)")
     plan.add_argument("--out", default="out", help="output directory (default: out)")
-    plan.add_argument("--urdf", help="robot URDF (overrides the scenario)")
-    add_robot_options(plan.add_argument_group("robot (load_robot options; override [robot])"))
-    bars = plan.add_argument_group("bars")
-    bars.add_argument("--spacing", type=float, help="equal bar spacing [m]")
+    robot = plan.add_argument_group("robot (load_robot options; override [robot])")
+    robot.add_argument("--urdf", help="robot URDF (overrides the scenario)")
+    add_robot_options(robot)
+    robot.add_argument("--set", action="append", metavar="NAME.ATTR=VALUE", dest="robot_set",
+                       help="edit the robot ([robot] tables): link.mass [kg], link.inertia "
+                       "[kg m^2], link.length [m], joint.effort [N m] (repeatable)")
+    bars = plan.add_argument_group("bars (override [bars]; one of --spacing, --bars, "
+                                   "--positions)")
+    bars.add_argument("--spacing", type=float, help="equal bar spacing [m] (keeps the bar "
+                      "count unless --count is given)")
+    bars.add_argument("--count", type=int, help="number of bars, with --spacing (or a "
+                      "scenario's bars.spacing)")
     bars.add_argument("--bars", type=floats, help="bar spacings [m], e.g. 1.3,1.5,1.1")
+    bars.add_argument("--positions", type=floats, metavar="X0,Z0,X1,Z1,...",
+                      help="bar positions [m], (x, z) pairs")
     bars.add_argument("--heights", type=floats, help="bar heights [m], one per bar")
     group = plan.add_argument_group("plan (TraverseSpec; overrides the scenario's [plan])")
-    add_field_options(group, TraverseSpec, _PLAN_FIELDS, choices={"catch": tuple(CATCH_EDGES)})
-    group.add_argument("--knots", type=int, dest="swing_knots",
+    add_field_options(group, TraverseSpec, _plan_fields(), choices={"catch": tuple(CATCH_EDGES)})
+    group.add_argument("--knots", type=int, dest="knots",
                        help="knots per bar-to-bar swing (same as --swing-knots)")
-    for section, (cls, names) in _SECTION_OPTIONS.items():
+    for section, (cls, prefix) in _SECTION_OPTIONS.items():
         g = plan.add_argument_group(f"{section} ({cls.__name__}; overrides [{section}])")
-        add_field_options(g, cls, names, choices={"scheme": SCHEME_NAMES},
-                          dest_prefix=f"{section}.")
+        add_field_options(g, cls, choices={"scheme": SCHEME_NAMES}, dest_prefix=f"{section}.",
+                          option_prefix=prefix)
+    plan.add_argument_group("solver").add_argument(
+        "--ipopt", action="append", metavar="NAME=VALUE", dest="ipopt",
+        help="an IPOPT option ([solver.ipopt]; repeatable), checked against IPOPT's list")
     out = plan.add_argument_group("output")
     out.add_argument("--no-html", action="store_true", help="skip animation.html")
     out.add_argument("--quiet", action="store_true", help="print nothing but errors")
@@ -79,21 +109,74 @@ def add_parser(sub: Any) -> None:
 
 
 def _bars(args: argparse.Namespace, bars: dict[str, Any]) -> dict[str, Any]:
-    if args.spacing is not None or args.bars is not None:
-        heights = bars.get("heights")
-        count = bars.get("count", len(bars["spacings"]) + 1 if "spacings" in bars else 6)
-        bars = ({"spacing": args.spacing, "count": count} if args.bars is None
-                else {"spacings": args.bars})
-        if heights is not None:
-            bars["heights"] = heights
+    """The ``[bars]`` table with the bar options applied; each combination honoured or refused.
+
+    The options are ``--spacing``, ``--count``, ``--bars``, ``--positions`` and ``--heights``.
+
+    Raises:
+        ScenarioError: Two ways of giving the bars, ``--count`` without a spacing, an
+            odd number of position values, or heights with positions.
+    """
+    given = [option_name(k) for k in ("spacing", "bars", "positions")
+             if getattr(args, k) is not None]
+    if len(given) > 1:
+        raise ScenarioError(f"{' and '.join(given)} both give the bars; give one of "
+                            "--spacing (with --count), --bars or --positions")
+    bars = dict(bars)
+    if args.spacing is not None:
+        count = bars.get("count", len(bars["spacings"]) + 1 if "spacings" in bars
+                         else len(bars["positions"]) if "positions" in bars else 6)
+        bars = {"spacing": args.spacing, "count": count,
+                **({"heights": bars["heights"]} if "heights" in bars else {})}
+    elif args.bars is not None:
+        bars = {"spacings": args.bars,
+                **({"heights": bars["heights"]} if "heights" in bars else {})}
+    elif args.positions is not None:
+        values = args.positions
+        if len(values) % 2:
+            raise ScenarioError(f"--positions takes (x, z) pairs [m], got {len(values)} numbers")
+        if args.heights is not None:
+            raise ScenarioError("--heights cannot be combined with --positions (give z there)")
+        bars = {"positions": [values[i:i + 2] for i in range(0, len(values), 2)]}
+    if args.count is not None:
+        if "spacings" in bars or "positions" in bars:
+            raise ScenarioError("--count goes with an equal spacing (--spacing or "
+                                "bars.spacing), not with bar spacings or positions")
+        bars = {"spacing": bars.get("spacing", 1.5), **bars, "count": args.count}
     if args.heights is not None:
-        bars = {k: v for k, v in bars.items() if k != "positions"} or {"spacing": 1.5, "count": 6}
-        bars["heights"] = args.heights
+        if "positions" in bars:
+            raise ScenarioError("--heights cannot be combined with the scenario's "
+                                "bars.positions (give z there)")
+        bars = {**(bars or {"spacing": 1.5, "count": 6}), "heights": args.heights}
     return bars
 
 
+def _typed(text: str) -> Any:
+    """An ``--ipopt`` value as TOML would read it: integer, number, or text."""
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
+
+
+def _pairs(items: list[str] | None, option: str) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for item in items or []:
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip():
+            raise ScenarioError(f"{option} expects NAME=VALUE, got {item!r}")
+        out[name.strip()] = _typed(value.strip())
+    return out
+
+
 def scenario_dict(args: argparse.Namespace) -> tuple[dict[str, Any], Path]:
-    """The scenario dictionary with the command-line overrides applied, and its folder."""
+    """The scenario dictionary with the command-line overrides applied, and its folder.
+
+    Raises:
+        ScenarioError: A combination of options that cannot all be honoured.
+    """
     if args.scenario:
         d, base = read_scenario(args.scenario), Path(args.scenario).resolve().parent
     else:
@@ -102,20 +185,52 @@ def scenario_dict(args: argparse.Namespace) -> tuple[dict[str, Any], Path]:
         d.setdefault("robot", {})["urdf"] = str(Path(args.urdf).resolve())
     if robot_options(args):
         d.setdefault("robot", {}).update(robot_options(args))
+    for table, edits in parse_sets(args.robot_set or []).items():
+        d.setdefault("robot", {}).setdefault(table, {}).update(edits)
     bars = _bars(args, d.get("bars", {}))
     if bars:
         d["bars"] = bars
-    for key in _PLAN_FIELDS:  # where the scenario has it, else [plan]
+    if args.knots is not None:
+        if args.swing_knots is not None and args.swing_knots != args.knots:
+            raise ScenarioError(f"--knots {args.knots} and --swing-knots {args.swing_knots} "
+                                "disagree (they are the same option)")
+        args.swing_knots = args.knots
+    for key in _plan_fields():  # where the scenario has it, else [plan]
         if getattr(args, key) is not None:
             (d if key in d else d.setdefault("plan", {}))[key] = getattr(args, key)
-    for section, (_, names) in _SECTION_OPTIONS.items():
-        for key in names:
-            value = getattr(args, f"{section}.{key}")
+    for section, (cls, _) in _SECTION_OPTIONS.items():
+        for key in field_table(cls):
+            value = getattr(args, f"{section}.{key}", None)
             if value is not None:
-                d.setdefault(section, {})[key] = value
+                node: dict[str, Any] = d
+                for part in section.split("."):
+                    node = node.setdefault(part, {})
+                node[key] = value
+    if args.ipopt:
+        d.setdefault("solver", {}).setdefault("ipopt", {}).update(_pairs(args.ipopt, "--ipopt"))
     if args.verbose:
+        level = getattr(args, "solver.print_level")
+        if level is not None and level != 5:
+            raise ScenarioError(f"--verbose (print_level 5) and --print-level {level} disagree")
         d.setdefault("solver", {})["print_level"] = 5
     return d, base
+
+
+def output_dir(path: str) -> Path:
+    """``--out`` as an absolute path; a symbolic link is resolved to its target.
+
+    Raises:
+        ScenarioError: A link whose target does not exist (it would be replaced by a
+            folder, not written through).
+    """
+    out = Path(path).absolute()
+    if out.is_symlink():
+        target = out.resolve()
+        if not target.is_dir():
+            raise ScenarioError(f"--out {path!r} is a symbolic link to {str(target)!r}, which "
+                                "is not a folder; give a folder or a link to one")
+        return target
+    return out
 
 
 def _failed(stage: Path, out: Path, spec: TraverseSpec, err: PlanningFailed, t0: float,
@@ -159,9 +274,9 @@ def run(args: argparse.Namespace) -> int:
     when complete; a failed or interrupted plan leaves ``--out`` as it was.
     """
     d, base = scenario_dict(args)
-    spec = scenario_from_dict(d, base)
-    out = Path(args.out).absolute()
+    out = output_dir(args.out)
     check_output_dir(out)
+    spec = scenario_from_dict(d, base)
     say = (lambda *_: None) if args.quiet else print
 
     def progress(line: str) -> None:

@@ -149,6 +149,11 @@ def _robot(table: dict[str, Any], base_dir: Path) -> Robot:
     for name in _ROBOT_TABLES:
         sub = _table(table, name, "robot.")
         edits[name] = {k: _typed(v, _NUM, f"robot.{name}.{k}") for k, v in sub.items()}
+    limited = sorted(k for k, v in edits["efforts"].items() if v > 0)
+    if "torque_limits" in options and limited:
+        raise ScenarioError(
+            f"robot.efforts sets the torque limit of {limited}, which robot.torque_limits "
+            "(or --torque-limits) would override; give each limit once")
     try:
         if "urdf" in table:
             path = Path(_typed(table["urdf"], (str,), "robot.urdf"))
