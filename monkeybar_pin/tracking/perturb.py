@@ -21,7 +21,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from monkeybar_pin._checks import check_fields, check_finite, check_nonneg, check_relative
+from monkeybar_pin._checks import (
+    check_fields,
+    check_finite,
+    check_nonneg,
+    check_positive,
+    check_relative,
+)
 from monkeybar_pin._fields import check_types
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.trajectory import Trajectory
@@ -109,6 +115,7 @@ class PerturbationSpec:
         check_fields(self, vars(self), check_finite, "PerturbationSpec")
         check_fields(self, vars(self), check_nonneg)
         check_fields(self, ("mass_error", "inertia_error", "length_error"), check_relative)
+        check_fields(self, ("noise_dt",), check_positive, "PerturbationSpec")
 
     def sample(self, source: Robot, rng: np.random.Generator) -> Perturbation:
         """Draw one perturbation of ``source`` (draws in a fixed order: reproducible)."""

@@ -27,7 +27,7 @@ import numpy as np
 from monkeybar_pin._checks import check_fields, check_positive
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.trajectory import Trajectory
-from monkeybar_pin.robot.model import Robot, load_robot
+from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.tracking.estimation import Filtered, FilterOptions
 from monkeybar_pin.tracking.mpc import MPCController, MPCOptions
 from monkeybar_pin.tracking.perturb import PerturbationSpec
@@ -286,7 +286,7 @@ def recover_misses(traj: Trajectory, controller: str, sweep: str,
     Raises:
         InvalidParameter: Unknown controller or sweep.
     """
-    model = model or load_robot(traj.urdf)
+    model = model or traj.robot()
     found = [s for s in SWEEPS if s.name == sweep]
     if not found:
         raise InvalidParameter(f"unknown sweep {sweep!r}; choose from "
@@ -307,7 +307,7 @@ def score(traj: Trajectory, controllers: tuple[str, ...] = CONTROLLERS,
         traj: The plan.
         controllers: Names from :data:`CONTROLLERS`.
         options: Levels, trials, threshold, sample period, seed, recovery.
-        model: The planning model (default ``load_robot(traj.urdf)``).
+        model: The planning model (default ``traj.robot()``: the URDF with its load options).
         mpc: MPC settings (default: no wall-clock budget, for reproducible scores).
         progress: Called with one line per finished sweep.
 
@@ -316,7 +316,7 @@ def score(traj: Trajectory, controllers: tuple[str, ...] = CONTROLLERS,
     """
     t0 = time.perf_counter()
     options = options or ScoreOptions()
-    model = model or load_robot(traj.urdf)
+    model = model or traj.robot()
     makers = controller_factories(traj, controllers, model, options.control_dt, mpc)
     sweeps = [s for s in SWEEPS if s.name in options.sweeps]
     results: dict[str, dict[str, SweepResult]] = {}

@@ -24,7 +24,6 @@ from matplotlib.figure import Figure  # noqa: E402
 
 from monkeybar_pin.errors import InvalidParameter, MonkeybarError  # noqa: E402
 from monkeybar_pin.ocp.trajectory import Trajectory  # noqa: E402
-from monkeybar_pin.robot.model import load_robot  # noqa: E402
 
 _QUANTITIES = {"q": ("joint angle", "rad"), "v": ("joint velocity", "rad/s"),
                "tau": ("torque", "N m")}
@@ -45,12 +44,12 @@ def joint_labels(traj: Trajectory) -> tuple[list[str], list[str]]:
     ``θ1`` is the passive grip joint, the gripping arm's angle from the vertical;
     the others are the relative angles of the actuated joints, named from the URDF
     (e.g. ``["θ1 grip (gripping arm from vertical)", "θ2 shoulder_joint (relative)"]``).
-    A URDF that does not load on its own (it needed load options) falls back to
+    A robot that does not load (a damaged file) falls back to
     ``q_j`` and ``tau_j``.
     """
     nq, nu = traj.q.shape[1], traj.tau.shape[1]
     try:
-        robot = load_robot(traj.urdf)
+        robot = traj.robot()
     except MonkeybarError:
         return [f"q_{j}" for j in range(nq)], [f"tau_{j}" for j in range(nu)]
     model = robot.model
