@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 from collections.abc import Sequence
+from typing import Any
 
 from monkeybar_pin.cli import _interrupt, inspect, plan, sweep, track
 from monkeybar_pin.cli._common import EXIT_BAD_INPUT, Parser, UsageError
@@ -29,7 +31,20 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _one_line(message: Warning | str, category: type[Warning], filename: str, lineno: int,
+              file: Any = None, line: str | None = None) -> None:
+    """Show a warning as one line on stderr (``monkeybar: warning: ...``)."""
+    print(f"monkeybar: warning: {message}", file=sys.stderr if file is None else file)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``monkeybar`` command, its warnings shown as one line each (see :func:`_run`)."""
+    with warnings.catch_warnings():
+        warnings.showwarning = _one_line
+        return _run(argv)
+
+
+def _run(argv: Sequence[str] | None = None) -> int:
     """Run the ``monkeybar`` command.
 
     Args:
