@@ -85,9 +85,10 @@ def identify_joints(
                                   "and in actuated")
     if grip_joint is not None and not fixed_to_root(tree, tree.joints[grip_joint].parent):
         raise ModelStructureError(
-            f"grip_joint {grip_joint!r} hangs from the moving link "
-            f"{tree.joints[grip_joint].parent!r}, not from the root link {tree.root!r} (the "
-            "bar) or a link welded to it; name the joint between the bar and the first arm")
+            f"grip_joint {grip_joint!r} must hang from the root link {tree.root!r} (the bar) "
+            f"or a link welded to it, not from the moving link "
+            f"{tree.joints[grip_joint].parent!r}; name the joint between the bar and the "
+            "first arm")
     if actuated is None:
         act = [n for n in revolute if (tree.joints[n].effort or 0.0) > 0.0 and n != grip_joint]
     else:

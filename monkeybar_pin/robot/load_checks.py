@@ -101,7 +101,7 @@ def _position_limits(value: Any) -> dict[str, tuple[float, float]]:
             raise InvalidParameter(f"{key} must be (lower, upper) [rad], got {shown(pair)}")
         lower, upper = float(pair[0]), float(pair[1])
         if math.isnan(lower) or math.isnan(upper) or not lower < upper:
-            raise InvalidParameter(f"{key}: lower {lower:g} must be < upper {upper:g} [rad]")
+            raise InvalidParameter(f"{key}: lower {lower!r} must be < upper {upper!r} [rad]")
         out[name] = (lower, upper)
     return out
 
