@@ -11,6 +11,8 @@ an edited URDF (yourdfpy) and re-planned from scratch on it, as a check.
 
 from __future__ import annotations
 
+import math
+import numbers
 import os
 import time
 from collections.abc import Mapping, Sequence
@@ -21,6 +23,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
+from monkeybar_pin._fields import shown
 from monkeybar_pin.design.designmap import DesignMap, fit_design_maps
 from monkeybar_pin.design.params import (
     apply_design,
@@ -91,12 +94,24 @@ class DesignResult:
 
 def _check(robot: Robot, free: Mapping[str, Sequence[float]],
            constraints: Mapping[str, float | None]) -> tuple[list[str], list[float], list[float]]:
+    if not isinstance(free, Mapping):
+        raise InvalidParameter(
+            "free must be a mapping of parameter name to bounds (low, high), e.g. "
+            f"{{'arm2.length': (0.6, 1.4)}}, got {type(free).__name__} {shown(free)}")
+    if not isinstance(constraints, Mapping):
+        raise InvalidParameter(
+            f"constraints must be a mapping of constraint name to a value or None, e.g. "
+            f"{{'total_mass': None}}, got {type(constraints).__name__} {shown(constraints)}")
     if not free:
         raise InvalidParameter("co-design needs at least one free parameter")
     params = parse_parameters(robot, free)
     low, high = [], []
     for p in params:
-        bounds = tuple(free[p.name])
+        given = free[p.name]
+        if isinstance(given, (str, bytes)) or not isinstance(given, (Sequence, np.ndarray)):
+            raise InvalidParameter(f"bounds of {p.name} must be (low, high), got "
+                                   f"{type(given).__name__} {shown(given)}")
+        bounds = tuple(given)
         if len(bounds) != 2:
             raise InvalidParameter(f"bounds of {p.name} must be (low, high), got {bounds!r}")
         lo, hi = (p.check(b) for b in bounds)
@@ -104,9 +119,13 @@ def _check(robot: Robot, free: Mapping[str, Sequence[float]],
             raise InvalidParameter(f"bounds of {p.name}: lower {lo} > upper {hi}")
         low.append(lo)
         high.append(hi)
-    for name in constraints:
+    for name, target in constraints.items():
         if name not in CONSTRAINTS:
             raise InvalidParameter(f"unknown constraint {name!r}; known: {CONSTRAINTS}")
+        if target is not None and (isinstance(target, (bool, np.bool_)) or not isinstance(
+                target, numbers.Real) or not math.isfinite(target) or target <= 0):
+            raise InvalidParameter(f"constraint {name} must be a number > 0 or None (the "
+                                   f"nominal robot's), got {shown(target)}")
         field = name.removeprefix("total_")
         if not any(p.field == field for p in params):
             raise InvalidParameter(f"constraint {name} needs a free {field} parameter")
@@ -215,8 +234,11 @@ def optimize_design(spec: TraverseSpec, free: Mapping[str, Sequence[float]],
         UnreachableBar: A bar is out of the nominal robot's reach.
     """
     t0 = time.perf_counter()
-    constraints = dict(constraints or {})
+    if not isinstance(spec, TraverseSpec):
+        raise InvalidParameter(f"spec must be a TraverseSpec, got {type(spec).__name__}")
+    constraints = {} if constraints is None else constraints
     names, low, high = _check(spec.robot, free, constraints)
+    constraints = dict(constraints)
     if isinstance(rounds, bool) or not isinstance(rounds, int) or rounds < 1:
         raise InvalidParameter(f"rounds must be an integer >= 1, got {rounds!r}")
     spec = replace(spec, transcription=replace(spec.transcription, objective=objective))
