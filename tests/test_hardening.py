@@ -6,6 +6,7 @@ package exception naming the argument), within 10 s, and nothing written.
 
 from __future__ import annotations
 
+import json
 import math
 import re
 import time
@@ -384,8 +385,9 @@ def test_a_rerun_with_other_spacing_plans_again(tmp_path: Path) -> None:
     a = SweepSpec(TraverseSpec(robot, BarLayout.equal(1.5, 3)), {"arm2.length": (1.0,)})
     b = SweepSpec(TraverseSpec(robot, BarLayout.equal(1.4, 3)), {"arm2.length": (1.0,)})
     (tmp_path / "cases").mkdir()
-    (tmp_path / "cases" / f"{a.cases()[0].case_id}.json").write_text(
-        '{"case_id": "%s", "status": "ok"}' % a.cases()[0].case_id)
+    old_id = a.cases()[0].case_id
+    (tmp_path / "cases" / f"{old_id}.json").write_text(json.dumps({"case_id": old_id,
+                                                                   "status": "ok"}))
     seen: list[dict[str, Any]] = []
     rows = run_sweep(b, tmp_path, progress=False, on_case=seen.append)
     assert len(seen) == 1 and rows[0]["case_id"] == b.cases()[0].case_id
