@@ -298,6 +298,9 @@ def test_robustness_honours_control_dt(traj_file: str, monkeypatch: pytest.Monke
     (["--capture-radius", "5"], "more than a tenth of the smallest bar spacing"),
     (["--robustness", "--mass-error", "0.2"], "ignores --mass-error"),
     (["--levels", "3"], "only apply to --robustness"),
+    (["--trials", "1000000000"], "above the limit of 10,000"),
+    (["--control-dt", "1e-9"], "below 0.0001 s"),
+    (["--noise-dt", "1e-9"], "below 0.0001 s"),
 ])
 def test_track_validates_before_creating_out(argv: list[str], match: str, traj_file: str,
                                              tmp_path: Path,

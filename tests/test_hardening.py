@@ -187,6 +187,14 @@ def test_bad_scheduler_fails_fast_and_writes_nothing(
     assert not out.exists()
 
 
+def test_too_many_local_workers_are_refused(tmp_path: Path,
+                                            capsys: pytest.CaptureFixture[str]) -> None:
+    """--workers 100000 is refused before a cluster is started or a folder written."""
+    refused(["sweep", _file(tmp_path, SWEEP, "s.toml"), "--out", str(tmp_path / "o"),
+             "--workers", "100000"], capsys, "above the limit")
+    assert not (tmp_path / "o").exists()
+
+
 def test_a_server_that_is_not_dask_is_refused(tmp_path: Path) -> None:
     """Something that accepts the connection but does not greet like a Dask scheduler
     (here an HTTP-like server that says nothing first) is refused within the timeout."""

@@ -70,6 +70,12 @@ Within a tenth of the way to the next bar the hand is at its bar; a larger radiu
 would call a catch for a hand that is well on its way to another bar (or nowhere
 near any, as a 5 m radius at 1.5 m spacing)."""
 
+MAX_TRIALS = 10_000
+"""Largest ``--trials`` (and ``--levels``): about 0.1 to 1 s of simulation each."""
+MIN_PERIOD = 1e-4
+"""Shortest control or noise sample period [s] (10 kHz): finer would only slow the
+simulation down by orders of magnitude."""
+
 _ROBUSTNESS_ONLY = ("levels", "controllers")
 _ROBUSTNESS_USES = ("sim.control_dt",)
 """Options of the Monte-Carlo run that ``--robustness`` honours (the controllers'
@@ -91,7 +97,8 @@ def check_args(args: argparse.Namespace, traj: Trajectory) -> None:
     """Refuse, before anything is written, what ``track`` cannot honour.
 
     Raises:
-        ScenarioError: A count or seed out of range, an unknown controller, an option
+        ScenarioError: A count or seed out of range (counts up to :data:`MAX_TRIALS`),
+            a sample period below :data:`MIN_PERIOD`, an unknown controller, an option
             the chosen run would ignore (perturbation, filter and simulation options
             with ``--robustness``, except ``--control-dt``; ``--levels`` and
             ``--controllers`` without it), a capture radius above
@@ -101,6 +108,16 @@ def check_args(args: argparse.Namespace, traj: Trajectory) -> None:
     for name, low in (("trials", 1), ("seed", 0), ("levels", 1)):
         if getattr(args, name) < low:
             raise ScenarioError(f"--{name} must be an integer >= {low}, got {getattr(args, name)}")
+    for name in ("trials", "levels"):
+        if getattr(args, name) > MAX_TRIALS:
+            raise ScenarioError(f"--{name} {getattr(args, name):,} is above the limit of "
+                                f"{MAX_TRIALS:,}")
+    for dest in ("sim.control_dt", "perturb.noise_dt"):
+        value = getattr(args, dest, None)
+        if value is not None and 0 < value < MIN_PERIOD:
+            zero = " or 0 (continuous)" if dest.startswith("sim.") else ""
+            raise ScenarioError(f"{_flag(dest)} {value:g} s is below {MIN_PERIOD:g} s (10 kHz); "
+                                f"give a longer sample period{zero}")
     given = _given(args)
     if args.robustness:
         ignored = [d for d in given if (d.startswith(("perturb.", "sim.")) or d == "filter")

@@ -57,6 +57,9 @@ NUMERIC_COLUMNS = ("effort", "duration", "peak_torque", "verified_error", "itera
                    "solver_builds", "wall_time", "peak_rss_mb")
 """The numeric result columns of a row: the metrics a heat map can show."""
 
+MAX_WORKERS = 4 * (os.cpu_count() or 1)
+"""Largest number of local worker processes (each holds its own solvers in memory)."""
+
 CONNECT_TIMEOUT = 5.0
 """Time a Dask scheduler has to answer [s] before a sweep is refused."""
 
@@ -301,7 +304,8 @@ def run_sweep(spec: SweepSpec, out: str | os.PathLike[str], *, workers: int = 0,
         on_case: Called with each new row once it is stored.
 
     Raises:
-        InvalidParameter: ``workers`` is negative, a bad or silent ``scheduler``
+        InvalidParameter: ``workers`` is negative or above :data:`MAX_WORKERS`, a bad
+            or silent ``scheduler``
             (:func:`check_scheduler`), or a base plan option every case refuses
             (:func:`check_sweep`); all before anything is written.
         MonkeybarError: A stored row belongs to another sweep (unreadable JSON).
@@ -310,6 +314,10 @@ def run_sweep(spec: SweepSpec, out: str | os.PathLike[str], *, workers: int = 0,
         raise InvalidParameter(f"spec must be a SweepSpec, got {type(spec).__name__}")
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 0:
         raise InvalidParameter(f"workers must be an integer >= 0, got {workers!r}")
+    if workers > MAX_WORKERS:
+        raise InvalidParameter(f"workers: {workers:,} local processes is above the limit of "
+                               f"{MAX_WORKERS} (4 per core of this machine); for more, start "
+                               "a Dask cluster and give its scheduler")
     if scheduler is not None:
         check_scheduler(scheduler)
     check_sweep(spec)
