@@ -24,7 +24,8 @@ from urdf_builders import serial_chain
 from monkeybar_pin import cli
 from monkeybar_pin.design.codesign import optimize_design
 from monkeybar_pin.design.params import apply_design
-from monkeybar_pin.design.runner import check_scheduler, run_sweep
+from monkeybar_pin.design.preflight import check_scheduler
+from monkeybar_pin.design.runner import run_sweep
 from monkeybar_pin.design.sweep import MAX_CASES, SweepSpec
 from monkeybar_pin.errors import (
     InvalidParameter,
