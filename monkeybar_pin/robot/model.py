@@ -356,19 +356,11 @@ def load_robot(
         ModelStructureError: Not a planar brachiator (see :class:`ModelStructureError`).
         InertiaError: Non-physical masses or inertias, or nothing to move.
         JointNotFound: An override names an unknown joint.
-        FrameNotFound: ``grip_frame``, ``free_hand_frame`` or ``shoulder_frame`` is
-            unknown.
-        InvalidParameter: An option of the wrong kind, naming it (a string where a
-            sequence of names belongs, a joint named twice, a NaN or non-positive
-            torque limit, an empty position range), see
-            :func:`~monkeybar_pin.robot.load_checks.check_load_options`.
-        UnitsError: A robot too large for its mass to be in metres and kilograms (a
-            URDF in millimetres), see :data:`~monkeybar_pin.robot.load_checks.MIN_DENSITY`.
+        FrameNotFound: A frame option names no link of the URDF.
+        InvalidParameter: An option of the wrong kind, naming it (``load_checks``).
+        UnitsError: A URDF in millimetres (``load_checks.MIN_DENSITY``).
     """
-    options = check_load_options(dict(
-        grip_frame=grip_frame, free_hand_frame=free_hand_frame, shoulder_frame=shoulder_frame,
-        grip_joint=grip_joint, actuated=actuated, torque_limits=torque_limits,
-        position_limits=position_limits))
+    options = check_load_options({k: v for k, v in locals().items() if k != "source"})
     text = with_position_limits(normalize_urdf(read_source(source)),
                                 options.get("position_limits", {}))
     tree = parse_urdf(text)
@@ -380,19 +372,17 @@ def load_robot(
     model = _build_model(text)
     check_moving_mass(tree, grip, model)
     act = tuple(sorted(act, key=lambda n: model.joints[model.getJointId(n)].idx_v))
-    limits = torque_limits_of(tree, act, options.get("torque_limits"))
-    actuation = _selection_matrix(model, act)
     grip_frame, free_hand_frame = _hand_frames(tree, grip, plane, grip_frame, free_hand_frame)
     check_hands(tree, grip, grip_frame, free_hand_frame)
     chain = chain_to(tree, grip, free_hand_frame)
     check_serial(tree, grip, chain)
     robot = Robot(
         urdf=text, name=tree.name, model=model, plane=plane, grip_joint=grip,
-        actuated_joints=act, torque_limits=limits, actuation=actuation,
+        actuated_joints=act, torque_limits=torque_limits_of(tree, act, options.get(
+            "torque_limits")), actuation=_selection_matrix(model, act),
         grip_frame=grip_frame, free_hand_frame=free_hand_frame,
         shoulder_frame=_shoulder_frame(tree, grip_frame, chain, act, shoulder_frame),
-        chain_joints=chain, load_options=options,
-    )
+        chain_joints=chain, load_options=options)
     check_units(robot.name, robot.reach, sum(robot.body_masses.values()))
     if note is not None:  # once the robot is valid: a refused file gets one error line
         warnings.warn(note, stacklevel=2)
