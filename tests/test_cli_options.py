@@ -33,6 +33,20 @@ URDF = str(ROOT / "robots" / "brachiator.urdf")
 DOC = (ROOT / "docs" / "scenario_format.md").read_text()
 
 
+@pytest.fixture
+def own_solvers() -> Any:
+    """Plans made by a test leave no solver behind for later tests (whose counts of
+    solvers built would change)."""
+    from monkeybar_pin.ocp import phase, solve
+
+    solvers, templates = solve._SOLVERS.copy(), phase.TEMPLATES._items.copy()
+    yield
+    solve._SOLVERS.clear()
+    solve._SOLVERS.update(solvers)
+    phase.TEMPLATES._items.clear()
+    phase.TEMPLATES._items.update(templates)
+
+
 def _subparser(name: str) -> argparse.ArgumentParser:
     parser = cli.build_parser()
     sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
@@ -345,7 +359,7 @@ def test_sigterm_mid_solve_leaves_no_partial_output(tmp_path: Path) -> None:
     assert list(tmp_path.iterdir()) == []
 
 
-def test_out_through_a_symbolic_link(tmp_path: Path) -> None:
+def test_out_through_a_symbolic_link(tmp_path: Path, own_solvers: None) -> None:
     """--out naming a link to a folder writes into the folder and keeps the link; a
     link to nothing is refused before planning."""
     target = tmp_path / "target"

@@ -59,6 +59,20 @@ kind = "grid"
 """
 
 
+@pytest.fixture
+def own_solvers() -> Any:
+    """Plans made by a test leave no solver behind for later tests (whose counts of
+    solvers built would change)."""
+    from monkeybar_pin.ocp import phase, solve
+
+    solvers, templates = solve._SOLVERS.copy(), phase.TEMPLATES._items.copy()
+    yield
+    solve._SOLVERS.clear()
+    solve._SOLVERS.update(solvers)
+    phase.TEMPLATES._items.clear()
+    phase.TEMPLATES._items.update(templates)
+
+
 def refused(argv: list[str], capsys: pytest.CaptureFixture[str], match: str) -> str:
     """Run the command: exit 2, one stderr line containing ``match``, within 10 s."""
     t0 = time.perf_counter()
@@ -388,7 +402,7 @@ def test_case_ids_cover_everything_that_defines_a_case() -> None:
         assert not set(other) & set(same)
 
 
-def test_a_rerun_with_other_spacing_plans_again(tmp_path: Path) -> None:
+def test_a_rerun_with_other_spacing_plans_again(tmp_path: Path, own_solvers: None) -> None:
     """run_sweep into a folder of another layout finds no stored row to reuse."""
     robot = nominal_robot()
     a = SweepSpec(TraverseSpec(robot, BarLayout.equal(1.5, 3)), {"arm2.length": (1.0,)})
@@ -470,7 +484,7 @@ def test_free_hand_defaults_to_the_end_of_the_chain() -> None:
     assert robot.free_hand_frame == "tip" and robot.reach == pytest.approx(2.0)
 
 
-def test_odd_link_names_plan_through_the_bridge() -> None:
+def test_odd_link_names_plan_through_the_bridge(own_solvers: None) -> None:
     """Link names with a comma, a space and non-ASCII letters are mapped safely at the
     bridge: the robot plans and verifies, and keeps its own names."""
     from monkeybar_pin.ocp.planner import plan_traverse
