@@ -470,11 +470,16 @@ def test_hand_and_grip_messages_name_the_real_problem() -> None:
             load_robot(NOMINAL, free_hand_frame=frame)
     with pytest.raises(ModelStructureError, match="grip_frame 'shoulder' is 1 m from its axis"):
         load_robot(NOMINAL, grip_frame="shoulder")
-    with pytest.raises(ModelStructureError, match="grip_frame 'hand2' is moved by"):
+    with pytest.raises(ModelStructureError, match="grip_frame 'hand2' is moved only by"):
         load_robot(NOMINAL, grip_frame="hand2")
     with pytest.raises(ModelStructureError, match="grip_joint 'shoulder_joint' must hang from "
                        "the root link 'bar'"):
         load_robot(NOMINAL, grip_joint="shoulder_joint")
+    with pytest.raises(ModelStructureError, match="actuated names 'grip', the joint on the bar"):
+        load_robot(NOMINAL, actuated=["grip"])
+    for frame, what in (("bar", "moved by no joint"), ("hand2", "is one of the hands")):
+        with pytest.raises(ModelStructureError, match=f"shoulder_frame '{frame}' {what}"):
+            load_robot(NOMINAL, shoulder_frame=frame)
 
 
 def test_free_hand_defaults_to_the_end_of_the_chain() -> None:

@@ -99,6 +99,11 @@ def identify_joints(
             "limit [N m]), or pass actuated=(...)"
         )
     passive = [n for n in revolute if n not in act]
+    on_bar = [n for n in act if fixed_to_root(tree, tree.joints[n].parent)]
+    if actuated is not None and on_bar:
+        raise ModelStructureError(
+            f"actuated names {on_bar[0]!r}, the joint on the bar: the grip joint is passive "
+            "(the hand hangs freely on the bar); actuate the joints between the links")
     if not passive:
         raise ModelStructureError(
             'no passive grip joint: the joint on the bar must have <limit effort="0">, '
@@ -279,13 +284,19 @@ def end_links(tree: UrdfTree, grip: str) -> list[str]:
             if _moving_path(tree, n) >= moving]
 
 
-def check_hands(tree: UrdfTree, grip: str, grip_frame: str, free_hand_frame: str) -> None:
-    """Check that the grip frame is on the grip axis and the free hand ends the chain.
+def _moved_by(path: set[str]) -> str:
+    return f"moved only by {sorted(path)}" if path else "moved by no joint (welded to the bar)"
+
+
+def check_hands(tree: UrdfTree, grip: str, grip_frame: str, free_hand_frame: str,
+                shoulder_frame: str | None = None) -> None:
+    """Check the role frames: grip on the grip axis, free hand at the chain's end.
 
     Raises:
         ModelStructureError: A grip frame not moved by the grip joint alone or off its
-            axis (it would halve the reach), or a free-hand frame that is not moved by
-            every joint of a serial robot (the grip hand, the shoulder...).
+            axis (it would halve the reach); a free-hand frame that is not moved by
+            every joint of a serial robot (the grip hand, the shoulder...); a given
+            shoulder frame that nothing moves, or that is one of the hands.
     """
     poses = tree.link_poses()
     joint = tree.joints[grip]
@@ -295,18 +306,26 @@ def check_hands(tree: UrdfTree, grip: str, grip_frame: str, free_hand_frame: str
     offset = poses[grip_frame][:3, 3] - frame[:3, 3]
     off_axis = float(np.linalg.norm(offset - (offset @ axis) * axis))
     if path != {grip} or off_axis > 1e-6:
-        where = (f"is moved by {sorted(path)}" if path != {grip}
+        where = (f"is {_moved_by(path)}" if path != {grip}
                  else f"is {off_axis:.4g} m from its axis")
         raise ModelStructureError(
-            f"grip_frame {grip_frame!r} {where}: the hand on the bar must sit on the grip "
-            f"joint {grip!r}'s axis, on the link it moves ({joint.child!r} or a link welded "
-            "to it at the joint)")
+            f"grip_frame {grip_frame!r} {where}: the hand on the bar must sit on the axis "
+            f"of the grip joint {grip!r}, on the link it moves ({joint.child!r} or a link "
+            "welded to it at the joint)")
     ends = end_links(tree, grip)
     if ends and free_hand_frame not in ends:
-        moved = sorted(_moving_path(tree, free_hand_frame))
+        moved = _moved_by(_moving_path(tree, free_hand_frame))
         raise ModelStructureError(
-            f"free_hand_frame {free_hand_frame!r} is moved only by {moved}: the swinging hand "
-            f"must be moved by every joint; links at the end of the chain: {', '.join(ends)}")
+            f"free_hand_frame {free_hand_frame!r} is {moved}: "
+            f"the swinging hand must be moved by every joint; links at the end of the chain: "
+            f"{', '.join(ends)}")
+    if shoulder_frame in tree.links and (not _moving_path(tree, shoulder_frame)
+                                       or shoulder_frame in (grip_frame, free_hand_frame)):
+        what = ("is one of the hands" if shoulder_frame in (grip_frame, free_hand_frame)
+                else "is moved by no joint (welded to the bar)")
+        raise ModelStructureError(
+            f"shoulder_frame {shoulder_frame!r} {what}: name a link of the robot between "
+            "its hands (the shoulder, or the tail)")
 
 
 def chain_to(tree: UrdfTree, grip: str, tip: str) -> tuple[str, ...]:

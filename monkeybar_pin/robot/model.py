@@ -373,7 +373,7 @@ def load_robot(
     check_moving_mass(tree, grip, model)
     act = tuple(sorted(act, key=lambda n: model.joints[model.getJointId(n)].idx_v))
     grip_frame, free_hand_frame = _hand_frames(tree, grip, plane, grip_frame, free_hand_frame)
-    check_hands(tree, grip, grip_frame, free_hand_frame)
+    check_hands(tree, grip, grip_frame, free_hand_frame, shoulder_frame)
     chain = chain_to(tree, grip, free_hand_frame)
     check_serial(tree, grip, chain)
     robot = Robot(
