@@ -477,7 +477,7 @@ def test_hand_and_grip_messages_name_the_real_problem() -> None:
         load_robot(NOMINAL, grip_joint="shoulder_joint")
     with pytest.raises(ModelStructureError, match="actuated names 'grip', the joint on the bar"):
         load_robot(NOMINAL, actuated=["grip"])
-    for frame, what in (("bar", "moved by no joint"), ("hand2", "is one of the hands")):
+    for frame, what in (("bar", "is moved by no joint"), ("hand2", "is one of the hands")):
         with pytest.raises(ModelStructureError, match=f"shoulder_frame '{frame}' {what}"):
             load_robot(NOMINAL, shoulder_frame=frame)
 
