@@ -26,9 +26,9 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from monkeybar_pin.design.sweep import SweepSpec
+from monkeybar_pin.design.sweep import MAX_CASES, SweepSpec
 from monkeybar_pin.errors import InvalidParameter, NameNotFound, ScenarioError
-from monkeybar_pin.io.scenario import read_scenario, scenario_from_dict
+from monkeybar_pin.io.scenario import layout_from_table, read_scenario, scenario_from_dict
 
 SWEEP_KEYS = ("kind", "samples", "seed", "catch", "layouts", "parameters")
 
@@ -60,8 +60,12 @@ def sweep_from_dict(d: Mapping[str, Any], base_dir: str | os.PathLike[str] | Non
                             "e.g. \"arm2.length\" = [0.8, 1.0]")
     scenario = {k: v for k, v in d.items() if k != "sweep"}
     base = scenario_from_dict(scenario, base_dir)
-    layouts = tuple(scenario_from_dict({**scenario, "bars": lay}, base_dir).layout
-                    for lay in _list(table.get("layouts", []), "layouts"))
+    given = _list(table.get("layouts", []), "layouts")
+    if len(given) > MAX_CASES:
+        raise ScenarioError(f"sweep.layouts has {len(given):,} layouts, above the limit of "
+                            f"{MAX_CASES:,} cases")
+    layouts = tuple(layout_from_table(lay, f"sweep.layouts[{i}]")
+                    for i, lay in enumerate(given))
     catches = tuple(_list(table.get("catch", []), "catch"))
     try:
         values = {str(k): tuple(_list(v, f"parameters.{k}")) for k, v in params.items()}

@@ -199,6 +199,17 @@ def _layout(table: dict[str, Any]) -> BarLayout:
         raise ScenarioError(f"[bars]: {err}") from err
 
 
+def layout_from_table(table: Any, where: str = "[bars]") -> BarLayout:
+    """The bar layout of a ``[bars]`` table (no robot is built).
+
+    Raises:
+        ScenarioError: Not a table, an unknown key or a bad value, naming ``where``.
+    """
+    if not isinstance(table, dict):
+        raise ScenarioError(f"{where} must be a table, got {type(table).__name__} {table!r:.60}")
+    return _layout(table)
+
+
 def _transcription(table: dict[str, Any]) -> Transcription:
     _check_keys(table, (*_TRANSCRIPTION_KEYS, "weights"), "transcription.")
     weights = _table(table, "weights", "transcription.")
@@ -295,5 +306,6 @@ def load_scenario(path: str | os.PathLike[str]) -> TraverseSpec:
     return scenario_from_dict(read_scenario(path), Path(path).resolve().parent)
 
 
-__all__ = ["DEFAULT_SCENARIO", "ROBOT_OPTIONS", "default_scenario", "load_options",
+__all__ = ["DEFAULT_SCENARIO", "ROBOT_OPTIONS", "default_scenario", "layout_from_table",
+           "load_options",
            "load_scenario", "read_scenario", "scenario_from_dict"]
