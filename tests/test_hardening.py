@@ -149,6 +149,9 @@ def test_bar_count_limit_comes_before_anything_linear() -> None:
     for bad in ("1.5", [True, 1.0], [1.5, math.nan]):
         with pytest.raises(InvalidParameter, match="spacings"):
             BarLayout.from_spacings(bad)  # type: ignore[arg-type]
+    for heights in ("0,0", [True, 0.0], [0.0, "a"], 5):
+        with pytest.raises(InvalidParameter, match="heights must be a sequence of numbers"):
+            BarLayout.from_spacings([1.5], heights)  # type: ignore[arg-type]
 
 
 @pytest.mark.parametrize(("length", "mass"), [(1000.0, 1.0), (1000.0, 1000.0), (100.0, 1.0)])

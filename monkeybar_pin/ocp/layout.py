@@ -32,6 +32,18 @@ def _check_count(n_bars: int, what: str) -> None:
                                "plan the traverse in parts")
 
 
+def _numbers(what: str, values: object) -> NDArray[np.float64]:
+    """``values`` as a 1-D float array: a sequence of real numbers (not booleans, not text)."""
+    if isinstance(values, (str, bytes)) or not isinstance(values, (Sequence, np.ndarray)) or any(
+            isinstance(v, (bool, np.bool_, str, bytes)) for v in values):
+        raise InvalidParameter(f"{what} must be a sequence of numbers [m], got {shown(values)}")
+    try:
+        return np.asarray(values, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise InvalidParameter(f"{what} must be a sequence of numbers [m], got "
+                               f"{shown(values)}") from None
+
+
 @dataclass(frozen=True)
 class BarLayout:
     """A sequence of bars, traversed in order.
@@ -88,7 +100,7 @@ class BarLayout:
         if any(s <= 0 for s in spacings):
             raise InvalidParameter(f"bar spacings must be > 0 [m], got {spacings}")
         x = np.concatenate([[0.0], np.cumsum(spacings)])
-        z = np.zeros_like(x) if heights is None else np.asarray(heights, dtype=float)
+        z = np.zeros_like(x) if heights is None else _numbers("heights", heights)
         if z.shape != x.shape:
             raise InvalidParameter(
                 f"{len(x)} bars need {len(x)} heights, got {len(z)}")
