@@ -442,6 +442,18 @@ def test_empty_urdf_range_and_repeated_actuated_joint(
              "--out", str(tmp_path / "o")], capsys, "more than once")
 
 
+@pytest.mark.parametrize(("old", "new", "match"), [
+    ('velocity="30"', 'velocity="-30"', "velocity=-30 rad/s is negative"),
+    ('<joint name="shoulder_joint" type="revolute">',
+     '<joint name="shoulder_joint" type="revolute"><dynamics damping="-0.1"/>',
+     "damping is negative"),
+])
+def test_negative_joint_data_are_refused(old: str, new: str, match: str) -> None:
+    """A negative <limit velocity> or <dynamics damping> is refused, naming the joint."""
+    with pytest.raises(MalformedURDF, match=match):
+        load_robot(NOMINAL.replace(old, new, 1))
+
+
 def test_invalid_base_scenario_of_a_sweep_is_refused_before_planning(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """swing_up_knots = 2 in a sweep's base: exit 2, as plan, and no case is run."""

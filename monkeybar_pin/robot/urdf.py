@@ -197,7 +197,11 @@ def _joint(elem: ET.Element) -> JointInfo:
     what = f"joint {name!r} <limit>"
     effort = None if limit is None else _attr(limit, "effort", what, 0.0)
     if limit is not None:
-        lower, upper, _ = (_attr(limit, key, what, 0.0) for key in ("lower", "upper", "velocity"))
+        lower, upper, velocity = (_attr(limit, key, what, 0.0)
+                                  for key in ("lower", "upper", "velocity"))
+        if velocity < 0.0:
+            raise MalformedURDF(f"{what}: velocity={velocity:g} rad/s is negative; give >= 0 "
+                                "(0: no limit)")
         if elem.get("type") == "revolute" and lower > upper:
             raise MalformedURDF(f"{what}: lower={lower:g} > upper={upper:g} [rad] is an empty "
                                 "range; give lower <= upper (or override it with "
@@ -209,7 +213,8 @@ def _joint(elem: ET.Element) -> JointInfo:
             "not supported, and reading it as an independent joint would add a motor the "
             "robot does not have; make it fixed, or remove the <mimic> tag to drive it")
     for key in ("damping", "friction"):
-        _attr(elem.find("dynamics"), key, f"joint {name!r} <dynamics>", 0.0)
+        if _attr(elem.find("dynamics"), key, f"joint {name!r} <dynamics>", 0.0) < 0.0:
+            raise MalformedURDF(f"joint {name!r} <dynamics>: {key} is negative; give >= 0")
     if effort is not None and effort < 0.0:
         raise MalformedURDF(f"{what}: effort={effort:g} N m is negative; give >= 0 (0: passive)")
     return JointInfo(
