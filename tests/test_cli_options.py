@@ -337,25 +337,29 @@ def test_sweep_options_are_classified() -> None:
 
 
 @pytest.mark.skipif(not hasattr(signal, "pthread_sigmask"), reason="POSIX signals")
-def test_sigterm_mid_solve_leaves_no_partial_output(tmp_path: Path) -> None:
-    """SIGTERM during plan: one line, exit 143, no hidden .OUT.*.partial folder left."""
+@pytest.mark.parametrize("name", ["SIGTERM", "SIGHUP"])
+def test_sigterm_mid_solve_leaves_no_partial_output(name: str, tmp_path: Path) -> None:
+    """SIGTERM or SIGHUP during plan: one line, exit 128 + its number, no hidden
+    .OUT.*.partial folder left."""
+    signum = getattr(signal, name)
     out = tmp_path / "out"
     env = {**os.environ, "PYTHONUNBUFFERED": "1", "PYTHONPATH": str(ROOT)}
     proc = subprocess.Popen(
         [sys.executable, "-m", "monkeybar_pin", "plan", "--bars", "1.5,1.5,1.5",
          "--knots", "150", "--swing-up-knots", "150", "--no-html", "--out", str(out)],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+        preexec_fn=lambda: signal.signal(signum, signal.SIG_DFL))  # not an inherited SIG_IGN
     try:
         assert proc.stdout is not None
         assert proc.stdout.readline().startswith("planning")
         time.sleep(1.5)
         assert proc.poll() is None
-        proc.send_signal(signal.SIGTERM)
+        proc.send_signal(signum)
         _, stderr = proc.communicate(timeout=60)
     finally:
         proc.kill()
-    assert proc.returncode == 128 + signal.SIGTERM
-    assert stderr == "monkeybar: interrupted (SIGTERM)\n"
+    assert proc.returncode == 128 + signum
+    assert stderr == f"monkeybar: interrupted ({name})\n"
     assert list(tmp_path.iterdir()) == []
 
 
