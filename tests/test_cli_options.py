@@ -327,10 +327,25 @@ def test_track_validates_before_creating_out(argv: list[str], match: str, traj_f
     assert not out.exists()
 
 
-def test_sweep_options_are_classified() -> None:
-    """sweep's options are the ones its run honours (checked in test_hardening/test_sweep)."""
+def test_other_commands_options_are_classified() -> None:
+    """sweep, robot, view and verify take exactly the options their runs honour (each
+    checked in test_sweep, test_hardening and test_cli), so a new one is noticed here."""
+    load = {"--" + k.replace("_", "-") for k in ROBOT_OPTIONS}
     assert set(_options("sweep")) == {"--out", "--workers", "--scheduler", "--metric",
                                       "--axes", "--quiet"}
+    assert set(_options("robot")) == {"--set", "--out"} | load
+    assert set(_options("view")) == {"--html"}
+    assert set(_options("verify")) == set()
+
+
+def test_robot_honours_set_with_the_load_options(tmp_path: Path,
+                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    """robot --set with load options edits the robot loaded with them and writes it."""
+    out = tmp_path / "e.urdf"
+    assert cli.main(["robot", URDF, "--torque-limits", "20", "--set", "shoulder.mass=2.5",
+                     "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "20 N m" in text and out.is_file() and 'value="2.5"' in out.read_text()
 
 
 # --- signals and --out --------------------------------------------------------------
