@@ -99,6 +99,10 @@ def _section_of(spec: TraverseSpec, section: str) -> Any:
     return obj
 
 
+PLAN_NEEDS = {"max_impulse": ["--catch", "impact"]}
+"""Plan options that take effect only together with another (refused alone, below)."""
+
+
 def test_every_spec_field_has_a_plan_option_that_reaches_the_spec() -> None:
     """Each scalar field of TraverseSpec, Transcription, CostWeights and SolverOptions
     has its plan option; given a value, it lands in the scenario table and in the spec."""
@@ -112,7 +116,7 @@ def test_every_spec_field_has_a_plan_option_that_reaches_the_spec() -> None:
             option = "--" + (prefix + name).replace("_", "-")
             assert option in options, f"{section}.{name} has no option {option}"
             argv, value = _field_argv(option, info)
-            d, spec = _parse(argv)
+            d, spec = _parse([*argv, *PLAN_NEEDS.get(name, [])])
             table = d
             for part in section.split("."):
                 table = table[part]
@@ -192,6 +196,8 @@ def test_every_plan_option_is_classified() -> None:
     (["--verbose", "--print-level", "3"], "disagree"),
     (["--ipopt", "tol"], "--ipopt expects NAME=VALUE"),
     (["--set", "shoulder.mass"], "--set expects NAME.ATTR=VALUE"),
+    (["--max-impulse", "5"], "catch 'rest' has none"),
+    (["--graph-seed", "direct", "--mode", "sequential"], "mode = 'sequential' builds none"),
 ])
 def test_conflicting_plan_options_are_refused(argv: list[str], match: str, tmp_path: Path,
                                               capsys: pytest.CaptureFixture[str]) -> None:

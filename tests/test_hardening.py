@@ -463,6 +463,22 @@ def test_invalid_base_scenario_of_a_sweep_is_refused_before_planning(
     assert not (tmp_path / "o").exists()
 
 
+def test_plan_options_without_effect_are_refused() -> None:
+    """max_impulse without an impact catch and graph_seed in sequential mode would be
+    ignored: refused; a sweep over both catches keeps max_impulse."""
+    from monkeybar_pin.design.sweep_file import sweep_from_dict
+    from monkeybar_pin.io.scenario import scenario_from_dict
+
+    with pytest.raises(MonkeybarError, match="catch 'rest' has none"):
+        scenario_from_dict({"plan": {"max_impulse": 5.0}})
+    with pytest.raises(MonkeybarError, match="builds none"):
+        scenario_from_dict({"plan": {"mode": "sequential", "graph_seed": "direct"}})
+    assert scenario_from_dict({"plan": {"max_impulse": 5.0, "catch": "impact"}}).max_impulse == 5
+    sweep = {"plan": {"max_impulse": 5.0}, "bars": {"spacing": 1.5, "count": 3},
+             "sweep": {"catch": ["rest", "impact"], "parameters": {"arm2.length": [1.0]}}}
+    assert sweep_from_dict(sweep).catches == ("rest", "impact")
+
+
 def test_efforts_and_torque_limits_on_one_joint_are_refused(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """A scenario's torque_limits would override [robot.efforts]: refused, naming both."""

@@ -59,7 +59,9 @@ def sweep_from_dict(d: Mapping[str, Any], base_dir: str | os.PathLike[str] | Non
         raise ScenarioError("[sweep.parameters] must name at least one parameter, "
                             "e.g. \"arm2.length\" = [0.8, 1.0]")
     scenario = {k: v for k, v in d.items() if k != "sweep"}
-    base = scenario_from_dict(scenario, base_dir)
+    swept = table.get("catch", [])
+    catches = tuple(c for c in swept if isinstance(c, str)) if isinstance(swept, list) else ()
+    base = scenario_from_dict(scenario, base_dir, catches=catches or None)
     given = _list(table.get("layouts", []), "layouts")
     if len(given) > MAX_CASES:
         raise ScenarioError(f"sweep.layouts has {len(given):,} layouts, above the limit of "

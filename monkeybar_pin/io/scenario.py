@@ -13,12 +13,13 @@ from __future__ import annotations
 import copy
 import os
 import sys
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from monkeybar_pin._fields import FieldInfo, field_table
 from monkeybar_pin.errors import InvalidParameter, NameNotFound, ScenarioError
+from monkeybar_pin.ocp.edges import CATCH_EDGES, CatchEdge
 from monkeybar_pin.ocp.graph import TraverseSpec
 from monkeybar_pin.ocp.layout import BarLayout
 from monkeybar_pin.ocp.problem import CostWeights, SolverOptions, Transcription
@@ -232,8 +233,27 @@ def _solver(table: dict[str, Any]) -> SolverOptions:
         raise ScenarioError(f"[solver]: {err}") from err
 
 
+def _unused(plan: Mapping[str, Any], catches: tuple[str, ...]) -> None:
+    """Refuse plan options that the plan would ignore (given, but without effect).
+
+    Raises:
+        ScenarioError: ``max_impulse`` with catch kinds that bound no impulse, or
+            ``graph_seed`` in sequential mode.
+    """
+    edges = [CATCH_EDGES[c] for c in catches if c in CATCH_EDGES]
+    if "max_impulse" in plan and edges and all(
+            e.max_impulse_bound is CatchEdge.max_impulse_bound for e in edges):
+        raise ScenarioError(f"plan.max_impulse bounds the impulse of an impact catch, and "
+                            f"catch {' and '.join(map(repr, catches))} has none; drop it or "
+                            "catch with an impact")
+    if "graph_seed" in plan and plan.get("mode") == "sequential":
+        raise ScenarioError("plan.graph_seed sets how the graph NLP starts, and mode = "
+                            "'sequential' builds none; drop it or plan in graph mode")
+
+
 def scenario_from_dict(d: Mapping[str, Any],
-                       base_dir: str | os.PathLike[str] | None = None) -> TraverseSpec:
+                       base_dir: str | os.PathLike[str] | None = None, *,
+                       catches: Sequence[str] | None = None) -> TraverseSpec:
     """Build a traverse from a scenario dictionary (the parsed TOML).
 
     Missing sections and keys take the defaults of :data:`DEFAULT_SCENARIO` and of
@@ -243,12 +263,16 @@ def scenario_from_dict(d: Mapping[str, Any],
         d: The scenario; plan keys may sit at the top level or in ``[plan]``.
         base_dir: Directory that a relative ``robot.urdf`` is resolved against
             (default: the current directory).
+        catches: The catch kinds the plan options must make sense for (a sweep's);
+            default: the scenario's own catch.
 
     Returns:
         The traverse specification.
 
     Raises:
-        ScenarioError: Unknown key, wrong type or impossible value.
+        ScenarioError: Unknown key, wrong type or impossible value, or a plan option
+            the plan would ignore (``max_impulse`` without an impact catch,
+            ``graph_seed`` in sequential mode).
         MonkeybarError: Other project errors (e.g. a malformed URDF) pass through.
     """
     if not isinstance(d, Mapping):
@@ -261,6 +285,7 @@ def scenario_from_dict(d: Mapping[str, Any],
             raise ScenarioError(f"{key!r} is given both at the top level and in [plan]")
     merged = {**DEFAULT_SCENARIO["plan"], **{k: d[k] for k in _PLAN_KEYS if k in d}, **plan}
     kw = {key: _typed(value, _PLAN_KEYS[key], f"plan.{key}") for key, value in merged.items()}
+    _unused(kw, tuple(catches) if catches else (kw.get("catch", "rest"),))
     base = Path(base_dir) if base_dir is not None else Path.cwd()
     robot = _robot(_table(d, "robot"), base)
     layout = _layout(_table(d, "bars") or dict(DEFAULT_SCENARIO["bars"]))
