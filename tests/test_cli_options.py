@@ -196,6 +196,9 @@ def test_every_plan_option_is_classified() -> None:
     (["--verbose", "--print-level", "3"], "disagree"),
     (["--ipopt", "tol"], "--ipopt expects NAME=VALUE"),
     (["--set", "shoulder.mass"], "--set expects NAME.ATTR=VALUE"),
+    (["--set", "shoulder.mass=1", "--set", "shoulder.mass=2"], "given twice"),
+    (["--urdf", URDF, "--position-limits", "grip=-1,1", "--position-limits", "grip=-2,2"],
+     "more than once"),
     (["--max-impulse", "5"], "catch 'rest' has none"),
     (["--graph-seed", "direct", "--mode", "sequential"], "mode = 'sequential' builds none"),
 ])

@@ -419,6 +419,18 @@ def test_a_rerun_with_other_spacing_plans_again(tmp_path: Path, own_solvers: Non
     assert len(seen) == 1 and rows[0]["case_id"] == b.cases()[0].case_id
 
 
+def test_a_damaged_sweep_row_is_planned_again(tmp_path: Path, own_solvers: None) -> None:
+    """A truncated row file is reported in a warning and its case planned again (a bar
+    out of reach: no solve), instead of failing after every other case."""
+    spec = SweepSpec(TraverseSpec(nominal_robot(), BarLayout.equal(2.5, 3)),
+                     {"arm2.length": (1.0,)})
+    (tmp_path / "cases").mkdir()
+    (tmp_path / "cases" / f"{spec.cases()[0].case_id}.json").write_text('{"case_id": "ca')
+    with pytest.warns(UserWarning, match="is damaged; planning"):
+        rows = run_sweep(spec, tmp_path, progress=False)
+    assert rows[0]["status"] == "unreachable"
+
+
 def test_mimic_joints_are_refused_by_name(tmp_path: Path,
                                           capsys: pytest.CaptureFixture[str]) -> None:
     """A moving <mimic> joint is refused, naming it and the joint it mimics."""

@@ -80,10 +80,20 @@ def add_robot_options(parser: argparse.ArgumentParser | Any) -> None:
 
 
 def robot_options(args: argparse.Namespace) -> dict[str, Any]:
-    """The ``[robot]`` entries given by :func:`add_robot_options` options (as TOML values)."""
+    """The ``[robot]`` entries given by :func:`add_robot_options` options (as TOML values).
+
+    Raises:
+        ScenarioError: A joint's range given twice.
+    """
     out: dict[str, Any] = {}
     for key, kind in ROBOT_OPTIONS.items():
         value = getattr(args, f"robot.{key}")
+        if value is not None and kind == "ranges":
+            joints = [name for name, _ in value]
+            twice = sorted({n for n in joints if joints.count(n) > 1})
+            if twice:
+                raise ScenarioError(f"{option_name(key)} gives the range of {twice} more than "
+                                    "once; give each joint once")
         if value is not None:
             out[key] = dict(value) if kind == "ranges" else value
     return out

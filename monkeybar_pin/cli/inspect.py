@@ -104,7 +104,10 @@ def parse_sets(items: Sequence[str]) -> dict[str, dict[str, float]]:
             number = float(value)
         except ValueError as err:
             raise ScenarioError(f"--set {item!r}: {value!r} is not a number") from err
-        edits.setdefault(_SET_TABLES[attr], {})[name] = number
+        table = edits.setdefault(_SET_TABLES[attr], {})
+        if name in table:
+            raise ScenarioError(f"--set {name}.{attr} is given twice; give it once")
+        table[name] = number
     return edits
 
 

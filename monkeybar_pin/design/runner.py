@@ -17,6 +17,7 @@ import os
 import resource
 import tempfile
 import time
+import warnings
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -216,12 +217,15 @@ def run_sweep(spec: SweepSpec, out: str | os.PathLike[str], *, workers: int = 0,
         progress: Show a progress bar with an ETA (tqdm, on stderr).
         on_case: Called with each new row once it is stored.
 
+    A stored row that cannot be read is reported (a warning) and its case planned
+    again.
+
     Raises:
         InvalidParameter: ``workers`` is negative or above :data:`MAX_WORKERS`, a bad
             or silent ``scheduler``
             (:func:`check_scheduler`), or a base plan option every case refuses
             (:func:`check_sweep`); all before anything is written.
-        MonkeybarError: A stored row belongs to another sweep (unreadable JSON).
+        MonkeybarError: A row file disappeared or was damaged during the run.
     """
     if not isinstance(spec, SweepSpec):
         raise InvalidParameter(f"spec must be a SweepSpec, got {type(spec).__name__}")
@@ -238,7 +242,7 @@ def run_sweep(spec: SweepSpec, out: str | os.PathLike[str], *, workers: int = 0,
     (root / "cases").mkdir(parents=True, exist_ok=True)
     (root / "trajectories").mkdir(exist_ok=True)
     cases = spec.cases()
-    todo = [c for c in cases if not row_path(root, c).is_file()]
+    todo = [c for c in cases if not _done(root, c)]
     bar = tqdm(total=len(cases), initial=len(cases) - len(todo), unit="case",
                desc="sweep", disable=not progress, dynamic_ncols=True)
     try:
@@ -250,6 +254,21 @@ def run_sweep(spec: SweepSpec, out: str | os.PathLike[str], *, workers: int = 0,
     finally:
         bar.close()
     return [read_row(row_path(root, c)) for c in cases]
+
+
+def _done(root: Path, case: Case) -> bool:
+    """Whether ``case`` has a readable row of its own; a damaged one is planned again."""
+    path = row_path(root, case)
+    if not path.is_file():
+        return False
+    try:
+        good = read_row(path)["case_id"] == case.case_id
+    except MonkeybarError:
+        good = False
+    if not good:
+        warnings.warn(f"the sweep row {str(path)!r} is damaged; planning {case.case_id} again",
+                      stacklevel=3)
+    return good
 
 
 def read_row(path: Path) -> dict[str, Any]:
