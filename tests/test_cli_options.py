@@ -22,6 +22,7 @@ from synthetic_trajectory import make_trajectory
 
 from monkeybar_pin import cli
 from monkeybar_pin._fields import FieldInfo, field_table
+from monkeybar_pin.cli import _track_checks as checks
 from monkeybar_pin.cli import track as track_cli
 from monkeybar_pin.cli.plan import _SECTION_OPTIONS, _plan_fields, scenario_dict
 from monkeybar_pin.errors import ScenarioError
@@ -266,31 +267,31 @@ def test_every_track_option_is_honoured_or_refused(traj_file: str) -> None:
     option reaches its spec and --levels/--controllers are refused; with --robustness
     every option it does not use is refused, the ones it uses pass."""
     traj = make_trajectory()
-    uses = set(track_cli._ROBUSTNESS_USES) | set(track_cli._ROBUSTNESS_ONLY)
+    uses = set(checks._ROBUSTNESS_USES) | set(checks._ROBUSTNESS_ONLY)
     for option, action in _options("track").items():
         if option in TRACK_COMMON or option == "--robustness":
             continue
         words = [*_other_value(action), *NEEDS.get(action.dest, [])]
         plain = _track_args(traj_file, *words)
-        if action.dest in track_cli._ROBUSTNESS_ONLY:
+        if action.dest in checks._ROBUSTNESS_ONLY:
             with pytest.raises(ScenarioError, match="only apply to --robustness"):
-                track_cli.check_args(plain, traj)
+                checks.check_args(plain, traj)
         else:
-            track_cli.check_args(plain, traj)
-            for prefix, cls in (("perturb.", track_cli.PerturbationSpec),
-                                ("sim.", track_cli.SimOptions)):
+            checks.check_args(plain, traj)
+            for prefix, cls in (("perturb.", checks.PerturbationSpec),
+                                ("sim.", checks.SimOptions)):
                 if action.dest.startswith(prefix):
-                    spec = track_cli._spec(plain, cls, prefix)
+                    spec = checks.spec_of(plain, cls, prefix)
                     assert getattr(spec, action.dest[len(prefix):]) == plain.__dict__[
                         action.dest], option
         robust = _track_args(traj_file, "--robustness", *words)
         if action.dest in uses:
-            track_cli.check_args(robust, traj)
+            checks.check_args(robust, traj)
         else:
             assert action.dest.startswith(("perturb.", "sim.")) or action.dest == "filter", (
-                f"{option}: classify it in cli/track.py (_ROBUSTNESS_USES) or refuse it")
+                f"{option}: classify it in cli/_track_checks.py (_ROBUSTNESS_USES) or refuse it")
             with pytest.raises(ScenarioError, match="--robustness runs its own"):
-                track_cli.check_args(robust, traj)
+                checks.check_args(robust, traj)
 
 
 def test_robustness_honours_control_dt(traj_file: str, monkeypatch: pytest.MonkeyPatch) -> None:
