@@ -117,7 +117,7 @@ def _run(urdf_text: str, frames: Sequence[str], planar_root: Sequence[float] | N
          out: Path, parametric: bool = False) -> None:
     with tempfile.TemporaryDirectory(prefix="mbp-urdf-") as tmp:
         urdf_path = Path(tmp) / "robot.urdf"
-        urdf_path.write_text(urdf_text)
+        urdf_path.write_text(urdf_text, encoding="utf-8")
         cmd = [str(bridge_executable()), "--urdf", str(urdf_path), "--out", str(out),
                "--frames", ",".join(frames)]
         if planar_root is not None:

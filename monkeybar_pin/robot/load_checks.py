@@ -32,10 +32,11 @@ MIN_DENSITY = AIR_DENSITY / SLENDERNESS**2
 
 A robot of reach ``L`` made of links no lighter than air and no more slender than
 1 : :data:`SLENDERNESS` fills at least ``L (L / 30)^2 = L^3 / 900`` of space, so
-it weighs at least ``1.2 L^3 / 900`` kg. The robots shipped and tested sit 50 to
-15,000 times above this (nominal 1 m arms and 3 kg: 0.375; the 0.2 m
-example-robot-data pendulum: 18); a URDF written in millimetres (lengths 1000
-times, masses in grams or kilograms) sits 10^6 to 10^9 times below it.
+it weighs at least ``1.2 L^3 / 900`` kg. The robots shipped sit 280 to 14,000
+times above this (nominal 1 m arms and 3 kg: 0.375 kg/m^3; the 0.2 m
+example-robot-data pendulum: 18), a robot of 3 m arms and 3 kg 10 times; the
+nominal robot written in millimetres (masses in grams or kilograms) sits 3,500 to
+3.5 million times below it.
 """
 
 
