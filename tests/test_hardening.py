@@ -475,6 +475,15 @@ def test_invalid_base_scenario_of_a_sweep_is_refused_before_planning(
     assert not (tmp_path / "o").exists()
 
 
+def test_editing_the_bar_in_a_scenario_is_refused(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """[robot.masses] bar = 5 (or --set bar.mass=5) would change nothing: refused."""
+    refused(["plan", "--set", "bar.mass=5", "--out", str(tmp_path / "o")], capsys,
+            "robot.masses.bar: link 'bar' is welded to the bar")
+    refused(["plan", "--set", "bar.inertia=0.1", "--out", str(tmp_path / "o")], capsys,
+            "robot.inertias.bar")
+
+
 def test_plan_options_without_effect_are_refused() -> None:
     """max_impulse without an impact catch and graph_seed in sequential mode would be
     ignored: refused; a sweep over both catches keeps max_impulse."""

@@ -167,10 +167,29 @@ def _robot(table: dict[str, Any], base_dir: Path) -> Robot:
         if any(edits.values()):
             from monkeybar_pin.robot.editing import edit_robot
 
+            _check_moving(robot, edits)
             robot = edit_robot(robot, **edits)
     except (InvalidParameter, NameNotFound) as err:
         raise ScenarioError(f"[robot]: {err}") from err
     return robot
+
+
+def _check_moving(robot: Robot, edits: Mapping[str, Mapping[str, float]]) -> None:
+    """Refuse a mass or inertia edit of a link welded to the bar: it would change nothing.
+
+    Raises:
+        ScenarioError: Naming the table and the link.
+    """
+    from monkeybar_pin.robot.identify import fixed_to_root
+    from monkeybar_pin.robot.urdf import parse_urdf
+
+    tree = parse_urdf(robot.urdf)
+    for table in ("masses", "inertias"):
+        for link in edits.get(table, {}):
+            if link in tree.links and fixed_to_root(tree, link):
+                raise ScenarioError(f"robot.{table}.{link}: link {link!r} is welded to the bar "
+                                    "the robot hangs from, so its mass and inertia move nothing; "
+                                    "edit a moving link")
 
 
 def _layout(table: dict[str, Any]) -> BarLayout:
