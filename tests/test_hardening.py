@@ -484,6 +484,24 @@ def test_editing_the_bar_in_a_scenario_is_refused(
             "robot.inertias.bar")
 
 
+def test_limits_options_need_limits_to_enforce() -> None:
+    """--joint-limits and --velocity-limits on the example-robot-data pendulum (every range
+    and velocity limit 0, i.e. none) would change nothing: refused, naming the fix;
+    with --position-limits the joint limits are honoured."""
+    from monkeybar_pin.io.scenario import scenario_from_dict
+
+    robot = {"urdf": str(PENDULUM), "actuated": ["joint2"]}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # its tip link
+        with pytest.raises(MonkeybarError, match="no joint of the robot has a position range"):
+            scenario_from_dict({"robot": robot, "transcription": {"joint_limits": True}})
+        with pytest.raises(MonkeybarError, match="no joint of the robot has a <limit velocity>"):
+            scenario_from_dict({"robot": robot, "transcription": {"velocity_limits": True}})
+        spec = scenario_from_dict({"robot": {**robot, "position_limits": {"joint2": [-2, 2]}},
+                                   "transcription": {"joint_limits": True}})
+    assert spec.transcription.joint_limits
+
+
 def test_plan_options_without_effect_are_refused() -> None:
     """max_impulse without an impact catch and graph_seed in sequential mode would be
     ignored: refused; a sweep over both catches keeps max_impulse."""

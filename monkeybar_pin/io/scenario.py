@@ -192,6 +192,24 @@ def _check_moving(robot: Robot, edits: Mapping[str, Mapping[str, float]]) -> Non
                                     "edit a moving link")
 
 
+def _limits_exist(robot: Robot, tr: Transcription) -> None:
+    """Refuse ``joint_limits`` or ``velocity_limits`` on a robot that has none to enforce.
+
+    Raises:
+        ScenarioError: No joint has a position range (``lower < upper``), or none a
+            ``<limit velocity>`` > 0, so the option would change nothing.
+    """
+    model = robot.model
+    if tr.joint_limits and not (model.lowerPositionLimit < model.upperPositionLimit).any():
+        raise ScenarioError("transcription.joint_limits: no joint of the robot has a position "
+                            "range (lower < upper) to enforce; give robot.position_limits "
+                            "(--position-limits J=LO,HI) or drop joint_limits")
+    if tr.velocity_limits and not (model.velocityLimit > 0).any():
+        raise ScenarioError("transcription.velocity_limits: no joint of the robot has a "
+                            "<limit velocity> > 0 to enforce; use max_speed (--max-speed) or "
+                            "drop velocity_limits")
+
+
 def _layout(table: dict[str, Any]) -> BarLayout:
     _check_keys(table, _BARS_KEYS, "bars.")
     given = [k for k in ("spacing", "spacings", "positions") if k in table]
@@ -308,8 +326,10 @@ def scenario_from_dict(d: Mapping[str, Any],
     base = Path(base_dir) if base_dir is not None else Path.cwd()
     robot = _robot(_table(d, "robot"), base)
     layout = _layout(_table(d, "bars") or dict(DEFAULT_SCENARIO["bars"]))
+    transcription = _transcription(_table(d, "transcription"))
+    _limits_exist(robot, transcription)
     try:
-        return TraverseSpec(robot, layout, transcription=_transcription(_table(d, "transcription")),
+        return TraverseSpec(robot, layout, transcription=transcription,
                             solver=_solver(_table(d, "solver")), **kw)
     except InvalidParameter as err:
         raise ScenarioError(f"[plan]: {err}") from err
