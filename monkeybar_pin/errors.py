@@ -116,6 +116,11 @@ class BridgeError(MonkeybarError):
 # --- planning ---------------------------------------------------------------
 
 
+def _metres(value: float) -> str:
+    """A length for a message: four decimals, or four digits when it is huge."""
+    return f"{value:.4f}" if abs(value) < 1e6 else f"{value:.4g}"
+
+
 class UnreachableBar(MonkeybarError):
     """A target bar is out of the robot's reach: too far, or too close to fold onto.
 
@@ -133,14 +138,14 @@ class UnreachableBar(MonkeybarError):
         self.reach = reach
         self.inner = inner
         if distance < 0.5 * (inner + reach):  # nearer the inner limit than the outer one
-            advice = (f"but the robot's hands are at least {inner:.4f} m apart (inner "
+            advice = (f"but the robot's hands are at least {_metres(inner)} m apart (inner "
                       "reach); the bar is too close: move it farther away or make the arms "
                       "closer in length")
         else:
-            advice = (f"but the robot reaches at most {reach:.4f} m; the bar is too far: "
+            advice = (f"but the robot reaches at most {_metres(reach)} m; the bar is too far: "
                       "move it closer or lengthen the arms")
         super().__init__(
-            f"bar of step {index} is {distance:.4f} m from the gripping hand {advice}")
+            f"bar of step {index} is {_metres(distance)} m from the gripping hand {advice}")
 
 
 class ProblemTooLarge(MonkeybarError):

@@ -502,6 +502,20 @@ def test_limits_options_need_limits_to_enforce() -> None:
     assert spec.transcription.joint_limits
 
 
+def test_a_time_step_too_short_for_any_swing_is_refused(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """--dt-goal 1e-12 (the ladder's wider horizons ran out of memory) and 0.0005 s at 20
+    knots are refused in one line naming the pendulum period; the bar coordinates are
+    bounded, and a huge distance is shown in four digits."""
+    for dt in ("1e-12", "0.0005"):
+        refused(["plan", "--dt-goal", dt, "--out", str(tmp_path / "o")], capsys,
+                "pendulum period (2.69 s), so no swing fits")
+    refused(["plan", "--bars", "1e300,1e300", "--out", str(tmp_path / "o")], capsys,
+            "beyond 1e+06 m: are the bars in metres?")
+    refused(["plan", "--bars", "1e5,1e5", "--out", str(tmp_path / "o")], capsys,
+            "is 100000.0000 m from the gripping hand")
+
+
 def test_plan_options_without_effect_are_refused() -> None:
     """max_impulse without an impact catch and graph_seed in sequential mode would be
     ignored: refused; a sweep over both catches keeps max_impulse."""

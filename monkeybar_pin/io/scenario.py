@@ -192,6 +192,38 @@ def _check_moving(robot: Robot, edits: Mapping[str, Mapping[str, float]]) -> Non
                                     "edit a moving link")
 
 
+SHORTEST_HORIZON = 0.1
+"""Shortest largest-duration of a swing, in pendulum periods of the hanging robot."""
+
+
+def _horizon_reaches(robot: Robot, tr: Transcription, plan: Mapping[str, Any]) -> None:
+    """Refuse a time step so short that no swing fits in its knots.
+
+    A phase of N knots lasts at most ``2 dt_goal (N - 1)``; below
+    :data:`SHORTEST_HORIZON` of the pendulum period the retry ladder would have to
+    widen it more than thirtyfold (a huge NLP) before a swing could fit.
+
+    Raises:
+        ScenarioError: Naming dt_goal, the knots, the longest phase and the period.
+    """
+    from monkeybar_pin.ocp.horizon import pendulum_period
+
+    fields = field_table(TraverseSpec)
+    knots = [plan.get(k, fields[k].default) for k in ("swing_up_knots", "swing_knots")]
+    if not all(isinstance(k, int) and k >= 3 for k in knots):
+        return  # refused with its own message by the planner
+    try:
+        period = pendulum_period(robot)
+    except InvalidParameter:
+        return
+    longest = 2 * tr.dt_goal * (min(knots) - 1)
+    if longest < SHORTEST_HORIZON * period:
+        raise ScenarioError(
+            f"transcription.dt_goal = {tr.dt_goal:g} s: a phase of {min(knots)} knots lasts at "
+            f"most {longest:.3g} s, under a tenth of the robot's pendulum period ({period:.3g} s), "
+            "so no swing fits; give a longer dt_goal or more knots")
+
+
 def _limits_exist(robot: Robot, tr: Transcription) -> None:
     """Refuse ``joint_limits`` or ``velocity_limits`` on a robot that has none to enforce.
 
@@ -328,6 +360,7 @@ def scenario_from_dict(d: Mapping[str, Any],
     layout = _layout(_table(d, "bars") or dict(DEFAULT_SCENARIO["bars"]))
     transcription = _transcription(_table(d, "transcription"))
     _limits_exist(robot, transcription)
+    _horizon_reaches(robot, transcription, kw)
     try:
         return TraverseSpec(robot, layout, transcription=transcription,
                             solver=_solver(_table(d, "solver")), **kw)

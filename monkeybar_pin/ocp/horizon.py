@@ -80,11 +80,16 @@ def widened(spec: PhaseSpec, dt_goal: float, scale: float) -> PhaseSpec:
     """``spec`` with its horizon ``scale`` times longer: the knots scaled, the step kept.
 
     Keeping the nominal step ``dt_goal`` [s] keeps the accuracy of the widened phase
-    that of the given one.
+    that of the given one; where that would take the phase's NLP past the plan's size
+    limit (``graph.MAX_NLP_VARIABLES``), the knots stop there and the step grows.
     """
     if scale == 1.0:
         return spec
-    intervals = int(np.ceil(scale * (spec.knots - 1)))
+    from monkeybar_pin.ocp.graph import MAX_NLP_VARIABLES  # the plan's size limit
+
+    robot = spec.robot  # a knot costs at most its state and torque five times over
+    most = max(spec.knots, MAX_NLP_VARIABLES // (5 * (robot.nq + robot.nv + robot.nu)))
+    intervals = min(int(np.ceil(scale * (spec.knots - 1))), most - 1)
     return replace(spec, knots=intervals + 1,
                    dt_goal=dt_goal * scale * (spec.knots - 1) / intervals)
 

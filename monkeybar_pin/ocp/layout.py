@@ -25,6 +25,11 @@ a typing error (``--count 10000``) or a layout in the wrong unit.
 """
 
 
+MAX_COORDINATE = 1e6
+"""Largest bar coordinate [m] (a thousand kilometres; far beyond any traverse, and far
+below where squared distances lose their precision)."""
+
+
 def _check_count(n_bars: int, what: str) -> None:
     if n_bars > MAX_BARS:
         raise InvalidParameter(f"{what}: a layout of {n_bars:,} bars is above the limit of "
@@ -65,6 +70,9 @@ class BarLayout:
         if arr.ndim != 2 or arr.shape[1] != 2 or len(arr) < 2 or not np.all(np.isfinite(arr)):
             raise InvalidParameter("a bar layout needs at least two finite (x, z) positions "
                                    f"[m], got {shown(self.bars)}")
+        if np.abs(arr).max() > MAX_COORDINATE:
+            raise InvalidParameter(f"a bar is {np.abs(arr).max():.4g} m from bar 0's origin, "
+                                   f"beyond {MAX_COORDINATE:g} m: are the bars in metres?")
         if np.any(np.linalg.norm(np.diff(arr, axis=0), axis=1) < 1e-9):
             raise InvalidParameter("two consecutive bars are at the same position")
         object.__setattr__(self, "bars", tuple((float(x), float(z)) for x, z in arr))
