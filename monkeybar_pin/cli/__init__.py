@@ -3,7 +3,7 @@
 Exit codes: 0 success, 1 verification failed (``verify``; ``track``: TVLQR
 misses a bar on the exact model), 2 bad input (one line on stderr), 3 planning
 failed (``plan``; the report goes to OUT.failed/, OUT is left as it was),
-130 interrupted (Ctrl-C; nothing partial is left behind).
+130 interrupted (Ctrl-C; SIGTERM 143, SIGHUP 129; nothing partial is left behind).
 """
 
 from __future__ import annotations
@@ -12,6 +12,7 @@ import argparse
 import sys
 import warnings
 from collections.abc import Sequence
+from typing import Any
 
 from monkeybar_pin.cli import _interrupt, export, inspect, plan, sweep, track
 from monkeybar_pin.cli._common import EXIT_BAD_INPUT, Parser, UsageError
@@ -32,7 +33,20 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _one_line(message: Warning | str, category: type[Warning], filename: str, lineno: int,
+              file: Any = None, line: str | None = None) -> None:
+    """Show a warning as one line on stderr (``monkeybar: warning: ...``)."""
+    print(f"monkeybar: warning: {message}", file=sys.stderr if file is None else file)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``monkeybar`` command, its warnings shown as one line each (see :func:`_run`)."""
+    with warnings.catch_warnings():
+        warnings.showwarning = _one_line
+        return _run(argv)
+
+
+def _run(argv: Sequence[str] | None = None) -> int:
     """Run the ``monkeybar`` command.
 
     Args:
@@ -54,7 +68,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(args.func(args))
     except KeyboardInterrupt:
         _interrupt.report()
-        return _interrupt.EXIT_INTERRUPTED
+        return _interrupt.exit_code()
     except UsageError as err:
         print(err, file=sys.stderr)
         return EXIT_BAD_INPUT

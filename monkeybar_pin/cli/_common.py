@@ -80,10 +80,20 @@ def add_robot_options(parser: argparse.ArgumentParser | Any) -> None:
 
 
 def robot_options(args: argparse.Namespace) -> dict[str, Any]:
-    """The ``[robot]`` entries given by :func:`add_robot_options` options (as TOML values)."""
+    """The ``[robot]`` entries given by :func:`add_robot_options` options (as TOML values).
+
+    Raises:
+        ScenarioError: A joint's range given twice.
+    """
     out: dict[str, Any] = {}
     for key, kind in ROBOT_OPTIONS.items():
         value = getattr(args, f"robot.{key}")
+        if value is not None and kind == "ranges":
+            joints = [name for name, _ in value]
+            twice = sorted({n for n in joints if joints.count(n) > 1})
+            if twice:
+                raise ScenarioError(f"{option_name(key)} gives the range of {twice} more than "
+                                    "once; give each joint once")
         if value is not None:
             out[key] = dict(value) if kind == "ranges" else value
     return out
@@ -97,7 +107,7 @@ def option_name(field: str) -> str:
 def add_field_options(parser: argparse.ArgumentParser | Any, cls: type,
                       names: Iterable[str] | None = None, *, defaults: bool = False,
                       choices: dict[str, tuple[Any, ...]] | None = None,
-                      dest_prefix: str = "") -> list[str]:
+                      dest_prefix: str = "", option_prefix: str = "") -> list[str]:
     """Add one option per scalar field of the dataclass ``cls``, typed and documented.
 
     Args:
@@ -107,6 +117,7 @@ def add_field_options(parser: argparse.ArgumentParser | Any, cls: type,
         defaults: Use the dataclass defaults (else ``None``: "not given").
         choices: Allowed values of fields that are not ``Literal`` (e.g. registries).
         dest_prefix: Prefix of the ``argparse`` destinations.
+        option_prefix: Prefix of the option names (``"weight_"``: ``--weight-tau``).
 
     Returns:
         The field names added.
@@ -127,7 +138,7 @@ def add_field_options(parser: argparse.ArgumentParser | Any, cls: type,
             if allowed:
                 kw["choices"] = allowed
         kw["default"] = info.default if defaults else None
-        parser.add_argument(option_name(name), **kw)
+        parser.add_argument(option_name(option_prefix + name), **kw)
         added.append(name)
     return added
 

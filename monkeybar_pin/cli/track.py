@@ -17,6 +17,7 @@ from monkeybar_pin.cli._common import (
     load_trajectory,
     write_json,
 )
+from monkeybar_pin.cli._track_checks import check_args, given_options
 from monkeybar_pin.errors import InvalidParameter, ScenarioError
 from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.rerooting import rooted_at
@@ -75,6 +76,7 @@ def add_parser(sub: Any) -> None:
     track.add_argument("--out", default="out/track", help="output directory")
     track.add_argument("--quiet", action="store_true", help="print nothing but errors")
     track.set_defaults(func=run)
+    track.set_defaults(track_defaults={a.dest: a.default for a in track._actions})
 
 
 def _spec(args: argparse.Namespace, cls: type, prefix: str) -> Any:
@@ -88,11 +90,13 @@ def _names(text: str | None, default: tuple[str, ...], allowed: tuple[str, ...],
     """Comma-separated names given to ``flag``, checked against ``allowed``."""
     if text is None:
         return default
-    names = tuple(dict.fromkeys(c.strip() for c in text.split(",") if c.strip()))
+    names = tuple(c.strip() for c in text.split(",") if c.strip())
     unknown = [n for n in names if n not in allowed]
     if unknown or not names:
         raise ScenarioError(f"{flag}: unknown {', '.join(unknown) or 'empty list'}; "
                             f"choose from {', '.join(allowed)}")
+    if len(set(names)) != len(names):
+        raise ScenarioError(f"{flag}: each name once, got {text!r}")
     return names
 
 
@@ -115,9 +119,11 @@ def run_robustness(args: argparse.Namespace, traj: Trajectory) -> int:
                          "--controller")
     sweeps = _names(args.sweeps, tuple(s.name for s in SWEEPS),
                     tuple(s.name for s in SWEEPS), "--sweeps")
+    rate = ({"control_dt": getattr(args, "sim.control_dt")}
+            if "sim.control_dt" in given_options(args) else {})
     try:
         options = ScoreOptions(levels=args.levels, trials=args.trials, seed=args.seed,
-                               sweeps=sweeps)
+                               sweeps=sweeps, **rate)
     except InvalidParameter as err:
         raise ScenarioError(str(err).replace("levels >= 1", "--levels >= 1")) from err
     out = Path(args.out)
@@ -176,8 +182,7 @@ def _setup(args: argparse.Namespace, controllers: tuple[str, ...], spec: Perturb
 def run(args: argparse.Namespace) -> int:
     """Exact-model runs, then the Monte-Carlo report; exit 1 if TVLQR misses on the exact model."""
     traj = load_trajectory(args.trajectory)
-    if args.trials < 1:
-        raise ScenarioError(f"--trials must be >= 1, got {args.trials}")
+    check_args(args, traj)
     if args.robustness:
         return run_robustness(args, traj)
     controllers = _names(args.controller, ("tvlqr", "open_loop"), CONTROLLERS, "--controller")

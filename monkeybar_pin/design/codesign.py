@@ -18,6 +18,8 @@ with the same objective (``monkeybar plan <stem>.toml``).
 
 from __future__ import annotations
 
+import math
+import numbers
 import os
 import time
 from collections.abc import Mapping, Sequence
@@ -28,7 +30,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from monkeybar_pin._fields import field_table
+from monkeybar_pin._fields import shown
 from monkeybar_pin._xml import indented
 from monkeybar_pin.design.designmap import DesignMap, fit_design_maps
 from monkeybar_pin.design.params import (
@@ -39,10 +41,11 @@ from monkeybar_pin.design.params import (
     write_text,
 )
 from monkeybar_pin.errors import InvalidParameter, PlanningFailed
+from monkeybar_pin.io.scenario_toml import spec_toml
 from monkeybar_pin.ocp.graph import PhaseGraph, TraverseSpec, build_graph, build_traverse
 from monkeybar_pin.ocp.nlp import NLP
 from monkeybar_pin.ocp.planner import plan_traverse, warm_arrays
-from monkeybar_pin.ocp.problem import CostWeights, Objective, SolverOptions, Transcription
+from monkeybar_pin.ocp.problem import Objective
 from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.model import Robot, load_robot
 from monkeybar_pin.robot.parametric import theta_mask
@@ -161,12 +164,24 @@ class DesignResult:
 
 def _check(robot: Robot, free: Mapping[str, Sequence[float]],
            constraints: Mapping[str, float | None]) -> tuple[list[str], list[float], list[float]]:
+    if not isinstance(free, Mapping):
+        raise InvalidParameter(
+            "free must be a mapping of parameter name to bounds (low, high), e.g. "
+            f"{{'arm2.length': (0.6, 1.4)}}, got {type(free).__name__} {shown(free)}")
+    if not isinstance(constraints, Mapping):
+        raise InvalidParameter(
+            f"constraints must be a mapping of constraint name to a value or None, e.g. "
+            f"{{'total_mass': None}}, got {type(constraints).__name__} {shown(constraints)}")
     if not free:
         raise InvalidParameter("co-design needs at least one free parameter")
     params = parse_parameters(robot, free)
     low, high = [], []
     for p in params:
-        bounds = tuple(free[p.name])
+        given = free[p.name]
+        if isinstance(given, (str, bytes)) or not isinstance(given, (Sequence, np.ndarray)):
+            raise InvalidParameter(f"bounds of {p.name} must be (low, high), got "
+                                   f"{type(given).__name__} {shown(given)}")
+        bounds = tuple(given)
         if len(bounds) != 2:
             raise InvalidParameter(f"bounds of {p.name} must be (low, high), got {bounds!r}")
         lo, hi = (p.check(b) for b in bounds)
@@ -174,9 +189,13 @@ def _check(robot: Robot, free: Mapping[str, Sequence[float]],
             raise InvalidParameter(f"bounds of {p.name}: lower {lo} > upper {hi}")
         low.append(lo)
         high.append(hi)
-    for name in constraints:
+    for name, target in constraints.items():
         if name not in CONSTRAINTS:
             raise InvalidParameter(f"unknown constraint {name!r}; known: {CONSTRAINTS}")
+        if target is not None and (isinstance(target, (bool, np.bool_)) or not isinstance(
+                target, numbers.Real) or not math.isfinite(target) or target <= 0):
+            raise InvalidParameter(f"constraint {name} must be a number > 0 or None (the "
+                                   f"nominal robot's), got {shown(target)}")
         field = name.removeprefix("total_")
         if not any(p.field == field for p in params):
             raise InvalidParameter(f"constraint {name} needs a free {field} parameter")
@@ -265,28 +284,6 @@ def plan_cost(traj: Trajectory) -> float:
     return float(sum(r["cost"] for r in st.get("phases", [])))
 
 
-def _toml_value(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int | float):
-        return repr(float(value)) if isinstance(value, float) else str(value)
-    if isinstance(value, str):
-        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(value, list | tuple):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    raise TypeError(f"no TOML form for {type(value).__name__}")
-
-
-def _scalars(obj: Any, cls: type) -> dict[str, Any]:
-    """The plain (TOML-able, not None, not nested) fields of a spec."""
-    out = {}
-    for name, info in field_table(cls).items():
-        value = getattr(obj, name)
-        if info.nested is None and value is not None and not isinstance(value, dict):
-            out[name] = value
-    return out
-
-
 def scenario_toml(spec: TraverseSpec, urdf: str, result: DesignResult | None = None) -> str:
     """A scenario file that plans ``spec`` with the robot read from the file ``urdf``.
 
@@ -303,25 +300,7 @@ def scenario_toml(spec: TraverseSpec, urdf: str, result: DesignResult | None = N
                   f"N^2 m^2 s, objective {result.replanned_cost:.6g})"]
         for name, side in result.at_bounds.items():
             lines.append(f"# {name} = {result.values[name]:.6g} is at its {side} bound")
-    lines += ["[robot]", f"urdf = {_toml_value(urdf)}"]
-    for key, value in spec.robot.load_options.items():
-        if isinstance(value, Mapping):
-            pairs = ", ".join(f"{k} = {_toml_value(list(v))}" for k, v in value.items())
-            lines.append(f"{key} = {{ {pairs} }}")
-        else:
-            shown = list(value) if isinstance(value, tuple) else value
-            lines.append(f"{key} = {_toml_value(shown)}")
-    lines += ["", "[bars]", "positions = " + _toml_value([list(map(float, b))
-                                                            for b in spec.layout.bars])]
-    lines += ["", "[plan]"] + [f"{k} = {_toml_value(v)}"
-                               for k, v in _scalars(spec, TraverseSpec).items()]
-    tr = spec.transcription
-    lines += ["", "[transcription]"] + [f"{k} = {_toml_value(v)}"
-                                        for k, v in _scalars(tr, Transcription).items()]
-    lines += ["", "[transcription.weights]"] + [
-        f"{k} = {_toml_value(v)}" for k, v in _scalars(tr.weights, CostWeights).items()]
-    lines += ["", "[solver]"] + [f"{k} = {_toml_value(v)}"
-                                 for k, v in _scalars(spec.solver, SolverOptions).items()]
+    lines += spec_toml(spec, urdf)
     return "\n".join(lines) + "\n"
 
 
@@ -355,8 +334,11 @@ def optimize_design(spec: TraverseSpec, free: Mapping[str, Sequence[float]],
         UnreachableBar: A bar is out of the nominal robot's reach.
     """
     t0 = time.perf_counter()
-    constraints = dict(constraints or {})
+    if not isinstance(spec, TraverseSpec):
+        raise InvalidParameter(f"spec must be a TraverseSpec, got {type(spec).__name__}")
+    constraints = {} if constraints is None else constraints
     names, low, high = _check(spec.robot, free, constraints)
+    constraints = dict(constraints)
     if isinstance(rounds, bool) or not isinstance(rounds, int) or rounds < 1:
         raise InvalidParameter(f"rounds must be an integer >= 1, got {rounds!r}")
     if objective is not None:

@@ -17,6 +17,7 @@ import os
 import resource
 import tempfile
 import time
+import warnings
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -27,6 +28,13 @@ from tqdm import tqdm
 
 from monkeybar_pin.design.params import apply_design
 from monkeybar_pin.design.plots import heat_map, success_map
+from monkeybar_pin.design.preflight import (
+    CONNECT_TIMEOUT,
+    MAX_WORKERS,
+    check_axes,
+    check_scheduler,
+    check_sweep,
+)
 from monkeybar_pin.design.sweep import Case, SweepSpec
 from monkeybar_pin.design.table import write_results
 from monkeybar_pin.errors import (
@@ -47,6 +55,7 @@ RESULT_COLUMNS = ("status", "effort", "duration", "peak_torque", "verified_error
 """Row entries that depend only on the case (equal across serial and parallel runs)."""
 
 _PER_CASE = ("robot", "layout", "catch")
+
 
 
 @dataclass(frozen=True)
@@ -182,7 +191,13 @@ def _executed(tasks: list[CaseTask], workers: int, scheduler: str | None,
     if scheduler is None:
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                dashboard_address=None)
-    client = Client(scheduler if scheduler is not None else cluster)
+    try:
+        client = Client(scheduler if scheduler is not None else cluster,
+                        timeout=f"{2 * CONNECT_TIMEOUT:g}s")
+    except (OSError, TimeoutError) as err:
+        if cluster is not None:
+            cluster.close()
+        raise InvalidParameter(f"scheduler: cannot connect to {scheduler!r}: {err}") from None
     try:
         futures = client.map(run_case, tasks, pure=False)
         for future in as_completed(futures):
@@ -207,17 +222,32 @@ def run_sweep(spec: SweepSpec, out: str | os.PathLike[str], *, workers: int = 0,
         progress: Show a progress bar with an ETA (tqdm, on stderr).
         on_case: Called with each new row once it is stored.
 
+    A stored row that cannot be read is reported (a warning) and its case planned
+    again.
+
     Raises:
-        InvalidParameter: ``workers`` is negative.
-        MonkeybarError: A stored row belongs to another sweep (unreadable JSON).
+        InvalidParameter: ``workers`` is negative or above :data:`MAX_WORKERS`, a bad
+            or silent ``scheduler``
+            (:func:`check_scheduler`), or a base plan option every case refuses
+            (:func:`check_sweep`); all before anything is written.
+        MonkeybarError: A row file disappeared or was damaged during the run.
     """
+    if not isinstance(spec, SweepSpec):
+        raise InvalidParameter(f"spec must be a SweepSpec, got {type(spec).__name__}")
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 0:
         raise InvalidParameter(f"workers must be an integer >= 0, got {workers!r}")
+    if workers > MAX_WORKERS:
+        raise InvalidParameter(f"workers: {workers:,} local processes is above the limit of "
+                               f"{MAX_WORKERS} (4 per core of this machine); for more, start "
+                               "a Dask cluster and give its scheduler")
+    if scheduler is not None:
+        check_scheduler(scheduler)
+    check_sweep(spec)
     root = Path(out)
     (root / "cases").mkdir(parents=True, exist_ok=True)
     (root / "trajectories").mkdir(exist_ok=True)
     cases = spec.cases()
-    todo = [c for c in cases if not row_path(root, c).is_file()]
+    todo = [c for c in cases if not _done(root, c)]
     bar = tqdm(total=len(cases), initial=len(cases) - len(todo), unit="case",
                desc="sweep", disable=not progress, dynamic_ncols=True)
     try:
@@ -229,6 +259,21 @@ def run_sweep(spec: SweepSpec, out: str | os.PathLike[str], *, workers: int = 0,
     finally:
         bar.close()
     return [read_row(row_path(root, c)) for c in cases]
+
+
+def _done(root: Path, case: Case) -> bool:
+    """Whether ``case`` has a readable row of its own; a damaged one is planned again."""
+    path = row_path(root, case)
+    if not path.is_file():
+        return False
+    try:
+        good = read_row(path)["case_id"] == case.case_id
+    except MonkeybarError:
+        good = False
+    if not good:
+        warnings.warn(f"the sweep row {str(path)!r} is damaged; planning {case.case_id} again",
+                      stacklevel=3)
+    return good
 
 
 def read_row(path: Path) -> dict[str, Any]:
@@ -258,12 +303,16 @@ def sweep(spec: SweepSpec, out: str | os.PathLike[str], *, workers: int = 0,
 
     Returns:
         The rows, in case order.
+
+    Raises:
+        InvalidParameter: ``metric`` is not a numeric column, or ``axes`` not two
+            numeric columns (design parameters, ``layout``), before any case is
+            planned; and as :func:`run_sweep`.
     """
+    x, y = check_axes(spec, metric, axes)
     rows = run_sweep(spec, out, workers=workers, scheduler=scheduler, progress=progress,
                      on_case=on_case)
     write_results(rows, out)
-    x, y = axes or ((spec.names[0], spec.names[1]) if len(spec.names) > 1
-                    else (spec.names[0], "layout"))
     heat_map(rows, x, y, metric, Path(out) / f"heatmap_{metric}.png")
     success_map(rows, x, y, Path(out) / "success.png")
     return rows

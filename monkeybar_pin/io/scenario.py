@@ -13,12 +13,14 @@ from __future__ import annotations
 import copy
 import os
 import sys
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from monkeybar_pin._fields import FieldInfo, field_table
 from monkeybar_pin.errors import InvalidParameter, NameNotFound, ScenarioError
+from monkeybar_pin.io.scenario_checks import horizon_reaches
+from monkeybar_pin.ocp.edges import CATCH_EDGES, CatchEdge
 from monkeybar_pin.ocp.graph import TraverseSpec
 from monkeybar_pin.ocp.layout import BarLayout
 from monkeybar_pin.ocp.problem import CostWeights, SolverOptions, Transcription
@@ -149,6 +151,11 @@ def _robot(table: dict[str, Any], base_dir: Path) -> Robot:
     for name in _ROBOT_TABLES:
         sub = _table(table, name, "robot.")
         edits[name] = {k: _typed(v, _NUM, f"robot.{name}.{k}") for k, v in sub.items()}
+    limited = sorted(k for k, v in edits["efforts"].items() if v > 0)
+    if "torque_limits" in options and limited:
+        raise ScenarioError(
+            f"robot.efforts sets the torque limit of {limited}, which robot.torque_limits "
+            "(or --torque-limits) would override; give each limit once")
     try:
         if "urdf" in table:
             path = Path(_typed(table["urdf"], (str,), "robot.urdf"))
@@ -161,10 +168,47 @@ def _robot(table: dict[str, Any], base_dir: Path) -> Robot:
         if any(edits.values()):
             from monkeybar_pin.robot.editing import edit_robot
 
+            _check_moving(robot, edits)
             robot = edit_robot(robot, **edits)
     except (InvalidParameter, NameNotFound) as err:
         raise ScenarioError(f"[robot]: {err}") from err
     return robot
+
+
+def _check_moving(robot: Robot, edits: Mapping[str, Mapping[str, float]]) -> None:
+    """Refuse a mass or inertia edit of a link welded to the bar: it would change nothing.
+
+    Raises:
+        ScenarioError: Naming the table and the link.
+    """
+    from monkeybar_pin.robot.identify import fixed_to_root
+    from monkeybar_pin.robot.urdf import parse_urdf
+
+    tree = parse_urdf(robot.urdf)
+    for table in ("masses", "inertias"):
+        for link in edits.get(table, {}):
+            if link in tree.links and fixed_to_root(tree, link):
+                raise ScenarioError(f"robot.{table}.{link}: link {link!r} is welded to the bar "
+                                    "the robot hangs from, so its mass and inertia move nothing; "
+                                    "edit a moving link")
+
+
+def _limits_exist(robot: Robot, tr: Transcription) -> None:
+    """Refuse ``joint_limits`` or ``velocity_limits`` on a robot that has none to enforce.
+
+    Raises:
+        ScenarioError: No joint has a position range (``lower < upper``), or none a
+            ``<limit velocity>`` > 0, so the option would change nothing.
+    """
+    model = robot.model
+    if tr.joint_limits and not (model.lowerPositionLimit < model.upperPositionLimit).any():
+        raise ScenarioError("transcription.joint_limits: no joint of the robot has a position "
+                            "range (lower < upper) to enforce; give robot.position_limits "
+                            "(--position-limits J=LO,HI) or drop joint_limits")
+    if tr.velocity_limits and not (model.velocityLimit > 0).any():
+        raise ScenarioError("transcription.velocity_limits: no joint of the robot has a "
+                            "<limit velocity> > 0 to enforce; use max_speed (--max-speed) or "
+                            "drop velocity_limits")
 
 
 def _layout(table: dict[str, Any]) -> BarLayout:
@@ -194,6 +238,17 @@ def _layout(table: dict[str, Any]) -> BarLayout:
         raise ScenarioError(f"[bars]: {err}") from err
 
 
+def layout_from_table(table: Any, where: str = "[bars]") -> BarLayout:
+    """The bar layout of a ``[bars]`` table (no robot is built).
+
+    Raises:
+        ScenarioError: Not a table, an unknown key or a bad value, naming ``where``.
+    """
+    if not isinstance(table, dict):
+        raise ScenarioError(f"{where} must be a table, got {type(table).__name__} {table!r:.60}")
+    return _layout(table)
+
+
 def _transcription(table: dict[str, Any]) -> Transcription:
     _check_keys(table, (*_TRANSCRIPTION_KEYS, "weights"), "transcription.")
     weights = _table(table, "weights", "transcription.")
@@ -216,8 +271,27 @@ def _solver(table: dict[str, Any]) -> SolverOptions:
         raise ScenarioError(f"[solver]: {err}") from err
 
 
+def _unused(plan: Mapping[str, Any], catches: tuple[str, ...]) -> None:
+    """Refuse plan options that the plan would ignore (given, but without effect).
+
+    Raises:
+        ScenarioError: ``max_impulse`` with catch kinds that bound no impulse, or
+            ``graph_seed`` in sequential mode.
+    """
+    edges = [CATCH_EDGES[c] for c in catches if c in CATCH_EDGES]
+    if "max_impulse" in plan and edges and all(
+            e.max_impulse_bound is CatchEdge.max_impulse_bound for e in edges):
+        raise ScenarioError(f"plan.max_impulse bounds the impulse of an impact catch, and "
+                            f"catch {' and '.join(map(repr, catches))} has none; drop it or "
+                            "catch with an impact")
+    if "graph_seed" in plan and plan.get("mode") == "sequential":
+        raise ScenarioError("plan.graph_seed sets how the graph NLP starts, and mode = "
+                            "'sequential' builds none; drop it or plan in graph mode")
+
+
 def scenario_from_dict(d: Mapping[str, Any],
-                       base_dir: str | os.PathLike[str] | None = None) -> TraverseSpec:
+                       base_dir: str | os.PathLike[str] | None = None, *,
+                       catches: Sequence[str] | None = None) -> TraverseSpec:
     """Build a traverse from a scenario dictionary (the parsed TOML).
 
     Missing sections and keys take the defaults of :data:`DEFAULT_SCENARIO` and of
@@ -227,12 +301,16 @@ def scenario_from_dict(d: Mapping[str, Any],
         d: The scenario; plan keys may sit at the top level or in ``[plan]``.
         base_dir: Directory that a relative ``robot.urdf`` is resolved against
             (default: the current directory).
+        catches: The catch kinds the plan options must make sense for (a sweep's);
+            default: the scenario's own catch.
 
     Returns:
         The traverse specification.
 
     Raises:
-        ScenarioError: Unknown key, wrong type or impossible value.
+        ScenarioError: Unknown key, wrong type or impossible value, or a plan option
+            the plan would ignore (``max_impulse`` without an impact catch,
+            ``graph_seed`` in sequential mode).
         MonkeybarError: Other project errors (e.g. a malformed URDF) pass through.
     """
     if not isinstance(d, Mapping):
@@ -245,11 +323,15 @@ def scenario_from_dict(d: Mapping[str, Any],
             raise ScenarioError(f"{key!r} is given both at the top level and in [plan]")
     merged = {**DEFAULT_SCENARIO["plan"], **{k: d[k] for k in _PLAN_KEYS if k in d}, **plan}
     kw = {key: _typed(value, _PLAN_KEYS[key], f"plan.{key}") for key, value in merged.items()}
+    _unused(kw, tuple(catches) if catches else (kw.get("catch", "rest"),))
     base = Path(base_dir) if base_dir is not None else Path.cwd()
     robot = _robot(_table(d, "robot"), base)
     layout = _layout(_table(d, "bars") or dict(DEFAULT_SCENARIO["bars"]))
+    transcription = _transcription(_table(d, "transcription"))
+    _limits_exist(robot, transcription)
+    horizon_reaches(robot, transcription, kw)
     try:
-        return TraverseSpec(robot, layout, transcription=_transcription(_table(d, "transcription")),
+        return TraverseSpec(robot, layout, transcription=transcription,
                             solver=_solver(_table(d, "solver")), **kw)
     except InvalidParameter as err:
         raise ScenarioError(f"[plan]: {err}") from err
@@ -290,5 +372,6 @@ def load_scenario(path: str | os.PathLike[str]) -> TraverseSpec:
     return scenario_from_dict(read_scenario(path), Path(path).resolve().parent)
 
 
-__all__ = ["DEFAULT_SCENARIO", "ROBOT_OPTIONS", "default_scenario", "load_options",
+__all__ = ["DEFAULT_SCENARIO", "ROBOT_OPTIONS", "default_scenario", "layout_from_table",
+           "load_options",
            "load_scenario", "read_scenario", "scenario_from_dict"]

@@ -38,7 +38,7 @@ from monkeybar_pin.ocp.guess import (
 )
 from monkeybar_pin.ocp.layout import BarLayout
 from monkeybar_pin.ocp.nlp import NLP, Templates
-from monkeybar_pin.ocp.problem import SolverOptions, Transcription
+from monkeybar_pin.ocp.problem import MAX_NLP_VARIABLES, SolverOptions, Transcription
 from monkeybar_pin.ocp.scales import resolved
 from monkeybar_pin.ocp.schemes import get_scheme
 from monkeybar_pin.ocp.verify import DEFAULT_TOLERANCE
@@ -193,16 +193,6 @@ class PhaseGraph:
 def _wrap_offset(q: NDArray[np.float64], centre: NDArray[np.float64]) -> NDArray[np.float64]:
     """Whole turns [rad] taking ``q`` to within pi of ``centre`` (:func:`wrap_centre`)."""
     return 2 * np.pi * np.round((np.asarray(q, dtype=float) - centre) / (2 * np.pi))
-
-
-MAX_NLP_VARIABLES = 50_000
-"""Largest NLP a plan may build [decision variables] (documented in ``docs/usage.md``).
-
-For scale: the default plan (6 bars, Hermite-Simpson) has 760 variables; a
-3-bar plan with 2000 knots per phase (28,000 variables) takes 1.2 s and 40 MB to
-transcribe before IPOPT starts, and the 1000-bar plan (140,000 variables) ran out
-of memory after minutes.
-"""
 
 
 def nlp_size(spec: TraverseSpec, knots: Sequence[int]) -> int:

@@ -17,6 +17,15 @@ from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.ipopt_options import check_ipopt_options
 from monkeybar_pin.ocp.schemes import SCHEME_NAMES
 
+MAX_NLP_VARIABLES = 50_000
+"""Largest NLP a plan may build [decision variables] (documented in ``docs/usage.md``).
+
+For scale: the default plan (6 bars, Hermite-Simpson) has 760 variables; a
+3-bar plan with 2000 knots per phase (28,000 variables) takes 1.2 s and 40 MB to
+transcribe before IPOPT starts, and the 1000-bar plan (140,000 variables) ran out
+of memory after minutes.
+"""
+
 SchemeName = str
 """A collocation scheme's name: a key of :data:`monkeybar_pin.ocp.schemes.SCHEMES`."""
 TimeMode = Literal["per_interval", "shared"]

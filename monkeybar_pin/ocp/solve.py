@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import shutil
@@ -89,11 +90,24 @@ def compiler() -> str | None:
     return None
 
 
+@functools.lru_cache(maxsize=1)
+def _source_fingerprint() -> str:
+    """Hash of the package's transcription code: a compiled NLP from other code is stale."""
+    here = Path(__file__).resolve().parent
+    digest = hashlib.sha256()
+    for path in sorted([*here.glob("*.py"), *(here.parent / "robot").glob("*.py")]):
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
 def _structure_key(nlp: NLP, options: SolverOptions, name: str) -> str | None:
     if not nlp.structure:
         return None
+    blocks = tuple((b.name, b.shape) for b in (*nlp.variables, *nlp.parameters,
+                                                 *nlp.constraints))
     text = repr((tuple(nlp.structure), sorted(options.nlpsol_options()["ipopt"].items()),
-                 name, getattr(ca, "__version__", ""), nlp.n_variables, nlp.n_constraints))
+                 name, getattr(ca, "__version__", ""), nlp.n_variables, nlp.n_constraints,
+                 blocks, _source_fingerprint()))
     return hashlib.sha256(text.encode()).hexdigest()[:24]
 
 

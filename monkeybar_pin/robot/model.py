@@ -23,6 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 from monkeybar_pin.errors import FrameNotFound, MalformedURDF, URDFNotFound
 from monkeybar_pin.robot.identify import (
     chain_to,
+    check_hands,
     check_moving_mass,
     check_serial,
     default_free_hand,
@@ -31,6 +32,7 @@ from monkeybar_pin.robot.identify import (
     plane_of_motion,
     torque_limits_of,
 )
+from monkeybar_pin.robot.load_checks import check_load_options, check_units
 from monkeybar_pin.robot.tip import source_dir, with_hand_tip, with_resolved_meshes
 from monkeybar_pin.robot.urdf import (
     UrdfTree,
@@ -295,16 +297,6 @@ def _hand_frames(tree: UrdfTree, grip: str, plane: Plane, grip_frame: str | None
             free_hand_frame or default_free_hand(tree, grip, plane))
 
 
-def _given(**options: Any) -> dict[str, Any]:
-    """The load options given (not None); sequences kept as tuples, mappings as dicts."""
-    out = {k: v for k, v in options.items() if v is not None}
-    if "actuated" in out:
-        out["actuated"] = tuple(out["actuated"])
-    if "position_limits" in out:
-        out["position_limits"] = dict(out["position_limits"])
-    return out
-
-
 def _shoulder_frame(tree: UrdfTree, grip_frame: str, chain: Sequence[str],
                     actuated: Sequence[str], given: str | None) -> str | None:
     """The given frame, a ``*shoulder*`` link (not the grip frame), else the first actuated link.
@@ -372,35 +364,34 @@ def load_robot(
         ModelStructureError: Not a planar brachiator (see :class:`ModelStructureError`).
         InertiaError: Non-physical masses or inertias, or nothing to move.
         JointNotFound: An override names an unknown joint.
-        FrameNotFound: ``grip_frame``, ``free_hand_frame`` or ``shoulder_frame`` is
-            unknown.
+        FrameNotFound: A frame option names no link of the URDF.
+        InvalidParameter: An option of the wrong kind, naming it (``load_checks``).
+        UnitsError: A URDF in millimetres (``load_checks.MIN_DENSITY``).
     """
-    options = _given(grip_frame=grip_frame, free_hand_frame=free_hand_frame,
-                     shoulder_frame=shoulder_frame, grip_joint=grip_joint, actuated=actuated,
-                     torque_limits=torque_limits, position_limits=position_limits)
-    text = with_position_limits(normalize_urdf(read_source(source)), position_limits or {})
-    text = with_resolved_meshes(text, source_dir(source))  # found again wherever it is drawn
+    options = check_load_options({k: v for k, v in locals().items() if k != "source"})
+    text = with_resolved_meshes(with_position_limits(normalize_urdf(read_source(source)),
+                                                     options.get("position_limits", {})),
+                                source_dir(source))  # meshes found wherever it is drawn
     tree = parse_urdf(text)
     check_inertias(tree)
-    grip, act = identify_joints(tree, grip_joint, actuated)
+    grip, act = identify_joints(tree, grip_joint, options.get("actuated"))
     plane = Plane.from_normal(*plane_of_motion(tree, grip))
     text, tree, note = ((text, tree, None) if free_hand_frame is not None
                         else with_hand_tip(text, tree, grip, plane, source))
     model = _build_model(text)
     check_moving_mass(tree, grip, model)
     act = tuple(sorted(act, key=lambda n: model.joints[model.getJointId(n)].idx_v))
-    limits = torque_limits_of(tree, act, torque_limits)
-    actuation = _selection_matrix(model, act)
     grip_frame, free_hand_frame = _hand_frames(tree, grip, plane, grip_frame, free_hand_frame)
-    chain = chain_to(tree, grip, free_hand_frame)
-    check_serial(tree, grip, chain)
+    check_hands(tree, grip, grip_frame, free_hand_frame, shoulder_frame)
+    check_serial(tree, grip, chain := chain_to(tree, grip, free_hand_frame))
     robot = Robot(
         urdf=text, name=tree.name, model=model, plane=plane, grip_joint=grip,
-        actuated_joints=act, torque_limits=limits, actuation=actuation,
+        actuated_joints=act, torque_limits=torque_limits_of(tree, act, options.get(
+            "torque_limits")), actuation=_selection_matrix(model, act),
         grip_frame=grip_frame, free_hand_frame=free_hand_frame,
         shoulder_frame=_shoulder_frame(tree, grip_frame, chain, act, shoulder_frame),
-        chain_joints=chain, load_options=options,
-    )
+        chain_joints=chain, load_options=options)
+    check_units(robot.name, robot.reach, sum(robot.body_masses.values()))
     if note is not None:  # once the robot is valid: a refused file gets one error line
         warnings.warn(note, stacklevel=2)
     return robot
