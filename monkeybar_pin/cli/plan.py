@@ -53,8 +53,6 @@ _SECTION_OPTIONS: dict[str, tuple[type, str]] = {  # scenario section -> (spec, 
 """The scenario tables whose every scalar field is a ``plan`` option (``[solver]``'s
 ``print_level`` is ``--print-level``, ``[transcription.weights]``'s ``tau`` is
 ``--weight-tau``)."""
-_OUTPUT_OPTIONS = ("out", "no_html", "quiet")
-"""Options that change what is written or printed, not the plan."""
 
 
 def _plan_fields() -> list[str]:
