@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 import re
 import socket
+import time
 from dataclasses import replace
 
 from monkeybar_pin.design.sweep import SweepSpec
@@ -35,7 +36,7 @@ def check_scheduler(address: object, timeout: float = CONNECT_TIMEOUT) -> str:
 
     Args:
         address: ``tcp://HOST:PORT``, ``tls://HOST:PORT`` or ``HOST:PORT``.
-        timeout: Time the scheduler has to accept a connection [s].
+        timeout: Time the scheduler has to accept a connection and greet [s].
 
     Returns:
         The address.
@@ -52,6 +53,7 @@ def check_scheduler(address: object, timeout: float = CONNECT_TIMEOUT) -> str:
             "tls://HOST:PORT, HOST:PORT), e.g. tcp://10.0.0.5:8786")
     host = match.group(2).strip("[]")
     try:
+        start = time.monotonic()  # one deadline for the connection and the greeting
         sock = socket.create_connection((host, port), timeout=timeout)
     except OSError as err:
         reason = "no answer" if isinstance(err, TimeoutError) else (err.strerror or str(err))
@@ -60,7 +62,8 @@ def check_scheduler(address: object, timeout: float = CONNECT_TIMEOUT) -> str:
             f"{timeout:g} s); start one with `dask scheduler`, or drop --scheduler") from None
     with sock:
         try:
-            problem = "" if match.group(1) == "tls" else _greeting(sock, timeout)
+            problem = "" if match.group(1) == "tls" else _greeting(
+                sock, max(timeout - (time.monotonic() - start), 0.1))
         except OSError:
             problem = f"it sent nothing within {timeout:g} s"
     if problem:
