@@ -56,10 +56,11 @@ def check_scheduler(address: object, timeout: float = CONNECT_TIMEOUT) -> str:
         start = time.monotonic()  # one deadline for the connection and the greeting
         sock = socket.create_connection((host, port), timeout=timeout)
     except OSError as err:
-        reason = "no answer" if isinstance(err, TimeoutError) else (err.strerror or str(err))
+        reason = (f"no answer within {timeout:g} s" if isinstance(err, TimeoutError)
+                  else (err.strerror or str(err)))
         raise InvalidParameter(
-            f"scheduler: no Dask scheduler answers at {address!r} ({reason} within "
-            f"{timeout:g} s); start one with `dask scheduler`, or drop --scheduler") from None
+            f"scheduler: no Dask scheduler answers at {address!r} ({reason}); start one with "
+            "`dask scheduler`, or drop --scheduler") from None
     with sock:
         try:
             problem = "" if match.group(1) == "tls" else _greeting(
