@@ -21,7 +21,6 @@ import numpy as np
 
 from monkeybar_pin import BarLayout, TraverseSpec, nominal_robot, plan_traverse
 from monkeybar_pin.ocp.trajectory import Trajectory, package_versions
-from monkeybar_pin.robot.model import load_robot
 from monkeybar_pin.tracking.estimation import Filtered, FilterOptions
 from monkeybar_pin.tracking.mpc import MPCController, MPCOptions
 from monkeybar_pin.tracking.perturb import PerturbationSpec
@@ -61,7 +60,7 @@ def noise_row(traj: Trajectory, trials: int, dt: float) -> dict[str, float]:
     (:func:`~monkeybar_pin.tracking.robustness.filter_for`: angles only, ``accel_std =
     0.2``).
     """
-    model = load_robot(traj.urdf)
+    model = traj.robot()
     tvlqr = TVLQRController.from_trajectory(traj, model=model)
     robots = tuple(ph.robot for ph in tvlqr.phases)
     spec = PerturbationSpec(velocity_noise=0.2, angle_noise_deg=1.0, noise_dt=dt)
