@@ -6,7 +6,7 @@ import argparse
 from collections import Counter
 from typing import Any
 
-from monkeybar_pin.cli._common import EXIT_OK
+from monkeybar_pin.cli._common import EXIT_OK, EXIT_UNVERIFIED
 from monkeybar_pin.design.runner import sweep
 from monkeybar_pin.design.sweep_file import load_sweep
 from monkeybar_pin.errors import ScenarioError
@@ -32,7 +32,7 @@ def add_parser(sub: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the sweep; exit 0 once every case has a row (failed cases are results too)."""
+    """Run the sweep; once every case has its row, exit 0 if every case is ``"ok"``, else 1."""
     spec = load_sweep(args.sweep_file)
     if args.workers < 0:
         raise ScenarioError(f"--workers must be >= 0, got {args.workers}")
@@ -48,4 +48,4 @@ def run(args: argparse.Namespace) -> int:
         counts = Counter(r["status"] for r in rows)
         print(f"{len(rows)} cases: " + ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
               + f"; results in {args.out}/results.csv and results.parquet")
-    return EXIT_OK
+    return EXIT_OK if all(r["status"] == "ok" for r in rows) else EXIT_UNVERIFIED
