@@ -17,6 +17,7 @@ from monkeybar_pin import cli
 from monkeybar_pin.cli.plan import scenario_dict
 from monkeybar_pin.io.scenario import ROBOT_OPTIONS
 from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.verify import DEFAULT_TOLERANCE
 from monkeybar_pin.robot.model import load_robot
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -45,9 +46,12 @@ def test_plan_writes_all_outputs(planned: tuple[Path, int, str]) -> None:
         assert (out / name).is_file(), name
     summary = json.loads((out / "summary.json").read_text())
     assert summary["success"] is True and summary["mode"] == "graph"
+    assert summary["status"] == "Verified"
     assert len(summary["phases"]) == 2
     assert summary["phases"][1]["bars"] == [1, 2]
-    assert summary["verification"]["max_state_error"] < 1e-2
+    ver = summary["verification"]
+    assert ver["verified"] is True and ver["tolerance"] == DEFAULT_TOLERANCE
+    assert ver["max_state_error"] <= DEFAULT_TOLERANCE
     assert "numpy" in summary["versions"]
     traj = Trajectory.load(out / "trajectory.npz")
     assert traj.bars[-1][0] == pytest.approx(2.9)

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import casadi as ca
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from monkeybar_pin.design.codesign import optimize_design
@@ -16,6 +17,7 @@ from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.graph import TraverseSpec
 from monkeybar_pin.ocp.layout import BarLayout
 from monkeybar_pin.ocp.planner import plan_traverse
+from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.model import load_robot, nominal_robot
 from monkeybar_pin.robot.parametric import link_parameters
 from monkeybar_pin.robot.rerooting import reroot
@@ -38,24 +40,45 @@ def test_design_map_reproduces_edited_urdfs() -> None:
             np.testing.assert_allclose(got, link_parameters(role(edited), free), atol=1e-10)
 
 
+def independent_saving(result, spec: TraverseSpec, path: Path) -> tuple[float, Trajectory]:  # noqa: ANN001
+    """The saving of a co-design optimum, measured apart from ``optimize_design``.
+
+    The optimum's URDF is written to ``path`` and loaded; it and the nominal robot
+    are each planned from scratch with the same objective (effort) by
+    :func:`plan_traverse`, both held to the spec's tolerance.
+
+    Returns:
+        ``1 - effort(optimum) / effort(nominal)`` of those two plans, and the
+        optimum's plan.
+    """
+    effort = replace(spec.transcription, objective="effort")
+    optimum = load_robot(result.write_urdf(path))
+    replanned = plan_traverse(TraverseSpec(optimum, spec.layout, transcription=effort))
+    nominal = plan_traverse(TraverseSpec(spec.robot, spec.layout, transcription=effort))
+    assert replanned.stats["success"] and nominal.stats["success"]
+    return 1.0 - replanned.stats["total_effort"] / nominal.stats["total_effort"], replanned
+
+
 @pytest.mark.slow
-def test_codesign_replans_from_exported_urdf(tmp_path: Path) -> None:
-    """Co-design of an arm length and two masses at fixed total mass lowers the effort
-    below the nominal robot's, keeps the total mass, and a plan from scratch on the
-    exported URDF reproduces the optimised effort within 1%."""
+def test_codesign_saving_holds_on_a_replan_of_the_exported_urdf(tmp_path: Path) -> None:
+    """Co-design of an arm length and two masses at fixed total mass: the exported
+    URDF has the optimum's arm length and the nominal total mass (read by Pinocchio
+    from the file), and planned from scratch it needs at least 5 % less effort than
+    the nominal robot planned the same way; the saving co-design reports is that
+    re-planned saving to 2 percentage points."""
     spec = TraverseSpec(nominal_robot(), BarLayout.equal(1.5, 3))
     result = optimize_design(spec, free={"arm2.length": (0.8, 1.2), "hand2.mass": (0.5, 1.5),
                                          "shoulder.mass": (0.5, 1.5)},
                              constraints={"total_mass": None})
     assert result.status == "Solve_Succeeded"
-    assert result.effort < result.nominal_effort
-    assert result.values["hand2.mass"] + result.values["shoulder.mass"] == pytest.approx(2.0)
-    path = result.write_urdf(tmp_path / "optimum.urdf")
-    robot = load_robot(path)
+    saving, replanned = independent_saving(result, spec, tmp_path / "optimum.urdf")
+    robot = load_robot(tmp_path / "optimum.urdf")
     assert robot.link_lengths["arm2"] == pytest.approx(result.values["arm2.length"])
-    effort_objective = replace(spec.transcription, objective="effort")
-    replanned = plan_traverse(TraverseSpec(robot, spec.layout, transcription=effort_objective))
-    assert abs(replanned.stats["total_effort"] - result.effort) <= 0.01 * result.effort
+    assert pin.computeTotalMass(robot.model) == pytest.approx(
+        pin.computeTotalMass(spec.robot.model))
+    assert saving >= 0.05, saving
+    claimed = 1.0 - result.effort / result.nominal_effort
+    assert abs(saving - claimed) <= 0.02, (saving, claimed)
 
 
 def test_bad_codesign_input_is_rejected() -> None:

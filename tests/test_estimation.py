@@ -9,7 +9,6 @@ from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.tracking.estimation import EKF, Filtered, FilterOptions
 from monkeybar_pin.tracking.noise import Noise
 from monkeybar_pin.tracking.simulate import SimOptions, simulate_phase
-from monkeybar_pin.tracking.tvlqr import dynamics
 
 
 def _run(robot, options: FilterOptions, noise: Noise, disturbance: float = 0.0):  # noqa: ANN001, ANN202
@@ -34,15 +33,22 @@ def _run(robot, options: FilterOptions, noise: Noise, disturbance: float = 0.0):
 
 
 def test_prediction_is_the_model(robot) -> None:  # noqa: ANN001
-    """Without noise the filter's prediction matches the simulated plant to 1e-6."""
+    """Without noise the filtered estimate follows the simulated plant to 1e-6; the
+    prediction alone, 40 periods without a measurement, ends where the plant's
+    adaptive integration (1e-11 tolerances) does, to 1e-7 (forward Euler at the same
+    period misses by about 1e-2)."""
     opts = FilterOptions(period=0.005, angle_std=1e-3, velocity_std=1e-2, accel_std=0.0)
     t, est, _, truth = _run(robot, opts, Noise())
     assert np.max(np.abs(est - truth)) < 1e-6
+    x0 = np.r_[0.8, -0.5, 0.0, 0.0]
     ekf = EKF(robot, opts)
-    ekf.reset(truth[0])
-    ekf.predict(np.zeros(robot.nu))
-    step = truth[0] + 0.005 * dynamics(robot, truth[0], np.zeros(1))
-    assert np.max(np.abs(ekf.x - step)) < 1e-3
+    ekf.reset(x0)
+    for _ in range(40):
+        ekf.predict(np.zeros(robot.nu))
+    plant = simulate_phase(robot, x0, lambda s, y: np.zeros(robot.nu), 40 * 0.005,
+                           options=SimOptions(control_dt=0.005, rtol=1e-11, atol=1e-11))
+    assert plant.time[-1] == pytest.approx(0.2)
+    assert np.max(np.abs(ekf.x - plant.x[-1])) < 1e-7
 
 
 @pytest.mark.parametrize("disturbance", [0.0, 2.0])

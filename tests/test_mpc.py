@@ -41,6 +41,35 @@ def test_mpc_follows_the_plan_on_the_exact_model(traj, tvlqr) -> None:  # noqa: 
     assert max(mpc.stats.iterations) <= mpc.opt.max_iter
 
 
+@pytest.mark.slow
+def test_default_mpc_compiled_within_its_budget(traj, tvlqr) -> None:  # noqa: ANN001
+    """MPC as shipped (re-plan NLP compiled to C, 20 ms wall-time budget, the approach
+    window and the catch-speed bound) catches every bar within 1 mm on the exact
+    model. Re-plans were adopted, each within the budget, and every re-plan over the
+    budget was discarded. The first run compiles the re-plan NLP (about 30 s; cached
+    on disk after)."""
+    mpc = MPCController(tvlqr)
+    assert mpc.opt == MPCOptions() and mpc.opt.codegen and mpc.opt.budget == 0.02
+    solves: list[tuple[float, bool]] = []  # (wall time, adopted) of every solve
+    replan = mpc.replan
+
+    def recorded(p: int, s: float, x: np.ndarray) -> bool:
+        before = len(mpc.stats.solve_times)
+        ok = replan(p, s, x)
+        if len(mpc.stats.solve_times) > before:
+            solves.append((mpc.stats.solve_times[-1], ok))
+        return ok
+
+    mpc.replan = recorded  # type: ignore[method-assign]
+    res = simulate(traj, mpc, options=SAMPLED)
+    assert res.success
+    assert max(ph.hand_error for ph in res.phases) < 1e-3
+    assert any(ok for _, ok in solves)
+    assert all(wall <= 0.02 for wall, ok in solves if ok)
+    assert not any(ok for wall, ok in solves if wall > 0.02)
+    assert mpc.stats.late + mpc.stats.failures == sum(not ok for _, ok in solves)
+
+
 def test_first_replan_from_the_plan_is_the_plan(traj, tvlqr) -> None:  # noqa: ANN001
     """From the planned start state the re-plan reproduces the plan's remainder."""
     mpc = MPCController(tvlqr, MPCOptions(window=None, budget=None, codegen=False))

@@ -6,11 +6,17 @@ import numpy as np
 import pytest
 from conftest import hanging_from_two_bars
 
+from monkeybar_pin.errors import PlanningFailed
 from monkeybar_pin.ocp.dircol import PhaseSpec
+from monkeybar_pin.ocp.graph import TraverseSpec, build_graph
 from monkeybar_pin.ocp.horizon import max_duration, swing_count
-from monkeybar_pin.ocp.phase import refine, solve_phase
+from monkeybar_pin.ocp.layout import BarLayout
+from monkeybar_pin.ocp.phase import PhaseResult, solve_phase
+from monkeybar_pin.ocp.planner import plan_traverse
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
-from monkeybar_pin.ocp.retry import StepOutcome, solve_step
+from monkeybar_pin.ocp.retry import solve_step
+from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.verify import verify_trajectory
 from monkeybar_pin.robot.editing import edit_robot
 
 WEAK_TORQUE = 6.0
@@ -18,12 +24,12 @@ WEAK_TORQUE = 6.0
 
 
 @pytest.fixture(scope="module")
-def weak_swing_up(robot) -> tuple[PhaseSpec, StepOutcome]:
-    """A swing-up from the dead hang with a weak shoulder, through the ladder."""
+def weak_swing_up(robot) -> tuple[PhaseSpec, Trajectory]:
+    """A swing-up from the dead hang with a weak shoulder, planned (sequential mode,
+    a 120 s ladder budget): the phase and the plan."""
     weak = edit_robot(robot, efforts={"shoulder_joint": WEAK_TORQUE})
-    spec = PhaseSpec(weak, (1.5, 0.0), 30, (np.zeros(2), np.zeros(2)))
-    return spec, solve_step(spec, Transcription(), SolverOptions(), guess="auto", seed=0,
-                            budget=120.0)
+    spec = TraverseSpec(weak, BarLayout.equal(1.5, 2), mode="sequential", retry_budget=120.0)
+    return build_graph(spec).phases[0], plan_traverse(spec)
 
 
 def test_first_rung_is_the_plain_solve(robot) -> None:
@@ -39,27 +45,47 @@ def test_first_rung_is_the_plain_solve(robot) -> None:
 
 @pytest.mark.slow
 def test_ladder_recovers_a_swing_up_that_fails_first(weak_swing_up) -> None:
-    """The plain solve of the weak swing-up fails; the ladder returns a solution that
-    keeps the torque limit, catches the bar at rest and verifies after refinement."""
-    spec, out = weak_swing_up
-    assert not out.attempts[0].success
-    assert out.result is not None and out.error is None
-    res = out.result
-    assert np.max(np.abs(res.tau)) <= WEAK_TORQUE + 1e-6
-    assert np.allclose(res.v[-1], 0.0, atol=1e-8)
-    assert res.verification is not None and res.verification.hand_error < 1e-6
-    for _ in range(3):
-        if res.verification.max_state_error < 1e-3:
-            break
-        res = refine(res)
-    assert res.verification.max_state_error < 1e-3
+    """The plain solve of the weak swing-up fails; the planner's ladder finds a plan
+    that is a success (converged and verified within the traverse's tolerance), keeps
+    the torque limit and catches the bar at rest, and a fresh re-integration of the
+    plan agrees with its recorded error."""
+    _, traj = weak_swing_up
+    attempts = traj.stats["phase_attempts"][0]
+    assert not attempts[0]["success"] and any(a["success"] for a in attempts[1:])
+    assert traj.stats["success"] is True and traj.verification["verified"] is True
+    assert np.max(np.abs(traj.tau)) <= WEAK_TORQUE + 1e-6
+    assert np.allclose(traj.v[-1], 0.0, atol=1e-8)
+    errors = [r.max_state_error for r in verify_trajectory(traj)]
+    assert max(errors) <= traj.verification["tolerance"]
+    assert max(r.hand_error for r in verify_trajectory(traj)) < 1e-6
 
 
 @pytest.mark.slow
 def test_multi_swing_step_is_found(weak_swing_up) -> None:
     """Where one swing is not enough, the ladder's plan pumps: it lasts longer than the
     default window allows and the grip velocity reverses several times."""
-    spec, out = weak_swing_up
-    assert out.result is not None
-    assert out.result.duration > max_duration(spec, 0.05)
-    assert swing_count(out.result.v[:, 0]) >= 3
+    spec, traj = weak_swing_up
+    assert traj.duration > max_duration(spec, 0.05)
+    assert swing_count(traj.v[:, 0]) >= 3
+
+
+def test_a_failed_refinement_counts_as_a_failed_rung(robot) -> None:
+    """When finishing (refining) the first rung's result fails, that rung is recorded
+    as failed with status "refinement: <the failure's status>", the ladder climbs, and
+    the result kept is a later rung's, finished."""
+    spec = PhaseSpec(robot, (1.5, 0.0), 20, hanging_from_two_bars(robot, 1.5))
+    calls: list[PhaseResult] = []
+
+    def finish(res: PhaseResult) -> tuple[PhaseResult, int]:
+        calls.append(res)
+        if len(calls) == 1:
+            raise PlanningFailed("Maximum_Iterations_Exceeded", {}, None)
+        return res, 2
+
+    out = solve_step(spec, Transcription(), SolverOptions(), guess="auto", seed=3, budget=30,
+                     finish=finish)
+    first = out.attempts[0]
+    assert first.status == "refinement: Maximum_Iterations_Exceeded" and not first.success
+    assert len(out.attempts) >= 2 and out.attempts[-1].success
+    assert out.result is calls[-1] and len(calls) >= 2 and out.refinements == 2
+    assert out.error is None

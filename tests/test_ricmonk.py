@@ -25,6 +25,7 @@ from monkeybar_pin import (
 )
 from monkeybar_pin.errors import ModelStructureError
 from monkeybar_pin.ocp.edges import ImpactCatch
+from monkeybar_pin.ocp.graph import build_graph
 from monkeybar_pin.ocp.problem import CostWeights, Transcription
 from monkeybar_pin.robot.dynamics import free_root_model, free_root_visuals
 from monkeybar_pin.robot.model import Robot, robots_dir
@@ -108,6 +109,36 @@ def test_the_residual_resolves_a_five_percent_mass_error(ricmonk) -> None:
         residual(ricmonk, rows))
 
 
+def joint_limit_excess(spec: TraverseSpec, q: np.ndarray, phase: np.ndarray) -> float:
+    """Largest excess [rad] of a plan's joint angles ``q`` over the URDF's position limits.
+
+    The knots of phase ``p`` (``phase == p``) are checked against the limits of the
+    model that phase is planned in (the robot or its re-rooted twin); joints without
+    a range (lower = upper) are skipped. Negative when every angle is strictly inside.
+    """
+    robots = build_graph(spec).robots
+    worst = -np.inf
+    for p in np.unique(phase):
+        model = robots[int(p)].model
+        lo, hi = model.lowerPositionLimit, model.upperPositionLimit
+        ranged = lo < hi
+        qp = q[phase == p][:, ranged]
+        worst = max(worst, float(np.max(np.maximum(lo[ranged] - qp, qp - hi[ranged]))))
+    return worst
+
+
+def test_joint_limit_excess_sees_a_violation(ricmonk) -> None:
+    """The limit check resolves a violation: one knot 0.1 rad past the middle joint's
+    upper limit reads as 0.1 rad over; in the re-rooted phase that joint's limit is
+    another's, and the same angles are within it."""
+    spec = TraverseSpec(ricmonk, BarLayout.equal(0.34, 4), start="two_bars")
+    hi = ricmonk.model.upperPositionLimit
+    q = np.zeros((5, 3))
+    q[2, 1] = hi[1] + 0.1
+    assert joint_limit_excess(spec, q, np.zeros(5, int)) == pytest.approx(0.1)
+    assert joint_limit_excess(spec, q, np.ones(5, int)) < 0
+
+
 @pytest.mark.slow
 def test_ricmonk_swing_along_its_ladder_verifies(ricmonk) -> None:
     """From hanging on two bars 0.34 m apart, one swing to the next bar within 6 N m,
@@ -118,9 +149,10 @@ def test_ricmonk_swing_along_its_ladder_verifies(ricmonk) -> None:
     spec = TraverseSpec(ricmonk, BarLayout.equal(0.34, 3), start="two_bars", mode="sequential",
                         swing_knots=40, transcription=tr)
     traj = plan_traverse(spec)
-    assert traj.verification["max_state_error"] < 1e-3
+    assert traj.stats["success"] and traj.verification["max_state_error"] < 1e-3
     assert traj.verification["max_hand_error"] < 1e-6
     assert np.abs(traj.tau).max() <= 6.0 + 1e-6 and np.abs(traj.v).max() <= 12.0 + 1e-6
+    assert joint_limit_excess(spec, traj.q, traj.phase) <= 1e-6
     assert traj.roles == {"grip_hand": "hook_1", "free_hand": "hook_2", "shoulder": "tail"}
 
 
@@ -187,7 +219,8 @@ def test_ricmonk_ladder_traverse_from_dead_hang_verifies() -> None:
     assert len(spec.layout) == 5 and spec.start == "dead_hang"
     traj = plan_traverse(spec)
     assert traj.n_phases == 4
-    assert traj.verification["max_state_error"] < 1e-3
+    assert traj.stats["success"] and traj.verification["max_state_error"] < 1e-3
     assert traj.verification["max_hand_error"] < 1e-6
     assert np.abs(traj.tau).max() <= 6.0 + 1e-6 and np.abs(traj.v).max() <= 12.0 + 1e-6
     assert spec.transcription.joint_limits and spec.transcription.max_speed == 12.0
+    assert joint_limit_excess(spec, traj.q, traj.phase) <= 1e-6
