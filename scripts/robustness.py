@@ -5,14 +5,21 @@ to +-0.4 m) and robots (shoulder 0.5-6 kg, each hand 0.5-2 kg, nominal 1 m arms)
 Each layout is planned with ``monkeybar plan``'s defaults (``plan_traverse`` of a
 default ``TraverseSpec``) for each catch and several seeds (the layout's own seed
 and the next ones). Printed: the share of (layout, seed, catch) runs that plan and
-verify below 1e-3, median and p90 wall time (6-bar layouts and all), failure
-reasons, and what the retry ladder spent. A sample of the diagnosed failures is
-re-solved with a long horizon (six pendulum periods) from many starts, to check
-that a step called infeasible is. Quality: how often a plan lands within 1% of the
-best effort over many seeds, on the paper's nine traverses and on random layouts.
+verify within their tolerance (``TraverseSpec.max_state_error``), median and p90
+wall time (6-bar layouts and all), failure reasons, and what the retry ladder spent.
+A sample of the diagnosed failures is re-solved with a long horizon (six pendulum
+periods) from many starts, to check that a step called infeasible is. Quality: how
+often a plan lands within 1% of the best effort over many seeds, on the paper's nine
+traverses and on random layouts.
+
+``--check`` exits 1 when a claim of the report no longer holds (every run planned
+and verified, each re-checked diagnosis confirmed); it checks the results just
+computed or read back with ``--from-json``.
 
     python scripts/robustness.py --json out/robustness.json --markdown docs/robustness.md
     python scripts/robustness.py --from-json out/robustness.json --markdown docs/robustness.md
+    python scripts/robustness.py --from-json out/robustness.json --check
+    python scripts/robustness.py --quick --check
 """
 
 from __future__ import annotations
@@ -27,6 +34,7 @@ from typing import Any
 
 import numpy as np
 from paper.cases import traverse_cases  # scripts/paper, next to this script
+from study_checks import Claim, count_claim, guard_line, verdict
 
 from monkeybar_pin.errors import PlanningFailed, UnreachableBar
 from monkeybar_pin.ocp.graph import TraverseSpec
@@ -36,11 +44,23 @@ from monkeybar_pin.ocp.layout import BarLayout
 from monkeybar_pin.ocp.phase import solve_phase
 from monkeybar_pin.ocp.planner import plan_traverse
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
+from monkeybar_pin.ocp.verify import DEFAULT_TOLERANCE
 from monkeybar_pin.robot.editing import edit_robot
 from monkeybar_pin.robot.model import Robot, nominal_robot
 
-TOLERANCE = 1e-3
-"""A plan counts when it verifies below this state error [rad, rad/s]."""
+BARS = (4, 8)
+"""Fewest and most bars of a generated layout."""
+SPACING = (0.8, 1.95)
+"""Range of the horizontal bar spacings [m]."""
+HEIGHT_STEP = 0.4
+"""Largest height step between neighbouring bars [m]."""
+SHOULDER_MASS = (0.5, 6.0)
+"""Range of the shoulder mass [kg]."""
+HAND_MASS = (0.5, 2.0)
+"""Range of each hand's mass [kg]."""
+WITHIN = 0.01
+"""A plan of the quality study is "within" when its effort is at most this much above
+the best found (relative)."""
 
 
 @dataclass(frozen=True)
@@ -75,11 +95,13 @@ def generate(count: int, base_seed: int = 2026) -> list[LayoutCase]:
     cases = []
     for i in range(count):
         rng = np.random.default_rng([base_seed, i])
-        bars = int(rng.integers(4, 9))
-        spacings = rng.uniform(0.8, 1.95, bars - 1)
-        heights = np.concatenate([[0.0], np.cumsum(rng.uniform(-0.4, 0.4, bars - 1))])
-        masses = {"shoulder": float(rng.uniform(0.5, 6.0)),
-                  "hand1": float(rng.uniform(0.5, 2.0)), "hand2": float(rng.uniform(0.5, 2.0))}
+        bars = int(rng.integers(BARS[0], BARS[1] + 1))
+        spacings = rng.uniform(*SPACING, bars - 1)
+        heights = np.concatenate([[0.0], np.cumsum(rng.uniform(-HEIGHT_STEP, HEIGHT_STEP,
+                                                               bars - 1))])
+        masses = {"shoulder": float(rng.uniform(*SHOULDER_MASS)),
+                  "hand1": float(rng.uniform(*HAND_MASS)),
+                  "hand2": float(rng.uniform(*HAND_MASS))}
         cases.append(LayoutCase(i, int(rng.integers(0, 10_000)),
                                 tuple(round(float(s), 3) for s in spacings),
                                 tuple(round(float(h), 3) for h in heights), masses))
@@ -87,25 +109,33 @@ def generate(count: int, base_seed: int = 2026) -> list[LayoutCase]:
 
 
 def run_one(robot: Robot, layout: BarLayout, catch: str, seed: int) -> dict[str, Any]:
-    """Plan once with the defaults; the outcome as a row."""
+    """Plan once with the defaults; the outcome as a row.
+
+    A run counts (``verified``) when the plan is a success: converged and verified
+    within the spec's own tolerance, recorded as ``tolerance``. A plan that converged
+    above it is refused by the planner (reason ``"verification"``); its error is kept.
+    """
     spec = TraverseSpec(robot, layout, catch=catch, seed=seed)
     t0, c0 = time.perf_counter(), time.process_time()
-    row: dict[str, Any] = {"catch": catch, "seed": seed, "bars": len(layout)}
+    row: dict[str, Any] = {"catch": catch, "seed": seed, "bars": len(layout),
+                           "tolerance": spec.max_state_error}
     try:
         traj = plan_traverse(spec)
     except (PlanningFailed, UnreachableBar) as err:
         reason = "reach" if isinstance(err, UnreachableBar) else (err.reason or "solver")
         row.update(success=False, verified=False, reason=reason, message=str(err))
+        if isinstance(err, PlanningFailed) and err.trajectory is not None:
+            row["max_state_error"] = err.trajectory.verification["max_state_error"]
         row["wall"], row["cpu"] = time.perf_counter() - t0, time.process_time() - c0
         row["error"] = err
         return row
     ladder = traj.stats["ladder"]
-    error = traj.verification["max_state_error"]
-    row.update(success=True, verified=bool(error < TOLERANCE), max_state_error=error,
+    row.update(success=bool(traj.stats["success"]), verified=bool(traj.stats["success"]),
+               max_state_error=traj.verification["max_state_error"],
                effort=traj.stats["total_effort"], wall=time.perf_counter() - t0,
                cpu=time.process_time() - c0,
                extra_solves=ladder["extra_solves"], extra_time=ladder["extra_time"],
-               fallback=ladder["fallback"], reason=None if error < TOLERANCE else "accuracy")
+               fallback=ladder["fallback"], reason=None)
     return row
 
 
@@ -161,7 +191,7 @@ def constructed_checks(log: str | None = None) -> list[dict[str, Any]]:
 
 
 def robustness(cases: list[LayoutCase], seeds: int, catches: tuple[str, ...],
-               check: int, log: str | None = None) -> dict[str, Any]:
+               recheck: int, log: str | None = None) -> dict[str, Any]:
     """Every case for every catch and seed; a sample of failures re-checked.
 
     With ``log``, each row is also appended to that JSON-lines file as it is done.
@@ -174,7 +204,7 @@ def robustness(cases: list[LayoutCase], seeds: int, catches: tuple[str, ...],
                 row = run_one(robot, layout, catch, case.seed + k)
                 row["layout"], row["warm"] = case.index, k > 0
                 err = row.pop("error", None)
-                if isinstance(err, PlanningFailed) and len(checked) < check:
+                if isinstance(err, PlanningFailed) and len(checked) < recheck:
                     feasible = feasible_after_all(err)
                     checked.append({"layout": case.index, "catch": catch,
                                     "seed": row["seed"], "reason": row["reason"],
@@ -193,7 +223,7 @@ def robustness(cases: list[LayoutCase], seeds: int, catches: tuple[str, ...],
 
 def quality(named: dict[str, tuple[Robot, BarLayout]], seeds: int,
             log: str | None = None) -> list[dict[str, Any]]:
-    """Per case: efforts over ``seeds`` seeds, and how many land within 1% of the best.
+    """Per case: efforts over ``seeds`` seeds, and how many land within :data:`WITHIN` of the best.
 
     With ``log``, each case is also appended to that JSON-lines file as it is done.
     """
@@ -209,9 +239,11 @@ def quality(named: dict[str, tuple[Robot, BarLayout]], seeds: int,
         ok = [e for e in efforts if np.isfinite(e)]
         best = min(ok) if ok else float("nan")
         out.append({"case": name, "seeds": seeds, "best": best, "default": efforts[0],
-                    "default_within": bool(efforts[0] <= 1.01 * best),
-                    "within": sum(e <= 1.01 * best for e in ok), "failed": seeds - len(ok)})
-        print(f"quality {name}: {out[-1]['within']}/{seeds} within 1% of {best:.2f}",
+                    "default_within": bool(efforts[0] <= (1 + WITHIN) * best),
+                    "within": sum(e <= (1 + WITHIN) * best for e in ok),
+                    "failed": seeds - len(ok)})
+        print(f"quality {name}: {out[-1]['within']}/{seeds} within {100 * WITHIN:g}% of "
+              f"{best:.2f}",
               flush=True)
         if log:
             with open(log, "a") as f:
@@ -261,16 +293,66 @@ def _timing(rows: list[dict[str, Any]]) -> dict[str, float] | None:
             "verified": sum(bool(r.get("verified")) for r in six)}
 
 
-def markdown(data: dict[str, Any], command: str, produced_by: str = "") -> str:
-    """The ``docs/robustness.md`` report."""
+def _arm_lengths() -> str:
+    """The nominal robot's arm lengths [m], e.g. ``"1"`` (all equal) or ``"1/0.8"``."""
+    lengths = sorted({round(v, 6) for v in nominal_robot().link_lengths.values()})
+    return "/".join(f"{v:g}" for v in lengths)
+
+
+def tolerances(rows: list[dict[str, Any]]) -> str:
+    """The tolerances the runs were held to, e.g. ``"0.001"``.
+
+    Rows saved before the tolerance was recorded were held to the default.
+    """
+    held = sorted({float(r.get("tolerance", DEFAULT_TOLERANCE)) for r in rows}) or [
+        DEFAULT_TOLERANCE]
+    return ", ".join(f"{t:g}" for t in held)
+
+
+def claims(data: dict[str, Any]) -> list[Claim]:
+    """The report's claims, from its results.
+
+    Every run planned and verified (overall and per catch), each verified run within
+    its tolerance, every re-checked or constructed diagnosis confirmed (no solution
+    found where the planner gave up).
+    """
+    s, rows = summarise(data), data["rows"]
+    out = [count_claim("runs planned and verified", s["planned"], s["runs"])]
+    out += [count_claim(f"{catch} catch runs planned and verified", good, n)
+            for catch, (good, n) in s["per_catch"].items()]
+    ok = [r for r in rows if r.get("verified")]
+    out.append(count_claim("verified runs whose error is within their tolerance",
+                           sum(r["max_state_error"] <= r.get("tolerance", DEFAULT_TOLERANCE)
+                               for r in ok), len(ok)))
+    if data["checked"]:
+        out.append(count_claim("re-checked diagnosed failures without a solution",
+                               sum(not c["feasible_after_all"] for c in data["checked"]),
+                               len(data["checked"])))
+    diagnosed = [c for c in data.get("constructed", []) if c["reason"] is not None]
+    if data.get("constructed"):
+        out.append(count_claim("constructed torque-starved steps diagnosed",
+                               len(diagnosed), len(data["constructed"])))
+        out.append(count_claim("constructed diagnoses confirmed (no solution)",
+                               sum(not c["feasible_after_all"] for c in diagnosed),
+                               len(diagnosed)))
+    return out
+
+
+def markdown(data: dict[str, Any], command: str, produced_by: str = "",
+             check: str = "python scripts/robustness.py --check") -> str:
+    """The ``docs/robustness.md`` report; ``check`` is the command guarding its claims."""
     s = summarise(data)
     lines = ["# Robustness", "", f"Generated by `{command}`; do not edit by hand."
              + (f" Data: {produced_by}." if produced_by else ""), "",
-             "Random layouts from the seeded generator of `scripts/robustness.py`: 4-8 bars, "
-             "spacing 0.8-1.95 m, height steps up to +-0.4 m, shoulder 0.5-6 kg, each hand "
-             "0.5-2 kg, nominal 1 m arms. Every layout is planned with the defaults for each "
+             guard_line(check, "python scripts/robustness.py --quick --check"), "",
+             "Random layouts from the seeded generator of `scripts/robustness.py`: "
+             f"{BARS[0]}-{BARS[1]} bars, spacing {SPACING[0]:g}-{SPACING[1]:g} m, height "
+             f"steps up to +-{HEIGHT_STEP:g} m, shoulder {SHOULDER_MASS[0]:g}-"
+             f"{SHOULDER_MASS[1]:g} kg, each hand {HAND_MASS[0]:g}-{HAND_MASS[1]:g} kg, "
+             f"nominal {_arm_lengths()} m arms. Every layout is planned with the defaults for each "
              "catch and each seed (the layout's own seed and the next ones); a run counts "
-             f"when it plans and verifies below {TOLERANCE:g}. Times per plan: wall time "
+             "when it plans and verifies within its tolerance (`max_state_error` "
+             f"{tolerances(data['rows'])}). Times per plan: wall time "
              "on a shared two-core machine (other jobs ran alongside, so wall time is "
              "inflated) and the process's CPU time, solver builds included (the first "
              "seed of a layout and catch builds the solvers of its robot; the later seeds "
@@ -331,8 +413,10 @@ def markdown(data: dict[str, Any], command: str, produced_by: str = "") -> str:
         lines.append(f"- {c['case']}: {c['reason']} ({c['diagnosis']}); re-check: {verdict}")
     lines += ["", "## Quality over seeds", "",
               "Efforts of plans over many seeds; `within` counts the seeds whose plan is "
-              "within 1% of the best effort found, `default` whether seed 0 is.", "",
-              "| case | seeds | best effort | seed 0 | default within 1% | within 1% | failed |",
+              f"within {100 * WITHIN:g}% of the best effort found, `default` whether seed 0 "
+              "is.", "",
+              f"| case | seeds | best effort | seed 0 | default within {100 * WITHIN:g}% | "
+              f"within {100 * WITHIN:g}% | failed |",
               "|---|---|---|---|---|---|---|"]
     for q in data.get("quality", []):
         lines.append(f"| {q['case']} | {q['seeds']} | {q['best']:.2f} | {q['default']:.2f} | "
@@ -346,7 +430,9 @@ def main() -> int:
     ap.add_argument("--layouts", type=int, default=100)
     ap.add_argument("--seeds", type=int, default=3, help="seeds per layout and catch")
     ap.add_argument("--catches", default="rest,impact")
-    ap.add_argument("--check", type=int, default=5, help="diagnosed failures to re-check")
+    ap.add_argument("--recheck", type=int, default=5, help="diagnosed failures to re-check")
+    ap.add_argument("--check", action="store_true",
+                    help="exit 1 when a claim of the report no longer holds")
     ap.add_argument("--constructed", action="store_true",
                     help="also diagnose and re-check two constructed torque-starved steps")
     ap.add_argument("--quality-seeds", type=int, default=50)
@@ -396,7 +482,7 @@ def main() -> int:
         mine = [c for c in cases if c.index % shards == shard
                 and (args.bars is None or len(c.spacings) + 1 == args.bars)]
         data = robustness(mine[::-1] if args.reverse else mine, args.seeds,
-                          tuple(args.catches.split(",")), args.check, args.log)
+                          tuple(args.catches.split(",")), args.recheck, args.log)
         paper = traverse_cases()
         if args.quick:
             paper = dict(list(paper.items())[:1])
@@ -413,8 +499,22 @@ def main() -> int:
     if args.markdown:
         command = "python scripts/robustness.py " + " ".join(sys.argv[1:])
         with open(args.markdown, "w") as f:
-            f.write(markdown(data, command, args.produced_by))
-    return 0
+            f.write(markdown(data, command, args.produced_by, check_command(sys.argv[1:])))
+    return verdict(claims(data)) if args.check else 0
+
+
+def check_command(argv: list[str]) -> str:
+    """The command that checks the claims of the results ``argv`` makes or reads."""
+    kept, skip = [], False
+    for arg in argv:
+        if skip:
+            skip = False
+        elif arg in ("--markdown", "--json", "--log", "--produced-by"):
+            skip = True
+        elif arg != "--check" and not arg.startswith(("--markdown=", "--json=", "--log=",
+                                                     "--produced-by=")):
+            kept.append(arg)
+    return " ".join(["python scripts/robustness.py", *kept, "--check"])
 
 
 if __name__ == "__main__":

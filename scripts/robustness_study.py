@@ -2,10 +2,14 @@
 
 Plans the default traverse (6 bars 1.5 m apart) and an uneven-height one, scores
 each controller on the six standard sweeps (``monkeybar_pin.tracking.robustness``),
-runs the velocity-noise row (0.2 rad/s + 1 deg) with the state filter, counts the
+runs the velocity-noise row (:data:`NOISE`) with the state filter, counts the
 recovered misses of the model-error and delay sweeps and times the MPC re-plans.
 Generated; do not edit the Markdown by hand. ``--quick`` is a smoke run (3 bars,
-3 levels, 1 trial, no file unless ``--output``).
+3 levels, 1 trial, no file unless ``--output``). ``--check`` exits 1 when a claim of
+the report no longer holds (:func:`claims`: MPC scores at least TVLQR, TVLQR at
+least open loop, the filtered noise-weighted controllers complete the noisy
+traverses, every missed run is recovered); with ``--merge`` it checks the merged
+results.
 """
 
 from __future__ import annotations
@@ -18,6 +22,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+from study_checks import Claim, guard_line, verdict
 
 from monkeybar_pin import BarLayout, TraverseSpec, nominal_robot, plan_traverse
 from monkeybar_pin.ocp.trajectory import Trajectory, package_versions
@@ -42,6 +47,15 @@ ROOT = Path(__file__).resolve().parents[1]
 MPC = MPCOptions(budget=None)
 """The MPC of the scores: no wall-clock budget, so that they are reproducible."""
 HEIGHTS = [0.0, 0.2, -0.1, 0.3, 0.0, 0.1]
+NOISE = PerturbationSpec(velocity_noise=0.2, angle_noise_deg=1.0)
+"""The velocity-noise row's sensor noise [rad/s, deg] (with the default model error)."""
+RATES_ACCEL_STD = 1.0
+"""Acceleration noise [rad/s^2] of the noise row's angles-and-rates filter."""
+TIMING_KNOTS = 20
+"""Knots of the timed MPC re-plans."""
+ANGLES_ONLY = ("tvlqr, noise weights + EKF (angles only)",
+               "mpc, noise weights + EKF (angles only)")
+"""The noise row's controllers behind the scores' own filter."""
 
 
 def plans(quick: bool) -> dict[str, Trajectory]:
@@ -55,7 +69,7 @@ def plans(quick: bool) -> dict[str, Trajectory]:
 
 
 def noise_row(traj: Trajectory, trials: int, dt: float) -> dict[str, float]:
-    """Fraction of traverses completed under 0.2 rad/s + 1 deg noise, per controller.
+    """Fraction of traverses completed under :data:`NOISE`, per controller.
 
     The filters: angles and rates with ``accel_std = 1``, or the scores' own
     (:func:`~monkeybar_pin.tracking.robustness.filter_for`: angles only, ``accel_std =
@@ -64,18 +78,17 @@ def noise_row(traj: Trajectory, trials: int, dt: float) -> dict[str, float]:
     model = load_robot(traj.urdf)
     tvlqr = TVLQRController.from_trajectory(traj, model=model)
     robots = tuple(ph.robot for ph in tvlqr.phases)
-    spec = PerturbationSpec(velocity_noise=0.2, angle_noise_deg=1.0, noise_dt=dt)
-    fo = FilterOptions(period=dt, angle_std=float(np.deg2rad(1.0)), velocity_std=0.2,
-                       accel_std=1.0)
+    spec = replace(NOISE, noise_dt=dt)
+    fo = FilterOptions(period=dt, angle_std=float(np.deg2rad(spec.angle_noise_deg)),
+                       velocity_std=spec.velocity_noise, accel_std=RATES_ACCEL_STD)
     angles = filter_for(spec, dt)
     noisy = TVLQRController.from_trajectory(traj, NOISE_WEIGHTS, model=model)
     ctls = {"tvlqr (raw measurement)": lambda: tvlqr,
             "tvlqr + EKF (angles and rates)": lambda: Filtered(tvlqr, robots, fo),
             "tvlqr, noise weights + EKF (angles and rates)": lambda: Filtered(
                 noisy, robots, fo),
-            "tvlqr, noise weights + EKF (angles only)": lambda: Filtered(
-                noisy, robots, angles),
-            "mpc, noise weights + EKF (angles only)": lambda: Filtered(
+            ANGLES_ONLY[0]: lambda: Filtered(noisy, robots, angles),
+            ANGLES_ONLY[1]: lambda: Filtered(
                 MPCController(noisy, MPCOptions(budget=None)), robots, angles)}
     out = {}
     for name, make in ctls.items():
@@ -95,7 +108,7 @@ def noise_row(traj: Trajectory, trials: int, dt: float) -> dict[str, float]:
 def mpc_timing(traj: Trajectory, dt: float) -> dict[str, float]:
     """Re-plan wall times of one exact-model run over whole swings (compiled IPOPT)."""
     tvlqr = TVLQRController.from_trajectory(traj)
-    mpc = MPCController(tvlqr, MPCOptions(budget=None, window=None, knots=20))
+    mpc = MPCController(tvlqr, MPCOptions(budget=None, window=None, knots=TIMING_KNOTS))
     simulate(traj, mpc, options=SimOptions(control_dt=dt, rtol=1e-7, atol=1e-7))
     mpc.stats.solve_times.clear()
     mpc.stats.iterations.clear()
@@ -134,6 +147,42 @@ def recovery_counts(trajs: dict[str, Trajectory], all_scores: dict[str, Robustne
     return rows
 
 
+def claims(all_scores: dict[str, RobustnessScores], row: dict[str, float],
+           recovery: list[tuple[str, str, str, int, int]]) -> list[Claim]:
+    """The report's claims, from its results.
+
+    Per plan, MPC's overall score is at least TVLQR's and TVLQR's at least open
+    loop's (where both were scored); behind the scores' own filter the noise-weighted
+    controllers complete at least the protocol's pass fraction of the noisy
+    traverses; every missed run of the recovery section is completed with recovery.
+    """
+    out = []
+    for plan, sc in all_scores.items():
+        o = {c: sc.overall(c) for c in sc.results}
+        for better, worse in (("mpc", "tvlqr"), ("tvlqr", "open_loop")):
+            if better in o and worse in o:
+                out.append(Claim(f"{plan}: {better} scores at least {worse} "
+                                 f"({o[better]:.3f} against {o[worse]:.3f})",
+                                 o[better] >= o[worse]))
+    threshold = next(iter(all_scores.values())).options.threshold if all_scores else 1.0
+    for name in ANGLES_ONLY:
+        if name in row:
+            out.append(Claim(f"velocity-noise row, {name}: {100 * row[name]:.0f}% of the "
+                             f"traverses with every catch, at least {100 * threshold:.0f}%",
+                             row[name] >= threshold))
+    missed, done = sum(r[3] for r in recovery), sum(r[4] for r in recovery)
+    out.append(Claim(f"missed runs completed with recovery: {done} of {missed}", done == missed))
+    return out
+
+
+def check_command(args: argparse.Namespace) -> str:
+    """The one-process command that re-runs the report's configuration and checks it."""
+    if args.quick:
+        return "python scripts/robustness_study.py --quick --check"
+    return (f"python scripts/robustness_study.py --levels {args.levels} --trials {args.trials} "
+            f"--noise-trials {args.noise_trials} --check")
+
+
 def markdown(args: argparse.Namespace, all_scores: dict[str, RobustnessScores],
              row: dict[str, float], timing: dict[str, float], wall: float,
              recovery: list[tuple[str, str, str, int, int]]) -> str:
@@ -143,6 +192,8 @@ def markdown(args: argparse.Namespace, all_scores: dict[str, RobustnessScores],
              "Generated by `scripts/robustness_study.py" + (" --quick" if args.quick else "")
              + "`; do not edit by hand. Method: [tracking.md](tracking.md) (robustness "
              "scores, state filter, MPC, recovery).", "",
+             guard_line(check_command(args), "python scripts/robustness_study.py --quick "
+                        "--check"), "",
              f"Produced by `{' '.join(['scripts/robustness_study.py', *args.argv])}`, a "
              f"configuration with {opt.levels} levels per sweep from none to the maximum "
              + ("(the protocol's number) " if opt.levels == ScoreOptions().levels else
@@ -156,8 +207,9 @@ def markdown(args: argparse.Namespace, all_scores: dict[str, RobustnessScores],
              "noisy estimate. Control "
              f"sampled every {1e3 * opt.control_dt:g} ms (zero-order hold); TVLQR and MPC "
              "see the state through the EKF (angles only at the noisy-sensor levels, where "
-             "their gains are the lower noise weights); MPC re-plans at 50 Hz in the last "
-             "0.5 s before each catch, when the estimate's squared Mahalanobis distance from "
+             "their gains are the lower noise weights); MPC re-plans at "
+             f"{1 / MPCOptions().period:g} Hz in the last {MPCOptions().window:g} s before "
+             "each catch, when the estimate's squared Mahalanobis distance from "
              f"the tracked reference exceeds {MPCOptions().trigger:g} (`MPCOptions.trigger`), "
              "the free hand arriving no faster than "
              f"{MPCOptions().catch_speed:g} m/s, and keeps its last re-plan when one fails "
@@ -171,14 +223,19 @@ def markdown(args: argparse.Namespace, all_scores: dict[str, RobustnessScores],
                   f"Wall time {sc.wall_time:.0f} s."]
     missed = sum(r[3] for r in recovery)
     recovered = sum(r[4] for r in recovery)
-    lines += ["", "## Velocity-measurement noise 0.2 rad/s + 1 deg", "",
-              f"{args.noise_trials} trials on the first plan, with the default +-10% mass "
-              "and inertia error and 1 deg initial error of `monkeybar track`; noise "
+    angles = filter_for(replace(NOISE, noise_dt=opt.control_dt), opt.control_dt)
+    lines += ["", f"## Velocity-measurement noise {NOISE.velocity_noise:g} rad/s + "
+              f"{NOISE.angle_noise_deg:g} deg", "",
+              f"{args.noise_trials} trials on the first plan, with the default "
+              f"+-{100 * NOISE.mass_error:g}% mass and +-{100 * NOISE.inertia_error:g}% "
+              f"inertia error and {NOISE.initial_error_deg:g} deg initial error of "
+              "`monkeybar track`; noise "
               "independent per sample. Noise weights: q = "
               f"{NOISE_WEIGHTS.q}, qf = {NOISE_WEIGHTS.qf}, hand = {NOISE_WEIGHTS.hand:g} "
               "(lower final gains, which amplify the estimate's error less); the "
-              "angles-and-rates filter has accel_std = 1 rad/s^2, the angles-only one "
-              "0.2 rad/s^2. Traverses with every catch made:", "",
+              f"angles-and-rates filter has accel_std = {RATES_ACCEL_STD:g} rad/s^2, the "
+              f"angles-only one {angles.accel_std:g} rad/s^2. Traverses with every catch "
+              "made:", "",
               "| controller | all caught |", "|---|---|"]
     lines += [f"| {k} | {100 * v:.0f}% |" for k, v in row.items()]
     lines += ["", "## Recovery", "",
@@ -194,7 +251,7 @@ def markdown(args: argparse.Namespace, all_scores: dict[str, RobustnessScores],
     lines += ["",
               "## MPC re-plan time", "",
               f"Exact-model run on the first plan, re-planning over the whole swing with "
-              f"20 knots, compiled IPOPT (C code, {timing['n']:.0f} re-plans, median "
+              f"{TIMING_KNOTS} knots, compiled IPOPT (C code, {timing['n']:.0f} re-plans, median "
               f"{timing['iterations']:.0f} iterations, {timing['failures']:.0f} failed):", "",
               "| solver | median [ms] | p99 [ms] | max [ms] |", "|---|---|---|---|",
               f"| IPOPT (codegen) | {1e3 * timing['median']:.1f} | {1e3 * timing['p99']:.1f} "
@@ -217,6 +274,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="pickle the results here (to --merge runs of --plan 0 and 1)")
     parser.add_argument("--merge", type=Path, nargs="+", default=None,
                         help="write the report from the pickles of --save runs")
+    parser.add_argument("--check", action="store_true",
+                        help="exit 1 when a claim of the report no longer holds")
     args = parser.parse_args(argv)
     args.argv = [f"--levels {args.levels} --trials {args.trials} --noise-trials "
                  f"{args.noise_trials}"] + (["(one process per --plan, then --merge)"]
@@ -232,7 +291,7 @@ def main(argv: list[str] | None = None) -> int:
         text = markdown(args, merged, first["row"], first["timing"],
                         sum(part["wall"] for part in parts) + time.perf_counter() - t0, rec)
         (args.output or ROOT / "docs" / "robustness_control.md").write_text(text)
-        return 0
+        return verdict(claims(merged, first["row"], rec)) if args.check else 0
     opt = (ScoreOptions(levels=3, trials=1, sweeps=("model_error", "delay"), recover=False)
            if args.quick else ScoreOptions(levels=args.levels, trials=args.trials,
                                            recover=False))
@@ -267,7 +326,7 @@ def main(argv: list[str] | None = None) -> int:
         output.write_text(markdown(args, all_scores, row, timing, time.perf_counter() - t0,
                                    rec))
         print(f"wrote {output}")
-    return 0
+    return verdict(claims(all_scores, row, rec)) if args.check else 0
 
 
 if __name__ == "__main__":
