@@ -12,6 +12,7 @@
    3 N m) with Lobatto and with Hermite-Simpson, each with verified refinement.
 
 Prints Markdown; ``--markdown PATH`` also writes it (``docs/acromonk.md``).
+``--check`` exits 1 when a claim of the report no longer holds (:func:`claims`).
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 from scipy.integrate import solve_ivp
+from study_checks import Claim, count_claim, guard_line, verdict
 
 from monkeybar_pin import BarLayout, acromonk_robot, edit_robot, load_scenario, plan_traverse
 from monkeybar_pin.errors import PlanningFailed
@@ -34,6 +36,10 @@ REPO = Path(__file__).resolve().parents[1]
 ROWS = REPO / "tests" / "data" / "acromonk_bf_collocation.csv"
 SCENARIO = REPO / "scenarios" / "acromonk.toml"
 MOVING = {"hook_1": 1.0419, "link_2": 0.49759, "hook_2": 0.1009}  # [kg], from the URDF
+MISMATCH = 0.15
+"""The claim: the URDF gives the published plan's accelerations to within this [rad/s^2]."""
+RESOLUTION = 10.0
+"""The claim: a 5 % mass error of any moving link shows up at least this many times larger."""
 
 
 def _columns(path: Path) -> dict[str, np.ndarray]:
@@ -50,8 +56,12 @@ def mismatch(robot: Robot, rows: dict[str, np.ndarray]) -> float:
                for q, v, a, u in zip(rows["q"], rows["v"], rows["a"], rows["tau"], strict=True))
 
 
-def model_section(robot: Robot) -> list[str]:
-    """Section 1: accelerations at the published collocation points."""
+def model_section(robot: Robot, found: dict[str, float] | None = None) -> list[str]:
+    """Section 1: accelerations at the published collocation points.
+
+    ``found`` (if given) receives the mismatch of the URDF (``"nominal"``) and the
+    smallest of a 5 % heavier link (``"heavier"``) [rad/s^2].
+    """
     rows = _columns(ROWS)
     out = ["## 1. Model against AcroMonk's own plan", "",
            f"{len(rows['t'])} rows of the published back-forward swing at its collocation "
@@ -64,6 +74,8 @@ def model_section(robot: Robot) -> list[str]:
         heavier = edit_robot(robot, masses={link: 1.05 * mass})
         worst.append(mismatch(heavier, rows))
         out.append(f"| {link} 5 % heavier | {worst[-1]:.3f} |")
+    if found is not None:
+        found.update(nominal=nominal, heavier=min(worst))
     return out + ["", f"The URDF's dynamics are the plan's to within the rows' time offset; "
                   f"a 5 % mass error shows up {min(worst) / nominal:.0f} times larger.", ""]
 
@@ -101,14 +113,24 @@ def published_section(robot: Robot, folder: Path) -> list[str]:
                   "tumbled away from the plan.", ""]
 
 
-def plan_section(bars: int, schemes: tuple[str, ...]) -> list[str]:
-    """Section 3: the ladder scenario with each scheme."""
+def plan_section(bars: int, schemes: tuple[str, ...],
+                 outcomes: list[tuple[str, bool]] | None = None) -> list[str]:
+    """Section 3: the ladder scenario with each scheme.
+
+    ``outcomes`` (if given) receives ``(label, success)`` per plan, and last the
+    unrefined plan at the scenario's own knots (label ``"unrefined"``).
+    """
     base = load_scenario(SCENARIO)
+    outcomes = [] if outcomes is None else outcomes
+    spacing = float(np.diff(base.layout.array[:, 0])[0])
+    limits = "/".join(f"{t:g}" for t in base.robot.torque_limits)
     out = ["## 3. Ladder plans", "",
-           f"`scenarios/acromonk.toml` with {bars} bars 0.34 m apart, from hanging on two "
-           "bars, elbow limit 3 N m, torque weight 100, verified refinement (1.5x the "
-           "intervals until the re-integrated error is below 1e-3: up to 3 rounds on the "
-           "phase-by-phase seeds, then up to 3 on the graph).", "",
+           f"`scenarios/acromonk.toml` with {bars} bars {spacing:g} m apart, from hanging "
+           f"on two bars, elbow limit {limits} N m, torque weight "
+           f"{base.transcription.weights.tau:g}, verified refinement (more intervals until "
+           f"the re-integrated error is within {base.max_state_error:g}: up to "
+           f"{base.refinements} rounds on the phase-by-phase seeds, then up to "
+           f"{base.refinements} on the graph).", "",
            "| scheme | catch | status | knots per phase | swing durations [s] | "
            "peak torque [N m] | verified error | wall [s] |", "|---|---|---|---|---|---|---|---|"]
     for scheme in schemes:
@@ -121,17 +143,52 @@ def plan_section(bars: int, schemes: tuple[str, ...]) -> list[str]:
             except PlanningFailed as err:
                 out.append(f"| {scheme} | {catch} | {err.status} | | | | | "
                            f"{time.perf_counter() - t0:.1f} |")
+                outcomes.append((f"{scheme}, {catch}", False))
                 continue
+            outcomes.append((f"{scheme}, {catch}", bool(traj.stats["success"])))
             wall = time.perf_counter() - t0
             knots = [traj.phase_slice(p).stop - traj.phase_slice(p).start
                      for p in range(traj.n_phases)]
             durations = ", ".join(f"{d:.2f}" for d in traj.stats["phase_durations"])
-            out.append(f"| {scheme} | {catch} | converged | {'+'.join(map(str, knots))} | "
+            out.append(f"| {scheme} | {catch} | {traj.stats['status']} | "
+                       f"{'+'.join(map(str, knots))} | "
                        f"{durations} | {np.abs(traj.tau).max():.2f} | "
                        f"{traj.verification['max_state_error']:.1e} | {wall:.1f} |")
-    return out + ["", "The paper-sized knot counts (20 per swing) do not verify for AcroMonk; "
-                  "the table shows how many knots each scheme needed to reach 1e-3. Wall "
-                  "time includes building the solvers.", ""]
+    unrefined = replace(base, layout=BarLayout.equal(spacing, bars), refinements=0)
+    try:
+        plan_traverse(unrefined)
+        verifies = True
+    except PlanningFailed:
+        verifies = False
+    outcomes.append(("unrefined", verifies))
+    return out + ["", f"The paper-sized knot counts ({base.swing_knots} per swing, "
+                  f"{base.transcription.scheme} without refinement) "
+                  + ("verify" if verifies else "do not verify") + " for AcroMonk; the table "
+                  "shows how many knots each scheme needed to reach "
+                  f"{base.max_state_error:g}. Wall time includes building the solvers.", ""]
+
+
+def claims(model: dict[str, float], outcomes: list[tuple[str, bool]]) -> list[Claim]:
+    """The report's claims, from its results.
+
+    The URDF gives the published accelerations within :data:`MISMATCH`; a 5 % mass
+    error of any moving link shows up at least :data:`RESOLUTION` times larger; every
+    ladder plan is a success (converged and verified); the scenario's own knots do
+    not verify without refinement.
+    """
+    plans = [(label, ok) for label, ok in outcomes if label != "unrefined"]
+    unrefined = dict(outcomes).get("unrefined")
+    out = [Claim(f"acceleration mismatch of the URDF {model['nominal']:.3f} rad/s^2, below "
+                 f"{MISMATCH:g}", model["nominal"] < MISMATCH),
+           Claim(f"a 5 % mass error shows up {model['heavier'] / model['nominal']:.0f} times "
+                 f"larger, at least {RESOLUTION:g}",
+                 model["heavier"] >= RESOLUTION * model["nominal"]),
+           count_claim("ladder plans that are a success", sum(ok for _, ok in plans),
+                       len(plans))]
+    if unrefined is not None:
+        out.append(Claim("the scenario's own knots do not verify without refinement",
+                         not unrefined))
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -143,6 +200,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true",
                         help="model check and 3 bars with Lobatto only")
     parser.add_argument("--markdown", type=Path, default=None, help="also write the report")
+    parser.add_argument("--check", action="store_true",
+                        help="exit 1 when a claim of the report no longer holds")
     args = parser.parse_args(argv)
     robot = acromonk_robot()
     command = "python scripts/acromonk_study.py" + (" --quick" if args.quick else "") + (
@@ -152,17 +211,21 @@ def main(argv: list[str] | None = None) -> int:
              "(BSD-3-Clause; `robots/LICENSE.acromonk`). `robots/acromonk.urdf` is derived "
              "from its published URDF by `scripts/derive_acromonk.py`.", "",
              f"Generated by `{command}` (DIR: AcroMonk's "
-             "`data/trajectories/direct_collocation`); do not edit.", ""]
-    lines += model_section(robot)
+             "`data/trajectories/direct_collocation`); do not edit. "
+             + guard_line("python scripts/acromonk_study.py --check",
+                          "python scripts/acromonk_study.py --quick --check"), ""]
+    model: dict[str, float] = {}
+    outcomes: list[tuple[str, bool]] = []
+    lines += model_section(robot, model)
     if args.published is not None:
         lines += published_section(robot, args.published)
-    lines += (plan_section(3, ("lobatto5",)) if args.quick
-              else plan_section(6, ("lobatto5", "hermite_simpson")))
+    lines += (plan_section(3, ("lobatto5",), outcomes) if args.quick
+              else plan_section(6, ("lobatto5", "hermite_simpson"), outcomes))
     text = "\n".join(lines)
     print(text)
     if args.markdown is not None:
         args.markdown.write_text(text)
-    return 0
+    return verdict(claims(model, outcomes)) if args.check else 0
 
 
 if __name__ == "__main__":

@@ -16,6 +16,8 @@ with our Pinocchio dynamics of the URDF:
    TVLQR in the hybrid simulator. Figures in ``docs/figures/ricmonk_*.png``.
 
 Prints Markdown; ``--markdown PATH`` also writes it (``docs/ricmonk.md``).
+``--check`` exits 1 when a claim of the report no longer holds (:func:`claims`);
+``--quick`` skips the ladder traverse.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 from scipy.integrate import solve_ivp
+from study_checks import Claim, count_claim, guard_line, verdict
 
 from monkeybar_pin import (
     BarLayout,
@@ -40,6 +43,7 @@ from monkeybar_pin import (
     ricmonk_robot,
     simulate,
 )
+from monkeybar_pin.ocp.graph import build_graph
 from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.viz.plots import plot_strobe, plot_torque
@@ -74,7 +78,37 @@ def residual(robot: Robot, rows: dict[str, np.ndarray]) -> np.ndarray:
                                            strict=True)])
 
 
-def model_section(robot: Robot) -> list[str]:
+RESIDUAL_MEDIAN = 3e-3
+"""The claim: each published maneuver obeys the URDF to a median residual below this [N m]."""
+RESOLVED = ("tail", "hook_2")
+"""Links whose 5 % mass error the claim says the residual resolves."""
+RESOLUTION = 5.0
+"""The claim: such an error raises each maneuver's median residual at least this many times."""
+
+
+def model_results(robot: Robot) -> dict[str, dict[str, float]]:
+    """Per maneuver: rows, peak acceleration, median and largest residual [N m].
+
+    Also the median residual with each moving link 5 % heavier (key ``heavier <link>``).
+    """
+    heavier = {k: edit_robot(robot, masses={k: 1.05 * m}) for k, m in MOVING.items()}
+    out = {}
+    for name in MANEUVERS:
+        rows = published(name)
+        res = residual(robot, rows)
+        out[name] = {"rows": float(len(rows["t"])), "peak_accel": float(np.abs(rows["a"]).max()),
+                     "median": float(np.median(res)), "max": float(res.max()),
+                     **{f"heavier {k}": float(np.median(residual(h, rows)))
+                        for k, h in heavier.items()}}
+    return out
+
+
+def folds(model: dict[str, dict[str, float]], links: tuple[str, ...]) -> list[float]:
+    """How many times a 5 % heavier ``links`` raise each maneuver's median residual."""
+    return [r[f"heavier {k}"] / r["median"] for r in model.values() for k in links]
+
+
+def model_section(model: dict[str, dict[str, float]]) -> list[str]:
     """Section 1: the published rows against the URDF's inverse dynamics."""
     out = ["## 1. Model against RicMonk's own plans", "",
            "`M(q) a + b(q, v) - S tau` of `robots/ricmonk.urdf` at every published row "
@@ -84,18 +118,19 @@ def model_section(robot: Robot) -> list[str]:
            "| maneuver | rows | peak accel. [rad/s^2] | median | largest | "
            + " | ".join(f"median, {k} 5 % heavier" for k in MOVING) + " |",
            "|---|---|---|---|---|" + "---|" * len(MOVING)]
-    heavier = {k: edit_robot(robot, masses={k: 1.05 * m}) for k, m in MOVING.items()}
     for name, label in MANEUVERS.items():
-        rows = published(name)
-        res = residual(robot, rows)
-        worse = [float(np.median(residual(h, rows))) for h in heavier.values()]
-        out.append(f"| {name} ({label}) | {len(rows['t'])} | {np.abs(rows['a']).max():.0f} | "
-                   f"{np.median(res):.1e} | {res.max():.3f} | "
-                   + " | ".join(f"{w:.1e}" for w in worse) + " |")
+        r = model[name]
+        out.append(f"| {name} ({label}) | {r['rows']:.0f} | {r['peak_accel']:.0f} | "
+                   f"{r['median']:.1e} | {r['max']:.3f} | "
+                   + " | ".join(f"{r[f'heavier {k}']:.1e}" for k in MOVING) + " |")
+    worst = max(r["median"] for r in model.values())
+    raised = folds(model, RESOLVED)
+    grip = max(folds(model, ("hook_1",)))
     return out + ["", "The published plans obey the URDF's dynamics to a median of at most "
-                  "2.4e-3 N m; a 5 % mass error on the tail or on hook_2 raises the median 5 "
-                  "to 90-fold, so the check resolves the model (hook_1, whose mass sits near "
-                  "the grip axis, barely shows).", ""]
+                  f"{worst:.2g} N m; a 5 % mass error on the {' or on '.join(RESOLVED)} "
+                  f"raises the median {min(raised):.0f} to {max(raised):.0f}-fold, so the "
+                  "check resolves the model (hook_1, whose mass sits near the grip axis, "
+                  f"barely shows: at most {grip:.1f}-fold).", ""]
 
 
 def replay(robot: Robot, rows: dict[str, np.ndarray]) -> tuple[float, float, float]:
@@ -113,6 +148,14 @@ def replay(robot: Robot, rows: dict[str, np.ndarray]) -> tuple[float, float, flo
     return float(t[-1] - t[0]), float(np.abs(end[:3]).max()), float(np.abs(end[3:]).max())
 
 
+def knots(maneuver: str) -> int:
+    """Knots of a published maneuver's plan (``n`` of its hyperparameters)."""
+    for line in (DATA / f"hyperparameters_{maneuver}.txt").read_text().splitlines():
+        if line.startswith("n="):
+            return int(line[2:])
+    raise ValueError(f"no knot count in the hyperparameters of {maneuver}")
+
+
 def replay_section(robot: Robot) -> list[str]:
     """Section 2: the published maneuvers re-integrated open loop."""
     out = ["## 2. Published maneuvers re-integrated on the model", "",
@@ -120,12 +163,17 @@ def replay_section(robot: Robot) -> list[str]:
            "100 Hz rows), DOP853 at 1e-10:", "",
            "| maneuver | duration [s] | end drift, angles [rad] | end drift, velocities "
            "[rad/s] |", "|---|---|---|---|"]
+    durations = []
     for name in MANEUVERS:
         duration, dq, dv = replay(robot, published(name))
+        durations.append(duration)
         out.append(f"| {name} | {duration:.2f} | {dq:.3f} | {dv:.3f} |")
-    return out + ["", "Open loop, the drift is the plans' own discretization error (35 to "
-                  "60 knots over 2 to 3.5 s for a robot whose light arm reaches hundreds "
-                  "of rad/s^2) grown along the swing; RicMonk runs them under feedback.", ""]
+    n = [knots(m) for m in MANEUVERS]
+    peak = max(float(np.abs(published(m)["a"]).max()) for m in MANEUVERS)
+    return out + ["", f"Open loop, the drift is the plans' own discretization error ({min(n)} "
+                  f"to {max(n)} knots over {min(durations):.1f} to {max(durations):.1f} s "
+                  f"for a robot whose light arm reaches {peak:.0f} rad/s^2) grown along the "
+                  "swing; RicMonk runs them under feedback.", ""]
 
 
 def ladder_spec(bars: int) -> TraverseSpec:
@@ -133,26 +181,54 @@ def ladder_spec(bars: int) -> TraverseSpec:
     return replace(load_scenario(SCENARIO), layout=BarLayout.equal(SPACING, bars))
 
 
-def plan(bars: int) -> tuple[Trajectory, float]:
+def plan(spec: TraverseSpec) -> tuple[Trajectory, float]:
     """The ladder traverse and its wall time [s] (solver builds included)."""
     t0 = time.perf_counter()
-    traj = plan_traverse(ladder_spec(bars))
+    traj = plan_traverse(spec)
     return traj, time.perf_counter() - t0
 
 
-def ladder_section(traj: Trajectory, wall: float, figures: bool) -> list[str]:
-    """Section 3: the verified traverse, and TVLQR tracking on the exact model."""
-    ver, stats = traj.verification, traj.stats
-    knots = "+".join(str(int(np.sum(traj.phase == p))) for p in range(traj.n_phases))
+def joint_limit_excess(spec: TraverseSpec, traj: Trajectory) -> float:
+    """Largest excess [rad] of ``traj.q`` over the position limits of each phase's model."""
+    robots, worst = build_graph(spec).robots, -np.inf
+    for p in range(traj.n_phases):
+        lo, hi = robots[p].model.lowerPositionLimit, robots[p].model.upperPositionLimit
+        ranged = lo < hi
+        q = traj.q[traj.phase_slice(p)][:, ranged]
+        worst = max(worst, float(np.max(np.maximum(lo[ranged] - q, q - hi[ranged]))))
+    return worst
+
+
+def ladder_results(spec: TraverseSpec, traj: Trajectory) -> dict[str, float]:
+    """The plan's limits and TVLQR's catches on the planning model."""
     sim = simulate(traj, TVLQRController.from_trajectory(traj))
-    caught = sum(sim.caught)
-    worst = max(ph.hand_error for ph in sim.phases)
+    return {"caught": float(sum(sim.caught)), "phases": float(traj.n_phases),
+            "hand_error": max(ph.hand_error for ph in sim.phases),
+            "sim_peak_torque": float(sim.peak_torque),
+            "success": float(bool(traj.stats["success"])),
+            "torque_excess": float(np.max(np.abs(traj.tau) - np.asarray(spec.robot.torque_limits))),
+            "speed_excess": float(np.abs(traj.v).max() - (spec.transcription.max_speed or np.inf)),
+            "limit_excess": joint_limit_excess(spec, traj)}
+
+
+def ladder_section(spec: TraverseSpec, traj: Trajectory, wall: float, ladder: dict[str, float],
+                   figures: bool) -> list[str]:
+    """Section 3: the verified traverse, and TVLQR tracking on the exact model."""
+    ver, stats, tr = traj.verification, traj.stats, spec.transcription
+    knots = "+".join(str(int(np.sum(traj.phase == p))) for p in range(traj.n_phases))
+    model = spec.robot.model
+    limits = ", ".join(f"{model.names[j]} {model.upperPositionLimit[model.idx_qs[j]]:.2f} rad"
+                       for j in range(1, model.njoints))
+    torques = "/".join(f"{t:g}" for t in spec.robot.torque_limits)
     out = ["## 3. Ladder traverse", "",
            f"From dead hang below bar 0 over {len(traj.bars)} bars {SPACING} m apart "
-           "(swing-up, then bar to bar), rest catches, five-node Lobatto, torque weight "
-           "100, motors limited to 6 N m and 12 rad/s (`Transcription(max_speed=12)`), "
-           "joint limits of the published plans (hook 2.09 rad, tail 0.9 rad, arm 2 "
-           "2.88 rad) enforced, sequential mode with verified refinement.", "",
+           f"(swing-up, then bar to bar), {spec.catch} catches, {tr.scheme}, torque weight "
+           f"{tr.weights.tau:g}, motors limited to {torques} N m and {tr.max_speed:g} rad/s "
+           f"(`Transcription(max_speed={tr.max_speed:g})`), joint limits of the published "
+           f"plans ({limits}, symmetric) "
+           + ("enforced" if tr.joint_limits else "not enforced")
+           + f", {spec.mode} mode, verified within {spec.max_state_error:g} (refined as "
+           "needed).", "",
            "| phases | knots per phase | durations [s] | peak torque [N m] | peak speed "
            "[rad/s] | verified error | IPOPT iterations | wall [s] |",
            "|---|---|---|---|---|---|---|---|",
@@ -161,8 +237,9 @@ def ladder_section(traj: Trajectory, wall: float, figures: bool) -> list[str]:
            + f" | {np.abs(traj.tau).max():.2f} | {np.abs(traj.v).max():.2f} | "
            f"{ver['max_state_error']:.1e} | {stats['iterations']} | {wall:.0f} |", "",
            f"TVLQR (default weights) in the hybrid simulator on the planning model: "
-           f"{caught} of {traj.n_phases} catches, largest hand-to-bar distance at a catch "
-           f"{worst * 1e3:.2f} mm, peak applied torque {sim.peak_torque:.2f} N m.", ""]
+           f"{ladder['caught']:.0f} of {traj.n_phases} catches, largest hand-to-bar distance "
+           f"at a catch {ladder['hand_error'] * 1e3:.2f} mm, peak applied torque "
+           f"{ladder['sim_peak_torque']:.2f} N m.", ""]
     if figures:
         FIGURES.mkdir(parents=True, exist_ok=True)
         plot_strobe(traj, FIGURES / "ricmonk_strobe.png", every=4)
@@ -172,12 +249,45 @@ def ladder_section(traj: Trajectory, wall: float, figures: bool) -> list[str]:
     return out
 
 
+def claims(model: dict[str, dict[str, float]], ladder: dict[str, float] | None) -> list[Claim]:
+    """The report's claims, from its results.
+
+    Each published maneuver obeys the URDF to a median residual below
+    :data:`RESIDUAL_MEDIAN`; a 5 % heavier :data:`RESOLVED` link raises each median at
+    least :data:`RESOLUTION`-fold; the ladder traverse (unless skipped) is a success,
+    within its torque, speed and joint limits, and TVLQR makes every catch.
+    """
+    out = [Claim(f"{name}: median residual {r['median']:.2g} N m, below "
+                 f"{RESIDUAL_MEDIAN:g}", r["median"] < RESIDUAL_MEDIAN)
+           for name, r in model.items()]
+    raised = folds(model, RESOLVED)
+    out.append(Claim(f"a 5 % heavier {' or '.join(RESOLVED)} raises every median residual "
+                     f"at least {RESOLUTION:g}-fold (least {min(raised):.1f})",
+                     min(raised) >= RESOLUTION))
+    if ladder is not None:
+        out += [Claim("the ladder traverse is a success (converged and verified)",
+                      bool(ladder["success"])),
+                Claim(f"its torques within the limits (excess {ladder['torque_excess']:.1e} N m)",
+                      ladder["torque_excess"] <= 1e-6),
+                Claim(f"its speeds within the bound (excess {ladder['speed_excess']:.1e} rad/s)",
+                      ladder["speed_excess"] <= 1e-6),
+                Claim(f"its joint angles within the limits (excess {ladder['limit_excess']:.1e} "
+                      "rad)", ladder["limit_excess"] <= 1e-6),
+                count_claim("catches made by TVLQR", int(ladder["caught"]),
+                            int(ladder["phases"]))]
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the study; print the Markdown report (and write it with ``--markdown``)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--bars", type=int, default=5, help="bars of the ladder traverse")
     ap.add_argument("--markdown", type=Path, help="also write the report here")
     ap.add_argument("--save", type=Path, help="save the planned traverse (.npz)")
+    ap.add_argument("--quick", action="store_true",
+                    help="sections 1 and 2 only (no ladder traverse)")
+    ap.add_argument("--check", action="store_true",
+                    help="exit 1 when a claim of the report no longer holds")
     args = ap.parse_args(argv)
     robot = ricmonk_robot()
     lines = ["# RicMonk", "",
@@ -188,17 +298,24 @@ def main(argv: list[str] | None = None) -> int:
              "`torque_limits`, `position_limits`). The published maneuvers in "
              "`tests/data/ricmonk/` are theirs, under the same license.", "",
              "Generated by `python scripts/ricmonk_study.py --markdown docs/ricmonk.md`; "
-             "do not edit.", ""]
-    lines += model_section(robot) + replay_section(robot)
-    traj, wall = plan(args.bars)
-    if args.save:
-        traj.save(args.save)
-    lines += ladder_section(traj, wall, figures=args.markdown is not None)
+             "do not edit. "
+             + guard_line("python scripts/ricmonk_study.py --check",
+                          "python scripts/ricmonk_study.py --quick --check"), ""]
+    model = model_results(robot)
+    lines += model_section(model) + replay_section(robot)
+    ladder = None
+    if not args.quick:
+        spec = ladder_spec(args.bars)
+        traj, wall = plan(spec)
+        if args.save:
+            traj.save(args.save)
+        ladder = ladder_results(spec, traj)
+        lines += ladder_section(spec, traj, wall, ladder, figures=args.markdown is not None)
     text = "\n".join(lines)
     print(text)
     if args.markdown:
         args.markdown.write_text(text)
-    return 0
+    return verdict(claims(model, ladder)) if args.check else 0
 
 
 if __name__ == "__main__":
