@@ -4,8 +4,9 @@ Plans the default traverse (6 bars 1.5 m apart) and an uneven-height one, scores
 each controller on the six standard sweeps (``monkeybar_pin.tracking.robustness``),
 runs the velocity-noise row (:data:`NOISE`) with the state filter, counts the
 recovered misses of the model-error and delay sweeps and times the MPC re-plans.
-Generated; do not edit the Markdown by hand. ``--quick`` is a smoke run (3 bars,
-3 levels, 1 trial, no file unless ``--output``). ``--check`` exits 1 when a claim of
+Generated; do not edit the Markdown by hand. ``--quick`` is a smoke run (one 3-bar
+plan, 3 levels of the model-error and delay sweeps, 1 trial, no file unless
+``--output``). ``--check`` exits 1 when a claim of
 the report no longer holds (:func:`claims`: MPC scores at least TVLQR, TVLQR at
 least open loop, the filtered noise-weighted controllers complete the noisy
 traverses, every missed run is recovered); with ``--merge`` it checks the merged
@@ -59,13 +60,15 @@ ANGLES_ONLY = ("tvlqr, noise weights + EKF (angles only)",
 
 
 def plans(quick: bool) -> dict[str, Trajectory]:
-    """The default plan and the uneven-height plan."""
-    n, m = (3, 3) if quick else (6, 4)
+    """The default plan and the uneven-height plan (``quick``: a 3-bar level plan only)."""
     robot = nominal_robot()
-    return {f"{n} bars 1.5 m apart, level": plan_traverse(
-                TraverseSpec(robot, BarLayout.equal(1.5, n))),
-            f"{m} bars 1.5 m apart, heights {HEIGHTS[:m]} m": plan_traverse(
-                TraverseSpec(robot, BarLayout.equal(1.5, m, HEIGHTS[:m])))}
+    if quick:
+        return {"3 bars 1.5 m apart, level": plan_traverse(
+                    TraverseSpec(robot, BarLayout.equal(1.5, 3)))}
+    return {"6 bars 1.5 m apart, level": plan_traverse(
+                TraverseSpec(robot, BarLayout.equal(1.5, 6))),
+            f"4 bars 1.5 m apart, heights {HEIGHTS[:4]} m": plan_traverse(
+                TraverseSpec(robot, BarLayout.equal(1.5, 4, HEIGHTS[:4])))}
 
 
 def noise_row(traj: Trajectory, trials: int, dt: float) -> dict[str, float]:

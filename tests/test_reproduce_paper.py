@@ -21,10 +21,11 @@ pytestmark = pytest.mark.slow
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """Run the script once in quick mode into a temporary folder."""
+    """Run the script once in quick mode into a temporary folder, its claims checked
+    (every traverse planned and verified: exit 0)."""
     out = tmp_path_factory.mktemp("reproduce")
     argv = sys.argv
-    sys.argv = [str(SCRIPT), "--quick", "--out", str(out)]
+    sys.argv = [str(SCRIPT), "--quick", "--out", str(out), "--check"]
     try:
         with pytest.raises(SystemExit) as done:
             runpy.run_path(str(SCRIPT), run_name="__main__")

@@ -32,6 +32,7 @@ from monkeybar_pin.robot.model import Robot, robots_dir
 from monkeybar_pin.robot.rerooting import RootSwap, reroot
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # repo root: ``scripts``
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))  # its imports
 from scripts.ricmonk_study import published, residual  # noqa: E402  (the study's reader)
 
 SHIPPED = Path("/work/shared/thirdparty/ricmonk/finalRicMonkCurrent.urdf")

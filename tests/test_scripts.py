@@ -17,10 +17,12 @@ SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
 @pytest.mark.parametrize("name,extra", [("plan_traverse.py", ["--out", "{tmp}"]),
                                         ("swap_link_params.py", []), ("view_live.py", []),
                                         ("demo_dynamics.py", None),
-                                        ("acromonk_study.py", [])])
+                                        ("acromonk_study.py", ["--check"])])
 def test_script_runs(name: str, extra, tmp_path, monkeypatch, capsys) -> None:
-    """Each script exits 0 and prints its result."""
+    """Each script exits 0 and prints its result (the AcroMonk study with its claims
+    checked)."""
     args = [] if extra is None else ["--quick"] + [a.format(tmp=tmp_path) for a in extra]
+    monkeypatch.syspath_prepend(str(SCRIPTS))
     monkeypatch.setattr(sys, "argv", [name, *args])
     with pytest.raises(SystemExit) as done:
         runpy.run_path(str(SCRIPTS / name), run_name="__main__")
@@ -70,3 +72,129 @@ def _run_script(name: str, args: list[str], monkeypatch) -> int:  # noqa: ANN001
     with pytest.raises(SystemExit) as done:
         runpy.run_path(str(SCRIPTS / name), run_name="__main__")
     return int(done.value.code or 0)
+
+
+QUICK_CHECKS = [
+    pytest.param("benchmark_design.py", ["--quick", "--check"], id="benchmark_design"),
+    pytest.param("ricmonk_study.py", ["--quick", "--check"], id="ricmonk_study"),
+    pytest.param("tracking_study.py", ["--quick", "--check"], id="tracking_study",
+                 marks=pytest.mark.slow),
+    pytest.param("robustness_study.py", ["--quick", "--check"], id="robustness_study",
+                 marks=pytest.mark.slow),
+    pytest.param("codesign_study.py", ["--quick", "--check"], id="codesign_study",
+                 marks=pytest.mark.slow),
+]
+"""The quick variant of each study's --check (robustness.py, acromonk_study.py and
+reproduce_paper.py have theirs above and in test_reproduce_paper.py)."""
+
+
+@pytest.mark.parametrize("name,args", QUICK_CHECKS)
+def test_study_check_quick(name: str, args: list[str], monkeypatch, capsys) -> None:
+    """Each study's quick run checks its claims: every one holds (exit 0), and the
+    verdicts are printed."""
+    code = _run_script(name, args, monkeypatch)
+    out = capsys.readouterr().out
+    assert code == 0, out[-2000:]
+    last = [line for line in out.splitlines() if line.startswith("check: ")][-1]
+    held, total = (int(x) for x in last.split()[1:4:2])
+    assert held == total > 0 and "DOES NOT HOLD" not in out
+
+
+def _module(name: str, monkeypatch):  # noqa: ANN202, ANN001
+    """``scripts/<name>.py`` imported as a module."""
+    import importlib
+
+    monkeypatch.syspath_prepend(str(SCRIPTS))
+    return importlib.import_module(name)
+
+
+def _holds(claims) -> list[bool]:  # noqa: ANN001
+    return [c.holds for c in claims]
+
+
+def test_a_check_with_a_failed_claim_exits_1(monkeypatch, capsys) -> None:
+    """verdict: 0 when every claim holds, 1 when one does not or none is stated; the
+    failing claim is named."""
+    checks = _module("study_checks", monkeypatch)
+    Claim = checks.Claim
+    assert checks.verdict([Claim("a", True), Claim("b", True)]) == 0
+    assert checks.verdict([Claim("a", True), Claim("b is 2", False)]) == 1
+    assert checks.verdict([]) == 1
+    out = capsys.readouterr().out
+    assert "DOES NOT HOLD: b is 2" in out and "check: 1 of 2 claims hold" in out
+    assert not checks.count_claim("x", 0, 0).holds and checks.count_claim("x", 3, 3).holds
+
+
+def test_study_claims_fail_on_contrary_results(monkeypatch) -> None:
+    """Each study's claims turn false when the results contradict them: a variant
+    ratio above 1.3, MPC scoring below TVLQR, a missed run not recovered, a RicMonk
+    residual median above 3e-3, an AcroMonk model mismatch above 0.15, a TVLQR miss
+    on the exact model, a co-design saving its re-plan does not reproduce, a failed
+    paper traverse."""
+    from types import SimpleNamespace as NS
+
+    bd = _module("benchmark_design", monkeypatch)
+    side, sweep = {"ratio": 0.9}, {"statuses": {"ok": 2}, "cases": 2}
+    assert all(_holds(bd.claims(side, sweep, sweep)))
+    assert _holds(bd.claims({"ratio": 1.31}, sweep, sweep)) == [False, True, True]
+    assert not all(_holds(bd.claims(side, sweep, {"statuses": {"ok": 1, "failed": 1},
+                                                    "cases": 2})))
+
+    rs = _module("robustness_study", monkeypatch)
+
+    def scores(mpc: float, tvlqr: float) -> NS:
+        overall = {"mpc": mpc, "tvlqr": tvlqr, "open_loop": 0.3}
+        return NS(results=dict.fromkeys(overall), overall=overall.__getitem__,
+                  options=NS(threshold=0.9))
+
+    row = dict.fromkeys(rs.ANGLES_ONLY, 0.95)
+    recovered = [("plan", "tvlqr", "model_error", 3, 3)]
+    assert all(_holds(rs.claims({"p": scores(0.87, 0.84)}, row, recovered)))
+    assert not _holds(rs.claims({"p": scores(0.83, 0.84)}, row, recovered))[0]
+    assert not _holds(rs.claims({"p": scores(0.87, 0.84)}, row,
+                                [("plan", "tvlqr", "model_error", 3, 2)]))[-1]
+    assert not all(_holds(rs.claims({"p": scores(0.87, 0.84)},
+                                    {**row, rs.ANGLES_ONLY[1]: 0.85}, recovered)))
+
+    rm = _module("ricmonk_study", monkeypatch)
+    model = {m: {"median": 1e-3, **{f"heavier {k}": 1e-2 for k in rm.MOVING}}
+             for m in rm.MANEUVERS}
+    assert all(_holds(rm.claims(model, None)))
+    model["ZB"]["median"] = 4e-3
+    assert not all(_holds(rm.claims(model, None)))
+    model["ZB"]["median"] = 1e-3
+    ladder = {"success": 1.0, "torque_excess": 0.0, "speed_excess": 0.0,
+              "limit_excess": -0.1, "caught": 3.0, "phases": 4.0}
+    assert _holds(rm.claims(model, ladder))[-1] is False
+
+    am = _module("acromonk_study", monkeypatch)
+    good = [("lobatto5, rest", True), ("unrefined", False)]
+    assert all(_holds(am.claims({"nominal": 0.1, "heavier": 2.0}, good)))
+    assert not _holds(am.claims({"nominal": 0.2, "heavier": 4.0}, good))[0]
+    assert not _holds(am.claims({"nominal": 0.1, "heavier": 2.0},
+                                [("lobatto5, rest", True), ("unrefined", True)]))[-1]
+
+    ts = _module("tracking_study", monkeypatch)
+    report = NS(trials=2, modes={"tvlqr": NS(success_rate=1.0),
+                                 "open_loop": NS(success_rate=0.0)})
+    assert all(_holds(ts.claims({"tvlqr": NS(caught=[True, True], n_planned=2)}, report)))
+    assert not _holds(ts.claims({"tvlqr": NS(caught=[True, False], n_planned=2)}, report))[0]
+
+    cs = _module("codesign_study", monkeypatch)
+    res = {"1.5 m": NS(effort=14.3, nominal_effort=69.8)}
+    rows = [{"status": "ok"}] * 4
+    fine = {"1.5 m": {"effort": 14.3, "nominal": 69.8, "saving": 0.79, "success": 1.0}}
+    assert all(_holds(cs.claims(res, fine, rows)))
+    off = {"1.5 m": {"effort": 20.0, "nominal": 69.8, "saving": 0.71, "success": 1.0}}
+    assert _holds(cs.claims(res, off, rows)) == [True, True, False, True]
+    worse = {"1.5 m": {"effort": 75.0, "nominal": 69.8, "saving": -0.07, "success": 1.0}}
+    assert not _holds(cs.claims(res, worse, rows))[1]
+
+    monkeypatch.syspath_prepend(str(SCRIPTS.parent))
+    from scripts.paper.reproduce_paper import TRAVERSE_STUDIES, claims
+    from scripts.paper.studies import CaseResult
+
+    res = {k: [CaseResult(k, "a", "converged")] for k in TRAVERSE_STUDIES}
+    assert all(_holds(claims(res)))
+    res["mass"].append(CaseResult("mass", "5:1", "Unverified"))
+    assert _holds(claims(res))[0] is False

@@ -5,6 +5,9 @@ the command and versions), ``<out>/figures/*.png`` and every planned trajectory
 as ``<data>/<case>.npz`` (plus ``cost_study.json``, one record per solve), so the
 tables can be recomputed from the saved plans. Headless; ``--quick`` runs a
 reduced set (fewer bars, ratios, spacings and seeds) in about a minute.
+``--check`` exits 1 when a claim of the report no longer holds (:func:`claims`: every
+traverse of every study planned and verified). The paper's own claims are measured,
+not asserted: their verdicts are results.
 """
 
 from __future__ import annotations
@@ -25,6 +28,8 @@ from scripts.paper import studies as st
 from scripts.paper.cases import FULL, QUICK, Config
 from scripts.paper.figures import write_figures
 from scripts.paper.report import REPO, write_report
+from scripts.paper.studies import CaseResult
+from scripts.study_checks import Claim, count_claim, verdict
 
 TRAVERSE_STUDIES = ("mass", "spacing", "stairs", "asym", "catch", "mode")
 """Keys of the results that are lists of planned traverses."""
@@ -59,6 +64,18 @@ def run_studies(cfg: Config, data: Path, figs: Path) -> tuple[dict[str, Any], di
     return res, timings
 
 
+def claims(res: dict[str, Any]) -> list[Claim]:
+    """The report's claims: every traverse of each study planned and verified."""
+    out = []
+    for key in TRAVERSE_STUDIES:
+        cases: list[CaseResult] = res[key]
+        failed = [c.label for c in cases if not c.ok]
+        out.append(count_claim(f"{key} traverses planned and verified"
+                               + (f" (not: {', '.join(failed)})" if failed else ""),
+                               len(cases) - len(failed), len(cases)))
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run every study, save plans, write figures and results.md."""
     parser = argparse.ArgumentParser(description=__doc__)
@@ -69,6 +86,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="folder of the saved trajectories (default <out>/trajectories, "
                              "or out/reproduce_paper for docs/)")
     parser.add_argument("--seeds", type=int, default=None, help="cost-study seeds per case")
+    parser.add_argument("--check", action="store_true",
+                        help="exit 1 when a claim of the report no longer holds")
     args = parser.parse_args(argv)
     argv_shown = sys.argv[1:] if argv is None else argv
     out = args.out.resolve()
@@ -87,7 +106,7 @@ def main(argv: list[str] | None = None) -> int:
     failed = [c.label for k in TRAVERSE_STUDIES for c in res[k] if not c.ok]
     print(f"wrote {path} ({n_cases} traverses, {len(failed)} failed: {failed}; "
           f"{len(res['cost'])} cost-study solves) in {timings['total']:.0f} s")
-    return 0
+    return verdict(claims(res)) if args.check else 0
 
 
 if __name__ == "__main__":

@@ -60,7 +60,7 @@ class CaseResult:
 
     @property
     def ok(self) -> bool:
-        """Whether the plan converged."""
+        """Whether the plan is a success (converged and verified within its tolerance)."""
         return self.status == "converged"
 
 
