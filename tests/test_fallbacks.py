@@ -78,7 +78,7 @@ def test_no_pose_left_to_backtrack_to_ends_in_the_last_resort(monkeypatch) -> No
 def test_last_resort_fails_diagnosed_when_the_relaxed_torque_is_too_high(monkeypatch) -> None:
     """With the first phase's ladder forced to keep nothing and a shoulder limited to
     1 N m, the relaxed solve needs more than the limit: PlanningFailed names the step
-    and the torque it needs."""
+    and the torque it needs, over twice the limit."""
     from monkeybar_pin.robot.editing import edit_robot
 
     weak = edit_robot(nominal_robot(), efforts={"shoulder_joint": 1.0})
@@ -88,6 +88,8 @@ def test_last_resort_fails_diagnosed_when_the_relaxed_torque_is_too_high(monkeyp
     with pytest.raises(PlanningFailed, match=r"step 0 \(bar 0 -> 1\)") as err:
         plan_traverse(spec)
     assert err.value.reason == "torque" and "limit 1.0 N m" in str(err.value)
+    needed = err.value.stats["diagnosis"]["needed_torque"][0]
+    assert needed > 2.0 and f"needs {needed:.1f} N m" in str(err.value)
 
 
 @pytest.fixture()
