@@ -5,8 +5,8 @@ each controller on the six standard sweeps (``monkeybar_pin.tracking.robustness`
 runs the velocity-noise row (:data:`NOISE`) with the state filter, counts the
 recovered misses of the model-error and delay sweeps and times the MPC re-plans.
 Generated; do not edit the Markdown by hand. ``--quick`` is a smoke run (one 3-bar
-plan, 3 levels of the model-error and delay sweeps, 1 trial, no file unless
-``--output``). ``--check`` exits 1 when a claim of
+plan, 3 levels of the model-error sweep, 1 trial, the noise row's angles-only
+controllers, no file unless ``--output``). ``--check`` exits 1 when a claim of
 the report no longer holds (:func:`claims`: MPC scores at least TVLQR, TVLQR at
 least open loop, the filtered noise-weighted controllers complete the noisy
 traverses, every missed run is recovered); with ``--merge`` it checks the merged
@@ -71,8 +71,11 @@ def plans(quick: bool) -> dict[str, Trajectory]:
                 TraverseSpec(robot, BarLayout.equal(1.5, 4, HEIGHTS[:4])))}
 
 
-def noise_row(traj: Trajectory, trials: int, dt: float) -> dict[str, float]:
+def noise_row(traj: Trajectory, trials: int, dt: float,
+              only: tuple[str, ...] | None = None) -> dict[str, float]:
     """Fraction of traverses completed under :data:`NOISE`, per controller.
+
+    ``only`` restricts the row to those controllers (the quick run: :data:`ANGLES_ONLY`).
 
     The filters: angles and rates with ``accel_std = 1``, or the scores' own
     (:func:`~monkeybar_pin.tracking.robustness.filter_for`: angles only, ``accel_std =
@@ -95,6 +98,8 @@ def noise_row(traj: Trajectory, trials: int, dt: float) -> dict[str, float]:
                 MPCController(noisy, MPCOptions(budget=None)), robots, angles)}
     out = {}
     for name, make in ctls.items():
+        if only is not None and name not in only:
+            continue
         ok = 0
         for i in range(trials):
             pert = spec.sample(model, np.random.default_rng([0, i]))
@@ -295,7 +300,7 @@ def main(argv: list[str] | None = None) -> int:
                         sum(part["wall"] for part in parts) + time.perf_counter() - t0, rec)
         (args.output or ROOT / "docs" / "robustness_control.md").write_text(text)
         return verdict(claims(merged, first["row"], rec)) if args.check else 0
-    opt = (ScoreOptions(levels=3, trials=1, sweeps=("model_error", "delay"), recover=False)
+    opt = (ScoreOptions(levels=3, trials=1, sweeps=("model_error",), recover=False)
            if args.quick else ScoreOptions(levels=args.levels, trials=args.trials,
                                            recover=False))
     if args.quick:
@@ -313,7 +318,8 @@ def main(argv: list[str] | None = None) -> int:
     row, timing = {}, {k: float("nan") for k in ("n", "median", "p99", "max", "iterations",
                                                  "failures")}
     if args.plan in (None, 1):  # the noise row of the first plan runs with the second
-        row = noise_row(first, args.noise_trials, opt.control_dt)
+        row = noise_row(first, args.noise_trials, opt.control_dt,
+                        ANGLES_ONLY if args.quick else None)
         if not args.quick:
             timing = mpc_timing(first, opt.control_dt)
     print("mpc timing", timing)
