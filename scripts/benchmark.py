@@ -40,6 +40,7 @@ from monkeybar_pin.ocp.graph import TraverseSpec
 from monkeybar_pin.ocp.planner import plan_traverse
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
 from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.verify import DEFAULT_TOLERANCE
 from monkeybar_pin.errors import PlanningFailed
 
 
@@ -260,8 +261,9 @@ def markdown(rows: list[dict[str, Any]], replan: dict[str, Any], profile: str,
         "", *diff, "",
         "## Accuracy at the paper's knots (graph mode, rest catches, 6 bars)", "",
         "Largest re-integrated per-interval state error [rad, rad/s]. Hermite-Simpson as",
-        "given, with the default verified refinement (phases re-planned with 1.5x the",
-        "intervals until below 1e-3), and Lobatto (five collocation nodes per interval,",
+        "given, with the default verified refinement (phases re-planned with more",
+        f"intervals until within {DEFAULT_TOLERANCE:g}), and Lobatto (five collocation nodes "
+        "per interval,",
         "the same knots and torque variables, started from the Hermite-Simpson plan).", "",
         *knot_table(knots), "",
         "## Hot spots (cached 6-bar graph plan, cProfile, own time)", "", "```", profile, "```",

@@ -76,7 +76,7 @@ def test_traverse_of_the_acromonk_ladder(catch: str) -> None:
     traj = plan_traverse(spec)
     ver = traj.verification
     assert traj.stats["success"] and traj.n_phases == 3
-    assert ver["max_state_error"] < 1e-3
+    assert ver["verified"] and ver["max_state_error"] <= ver["tolerance"] == 1e-3
     assert ver["max_hand_error"] < 1e-6
     assert ver["min_torque_margin"] > -1e-6
     assert np.abs(traj.tau).max() <= 3.0 + 1e-6

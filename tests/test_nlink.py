@@ -105,7 +105,8 @@ def test_ros_style_export_plans_four_bars(ros_robot) -> None:
     """With no options the export plans a 4-bar traverse from dead hang, verified, and
     records its own hand names as the roles; the file round-trips and its robot rebuilds."""
     traj = plan_traverse(TraverseSpec(ros_robot, BarLayout.equal(1.5, 4)))
-    assert traj.n_phases == 3 and traj.verification["max_state_error"] < 1e-3
+    ver = traj.verification
+    assert traj.n_phases == 3 and ver["max_state_error"] <= ver["tolerance"]
     assert traj.roles == {"grip_hand": "left_hook", "free_hand": "right_hook",
                           "shoulder": "shoulder_mass"}
     assert traj.grip_hand == ("left_hook", "right_hook", "left_hook")
@@ -126,7 +127,7 @@ def test_four_link_chain_plans(four_link_traj) -> None:
     traj = four_link_traj
     assert traj.n_phases == 1 and traj.q.shape[1] == 4 and traj.tau.shape[1] == 3
     assert traj.verification["max_hand_error"] < 1e-6
-    assert traj.verification["max_state_error"] < 1e-3
+    assert traj.verification["max_state_error"] <= traj.verification["tolerance"]
     assert traj.verification["max_catch_position_jump"] < 1e-9
 
 
@@ -163,7 +164,7 @@ def test_double_pendulums_plan_four_bars(name: str, tip: float) -> None:
     traj = plan_traverse(TraverseSpec(robot, BarLayout.equal(0.2, 4), start="two_bars",
                                       swing_knots=40, transcription=tr))
     assert traj.n_phases == 2 and traj.verification["max_hand_error"] < 1e-6
-    assert traj.verification["max_state_error"] < 1e-3
+    assert traj.verification["max_state_error"] <= traj.verification["tolerance"]
     assert traj.verification["max_catch_position_jump"] < 1e-9
     elbow = traj.frames[traj.roles["shoulder"]] @ robot.plane.vertical
     assert np.max(elbow) < np.min(np.asarray(traj.bars)[:, 1]) - 0.05  # hanging, not over

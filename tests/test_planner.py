@@ -12,6 +12,7 @@ from monkeybar_pin.ocp.layout import BarLayout
 from monkeybar_pin.ocp.planner import TraverseSpec, build_graph, plan_traverse
 from monkeybar_pin.ocp.problem import Transcription
 from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.verify import DEFAULT_TOLERANCE
 from monkeybar_pin.robot.model import nominal_robot
 
 NOMINAL = nominal_robot()
@@ -21,12 +22,14 @@ BASE_ACCURATE = {  # Hermite-Simpson verifies < 1e-3 with 30 + 4 x 20 knots as g
     k: v for k, v in ALL_CASES.items() if k not in HS_NEEDS_REFINEMENT}
 
 
-def _check(traj: Trajectory, layout: BarLayout, max_error: float, skipped: int = 0) -> None:
+def _check(traj: Trajectory, layout: BarLayout, skipped: int = 0) -> None:
+    """A success: verified within its recorded tolerance (the default), every bar caught."""
     ver = traj.verification
-    assert traj.stats["success"]
+    assert traj.stats["success"] and traj.stats["status"] == "Verified"
+    assert ver["verified"] and ver["tolerance"] == DEFAULT_TOLERANCE
     assert ver["max_hand_error"] < 1e-6
     assert ver["min_torque_margin"] > -1e-6
-    assert ver["max_state_error"] < max_error
+    assert ver["max_state_error"] <= ver["tolerance"]
     assert traj.n_phases == len(layout) - 1 - skipped
     for p, (_, target) in enumerate(traj.phase_bars):  # every catch on its bar
         free = "hand2" if traj.grip_hand[p] == "hand1" else "hand1"
@@ -45,7 +48,7 @@ def _check_paper_knots(robot, layout, scheme: str) -> None:
     graph, seq = _both_modes(robot, layout, refinements=0,
                              transcription=Transcription(scheme=scheme))
     for traj in (graph, seq):
-        _check(traj, layout, 1e-3)
+        _check(traj, layout)
         assert traj.scheme == scheme
         assert [traj.phase_slice(p).stop - traj.phase_slice(p).start
                 for p in range(traj.n_phases)] == [30, 20, 20, 20, 20]
@@ -79,7 +82,7 @@ def test_traverse_with_refinement(case: str) -> None:
     robot, layout = ALL_CASES[case]
     graph, seq = _both_modes(robot, layout)
     for traj in (graph, seq):
-        _check(traj, layout, 1e-3)
+        _check(traj, layout)
     assert graph.stats["total_effort"] == pytest.approx(seq.stats["total_effort"], rel=1e-3)
 
 
@@ -138,7 +141,7 @@ def test_impact_catches_save_effort(nominal_rest: Trajectory) -> None:
     """Impact catches in graph mode succeed and need less effort than rest catches;
     the catching hand is at rest after each impact (the new grip)."""
     impact = plan_traverse(TraverseSpec(NOMINAL, BarLayout.equal(1.5, 6), catch="impact"))
-    _check(impact, BarLayout.equal(1.5, 6), 1e-3)
+    _check(impact, BarLayout.equal(1.5, 6))
     ratio = impact.stats["total_effort"] / nominal_rest.stats["total_effort"]
     assert ratio < 1.0, ratio
     moving = [p for p in range(impact.n_phases - 1)
@@ -181,7 +184,7 @@ def test_start_hanging_from_two_bars() -> None:
     """Starting on two bars skips the swing-up and catches the remaining bars."""
     layout = BarLayout.equal(1.5, 4)
     traj = plan_traverse(TraverseSpec(NOMINAL, layout, start="two_bars"))
-    _check(traj, layout, 1e-3, skipped=1)
+    _check(traj, layout, skipped=1)
     assert traj.n_phases == 2 and traj.phase_bars[0].tolist() == [1, 2]
 
 

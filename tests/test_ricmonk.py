@@ -150,7 +150,7 @@ def test_ricmonk_swing_along_its_ladder_verifies(ricmonk) -> None:
     spec = TraverseSpec(ricmonk, BarLayout.equal(0.34, 3), start="two_bars", mode="sequential",
                         swing_knots=40, transcription=tr)
     traj = plan_traverse(spec)
-    assert traj.stats["success"] and traj.verification["max_state_error"] < 1e-3
+    assert traj.stats["success"] and traj.verification["max_state_error"] <= 1e-3
     assert traj.verification["max_hand_error"] < 1e-6
     assert np.abs(traj.tau).max() <= 6.0 + 1e-6 and np.abs(traj.v).max() <= 12.0 + 1e-6
     assert joint_limit_excess(spec, traj.q, traj.phase) <= 1e-6
@@ -220,7 +220,7 @@ def test_ricmonk_ladder_traverse_from_dead_hang_verifies() -> None:
     assert len(spec.layout) == 5 and spec.start == "dead_hang"
     traj = plan_traverse(spec)
     assert traj.n_phases == 4
-    assert traj.stats["success"] and traj.verification["max_state_error"] < 1e-3
+    assert traj.stats["success"] and traj.verification["max_state_error"] <= 1e-3
     assert traj.verification["max_hand_error"] < 1e-6
     assert np.abs(traj.tau).max() <= 6.0 + 1e-6 and np.abs(traj.v).max() <= 12.0 + 1e-6
     assert spec.transcription.joint_limits and spec.transcription.max_speed == 12.0

@@ -23,7 +23,8 @@ def test_cheapest_catch_poses_find_the_cheaper_swing_up() -> None:
     cheapest = plan_traverse(TraverseSpec(robot, layout, mode="sequential",
                                           catch_poses="cheapest"))
     assert cheapest.stats["total_effort"] < 0.9 * default.stats["total_effort"]
-    assert cheapest.verification["max_state_error"] < 1e-3
+    assert cheapest.stats["success"] and cheapest.verification["verified"]
+    assert cheapest.verification["max_state_error"] <= cheapest.verification["tolerance"]
     assert cheapest.verification["max_hand_error"] < 1e-6
     tried = [len(p) for p in cheapest.stats["phase_attempts"]]
     assert tried[0] >= 3 > len(default.stats["phase_attempts"][0])
