@@ -15,12 +15,16 @@ from typing import Any
 import numpy as np
 
 from monkeybar_pin._files import package_versions
+from monkeybar_pin.design.params import current_design
+from monkeybar_pin.ocp.graph import TraverseSpec
+from monkeybar_pin.ocp.layout import BarLayout
 from monkeybar_pin.robot.model import nominal_robot
 from scripts.study_checks import guard_line
 
 from .cases import BISECTION_GUESSES, FULL, QUICK, Config, cost_cases
 from .claims import claims
 from .metrics import STRAIGHT_ARMS, locked_pendulum_period, summarize_costs
+from .studies import STAIR_STEP, TORQUE_BRACKET
 from .tables import TRAVERSE, case_table, cost_table
 
 REPO = Path(__file__).resolve().parents[2]
@@ -48,6 +52,33 @@ def git_state() -> str:
     except (OSError, subprocess.CalledProcessError):
         return "not a git checkout"
     return f"git commit {head}" + (" with uncommitted code changes" if dirty else "")
+
+
+def _limits() -> str:
+    """The nominal robot's torque limits [N m], e.g. ``"25"``."""
+    return "/".join(f"{t:g}" for t in nominal_robot().torque_limits)
+
+
+def plan_defaults() -> str:
+    """The planner's defaults and the nominal robot, in words (from the code's own values)."""
+    robot = nominal_robot()
+    spec = TraverseSpec(robot, BarLayout.equal(1.5, 3))
+    tr, w = spec.transcription, spec.transcription.weights
+    arms = current_design(robot, [f"{a}.inertia" for a in robot.link_lengths])
+    lengths = sorted({round(v, 6) for v in robot.link_lengths.values()})
+    inertias = sorted({round(v, 6) for v in arms.values()})
+    limits = _limits()
+    return (f"`plan_traverse` with defaults unless stated: {spec.start.replace('_', '-')} "
+            f"start, {spec.catch} catches, {spec.mode} mode seeded phase by phase, "
+            f"{tr.scheme.replace('_', '-').title()}, free time steps (dt_goal {tr.dt_goal:g} s, "
+            f"bounded to [{tr.dt_goal / 2:g}, {2 * tr.dt_goal:g}] s), {tr.objective} cost of "
+            f"eq. 12 (Q = {w.q:g}, Q_v = {w.v:g}, R_tau = {w.tau:g}, R_dt = {w.dt:g}), "
+            f"{spec.swing_up_knots} swing-up and {spec.swing_knots} swing knots, verified "
+            f"within {spec.max_state_error:g} rad, rad/s (refined as needed), torque limit "
+            f"{limits} N m. Nominal robot: {robot.masses['shoulder']:g} kg shoulder, "
+            f"{robot.masses['hand1']:g} kg per hand, "
+            + "/".join(f"{v:g}" for v in lengths) + " m arms with "
+            + "/".join(f"{v:g}" for v in inertias) + " kg m^2 each.")
 
 
 def _provenance(out: Path, data: Path, timings: dict[str, float], quick: bool,
@@ -80,12 +111,7 @@ def _provenance(out: Path, data: Path, timings: dict[str, float], quick: bool,
     add(f"- Trajectories: every converged plan is saved as `{data_rel}/<file>` "
         "(`Trajectory.load`; not committed, the command regenerates them); the cost-study "
         f"solves are in `{data_rel}/cost_study.json`, one record per solve.")
-    add("- Plans: `plan_traverse` with defaults unless stated: dead-hang start, rest "
-        "catches, graph mode seeded phase by phase, Hermite-Simpson, free time steps "
-        "(dt_goal 0.05 s, bounded to [0.025, 0.1] s), quadratic cost of eq. 12 "
-        "(Q = 1, Q_v = 0.1, R_tau = 0.01, R_dt = 100), 30 swing-up and 20 swing knots, "
-        "torque limit 25 N m. Nominal robot: 1 kg shoulder, 1 kg per hand, 1 m arms "
-        "with 0.2 kg m^2 each.")
+    add("- Plans: " + plan_defaults())
     add("- Metrics, all recomputed from the saved trajectory (`traverse_metrics` in "
         "`scripts/paper/metrics.py`): angles are phase-local (each phase rooted at its gripping "
         "hand: theta1 the gripping arm from the downward vertical, theta2 the shoulder), "
@@ -158,7 +184,8 @@ def _beyond_sections(res: dict[str, Any], cfg: Config) -> list[str]:
     add = L.append
     add("\n## 4. Beyond the paper\n")
     add(f"### Bars at different heights\n\nNominal robot, {n} bars 1.5 m apart horizontally, "
-        "each 0.3 m above (or below) the previous one. The paper left this to future work.\n")
+        f"each {STAIR_STEP:g} m above (or below) the previous one. The paper left this to "
+        "future work.\n")
     add(case_table(res["stairs"], TRAVERSE))
     for c in res["stairs"]:
         if c.ok and c.label != "flat":
@@ -194,7 +221,7 @@ def _bisection_section(res: dict[str, Any]) -> list[str]:
     add = L.append
     probes, lo, hi, reach = res["bisection"]
     add("\n### Largest spacing within the torque limit\n\n3 bars (swing-up + one swing), "
-        f"nominal robot (25 N m). Bisection between 1.5 m and the reach minus 1 mm "
+        f"nominal robot ({_limits()} N m). Bisection between 1.5 m and the reach minus 1 mm "
         f"({reach - 1e-3:.3f} m); at each probe the guesses "
         + ", ".join(f"{g}" + (f" seed {s}" if g == "noise" else "") for g, s in BISECTION_GUESSES)
         + " are tried in turn and the probe fails only if all fail. Sweep probes add points "
@@ -225,10 +252,13 @@ def _torque_section(res: dict[str, Any]) -> list[str]:
     L: list[str] = []
     add = L.append
     tprobes, tlo, thi = res["torque"]
+    spec = TraverseSpec(nominal_robot(), BarLayout.equal(1.5, 3))
+    dt = spec.transcription.dt_goal
     add("### Smallest torque limit\n\nThe same 3-bar traverse at 1.5 m with the shoulder "
         "torque limit lowered (`edit_robot(efforts={\"shoulder_joint\": ...})`), bisected "
-        "between 25 N m and 1 N m with the same guesses. With the time steps bounded "
-        "to [0.025, 0.1] s the swing-up lasts at most 2.9 s, so this is the smallest "
+        f"between {TORQUE_BRACKET[0]:g} N m and {TORQUE_BRACKET[1]:g} N m with the same "
+        f"guesses. With the time steps bounded to [{dt / 2:g}, {2 * dt:g}] s the swing-up "
+        f"lasts at most {(spec.swing_up_knots - 1) * 2 * dt:.1f} s, so this is the smallest "
         "torque that pumps enough energy within that time.\n")
     add(case_table(tprobes, ["peak abs torque [N m]", "effort [N^2 m^2 s]", "duration [s]",
                              "wall time [s]"],

@@ -169,7 +169,13 @@ def cost_study(cfg: Config, progress: Callable[[str], None] = print) -> list[dic
     return records
 
 
-def staircase_study(cfg: Config, data_dir: Path, step: float = 0.3) -> list[CaseResult]:
+STAIR_STEP = 0.3
+"""Height step per bar of the staircases [m]."""
+TORQUE_BRACKET = (25.0, 1.0)
+"""Shoulder torque limits [N m] the torque bisection starts from: feasible, infeasible."""
+
+
+def staircase_study(cfg: Config, data_dir: Path, step: float = STAIR_STEP) -> list[CaseResult]:
     """Flat, rising and falling bars (``step`` [m] per bar), 1.5 m apart, nominal robot."""
     robot = nominal_robot()
     n = cfg.n_bars
@@ -280,7 +286,8 @@ def torque_bisection(cfg: Config, data_dir: Path, spacing: float = 1.5,
                      ) -> tuple[list[CaseResult], float, float]:
     """Smallest shoulder torque limit [N m] that still plans the 3-bar traverse.
 
-    Bisection between the nominal 25 N m and 1 N m (expected infeasible).
+    Bisection between :data:`TORQUE_BRACKET` (the nominal limit and one expected
+    infeasible).
     Returns the probes and the bracket (lowest feasible, highest infeasible).
     """
     base = nominal_robot()
@@ -294,5 +301,5 @@ def torque_bisection(cfg: Config, data_dir: Path, spacing: float = 1.5,
         res.extra["limit"] = limit
         return res
 
-    probes, lo, hi = bisect(probe, 25.0, 1.0, cfg.torque_steps)
+    probes, lo, hi = bisect(probe, *TORQUE_BRACKET, cfg.torque_steps)
     return probes, lo, hi
