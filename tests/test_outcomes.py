@@ -17,8 +17,7 @@ import pytest
 
 from monkeybar_pin import BarLayout, TraverseSpec, cli, plan_traverse
 from monkeybar_pin.cli._common import EXIT_FAILED, EXIT_OK, EXIT_UNVERIFIED
-from monkeybar_pin.design.runner import sweep
-from monkeybar_pin.design.sweep import SweepSpec
+from monkeybar_pin.design.table import read_results
 from monkeybar_pin.errors import PlanningFailed
 from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.ocp.verify import verify_trajectory
@@ -141,19 +140,18 @@ def _error_of_unrefined() -> float:
 
 def test_sweep_marks_an_unverified_case_and_exits_non_zero(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """A sweep held to the tight tolerance gives "unverified" rows (never "ok"), with
-    the plan's error; monkeybar sweep on the same file exits 1 once every row is
-    written."""
-    base = _tight("sequential", bars=2)
-    spec = SweepSpec(base, {"shoulder.mass": (3.0, 3.5)})
-    rows = sweep(spec, tmp_path / "api", progress=False)
-    assert [r["status"] for r in rows] == ["unverified"] * 2
-    assert all(r["verified_error"] > TIGHT for r in rows)
+    """monkeybar sweep held to the tight tolerance writes every row, each "unverified"
+    (never "ok") with the plan's error above the tolerance and its trajectory, and
+    exits 1."""
     path = tmp_path / "tight.toml"
     path.write_text(f"[bars]\nspacing = 1.5\ncount = 2\n[plan]\nmode = \"sequential\"\n"
                     f"max_state_error = {TIGHT}\nrefinements = 0\n[sweep]\nkind = \"grid\"\n"
                     "[sweep.parameters]\n\"shoulder.mass\" = [3.0, 3.5]\n")
     out = tmp_path / "cli"
     assert cli.main(["sweep", str(path), "--out", str(out)]) == EXIT_UNVERIFIED
-    assert "2 unverified" in capsys.readouterr().out
+    assert "2 cases: 2 unverified" in capsys.readouterr().out
+    rows = read_results(out / "results.csv")
+    assert [r["status"] for r in rows] == ["unverified"] * 2
+    assert all(float(r["verified_error"]) > TIGHT for r in rows)
     assert len(list((out / "cases").glob("*.json"))) == 2
+

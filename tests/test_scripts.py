@@ -126,12 +126,25 @@ def test_a_check_with_a_failed_claim_exits_1(monkeypatch, capsys) -> None:
 
 
 def test_study_claims_fail_on_contrary_results(monkeypatch) -> None:
-    """Each study's claims turn false when the results contradict them: a variant
+    """Each study's claims turn false when the results contradict them: a run above
+    its tolerance or a diagnosis found wrong, a variant
     ratio above 1.3, MPC scoring below TVLQR, a missed run not recovered, a RicMonk
     residual median above 3e-3, an AcroMonk model mismatch above 0.15, a TVLQR miss
     on the exact model, a co-design saving its re-plan does not reproduce, a failed
     paper traverse."""
     from types import SimpleNamespace as NS
+
+    rb = _module("robustness", monkeypatch)
+    row = {"catch": "rest", "verified": True, "max_state_error": 2e-4, "tolerance": 1e-3,
+           "bars": 6, "wall": 1.0, "cpu": 1.0, "warm": False, "layout": 0}
+    data = {"cases": [{"index": 0}], "rows": [row], "checked": [{"feasible_after_all": False}],
+            "constructed": [{"case": "starved", "reason": "torque",
+                             "feasible_after_all": False}]}
+    assert all(_holds(rb.claims(data)))
+    assert not all(_holds(rb.claims({**data, "rows": [{**row, "max_state_error": 2e-3}]})))
+    assert not all(_holds(rb.claims({**data, "checked": [{"feasible_after_all": True}]})))
+    assert not all(_holds(rb.claims({**data, "constructed": [
+        {"case": "starved", "reason": None}]})))
 
     bd = _module("benchmark_design", monkeypatch)
     side, sweep = {"ratio": 0.9}, {"statuses": {"ok": 2}, "cases": 2}
