@@ -32,13 +32,15 @@ def tvlqr(traj) -> TVLQRController:  # noqa: ANN001
 
 
 def test_mpc_follows_the_plan_on_the_exact_model(traj, tvlqr) -> None:  # noqa: ANN001
-    """Re-planning over each whole swing at 50 Hz catches every bar within 1 mm."""
+    """Re-planning over each whole swing at 50 Hz catches every bar within 1 mm; on the
+    exact model no re-plan fails and most converge well before the iteration cap
+    (median at most half of it)."""
     mpc = MPCController(tvlqr, MPCOptions(window=None, budget=None, codegen=False))
     res = simulate(traj, mpc, options=SAMPLED)
     assert res.success
     assert max(ph.hand_error for ph in res.phases) < 1e-3
     assert len(mpc.stats.solve_times) > 100 and mpc.stats.failures == 0
-    assert max(mpc.stats.iterations) <= mpc.opt.max_iter
+    assert np.median(mpc.stats.iterations) <= mpc.opt.max_iter / 2
 
 
 @pytest.mark.slow
