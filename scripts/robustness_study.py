@@ -283,8 +283,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--merge", type=Path, nargs="+", default=None,
                         help="write the report from the pickles of --save runs")
     parser.add_argument("--check", action="store_true",
-                        help="exit 1 when a claim of the report no longer holds")
+                        help="exit 1 when a claim of the report no longer holds (with "
+                        "--merge: of the merged results; not with --save)")
     args = parser.parse_args(argv)
+    if args.check and args.save is not None:
+        parser.error("--check checks a whole report: use it with --merge, not --save")
     args.argv = [f"--levels {args.levels} --trials {args.trials} --noise-trials "
                  f"{args.noise_trials}"] + (["(one process per --plan, then --merge)"]
                                             if args.plan is not None else [])
