@@ -8,6 +8,7 @@ tolerance, and nothing else, decides.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import re
 from pathlib import Path
@@ -93,12 +94,13 @@ def test_cli_plan_and_verify_agree_on_an_unverified_plan(
     was; monkeybar verify on that file says NOT verified and exits 1."""
     out = tmp_path / "out"
     out.mkdir()
-    (out / "keep.txt").write_text("an earlier output")
+    earlier = {"summary.json": '{"an earlier plan": true}', "trajectory.csv": "time\n0.0\n"}
+    for name, text in earlier.items():  # plan outputs: a success would replace them
+        (out / name).write_text(text)
     rc = cli.main(["plan", "--bars", "1.5,1.5", "--max-state-error", str(TIGHT),
                    "--refinements", "0", "--no-html", "--quiet", "--out", str(out)])
     assert rc == EXIT_FAILED
-    assert sorted(p.name for p in out.iterdir()) == ["keep.txt"]
-    assert (out / "keep.txt").read_text() == "an earlier output"
+    assert {p.name: p.read_text() for p in out.iterdir()} == earlier
     failed = tmp_path / "out.failed"
     summary = json.loads((failed / "summary.json").read_text())
     assert summary["success"] is False and summary["status"] == "Unverified"
@@ -122,8 +124,6 @@ def test_cli_verify_holds_a_file_to_its_recorded_tolerance(
     good = traj.save(tmp_path / "good.npz")
     assert cli.main(["verify", str(good)]) == EXIT_OK
     assert "verified (state error <=" in capsys.readouterr().out
-    import dataclasses
-
     strict = dataclasses.replace(
         traj, verification={**traj.verification, "tolerance": err_value / 2})
     path = strict.save(tmp_path / "strict.npz")
