@@ -254,7 +254,7 @@ def _other_value(action: argparse.Action) -> list[str]:
     """Words giving a track option a valid value other than its default."""
     if action.nargs == 0:
         return [action.option_strings[0]]
-    if action.dest == "controllers":
+    if action.dest == "controller":
         return [action.option_strings[0], "tvlqr"]
     default = action.default
     value = (default * 0.5 if default else 0.001) if isinstance(default, float) else (
@@ -264,10 +264,12 @@ def _other_value(action: argparse.Action) -> list[str]:
 
 def test_every_track_option_is_honoured_or_refused(traj_file: str) -> None:
     """Walk the track options: without --robustness each perturbation and simulation
-    option reaches its spec and --levels/--controllers are refused; with --robustness
+    option reaches its spec and --levels/--sweeps are refused (--controller is
+    honoured by both runs); with --robustness
     every option it does not use is refused, the ones it uses pass."""
     traj = make_trajectory()
-    uses = set(checks._ROBUSTNESS_USES) | set(checks._ROBUSTNESS_ONLY)
+    uses = (set(checks._ROBUSTNESS_USES) | set(checks._ROBUSTNESS_ONLY)
+            | set(checks._BOTH_RUNS))
     for option, action in _options("track").items():
         if option in TRACK_COMMON or option == "--robustness":
             continue
@@ -301,7 +303,8 @@ def test_robustness_honours_control_dt(traj_file: str, monkeypatch: pytest.Monke
     class Stop(Exception):
         pass
 
-    def fake(traj: Any, controllers: Any, options: Any, progress: Any = None) -> Any:
+    def fake(traj: Any, controllers: Any, options: Any, progress: Any = None,
+             tick: Any = None) -> Any:
         seen.update(options=options, controllers=controllers)
         raise Stop
 
@@ -316,7 +319,7 @@ def test_robustness_honours_control_dt(traj_file: str, monkeypatch: pytest.Monke
 
 @pytest.mark.parametrize(("argv", "match"), [
     (["--levels", "0", "--robustness"], "--levels must be an integer >= 1"),
-    (["--controllers", "pid", "--robustness"], "--controllers takes distinct names"),
+    (["--controllers", "pid", "--robustness"], "--controller: unknown pid"),
     (["--noise-dt", "0"], "noise_dt must be > 0"),
     (["--seed", "-1"], "--seed must be an integer >= 0"),
     (["--capture-radius", "5"], "more than a tenth of the smallest bar spacing"),
@@ -338,14 +341,15 @@ def test_track_validates_before_creating_out(argv: list[str], match: str, traj_f
 
 
 def test_other_commands_options_are_classified() -> None:
-    """sweep, robot, view and verify take exactly the options their runs honour (each
+    """sweep, robot, view, verify and export take exactly the options their runs honour (each
     checked in test_sweep, test_hardening and test_cli), so a new one is noticed here."""
     load = {"--" + k.replace("_", "-") for k in ROBOT_OPTIONS}
     assert set(_options("sweep")) == {"--out", "--workers", "--scheduler", "--metric",
                                       "--axes", "--quiet"}
     assert set(_options("robot")) == {"--set", "--out"} | load
-    assert set(_options("view")) == {"--html"}
+    assert set(_options("view")) == {"--html", "--host", "--port"}
     assert set(_options("verify")) == set()
+    assert set(_options("export")) == {"--rate", "--out", "--no-gains"}  # test_export.py
 
 
 def test_robot_honours_set_with_the_load_options(tmp_path: Path,

@@ -33,6 +33,8 @@ MIN_PERIOD = 1e-4
 simulation down by orders of magnitude."""
 
 _ROBUSTNESS_ONLY = ("levels", "sweeps")
+_BOTH_RUNS = ("controller",)
+"""Options both runs honour: the controllers to run (``--controller``)."""
 _ROBUSTNESS_USES = ("sim.control_dt",)
 """Options of the Monte-Carlo run that ``--robustness`` honours (the controllers'
 sample period); its perturbations are its own sweeps."""
