@@ -20,8 +20,11 @@ from numpy.typing import ArrayLike, NDArray
 from monkeybar_pin._fields import check_types
 from monkeybar_pin.errors import InvalidParameter, UnreachableBar
 from monkeybar_pin.ocp.nlp import NLP
+from monkeybar_pin.ocp.phase_bounds import state_bounds, torque_bounds
 from monkeybar_pin.ocp.problem import Transcription
 from monkeybar_pin.ocp.schemes import Scheme, get_scheme
+from monkeybar_pin.ocp.term_nlp import add_terms, step_bounds, term_numbers, terms_structure
+from monkeybar_pin.ocp.terms import Term, check_terms
 from monkeybar_pin.robot.dynamics import dynamics_of
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.parametric import (
@@ -33,20 +36,6 @@ from monkeybar_pin.robot.parametric import (
 )
 
 _REACH_MARGIN = 1e-6
-_BOUND_SLACK = 2e-8
-"""Torque bounds sit this far (relative, at least this far in N m) inside the limits:
-IPOPT may end up to ``bound_relax_factor`` (1e-8) x max(1, |bound|) outside a bound,
-so a planned torque could otherwise exceed its limit (by about 2e-7 N m) and show a
-negative torque margin."""
-
-
-def _torque_bounds(limits: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The NLP's torque bounds [N m]: the limits, tightened by :data:`_BOUND_SLACK`."""
-    finite = np.isfinite(limits)
-    return np.where(finite, limits - _BOUND_SLACK * np.maximum(1.0, np.where(finite, limits, 1.0)),
-                    limits)
-
-
 def _vec2(name: str, value: ArrayLike) -> tuple[float, float]:
     arr = np.asarray(value, dtype=float).ravel()
     if arr.shape != (2,) or not np.all(np.isfinite(arr)):
@@ -74,6 +63,10 @@ class PhaseSpec:
             refined, non-uniform mesh, or ``None``: every interval's is ``dt_goal``.
             Each step is bounded to [steps/2, 2 steps]; ``dt_goal`` stays the
             phase's time scale in the cost.
+        terms: User terms of this phase (:mod:`monkeybar_pin.ocp.terms`).
+        origin: The gripping bar in the layout (x, z) [m] (user terms' world frame).
+        bars: The layout's other bars (neither gripped nor the target), relative to
+            the gripping bar (x, z) [m], for user terms.
     """
 
     robot: Robot
@@ -85,9 +78,15 @@ class PhaseSpec:
     index: int = 0
     dt_goal: float | None = None
     steps: tuple[float, ...] | None = None
+    terms: tuple[Term, ...] = ()
+    origin: tuple[float, float] = (0.0, 0.0)
+    bars: tuple[tuple[float, float], ...] = ()
 
     def __post_init__(self) -> None:
         check_types(self)
+        object.__setattr__(self, "terms", check_terms(self.terms))
+        object.__setattr__(self, "origin", _vec2("origin", self.origin))
+        object.__setattr__(self, "bars", tuple(_vec2("bar", b) for b in self.bars))
         if self.dt_goal is not None and not (math.isfinite(self.dt_goal) and self.dt_goal > 0):
             raise InvalidParameter(
                 f"dt_goal must be a positive time step [s], got {self.dt_goal!r}")
@@ -190,38 +189,6 @@ def hand_in_plane(robot: Robot, q: ca.SX, theta: ca.SX | None = None) -> ca.SX:
                       ca.dot(ca.DM(robot.plane.vertical), p))
 
 
-def speed_limits(robot: Robot, tr: Transcription) -> NDArray[np.float64]:
-    """Bound on each joint speed [rad/s] under ``tr`` (``inf`` where there is none)."""
-    speed = np.full(robot.nv, np.inf)
-    if tr.velocity_limits:
-        urdf = np.asarray(robot.model.velocityLimit, dtype=float)
-        speed = np.where(urdf > 0.0, urdf, speed)
-    if tr.max_speed is not None:
-        speed = np.minimum(speed, float(tr.max_speed))
-    return speed
-
-
-def _state_bounds(spec: PhaseSpec, tr: Transcription) -> tuple[NDArray[np.float64], ...]:
-    """Bounds and guess of the knot states: joint limits, fixed start, rest at the end."""
-    robot, n = spec.robot, spec.knots
-    nq, nv = robot.nq, robot.nv
-    lbx = np.full((n, nq + nv), -np.inf)
-    ubx = np.full((n, nq + nv), np.inf)
-    if tr.joint_limits:  # where the URDF gives a range (lower = upper = 0 means none)
-        lower, upper = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
-        lbx[:, :nq] = np.where(lower < upper, lower, -np.inf)
-        ubx[:, :nq] = np.where(lower < upper, upper, np.inf)
-    speed = speed_limits(robot, tr)
-    lbx[:, nq:], ubx[:, nq:] = -speed, speed
-    guess_x = np.zeros((n, nq + nv))
-    if spec.start is not None:
-        x0 = np.concatenate(spec.start)
-        lbx[0] = ubx[0] = guess_x[0] = x0
-    if spec.end_at_rest:
-        lbx[-1, nq:] = ubx[-1, nq:] = 0.0
-    return lbx, ubx, guess_x
-
-
 def nominal_steps(spec: PhaseSpec, tr: Transcription) -> NDArray[np.float64]:
     """Nominal step of each interval of ``spec`` [s]: its ``steps``, else ``dt_goal``."""
     if spec.steps is not None:
@@ -255,7 +222,8 @@ def phase_structure(spec: PhaseSpec, tr: Transcription) -> tuple[object, ...]:
     """
     mask = "".join("1" if m else "0" for m in theta_mask(spec.robot))
     return ("phase", topology_key(spec.robot), mask, spec.knots, tr.scheme, tr.time_mode,
-            tr.objective, tr.dynamics, len(spec.other_bars) if _clears(spec, tr) else 0)
+            tr.objective, tr.dynamics, len(spec.other_bars) if _clears(spec, tr) else 0,
+            *terms_structure(spec))
 
 
 def phase_numbers(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> None:
@@ -277,17 +245,23 @@ def phase_numbers(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> 
     steps = nominal_steps(spec, tr)
     nlp.set_parameter(f"{prefix}/steps", steps)
     nlp.set_parameter(f"{prefix}/weights", wv.values())
-    nlp.set_bounds(f"{prefix}/x", *_state_bounds(spec, tr))
-    limits = _torque_bounds(np.asarray(robot.torque_limits, dtype=float))
+    nlp.set_bounds(f"{prefix}/x", *state_bounds(spec, tr))
+    limits = torque_bounds(np.asarray(robot.torque_limits, dtype=float))
     nlp.set_bounds(f"{prefix}/u", -limits, limits, 0.0)
     if get_scheme(tr.scheme_name).uses_midpoint:
         nlp.set_bounds(f"{prefix}/um", -limits, limits, 0.0)
+    given = step_bounds(spec)  # a "steps" term's bounds replace [steps/2, 2 steps]
     if tr.time_mode == "per_interval":
-        nlp.set_bounds(f"{prefix}/h", steps / 2, 2 * steps, steps)
+        lo, hi = given or (steps / 2, 2 * steps)
+        nlp.set_bounds(f"{prefix}/h", lo, hi, np.clip(steps, lo, hi))
     else:
         total = float(np.sum(steps))
         nlp.set_parameter(f"{prefix}/share", steps / total)
-        nlp.set_bounds(f"{prefix}/T", total / 2, 2 * total, total)
+        t_lo, t_hi = ((total / 2, 2 * total) if given is None else
+                      (given[0] / float(np.min(steps / total)),
+                       given[1] / float(np.max(steps / total))))
+        nlp.set_bounds(f"{prefix}/T", t_lo, t_hi, float(np.clip(total, t_lo, t_hi)))
+    term_numbers(nlp, spec, prefix)
     if _clears(spec, tr):
         nlp.set_parameter(f"{prefix}/other_bars", np.asarray(spec.other_bars))
         nlp.set_constraint_bounds(f"{prefix}/clearance", tr.clearance**2, np.inf)
@@ -396,6 +370,7 @@ def add_phase(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> Phas
         inner = ([col.Xm] if col.Xm is not None else []) + list(col.Z)
         _clearance(nlp, spec, tr, prefix, X, inner, p_theta)
     effort = _objective(nlp, tr, scheme, X, U, Um, H, p_w, p_dt, p_steps)
+    add_terms(nlp, spec, scheme, prefix, X, U, Um, H, col, p_theta, p_target)
     nlp.close_segment(key, marks)
     phase_numbers(nlp, spec, tr, prefix)
     return PhaseBlock(spec, scheme, prefix, X, U, Um, H, A, col.Am, col.Xm, effort, col.Z,

@@ -41,6 +41,7 @@ from monkeybar_pin.ocp.nlp import NLP, Templates
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
 from monkeybar_pin.ocp.scales import resolved
 from monkeybar_pin.ocp.schemes import get_scheme
+from monkeybar_pin.ocp.terms import Term, check_terms
 from monkeybar_pin.ocp.verify import DEFAULT_TOLERANCE
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.rerooting import RootSwap, reroot
@@ -92,6 +93,8 @@ class TraverseSpec:
             the hanging one fails or costs more; ``"cheapest"`` solves every phase into
             every catch pose and keeps the cheapest sequence over the whole traverse
             (about four times the phase solves).
+        terms: User costs and constraints (:class:`~monkeybar_pin.ocp.terms.Term`),
+            each on every phase or on the phases it names (``docs/terms.md``).
     """
 
     robot: Robot
@@ -111,9 +114,12 @@ class TraverseSpec:
     refinements: int = 3
     retry_budget: float = 30.0
     catch_poses: CatchPoses = "hanging"
+    terms: tuple[Term, ...] = ()
 
     def __post_init__(self) -> None:
         check_types(self)
+        n_phases = len(self.layout) - (1 if self.start == "dead_hang" else 2)
+        object.__setattr__(self, "terms", check_terms(self.terms, n_phases))
         # The step, scheme and weights left unset come from the robot's own scales.
         object.__setattr__(self, "transcription", resolved(self.transcription, self.robot))
         if self.catch not in CATCH_EDGES:
@@ -282,7 +288,11 @@ def build_graph(spec: TraverseSpec, knots: Sequence[int] | None = None,
                        end_at_rest=edge_cls.rest_required or last,
                        other_bars=others, index=p,
                        dt_goal=None if dt_goals is None else dt_goals[p],
-                       steps=None if steps is None else steps[p])
+                       steps=None if steps is None else steps[p],
+                       terms=tuple(t for t in spec.terms if t.applies(p)),
+                       origin=tuple(bars[i]),
+                       bars=tuple(tuple(bars[j] - bars[i]) for j in range(len(bars))
+                                  if j not in (i, i + 1)))
         phases.append(ph)
         starts.append(q_start)
         if not last:

@@ -1,0 +1,175 @@
+"""A phase's user terms (:mod:`monkeybar_pin.ocp.terms`) written into its NLP.
+
+:func:`add_terms` evaluates every term at the phase's nodes (one mapped call per
+block of nodes) and adds the costs, constraints and epigraph variables;
+:func:`term_numbers` writes their numbers; :func:`step_bounds` gives the steps'
+bounds of a ``"steps"`` term.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Hashable
+from typing import Any
+
+import casadi as ca
+import numpy as np
+from numpy.typing import NDArray
+
+from monkeybar_pin.errors import InvalidParameter
+from monkeybar_pin.ocp.nlp import NLP
+from monkeybar_pin.ocp.schemes import Scheme
+from monkeybar_pin.ocp.terms import Term, node_function
+from monkeybar_pin.robot.model import Robot
+from monkeybar_pin.robot.parametric import link_parameters, topology_key
+
+_FUNCTIONS: dict[Hashable, tuple[ca.Function, int]] = {}
+
+
+def term_function(term: Term, robot: Robot, n_bars: int) -> tuple[ca.Function, int]:
+    """:func:`~monkeybar_pin.ocp.terms.node_function`, kept per term, topology and bar count."""
+    key = (term.key, topology_key(robot), n_bars)
+    if key not in _FUNCTIONS:
+        _FUNCTIONS[key] = node_function(term, robot, n_bars)
+    return _FUNCTIONS[key]
+
+
+def expression_terms(spec: Any) -> tuple[Term, ...]:
+    """The terms of a phase that add expressions (all but ``"steps"``)."""
+    return tuple(t for t in spec.terms if t.kind != "steps")
+
+
+def terms_structure(spec: Any) -> tuple[object, ...]:
+    """The part of a phase's structure its terms add (empty without terms)."""
+    terms = expression_terms(spec)
+    if not terms:
+        return ()
+    return (("terms", tuple(t.key for t in terms), len(spec.bars)),)
+
+
+def _nodes(scheme: Scheme, X: Any, U: Any, Um: Any, H: Any, col: Any,
+           ) -> tuple[tuple[Any, Any, Any], list[tuple[Any, Any, Any]], tuple[Any, Any] | None]:
+    """Knots, interior collocation nodes and the midpoint of the quadrature, as blocks.
+
+    Each block is ``(states, torques, steps)`` with one row per node.
+    """
+    knots = (X, U, ca.vertcat(H, H[-1]))
+    inner: list[tuple[Any, Any, Any]] = []
+    mid = None
+    if col.Xm is not None:
+        inner.append((col.Xm, Um, H))
+        mid = (col.Xm, Um)
+    for c, Z in zip(scheme.interior, col.Z, strict=True):
+        inner.append((Z, scheme.torque(c, 1.0, U[:-1, :], U[1:, :], Um), H))
+        if abs(c - 0.5) < 1e-12 and Um is not None:
+            mid = (Z, Um)
+    return knots, inner, mid
+
+
+def add_terms(nlp: NLP, spec: Any, scheme: Scheme, prefix: str, X: ca.SX, U: ca.SX,
+              Um: ca.SX | None, H: ca.SX, col: Any, theta: ca.SX, target: ca.SX) -> None:
+    """Write the expression terms of ``spec`` (a :class:`~monkeybar_pin.ocp.dircol.PhaseSpec`).
+
+    Adds the parameters ``{prefix}/origin`` and ``{prefix}/bars``, a constraint block
+    ``{prefix}/term/<name>`` per path, catch or peak term (one row per node), an
+    epigraph variable of that name per peak term, and the cost terms. Nothing is
+    added for a phase without terms.
+    """
+    terms = expression_terms(spec)
+    if not terms:
+        return
+    robot, nq = spec.robot, spec.robot.nq
+    origin = nlp.parameter(f"{prefix}/origin", 2, 1)
+    bars = nlp.parameter(f"{prefix}/bars", len(spec.bars), 2)
+    knots, inner, mid = _nodes(scheme, X, U, Um, H, col)
+    for term in terms:
+        f, _ = term_function(term, robot, len(spec.bars))
+
+        def ev(Xs: ca.SX, Us: ca.SX, Hs: ca.SX, f: ca.Function = f) -> ca.SX:
+            rows = Xs.shape[0]
+            return f.map(rows)(Xs[:, :nq].T, Xs[:, nq:].T, Us.T, Hs.T, theta, origin, bars,
+                               target)
+
+        name = f"{prefix}/term/{term.name}"
+        if term.kind == "running":
+            lk = ev(*knots)
+            lm = ev(mid[0], mid[1], H) if mid is not None else None
+            total = sum((scheme.quadrature(lk[k], lk[k + 1], None if lm is None else lm[k], H[k])
+                         for k in range(X.shape[0] - 1)), ca.SX(0))
+            nlp.minimize(term.weight * total)
+        elif term.kind == "terminal":
+            nlp.minimize(term.weight * ev(X[-1, :], U[-1, :], H[-1]))
+        elif term.kind == "catch":
+            nlp.constrain(name, ev(X[-1, :], U[-1, :], H[-1]).T)
+        else:
+            g = ca.horzcat(ev(*knots), *(ev(*block) for block in inner)).T
+            if term.kind == "path":
+                nlp.constrain(name, g)
+            else:  # peak: f <= s at every node, minimise s
+                s = nlp.variable(name, 1, 1)
+                nlp.constrain(name, g - s, -np.inf, 0.0)
+                nlp.minimize(term.weight * s)
+
+
+def _constraint_shape(nlp: NLP, name: str) -> tuple[int, int]:
+    for block in nlp.constraints:
+        if block.name == name:
+            return block.shape
+    raise KeyError(name)
+
+
+def _numeric(spec: Any) -> list[Any]:
+    """The numbers of the node functions' last inputs: theta, origin, bars, target."""
+    bars = np.asarray(spec.bars, dtype=float).reshape(len(spec.bars), 2)
+    return [link_parameters(spec.robot), np.asarray(spec.origin, dtype=float), bars,
+            np.asarray(spec.target, dtype=float)]
+
+
+def _check_start(term: Term, spec: Any, f: ca.Function, lo: NDArray[np.float64],
+                 hi: NDArray[np.float64]) -> None:
+    """Refuse a path term that is NaN or out of its bounds at the phase's fixed start."""
+    if spec.start is None or f.sparsity_jac(2, 0).nnz() or f.sparsity_jac(3, 0).nnz():
+        return  # torques and steps are free at the start: nothing fixed to check
+    q0, v0 = spec.start
+    value = np.asarray(f(q0, v0, np.zeros(spec.robot.nu), 1.0, *_numeric(spec))).ravel()
+    if not np.all(np.isfinite(value)):
+        raise InvalidParameter(f"term {term.name!r} is not a number at the start of phase "
+                               f"{spec.index} (value {value.tolist()})")
+    worst = float(np.max(np.maximum(lo - value, value - hi)))
+    if worst > float(np.max(term.tolerance_for(len(value)))):
+        raise InvalidParameter(f"term {term.name!r} is infeasible at the bounds: phase "
+                               f"{spec.index} starts fixed at {value.tolist()}, outside "
+                               f"[{term.lower}, {term.upper}]")
+
+
+def term_numbers(nlp: NLP, spec: Any, prefix: str) -> None:
+    """Write the numbers of ``spec``'s terms (bounds, origin, other bars) into ``nlp``.
+
+    Raises:
+        InvalidParameter: A term whose bounds do not match its outputs, or a path
+            term that the fixed start state already violates or makes NaN.
+    """
+    terms = expression_terms(spec)
+    if not terms:
+        return
+    nlp.set_parameter(f"{prefix}/origin", spec.origin)
+    nlp.set_parameter(f"{prefix}/bars", np.asarray(spec.bars, dtype=float))
+    for term in terms:
+        if term.kind not in ("path", "catch", "peak"):
+            continue
+        name = f"{prefix}/term/{term.name}"
+        f, rows = term_function(term, spec.robot, len(spec.bars))
+        if term.kind == "peak":
+            continue
+        lo, hi = term.bounds(rows)
+        shape = _constraint_shape(nlp, name)
+        nlp.set_constraint_bounds(name, np.broadcast_to(lo, shape), np.broadcast_to(hi, shape))
+        if term.kind == "path":
+            _check_start(term, spec, f, lo, hi)
+
+
+def step_bounds(spec: Any) -> tuple[float, float] | None:
+    """The ``[lower, upper]`` step bounds [s] of ``spec``'s ``"steps"`` term, or ``None``."""
+    for term in spec.terms:
+        if term.kind == "steps":
+            return float(term.lower), float(term.upper)  # type: ignore[arg-type]
+    return None
