@@ -9,7 +9,7 @@ from monkeybar_pin.ocp.graph import PhaseGraph, TraverseSpec
 from monkeybar_pin.ocp.phase import PhaseResult
 from monkeybar_pin.ocp.stats import PlanStats
 from monkeybar_pin.ocp.trajectory import ROLES, Trajectory
-from monkeybar_pin.ocp.verify import judge
+from monkeybar_pin.ocp.verify import PathReport, judge, verify_path
 from monkeybar_pin.robot.model import Robot
 
 
@@ -136,8 +136,9 @@ def _verification(spec: TraverseSpec, graph: PhaseGraph, results: list[PhaseResu
         "max_catch_position_jump": max(jumps, default=0.0),
         **verdict.to_dict(),
     }
+    verified = bool(verdict.verified) and _path_verdict(results, verification)
     converged = all(r.success for r in stats.reports)
-    status = ("Verified" if converged and verdict.verified
+    status = ("Verified" if converged and verified
               else "Unverified" if converged else stats.reports[-1].status)
     return verification, converged, status
 
@@ -145,3 +146,35 @@ def _verification(spec: TraverseSpec, graph: PhaseGraph, results: list[PhaseResu
 def results_end(results: list[PhaseResult], p: int) -> int:
     """Index of the last knot of phase ``p`` in the concatenated arrays."""
     return int(sum(len(r.time) for r in results[: p + 1]) - 1)
+
+
+def _path_verdict(results: list[PhaseResult], verification: dict[str, object]) -> bool:
+    """Check the phases' path and catch terms on the re-integrated motion.
+
+    Without such terms nothing is added and the plan's verdict stands. Otherwise
+    ``verification`` gets ``"path"`` (one record per term and phase),
+    ``"max_path_violation"`` and ``"path_verified"``; a violation above its
+    tolerance makes the plan unverified, and is named in ``"verified"`` and
+    ``"message"``.
+
+    Returns:
+        Whether every path and catch term holds.
+    """
+    reports: list[PathReport] = []
+    for r in results:
+        reports += verify_path(r.spec, r.scheme, r.q, r.v, r.tau, r.h, r.tau_mid)
+    if not reports:
+        return True
+    holds = all(rep.holds for rep in reports)
+    worst = max(reports, key=lambda rep: rep.worst_violation / rep.tolerance)
+    verification["path"] = [rep.to_dict() for rep in reports]
+    verification["max_path_violation"] = worst.worst_violation
+    verification["path_verified"] = holds
+    if not holds:
+        bad = sum(not rep.holds for rep in reports)
+        line = (f"term {worst.term!r} is violated by {worst.worst_violation:.3g} at "
+                f"t = {worst.time:.3f} s of phase {worst.phase} on the re-integrated motion "
+                f"(tolerance {worst.tolerance:.3g}; {bad} of {len(reports)} checks fail)")
+        verification["verified"] = False
+        verification["message"] = "; ".join(m for m in (str(verification["message"]), line) if m)
+    return holds

@@ -82,7 +82,9 @@ def add_terms(nlp: NLP, spec: Any, scheme: Scheme, prefix: str, X: ca.SX, U: ca.
     bars = nlp.parameter(f"{prefix}/bars", len(spec.bars), 2)
     knots, inner, mid = _nodes(scheme, X, U, Um, H, col)
     for term in terms:
-        f, _ = term_function(term, robot, len(spec.bars))
+        f, rows = term_function(term, robot, len(spec.bars))
+        if rows == 0:
+            continue  # e.g. a clearance from other bars in a phase without any
 
         def ev(Xs: ca.SX, Us: ca.SX, Hs: ca.SX, f: ca.Function = f) -> ca.SX:
             rows = Xs.shape[0]
@@ -158,7 +160,7 @@ def term_numbers(nlp: NLP, spec: Any, prefix: str) -> None:
             continue
         name = f"{prefix}/term/{term.name}"
         f, rows = term_function(term, spec.robot, len(spec.bars))
-        if term.kind == "peak":
+        if term.kind == "peak" or rows == 0:
             continue
         lo, hi = term.bounds(rows)
         shape = _constraint_shape(nlp, name)

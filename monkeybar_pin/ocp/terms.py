@@ -272,7 +272,7 @@ def node_function(term: Term, robot: Robot, n_bars: int) -> tuple[ca.Function, i
         raise InvalidParameter(f"term {term.name!r}: {err}") from err
     except Exception as err:  # noqa: BLE001 - any failure of user code, named
         raise InvalidParameter(f"term {term.name!r} fails: {type(err).__name__}: {err}") from err
-    if out.size2() != 1 or out.size1() == 0:
+    if out.size2() != 1 or (out.size1() == 0 and term.kind not in CONSTRAINT_KINDS):
         raise InvalidParameter(f"term {term.name!r} must return a scalar or a column, "
                                f"got a {out.size1()} x {out.size2()} expression")
     if term.kind in ("running", "terminal") and out.size1() != 1:

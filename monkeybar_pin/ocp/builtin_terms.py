@@ -1,0 +1,318 @@
+"""Built-in user terms: obstacles, a floor, motor power, energy objectives, catch windows.
+
+Each factory returns a :class:`~monkeybar_pin.ocp.terms.Term`. The functions are
+frozen dataclasses, equal when their numbers are equal, so two plans with the same
+built-in terms share their built NLP. Positions are in the plane of motion, in
+the layout's coordinates (the bars' ``(x, z)``) [m].
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from monkeybar_pin.errors import InvalidParameter
+from monkeybar_pin.ocp.terms import Node, Term
+from monkeybar_pin.robot.model import Robot
+
+GRAVITY = 9.81
+"""Gravitational acceleration of the cost of transport [m/s^2]."""
+_EPS = 1e-12
+"""Added under square roots of squared distances [m^2], so they stay differentiable."""
+
+
+def _point(value: Sequence[float], what: str) -> tuple[float, float]:
+    arr = np.asarray(value, dtype=float).ravel()
+    if arr.shape != (2,) or not np.all(np.isfinite(arr)):
+        raise InvalidParameter(f"{what} must be two finite numbers (x, z) [m], got {value!r}")
+    return float(arr[0]), float(arr[1])
+
+
+def _nonneg(value: float, what: str) -> float:
+    if not (isinstance(value, (int, float)) and 0 <= value < math.inf):
+        raise InvalidParameter(f"{what} must be a finite number >= 0, got {value!r}")
+    return float(value)
+
+
+def _segment_distance(p: Any, a: Any, b: Any) -> ca.SX:
+    """Distance [m] of point ``p`` from the segment ``a``-``b``."""
+    d = b - a
+    t = ca.fmin(1.0, ca.fmax(0.0, ca.dot(p - a, d) / (ca.dot(d, d) + _EPS)))
+    return ca.sqrt(ca.sumsqr(p - a - t * d) + _EPS)
+
+
+def _links(node: Node) -> list[tuple[ca.SX, ca.SX]]:
+    pts = [p + node.origin for p in node.chain()]
+    return list(zip(pts, pts[1:], strict=False))
+
+
+@dataclass(frozen=True)
+class CircleClearance:
+    """Each link's distance from a disc's rim [m] (one row per link)."""
+
+    center: tuple[float, float]
+    radius: float
+
+    def __call__(self, node: Node) -> ca.SX:
+        """The term's value at ``node``."""
+        c = ca.DM(self.center)
+        return ca.vertcat(*(_segment_distance(c, a, b) - self.radius for a, b in _links(node)))
+
+
+@dataclass(frozen=True)
+class SegmentClearance:
+    """Distance [m] between an obstacle segment and each link.
+
+    Rows: for each link, its distance from the segment's two ends, then the
+    distances of ``samples`` points spread along the link from the segment. A link
+    cannot cross the segment while every row is at least ``margin`` if the points
+    are at most ``2 margin`` apart (``link length / (samples - 1) <= 2 margin``).
+    """
+
+    a: tuple[float, float]
+    b: tuple[float, float]
+    samples: int
+
+    def __call__(self, node: Node) -> ca.SX:
+        """The term's value at ``node``."""
+        a, b = ca.DM(self.a), ca.DM(self.b)
+        rows = []
+        for p0, p1 in _links(node):
+            rows += [_segment_distance(a, p0, p1), _segment_distance(b, p0, p1)]
+            rows += [_segment_distance(p0 + (p1 - p0) * (i / (self.samples - 1)), a, b)
+                     for i in range(self.samples)]
+        return ca.vertcat(*rows)
+
+
+@dataclass(frozen=True)
+class ChainHeight:
+    """Height [m] (layout z) of the grip, every joint and the free hand."""
+
+    def __call__(self, node: Node) -> ca.SX:
+        """The term's value at ``node``."""
+        return ca.vertcat(*((p + node.origin)[1] for p in node.chain()))
+
+
+@dataclass(frozen=True)
+class MotorPower:
+    """Mechanical power of each motor, ``tau_j v_j`` [W]."""
+
+    def __call__(self, node: Node) -> ca.SX:
+        """The term's value at ``node``."""
+        return node.tau * node.joint_speed
+
+
+@dataclass(frozen=True)
+class SmoothWork:
+    """``sum_j sqrt((tau_j v_j)^2 + eps^2) - eps`` [W]: ``sum |tau v|``, differentiable.
+
+    With ``per_distance`` the power is divided by ``m g d`` (the robot's mass from
+    its link parameters, ``d`` the distance to the target bar): integrated, the
+    cost of transport.
+    """
+
+    smoothing: float
+    per_distance: bool = False
+
+    def __call__(self, node: Node) -> ca.SX:
+        """The term's value at ``node``."""
+        p = node.tau * node.joint_speed
+        work = ca.sum1(ca.sqrt(p * p + self.smoothing**2) - self.smoothing)
+        if not self.per_distance:
+            return work
+        mass = ca.sum1(node.theta[0:node.robot.nv * 10:10])  # each body's 10 parameters
+        return work / (mass * GRAVITY * ca.sqrt(ca.sumsqr(node.target) + _EPS))
+
+
+@dataclass(frozen=True)
+class Torques:
+    """The motor torques and their negatives, ``[tau; -tau]`` [N m] (the epigraph of |tau|)."""
+
+    def __call__(self, node: Node) -> ca.SX:
+        """The term's value at ``node``."""
+        return ca.vertcat(node.tau, -node.tau)
+
+
+@dataclass(frozen=True)
+class FrameVelocity:
+    """A frame's velocity in the plane (x, z) [m/s] (the free hand's if ``frame`` is "")."""
+
+    frame: str = ""
+    squared: bool = False
+
+    def __call__(self, node: Node) -> ca.SX:
+        """The term's value at ``node``."""
+        vel = node.velocity(self.frame or node.robot.free_hand_frame)
+        return ca.sumsqr(vel) if self.squared else vel
+
+
+@dataclass(frozen=True)
+class Angles:
+    """The joint angles q [rad]."""
+
+    def __call__(self, node: Node) -> ca.SX:
+        """The term's value at ``node``."""
+        return node.q
+
+
+@dataclass(frozen=True)
+class JointWeights:
+    """``1/2 (sum_j r_j tau_j^2 + sum_i k_i v_i^2)``.
+
+    A torque weight per motor, a velocity weight per joint.
+    """
+
+    torque: tuple[float, ...]
+    velocity: tuple[float, ...]
+
+    def __call__(self, node: Node) -> ca.SX:
+        """The term's value at ``node``."""
+        if len(self.torque) != node.robot.nu or len(self.velocity) != node.robot.nv:
+            raise InvalidParameter(f"joint weights need {node.robot.nu} torque and "
+                                   f"{node.robot.nv} velocity weights, got "
+                                   f"{len(self.torque)} and {len(self.velocity)}")
+        return 0.5 * (ca.dot(ca.DM(self.torque), node.tau**2)
+                      + ca.dot(ca.DM(self.velocity), node.v**2))
+
+
+@dataclass(frozen=True)
+class BarDistances:
+    """A frame's distance [m] from each other bar (and from the target if asked)."""
+
+    frame: str
+    include_target: bool = False
+
+    def __call__(self, node: Node) -> ca.SX:
+        """The term's value at ``node``."""
+        p = node.position(self.frame)
+        rows = [ca.sqrt(ca.sumsqr(p - node.bars[j, :].T) + _EPS)
+                for j in range(node.bars.shape[0])]
+        if self.include_target:
+            rows.append(ca.sqrt(ca.sumsqr(p - node.target) + _EPS))
+        return ca.vertcat(*rows) if rows else ca.SX(0, 1)
+
+
+Phases = tuple[int, ...] | None
+
+
+def obstacle_circle(center: Sequence[float], radius: float, margin: float = 0.0,
+                    name: str = "obstacle", phases: Phases = None) -> Term:
+    """Every link (its segment) stays ``margin`` [m] outside the disc ``center``, ``radius``.
+
+    The margin holds at the knots and collocation nodes; between them, on the
+    re-integrated motion, the verifier accepts up to the margin (no link enters
+    the disc), or :data:`~monkeybar_pin.ocp.terms.PATH_TOLERANCE` without a margin.
+    """
+    fn = CircleClearance(_point(center, f"{name}: center"), _nonneg(radius, f"{name}: radius"))
+    m = _nonneg(margin, f"{name}: margin")
+    return Term(name, "path", fn, lower=m, phases=phases, tolerance=m or None)
+
+
+def obstacle_segment(a: Sequence[float], b: Sequence[float], margin: float,
+                     samples: int = 9, name: str = "wall", phases: Phases = None) -> Term:
+    """Every link stays ``margin`` [m] (> 0) from the segment ``a``-``b`` (a wall).
+
+    ``samples`` points per link are kept clear (see :class:`SegmentClearance`); as
+    for :func:`obstacle_circle`, the verifier accepts up to the margin between nodes.
+    """
+    if not margin > 0 or not isinstance(samples, int) or samples < 2:
+        raise InvalidParameter(f"term {name!r}: a segment needs a margin > 0 m and >= 2 "
+                               f"samples per link, got {margin!r} and {samples!r}")
+    fn = SegmentClearance(_point(a, f"{name}: a"), _point(b, f"{name}: b"), samples)
+    return Term(name, "path", fn, lower=float(margin), phases=phases, tolerance=float(margin))
+
+
+def floor(height: float, margin: float = 0.0, name: str = "floor",
+          phases: Phases = None) -> Term:
+    """No point of the robot (grip, joints, free hand) below ``height + margin`` [m].
+
+    Between nodes the verifier accepts up to the margin (as :func:`obstacle_circle`).
+    """
+    m = _nonneg(margin, f"{name}: margin")
+    return Term(name, "path", ChainHeight(), lower=float(height) + m, phases=phases,
+                tolerance=m or None)
+
+
+def power_cap(power: float | Sequence[float], name: str = "power",
+              phases: Phases = None) -> Term:
+    """``|tau_j v_j| <= power`` [W] for each motor (one number, or one per motor)."""
+    cap = np.atleast_1d(np.asarray(power, dtype=float))
+    if not np.all(cap > 0) or not np.all(np.isfinite(cap)):
+        raise InvalidParameter(f"term {name!r}: power must be > 0 W and finite, got {power!r}")
+    bound = tuple(cap.tolist()) if cap.size > 1 else float(cap[0])
+    neg = tuple((-cap).tolist()) if cap.size > 1 else -float(cap[0])
+    return Term(name, "path", MotorPower(), lower=neg, upper=bound, phases=phases)
+
+
+def work_smoothing(robot: Robot) -> float:
+    """Default smoothing of ``|tau v|`` [W].
+
+    1 % of the largest torque limit times the pendulum rate ``sqrt(g / reach)``.
+    """
+    return 0.01 * float(np.max(robot.torque_limits)) * math.sqrt(GRAVITY / robot.reach)
+
+
+def mechanical_work(smoothing: float, weight: float = 1.0, name: str = "work",
+                    phases: Phases = None) -> Term:
+    """Minimise ``weight * int sum_j |tau_j v_j| dt`` [J], ``|.|`` smoothed by ``smoothing`` [W]."""
+    if not smoothing > 0:
+        raise InvalidParameter(f"term {name!r}: smoothing must be > 0 W, got {smoothing!r}")
+    return Term(name, "running", SmoothWork(float(smoothing)), weight=weight, phases=phases)
+
+
+def cost_of_transport(smoothing: float, weight: float = 1.0, name: str = "transport",
+                      phases: Phases = None) -> Term:
+    """Minimise ``weight * work / (m g d)`` per phase, ``d`` its bar distance [1]."""
+    if not smoothing > 0:
+        raise InvalidParameter(f"term {name!r}: smoothing must be > 0 W, got {smoothing!r}")
+    return Term(name, "running", SmoothWork(float(smoothing), True), weight=weight,
+                phases=phases)
+
+
+def peak_torque(weight: float = 1.0, name: str = "peak_torque", phases: Phases = None) -> Term:
+    """Minimise ``weight * max |tau|`` [N m] of each phase (an epigraph variable)."""
+    return Term(name, "peak", Torques(), weight=weight, phases=phases)
+
+
+def catch_speed(max_speed: float, frame: str = "", name: str = "catch_speed",
+                phases: Phases = None) -> Term:
+    """The free hand (or ``frame``) at most ``max_speed`` [m/s] fast at the catch."""
+    v = _nonneg(max_speed, f"{name}: max_speed")
+    return Term(name, "catch", FrameVelocity(frame, squared=True), upper=v * v, phases=phases)
+
+
+def catch_posture(lower: Sequence[float], upper: Sequence[float], name: str = "posture",
+                  phases: Phases = None) -> Term:
+    """Joint angles within ``[lower, upper]`` [rad] at the catch (the phase's own model)."""
+    return Term(name, "catch", Angles(), lower=tuple(lower), upper=tuple(upper), phases=phases)
+
+
+def catch_box(velocity_lower: Sequence[float], velocity_upper: Sequence[float],
+              frame: str = "", name: str = "catch_box", phases: Phases = None) -> Term:
+    """The free hand's (or ``frame``'s) velocity (x, z) within a box [m/s] at the catch."""
+    return Term(name, "catch", FrameVelocity(frame), lower=tuple(velocity_lower),
+                upper=tuple(velocity_upper), phases=phases)
+
+
+def joint_weights(torque: Sequence[float], velocity: Sequence[float], weight: float = 1.0,
+                  name: str = "joint_weights", phases: Phases = None) -> Term:
+    """Minimise ``int 1/2 (sum r_j tau_j^2 + sum k_i v_i^2) dt`` (weights per motor, per joint)."""
+    fn = JointWeights(tuple(float(x) for x in torque), tuple(float(x) for x in velocity))
+    return Term(name, "running", fn, weight=weight, phases=phases)
+
+
+def frame_clearance(frame: str, distance: float, include_target: bool = False,
+                    name: str = "", phases: Phases = None) -> Term:
+    """``frame`` (a tail tip, say) at least ``distance`` [m] from every other bar."""
+    return Term(name or f"clear_{frame}", "path", BarDistances(frame, include_target),
+                lower=_nonneg(distance, "distance"), phases=phases)
+
+
+def step_range(lower: float, upper: float, name: str = "steps", phases: Phases = None) -> Term:
+    """Every time step within ``[lower, upper]`` [s] instead of half to twice its nominal."""
+    return Term(name, "steps", lower=lower, upper=upper, phases=phases)
