@@ -19,6 +19,7 @@ from typing import Any
 
 from monkeybar_pin._fields import FieldInfo, field_table
 from monkeybar_pin.errors import InvalidParameter, NameNotFound, ScenarioError
+from monkeybar_pin.io.scenario_terms import terms_from_list
 from monkeybar_pin.ocp.graph import TraverseSpec
 from monkeybar_pin.ocp.layout import BarLayout
 from monkeybar_pin.ocp.problem import CostWeights, SolverOptions, Transcription
@@ -54,11 +55,11 @@ def _scalar_fields(cls: type) -> dict[str, FieldInfo]:
     return {name: info for name, info in field_table(cls).items() if info.nested is None}
 
 
-_PLAN_KEYS = _scalar_fields(TraverseSpec)
+_PLAN_KEYS = {k: v for k, v in _scalar_fields(TraverseSpec).items() if k != "terms"}
 _TRANSCRIPTION_KEYS = _scalar_fields(Transcription)
 _WEIGHT_KEYS = _scalar_fields(CostWeights)
 _SOLVER_KEYS = _scalar_fields(SolverOptions)
-_TOP_KEYS = ("robot", "bars", "plan", "transcription", "solver", *_PLAN_KEYS)
+_TOP_KEYS = ("robot", "bars", "plan", "transcription", "solver", "terms", *_PLAN_KEYS)
 
 
 def _type_name(types: tuple[type, ...]) -> str:
@@ -248,11 +249,12 @@ def scenario_from_dict(d: Mapping[str, Any],
     base = Path(base_dir) if base_dir is not None else Path.cwd()
     robot = _robot(_table(d, "robot"), base)
     layout = _layout(_table(d, "bars") or dict(DEFAULT_SCENARIO["bars"]))
+    terms = terms_from_list(d["terms"], robot) if "terms" in d else ()
     try:
         return TraverseSpec(robot, layout, transcription=_transcription(_table(d, "transcription")),
-                            solver=_solver(_table(d, "solver")), **kw)
+                            solver=_solver(_table(d, "solver")), terms=terms, **kw)
     except InvalidParameter as err:
-        raise ScenarioError(f"[plan]: {err}") from err
+        raise ScenarioError(f"[{'terms' if 'term ' in str(err) else 'plan'}]: {err}") from err
     except TypeError as err:  # pragma: no cover - guarded by the key checks above
         raise ScenarioError(str(err)) from err
 
