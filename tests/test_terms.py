@@ -75,9 +75,12 @@ def test_running_term_is_the_scheme_quadrature(robot, scheme: str) -> None:
                                            ("trapezoidal", 0)])
 def test_path_constraint_at_knots_and_collocation_nodes(robot, scheme: str, inner: int) -> None:
     tr = resolved(Transcription(scheme=scheme), robot)
-    nlp, _ = build_phase(_swing(robot, terms=(bt.power_cap(10.0),)), tr)
+    nlp, _ = build_phase(_swing(robot, terms=(bt.power_cap(10.0, between=0),)), tr)
     block = next(b for b in nlp.constraints if b.name == "phase0/term/power")
     assert block.shape == (12 + 11 * inner, robot.nu)
+    nlp4, _ = build_phase(_swing(robot, terms=(bt.power_cap(10.0, between=4),)), tr)
+    assert next(b for b in nlp4.constraints if b.name == "phase0/term/power").shape == (
+        12 + 11 * (inner + 4), robot.nu)
     i = nlp.constraints.index(block)
     assert np.all(nlp._ubg[i] == 10.0) and np.all(nlp._lbg[i] == -10.0)
 

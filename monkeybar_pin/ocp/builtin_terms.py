@@ -238,15 +238,20 @@ def floor(height: float, margin: float = 0.0, name: str = "floor",
                 tolerance=m or None)
 
 
-def power_cap(power: float | Sequence[float], name: str = "power",
+def power_cap(power: float | Sequence[float], between: int = 4, name: str = "power",
               phases: Phases = None) -> Term:
-    """``|tau_j v_j| <= power`` [W] for each motor (one number, or one per motor)."""
+    """``|tau_j v_j| <= power`` [W] for each motor (one number, or one per motor).
+
+    Power varies fast where the cap is active, so it is also imposed at ``between``
+    interpolated points per interval (:attr:`~monkeybar_pin.ocp.terms.Term.between`).
+    """
     cap = np.atleast_1d(np.asarray(power, dtype=float))
     if not np.all(cap > 0) or not np.all(np.isfinite(cap)):
         raise InvalidParameter(f"term {name!r}: power must be > 0 W and finite, got {power!r}")
     bound = tuple(cap.tolist()) if cap.size > 1 else float(cap[0])
     neg = tuple((-cap).tolist()) if cap.size > 1 else -float(cap[0])
-    return Term(name, "path", MotorPower(), lower=neg, upper=bound, phases=phases)
+    return Term(name, "path", MotorPower(), lower=neg, upper=bound, phases=phases,
+                between=between)
 
 
 def work_smoothing(robot: Robot) -> float:

@@ -370,7 +370,7 @@ def add_phase(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> Phas
         inner = ([col.Xm] if col.Xm is not None else []) + list(col.Z)
         _clearance(nlp, spec, tr, prefix, X, inner, p_theta)
     effort = _objective(nlp, tr, scheme, X, U, Um, H, p_w, p_dt, p_steps)
-    add_terms(nlp, spec, scheme, prefix, X, U, Um, H, col, p_theta, p_target)
+    add_terms(nlp, spec, scheme, prefix, X, U, Um, H, col, p_theta, p_target, A)
     nlp.close_segment(key, marks)
     phase_numbers(nlp, spec, tr, prefix)
     return PhaseBlock(spec, scheme, prefix, X, U, Um, H, A, col.Am, col.Xm, effort, col.Z,

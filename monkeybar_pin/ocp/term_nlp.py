@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.nlp import NLP
-from monkeybar_pin.ocp.schemes import Scheme
+from monkeybar_pin.ocp.schemes import Scheme, cubic_hermite
 from monkeybar_pin.ocp.terms import Term, node_function
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.parametric import link_parameters, topology_key
@@ -65,8 +65,24 @@ def _nodes(scheme: Scheme, X: Any, U: Any, Um: Any, H: Any, col: Any,
     return knots, inner, mid
 
 
+def _between(scheme: Scheme, X: Any, U: Any, Um: Any, A: Any, H: Any, count: int,
+             ) -> list[tuple[Any, Any, Any]]:
+    """Blocks of interpolated nodes at fractions ``(j - 1/2) / count`` of every interval."""
+    nq = X.shape[1] // 2
+    q0, q1, v0, v1 = X[:-1, :nq], X[1:, :nq], X[:-1, nq:], X[1:, nq:]
+    hx = ca.repmat(H, 1, nq)
+    out = []
+    for j in range(count):
+        r = (j + 0.5) / count
+        q = cubic_hermite(r, hx, q0, q1, v0, v1)
+        v = cubic_hermite(r, hx, v0, v1, A[:-1, :], A[1:, :])
+        out.append((ca.horzcat(q, v), scheme.torque(r, 1.0, U[:-1, :], U[1:, :], Um), H))
+    return out
+
+
 def add_terms(nlp: NLP, spec: Any, scheme: Scheme, prefix: str, X: ca.SX, U: ca.SX,
-              Um: ca.SX | None, H: ca.SX, col: Any, theta: ca.SX, target: ca.SX) -> None:
+              Um: ca.SX | None, H: ca.SX, col: Any, theta: ca.SX, target: ca.SX,
+              A: ca.SX) -> None:
     """Write the expression terms of ``spec`` (a :class:`~monkeybar_pin.ocp.dircol.PhaseSpec`).
 
     Adds the parameters ``{prefix}/origin`` and ``{prefix}/bars``, a constraint block
@@ -103,7 +119,8 @@ def add_terms(nlp: NLP, spec: Any, scheme: Scheme, prefix: str, X: ca.SX, U: ca.
         elif term.kind == "catch":
             nlp.constrain(name, ev(X[-1, :], U[-1, :], H[-1]).T)
         else:
-            g = ca.horzcat(ev(*knots), *(ev(*block) for block in inner)).T
+            extra = _between(scheme, X, U, Um, A, H, term.between) if term.kind == "path" else []
+            g = ca.horzcat(ev(*knots), *(ev(*block) for block in inner + extra)).T
             if term.kind == "path":
                 nlp.constrain(name, g)
             else:  # peak: f <= s at every node, minimise s

@@ -157,6 +157,11 @@ class Term:
         tolerance: Largest violation of a path constraint between the knots on the
             re-integrated motion [units of the output]; ``None``:
             :data:`PATH_TOLERANCE` x ``max(1, |bound|)``.
+        between: Extra points per interval where a path constraint is also imposed,
+            at fractions ``(j - 1/2) / between`` of the step, on the cubic Hermite
+            interpolant of the knots (``q`` with slopes ``v``, ``v`` with slopes
+            ``a``) and the scheme's torque interpolant: a tighter hold between the
+            collocation nodes for constraints that vary fast.
     """
 
     name: str
@@ -167,6 +172,7 @@ class Term:
     weight: float = 1.0
     phases: tuple[int, ...] | None = None
     tolerance: float | None = None
+    between: int = 0
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name.replace("_", "").isalnum():
@@ -194,6 +200,9 @@ class Term:
             raise InvalidParameter(f"term {self.name!r}: weight must be finite, got {self.weight}")
         if self.phases is not None:
             object.__setattr__(self, "phases", tuple(int(p) for p in self.phases))
+        if not (isinstance(self.between, int) and self.between >= 0):
+            raise InvalidParameter(f"term {self.name!r}: between must be an integer >= 0, "
+                                   f"got {self.between!r}")
         if self.tolerance is not None and not 0 < self.tolerance < math.inf:
             raise InvalidParameter(f"term {self.name!r}: tolerance must be > 0, "
                                    f"got {self.tolerance}")
@@ -201,7 +210,7 @@ class Term:
     @property
     def key(self) -> Hashable:
         """What the term's expressions depend on: kind, name, function and weight."""
-        return ("term", self.name, self.kind, self.fn, self.weight)
+        return ("term", self.name, self.kind, self.fn, self.weight, self.between)
 
     def applies(self, phase: int) -> bool:
         """Whether the term is part of phase ``phase``."""
