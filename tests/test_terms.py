@@ -214,3 +214,33 @@ def test_cli_exits_2_on_a_malformed_term(tmp_path, capsys) -> None:
     assert cli.main(["plan", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "clear_no_such_frame" in err[0] and "no_such_frame" in err[0]
+
+
+@pytest.mark.parametrize("scheme", ["hermite_simpson", "lobatto5"])
+def test_between_points_follow_the_scheme_interpolant(robot, scheme: str) -> None:
+    """A path term of ``[q; v; tau]`` at the interpolated points is the plan's interpolant."""
+    from monkeybar_pin.ocp.guess import warm_guess
+    from monkeybar_pin.ocp.schemes import get_scheme
+
+    tr = resolved(Transcription(scheme=scheme), robot)
+    res = solve_phase(_swing(robot, 20), tr)
+    term = Term("x", "path", lambda n: ca.vertcat(n.q, n.v, n.tau), between=3)
+    nlp, block = build_phase(_swing(robot, 20, terms=(term,)), tr)
+    warm_guess(nlp, block, res.warm_start())
+    prob, b = nlp.problem(), nlp.bounds()
+    g = np.asarray(ca.Function("g", [prob["x"], prob["p"]], [prob["g"]])(b["x0"], b["p"])).ravel()
+    con = next(c for c in nlp.constraints if c.name == "phase0/term/x")
+    rows = g[con.start:con.stop].reshape(con.shape)
+    sch = get_scheme(scheme)
+    n_inner = 19 * (1 if sch.uses_midpoint and not sch.interior else len(sch.interior))
+    extra = rows[20 + n_inner:].reshape(3, 19, -1)
+    for j, r in enumerate((0.5 / 3, 1.5 / 3, 2.5 / 3)):
+        for k in (0, 7, 18):
+            h = res.h[k]
+            x0, x1 = np.r_[res.q[k], res.v[k]], np.r_[res.q[k + 1], res.v[k + 1]]
+            f0, f1 = np.r_[res.v[k], res.a[k]], np.r_[res.v[k + 1], res.a[k + 1]]
+            st = None if res.stages is None else res.stages[k]
+            x = sch.interpolate(r * h, h, x0, x1, f0, f1, st)
+            um = None if res.tau_mid is None else res.tau_mid[k]
+            u = sch.torque(r * h, h, res.tau[k], res.tau[k + 1], um)
+            assert extra[j, k] == pytest.approx(np.r_[x, u], abs=1e-9)

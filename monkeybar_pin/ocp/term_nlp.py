@@ -65,18 +65,29 @@ def _nodes(scheme: Scheme, X: Any, U: Any, Um: Any, H: Any, col: Any,
     return knots, inner, mid
 
 
-def _between(scheme: Scheme, X: Any, U: Any, Um: Any, A: Any, H: Any, count: int,
+def _between(scheme: Scheme, X: Any, U: Any, Um: Any, A: Any, H: Any, col: Any, count: int,
              ) -> list[tuple[Any, Any, Any]]:
-    """Blocks of interpolated nodes at fractions ``(j - 1/2) / count`` of every interval."""
+    """Blocks of interpolated nodes at fractions ``(j - 1/2) / count`` of every interval.
+
+    States by the scheme's collocation polynomial where it has interior nodes (its
+    ``state``), else by the cubic Hermite of the knots; torques by its interpolant.
+    """
     nq = X.shape[1] // 2
     q0, q1, v0, v1 = X[:-1, :nq], X[1:, :nq], X[:-1, nq:], X[1:, nq:]
     hx = ca.repmat(H, 1, nq)
+    state = getattr(scheme, "state", None)
     out = []
     for j in range(count):
         r = (j + 0.5) / count
-        q = cubic_hermite(r, hx, q0, q1, v0, v1)
-        v = cubic_hermite(r, hx, v0, v1, A[:-1, :], A[1:, :])
-        out.append((ca.horzcat(q, v), scheme.torque(r, 1.0, U[:-1, :], U[1:, :], Um), H))
+        if col.Z and state is not None:
+            f = [ca.horzcat(v0, A[:-1, :]),
+                 *(ca.horzcat(z[:, nq:], az) for z, az in zip(col.Z, col.Az, strict=True)),
+                 ca.horzcat(v1, A[1:, :])]
+            x = state(r, ca.repmat(H, 1, 2 * nq), X[:-1, :], f)
+        else:
+            x = ca.horzcat(cubic_hermite(r, hx, q0, q1, v0, v1),
+                           cubic_hermite(r, hx, v0, v1, A[:-1, :], A[1:, :]))
+        out.append((x, scheme.torque(r, 1.0, U[:-1, :], U[1:, :], Um), H))
     return out
 
 
@@ -119,7 +130,8 @@ def add_terms(nlp: NLP, spec: Any, scheme: Scheme, prefix: str, X: ca.SX, U: ca.
         elif term.kind == "catch":
             nlp.constrain(name, ev(X[-1, :], U[-1, :], H[-1]).T)
         else:
-            extra = _between(scheme, X, U, Um, A, H, term.between) if term.kind == "path" else []
+            count = term.between if term.kind == "path" else 0
+            extra = _between(scheme, X, U, Um, A, H, col, count)
             g = ca.horzcat(ev(*knots), *(ev(*block) for block in inner + extra)).T
             if term.kind == "path":
                 nlp.constrain(name, g)

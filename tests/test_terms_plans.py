@@ -1,0 +1,66 @@
+"""Plans with user terms, checked independently on the re-integrated motion (1 ms)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from motion_checks import mechanical_work, min_disc_distance, peak_power
+
+from monkeybar_pin.ocp import builtin_terms as bt
+from monkeybar_pin.ocp.graph import TraverseSpec
+from monkeybar_pin.ocp.layout import BarLayout
+from monkeybar_pin.ocp.planner import plan_traverse
+from monkeybar_pin.robot.model import load_robot, robots_dir
+
+DISC = ((2.25, -1.4), 0.1)
+
+
+@pytest.fixture(scope="module")
+def default_plan(robot):
+    return plan_traverse(TraverseSpec(robot, BarLayout.equal(1.5, 6)))
+
+
+@pytest.mark.slow
+def test_an_obstacle_disc_is_avoided_by_every_link(robot) -> None:
+    layout = BarLayout.equal(1.5, 4)
+    (center, radius) = DISC
+    default = plan_traverse(TraverseSpec(robot, layout))
+    assert min_disc_distance(default, center) < radius  # the default plan passes through it
+    plan = plan_traverse(TraverseSpec(robot, layout,
+                                      terms=(bt.obstacle_circle(center, radius, 0.02),)))
+    assert plan.stats["success"] and plan.verification["path_verified"]
+    assert min_disc_distance(plan, center) > radius
+
+
+@pytest.mark.slow
+def test_a_power_cap_holds_on_the_reintegrated_motion(robot, default_plan) -> None:
+    cap = 0.6 * peak_power(default_plan)
+    plan = plan_traverse(TraverseSpec(robot, BarLayout.equal(1.5, 6),
+                                      terms=(bt.power_cap(cap),)))
+    assert plan.stats["success"]
+    assert peak_power(plan) <= cap * (1 + 1e-3)  # the verifier's tolerance
+
+
+@pytest.mark.slow
+def test_minimum_work_uses_less_work_than_the_default_plan(robot, default_plan) -> None:
+    work = bt.mechanical_work(bt.work_smoothing(robot), weight=10.0)
+    plan = plan_traverse(TraverseSpec(robot, BarLayout.equal(1.5, 6), terms=(work,)))
+    assert plan.stats["success"]
+    assert mechanical_work(plan) < 0.5 * mechanical_work(default_plan)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["small", "trio"])
+def test_terms_on_robots_of_other_sizes(name: str) -> None:
+    """A power cap and a floor on zoo robots: verified and holding on the motion."""
+    robot = load_robot(robots_dir() / "zoo" / f"{name}.urdf")
+    spacing = 0.75 * robot.reach
+    layout = BarLayout.equal(spacing, 3)
+    default = plan_traverse(TraverseSpec(robot, layout))
+    cap = 0.7 * peak_power(default)
+    floor = -0.95 * robot.reach
+    plan = plan_traverse(TraverseSpec(robot, layout, terms=(
+        bt.power_cap(cap), bt.floor(floor, margin=0.01 * robot.reach))))
+    assert plan.stats["success"] and plan.verification["path_verified"]
+    assert peak_power(plan) <= cap * (1 + 1e-3)
+    assert np.min(plan.q_world[:, 1]) > floor - 1.0  # the grip stays on its bar
