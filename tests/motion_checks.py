@@ -110,3 +110,8 @@ def mechanical_work(traj: Trajectory, step: float = 1e-3) -> float:
             total += float(np.sum((seg[1:] + seg[:-1]) / 2) * h / (n - 1))
             k0 += n
     return total
+
+
+def lowest_point(traj: Trajectory, step: float = 1e-3) -> float:
+    """Lowest layout height of the grip, any joint or the free hand over the motion [m]."""
+    return min(float(pts[..., 1].min()) for pts in link_points(traj, step))

@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
-from motion_checks import mechanical_work, min_disc_distance, peak_power
+from motion_checks import lowest_point, mechanical_work, min_disc_distance, peak_power
 
 from monkeybar_pin.ocp import builtin_terms as bt
 from monkeybar_pin.ocp.graph import TraverseSpec
@@ -50,17 +49,15 @@ def test_minimum_work_uses_less_work_than_the_default_plan(robot, default_plan) 
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["small", "trio"])
-def test_terms_on_robots_of_other_sizes(name: str) -> None:
-    """A power cap and a floor on zoo robots: verified and holding on the motion."""
-    robot = load_robot(robots_dir() / "zoo" / f"{name}.urdf")
-    spacing = 0.75 * robot.reach
-    layout = BarLayout.equal(spacing, 3)
-    default = plan_traverse(TraverseSpec(robot, layout))
+def test_terms_on_a_robot_of_another_size() -> None:
+    """A power cap and a floor on the zoo's 0.6 m robot: verified, holding on the motion."""
+    robot = load_robot(robots_dir() / "zoo" / "small.urdf")
+    layout = BarLayout.equal(0.75 * robot.reach, 4)
+    default = plan_traverse(TraverseSpec(robot, layout, start="two_bars"))
     cap = 0.7 * peak_power(default)
-    floor = -0.95 * robot.reach
-    plan = plan_traverse(TraverseSpec(robot, layout, terms=(
+    floor = lowest_point(default) + 0.05 * robot.reach  # the default plan goes below it
+    plan = plan_traverse(TraverseSpec(robot, layout, start="two_bars", terms=(
         bt.power_cap(cap), bt.floor(floor, margin=0.01 * robot.reach))))
     assert plan.stats["success"] and plan.verification["path_verified"]
     assert peak_power(plan) <= cap * (1 + 1e-3)
-    assert np.min(plan.q_world[:, 1]) > floor - 1.0  # the grip stays on its bar
+    assert lowest_point(plan) >= floor

@@ -1,0 +1,171 @@
+"""User terms on the paper's robot: an obstacle, a power cap and a minimum-work traverse.
+
+Plans the default layout (six bars 1.5 m apart) with the paper's cost, then with
+user terms, and measures every plan on its re-integrated motion (each interval
+integrated from its knot on numeric Pinocchio, sampled every millisecond): the
+smallest distance of any link from the obstacle disc, the peak motor power
+``|tau v|`` and the mechanical work ``int sum |tau v| dt``. The minimum-work
+traverse is planned from Python and from a scenario file; both give the same
+numbers. Writes ``docs/terms_study.md`` (``--out`` to choose another file).
+
+    python scripts/terms_study.py
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from monkeybar_pin.io.scenario import scenario_from_dict
+from monkeybar_pin.ocp import builtin_terms as bt
+from monkeybar_pin.ocp.graph import TraverseSpec
+from monkeybar_pin.ocp.layout import BarLayout
+from monkeybar_pin.ocp.planner import plan_traverse
+from monkeybar_pin.ocp.schemes import get_scheme
+from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.verify import reintegrated_samples
+from monkeybar_pin.robot.model import nominal_robot
+from monkeybar_pin.robot.rerooting import rooted_at
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+DISC = ((2.25, -1.4), 0.1, 0.02)
+"""Obstacle centre (x, z) [m], radius [m] and margin [m], between bars 1 and 2."""
+CAP_FRACTION = 0.6
+WORK_WEIGHT = 10.0
+SCENARIO = """
+[bars]
+spacing = 1.5
+count = 6
+
+[[terms]]
+type = "work"
+weight = 10.0
+"""
+
+
+@dataclass(frozen=True)
+class Measured:
+    """A plan measured on its re-integrated motion (1 ms samples)."""
+
+    work: float
+    peak_power: float
+    disc_distance: float
+    duration: float
+    effort: float
+    seconds: float
+    verified: bool
+
+
+def _measure(traj: Trajectory, seconds: float) -> Measured:
+    source = traj.robot()
+    scheme = get_scheme(traj.scheme)
+    work, peak, dist = 0.0, 0.0, np.inf
+    centre = np.asarray(DISC[0])
+    for p in range(traj.n_phases):
+        robot = rooted_at(source, traj.grip_hand[p])
+        s = traj.phase_slice(p)
+        mid = traj.tau_mid[s][:-1] if scheme.uses_midpoint else None
+        t, qs, vs, us, _ = reintegrated_samples(robot, traj.scheme, traj.q[s], traj.v[s],
+                                                traj.tau[s], np.diff(traj.time[s]), mid)
+        power = np.abs(us * (vs @ robot.actuation))
+        work += float(np.trapezoid(power.sum(axis=1), t))  # repeated ends add nothing
+        peak = max(peak, float(power.max()))
+        grip_bar = traj.bars[int(traj.phase_bars[p][0])]
+        data = robot.model.createData()
+        for q in qs:
+            pin.framesForwardKinematics(robot.model, data, q)
+            grip = robot.plane.to_plane(data.oMf[robot.frame_id(robot.grip_frame)].translation)
+            pts = [robot.plane.to_plane(data.oMi[robot.model.getJointId(j)].translation)
+                   for j in robot.chain_joints[1:]]
+            pts.append(robot.plane.to_plane(
+                data.oMf[robot.frame_id(robot.free_hand_frame)].translation))
+            chain = [grip_bar] + [grip_bar + x - grip for x in pts]
+            for a, b in zip(chain, chain[1:], strict=False):
+                r = np.clip(np.dot(centre - a, b - a) / np.dot(b - a, b - a), 0.0, 1.0)
+                dist = min(dist, float(np.linalg.norm(centre - a - r * (b - a))))
+    return Measured(work, peak, dist, float(traj.stats["duration"]),
+                    float(traj.stats["total_effort"]), seconds, bool(traj.stats["success"]))
+
+
+def _plan(spec: TraverseSpec) -> Measured:
+    t0 = time.perf_counter()
+    traj = plan_traverse(spec)
+    return _measure(traj, time.perf_counter() - t0)
+
+
+def run() -> dict[str, Measured]:
+    """Plan and measure every case."""
+    robot = nominal_robot()
+    six = BarLayout.equal(1.5, 6)
+    out = {"default": _plan(TraverseSpec(robot, six))}
+    four = BarLayout.equal(1.5, 4)
+    out["default, 4 bars"] = _plan(TraverseSpec(robot, four))
+    centre, radius, margin = DISC
+    out["obstacle, 4 bars"] = _plan(TraverseSpec(robot, four, terms=(
+        bt.obstacle_circle(centre, radius, margin),)))
+    cap = CAP_FRACTION * out["default"].peak_power
+    out["power cap"] = _plan(TraverseSpec(robot, six, terms=(bt.power_cap(cap),)))
+    work = bt.mechanical_work(bt.work_smoothing(robot), weight=WORK_WEIGHT)
+    out["minimum work (Python)"] = _plan(TraverseSpec(robot, six, terms=(work,)))
+    out["minimum work (scenario)"] = _plan(scenario_from_dict(tomllib.loads(SCENARIO)))
+    return out
+
+
+def report(res: dict[str, Measured]) -> str:
+    """The study as Markdown."""
+    d = res["default"]
+    cap = CAP_FRACTION * d.peak_power
+    lines = ["# User terms: measured", "",
+             "Generated by `scripts/terms_study.py` (see [terms.md](terms.md)); every number",
+             "is measured on the re-integrated motion (each interval integrated from its knot",
+             "on numeric Pinocchio, 1 ms samples). The paper's robot; six bars 1.5 m apart",
+             "unless stated.", "",
+             "| plan | verified | work [J] | peak power [W] | closest link to the disc [m] "
+             "| duration [s] | effort [N^2 m^2 s] | wall time [s] |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for name, m in res.items():
+        lines.append(f"| {name} | {'yes' if m.verified else 'no'} | {m.work:.2f} | "
+                     f"{m.peak_power:.2f} | {m.disc_distance:.4f} | {m.duration:.3f} | "
+                     f"{m.effort:.1f} | {m.seconds:.1f} |")
+    c, r, margin = DISC
+    o, base4 = res["obstacle, 4 bars"], res["default, 4 bars"]
+    py, sc = res["minimum work (Python)"], res["minimum work (scenario)"]
+    lines += ["",
+              f"**Obstacle.** A disc of radius {r} m at {c} (between bars 1 and 2) with a "
+              f"{margin} m margin: the default plan's links come within "
+              f"{base4.disc_distance:.4f} m of its centre (inside it); with the term every "
+              f"link stays {o.disc_distance - r:.4f} m outside it.", "",
+              f"**Power cap** at {CAP_FRACTION:.0%} of the default plan's peak "
+              f"{d.peak_power:.2f} W, i.e. {cap:.2f} W: the capped plan's peak is "
+              f"{res['power cap'].peak_power:.2f} W "
+              f"({(res['power cap'].peak_power / cap - 1) * 100:+.2f} % of the cap).", "",
+              f"**Minimum work** (the paper's cost plus {WORK_WEIGHT:g} x the smoothed work): "
+              f"{py.work:.2f} J against the default plan's {d.work:.2f} J, "
+              f"{(1 - py.work / d.work) * 100:.1f} % less; the scenario form gives "
+              f"{sc.work:.2f} J (difference {abs(sc.work - py.work):.2g} J).", ""]
+    return "\n".join(lines)
+
+
+def main() -> None:
+    """Run the study and write the report."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path,
+                        default=Path(__file__).resolve().parents[1] / "docs" / "terms_study.md")
+    args = parser.parse_args()
+    text = report(run())
+    args.out.write_text(text)
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
