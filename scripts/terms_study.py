@@ -148,7 +148,8 @@ def report(res: dict[str, Measured]) -> str:
               f"**Power cap** at {CAP_FRACTION:.0%} of the default plan's peak "
               f"{d.peak_power:.2f} W, i.e. {cap:.2f} W: the capped plan's peak is "
               f"{res['power cap'].peak_power:.2f} W "
-              f"({(res['power cap'].peak_power / cap - 1) * 100:+.2f} % of the cap).", "",
+              f"({(res['power cap'].peak_power / cap - 1) * 100:+.2f} % of the cap; the verifier "
+              "tolerates 0.1 % of the bound between the nodes).", "",
               f"**Minimum work** (the paper's cost plus {WORK_WEIGHT:g} x the smoothed work): "
               f"{py.work:.2f} J against the default plan's {d.work:.2f} J, "
               f"{(1 - py.work / d.work) * 100:.1f} % less; the scenario form gives "
