@@ -113,7 +113,8 @@ def test_step_range_replaces_the_step_bounds(robot) -> None:
     (Term("vec", "running", lambda n: n.q), "'vec': a running cost must be a scalar"),
     (Term("boom", "path", lambda n: 1 / 0), "'boom' fails: ZeroDivisionError"),
     (Term("nan", "path", lambda n: ca.log(n.q[1] - 10.0), lower=0.0),
-     "'nan' is not a number at the start"),
+     "'nan' is not a number at the first guess of phase 0"),
+    (Term("logtau", "running", lambda n: ca.log(n.tau[0])), "'logtau' is not a number"),
     (bt.floor(0.5, name="high_floor"), "'high_floor' is infeasible at the bounds"),
     (Term("bounds", "path", lambda n: n.q, lower=(0.0, 0.0, 0.0)), "'bounds' has 2 outputs"),
 ])

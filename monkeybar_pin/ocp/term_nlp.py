@@ -13,7 +13,6 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
-from numpy.typing import NDArray
 
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.nlp import NLP
@@ -155,16 +154,25 @@ def _numeric(spec: Any) -> list[Any]:
             np.asarray(spec.target, dtype=float)]
 
 
-def _check_start(term: Term, spec: Any, f: ca.Function, lo: NDArray[np.float64],
-                 hi: NDArray[np.float64]) -> None:
-    """Refuse a path term that is NaN or out of its bounds at the phase's fixed start."""
-    if spec.start is None or f.sparsity_jac(2, 0).nnz() or f.sparsity_jac(3, 0).nnz():
-        return  # torques and steps are free at the start: nothing fixed to check
+def _check_start(term: Term, spec: Any, f: ca.Function, bounds: tuple[Any, Any] | None,
+                 ) -> None:
+    """Refuse a term that is NaN at the first guess, or a path term out of its bounds there.
+
+    The first guess of a phase with a fixed start holds that state with zero torque
+    at the nominal step; a path term that depends on neither torque nor step must
+    already meet its bounds at the start (it is imposed at the first knot).
+    """
+    if spec.start is None:
+        return
     q0, v0 = spec.start
-    value = np.asarray(f(q0, v0, np.zeros(spec.robot.nu), 1.0, *_numeric(spec))).ravel()
+    h = float(spec.steps[0]) if spec.steps is not None else float(spec.dt_goal or 1.0)
+    value = np.asarray(f(q0, v0, np.zeros(spec.robot.nu), h, *_numeric(spec))).ravel()
     if not np.all(np.isfinite(value)):
-        raise InvalidParameter(f"term {term.name!r} is not a number at the start of phase "
-                               f"{spec.index} (value {value.tolist()})")
+        raise InvalidParameter(f"term {term.name!r} is not a number at the first guess of "
+                               f"phase {spec.index} (its start, zero torque): {value.tolist()}")
+    if bounds is None or f.sparsity_jac(2, 0).nnz() or f.sparsity_jac(3, 0).nnz():
+        return
+    lo, hi = bounds
     worst = float(np.max(np.maximum(lo - value, value - hi)))
     if worst > float(np.max(term.tolerance_for(len(value)))):
         raise InvalidParameter(f"term {term.name!r} is infeasible at the bounds: phase "
@@ -185,17 +193,17 @@ def term_numbers(nlp: NLP, spec: Any, prefix: str) -> None:
     nlp.set_parameter(f"{prefix}/origin", spec.origin)
     nlp.set_parameter(f"{prefix}/bars", np.asarray(spec.bars, dtype=float))
     for term in terms:
-        if term.kind not in ("path", "catch", "peak"):
+        f, rows = term_function(term, spec.robot, len(spec.bars))
+        if rows == 0:
+            continue
+        if term.kind not in ("path", "catch"):
+            _check_start(term, spec, f, None)
             continue
         name = f"{prefix}/term/{term.name}"
-        f, rows = term_function(term, spec.robot, len(spec.bars))
-        if term.kind == "peak" or rows == 0:
-            continue
         lo, hi = term.bounds(rows)
         shape = _constraint_shape(nlp, name)
         nlp.set_constraint_bounds(name, np.broadcast_to(lo, shape), np.broadcast_to(hi, shape))
-        if term.kind == "path":
-            _check_start(term, spec, f, lo, hi)
+        _check_start(term, spec, f, (lo, hi) if term.kind == "path" else None)
 
 
 def step_bounds(spec: Any) -> tuple[float, float] | None:

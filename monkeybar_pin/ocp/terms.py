@@ -25,6 +25,7 @@ their numbers (bounds, the gripping bar's position, the other bars).
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Callable, Hashable, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -38,6 +39,7 @@ from monkeybar_pin.errors import FrameNotFound, InvalidParameter
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.parametric import parametric_dynamics_of
 
+_NAME = re.compile(r"[\w.\-]+")
 TermKind = Literal["running", "terminal", "path", "catch", "peak", "steps"]
 CONSTRAINT_KINDS = ("path", "catch")
 PATH_TOLERANCE = 1e-3
@@ -175,8 +177,9 @@ class Term:
     between: int = 0
 
     def __post_init__(self) -> None:
-        if not isinstance(self.name, str) or not self.name.replace("_", "").isalnum():
-            raise InvalidParameter(f"term name must be letters, digits and _, got {self.name!r}")
+        if not (isinstance(self.name, str) and _NAME.fullmatch(self.name)):
+            raise InvalidParameter("term name must be letters, digits, '_', '.' or '-', "
+                                   f"got {self.name!r}")
         if self.kind not in ("running", "terminal", "path", "catch", "peak", "steps"):
             raise InvalidParameter(f"term {self.name!r}: unknown kind {self.kind!r}")
         if (self.fn is None) != (self.kind == "steps") or (
