@@ -24,7 +24,7 @@ from monkeybar_pin.robot.model import load_robot
 
 def _swing(robot, knots=12, terms=(), **kw) -> PhaseSpec:
     return PhaseSpec(robot, (1.5, 0.0), knots, hanging_from_two_bars(robot, 1.5), terms=terms,
-                     origin=(1.5, 0.0), bars=((1.5, 0.0), (3.0, 0.0)), **kw)
+                     origin=(1.5, 0.0), bars=((-1.5, 0.0), (3.0, 0.0)), **kw)
 
 
 def _objective_at_guess(nlp) -> float:
@@ -245,3 +245,52 @@ def test_between_points_follow_the_scheme_interpolant(robot, scheme: str) -> Non
             um = None if res.tau_mid is None else res.tau_mid[k]
             u = sch.torque(r * h, h, res.tau[k], res.tau[k + 1], um)
             assert extra[j, k] == pytest.approx(np.r_[x, u], abs=1e-9)
+
+
+def test_peak_torque_epigraph_is_the_peak(robot) -> None:
+    """At the optimum the epigraph variable is the largest |tau| over the nodes."""
+    from monkeybar_pin.ocp.guess import seed_guess
+    from monkeybar_pin.ocp.phase import extract
+    from monkeybar_pin.ocp.solve import solve_nlp
+
+    tr = resolved(Transcription(), robot)
+    nlp, block = build_phase(_swing(robot, 20, terms=(bt.peak_torque(weight=1.0),)), tr)
+    seed_guess(nlp, block, "linear", 0)
+    w, report = solve_nlp(nlp)
+    assert report.success
+    arr = extract(nlp, block, w)
+    peak = max(np.abs(arr["tau"]).max(), np.abs(arr["tau_mid"]).max())
+    assert w[nlp.block("phase0/term/peak_torque").start] == pytest.approx(peak, rel=1e-6)
+
+
+def test_catch_terms_hold_at_a_moving_catch(robot) -> None:
+    """A catch while moving: the hand's speed bound and velocity box hold at the catch,
+    on the re-integrated motion too."""
+    import pinocchio as pin
+
+    tr = resolved(Transcription(), robot)
+    free = solve_phase(_swing(robot, 20, end_at_rest=False), tr)
+    terms = (bt.catch_speed(0.3), bt.catch_box((-0.2, -0.25), (0.2, 0.25)),
+             bt.catch_posture((-np.pi, -np.pi), (np.pi, np.pi)))
+    spec = _swing(robot, 20, end_at_rest=False, terms=terms)
+    res = solve_phase(spec, tr, warm=free)
+    data = robot.model.createData()
+    pin.forwardKinematics(robot.model, data, res.q[-1], res.v[-1])
+    hand = pin.getFrameVelocity(robot.model, data, robot.frame_id(robot.free_hand_frame),
+                                pin.LOCAL_WORLD_ALIGNED).linear
+    assert np.linalg.norm(hand) <= 0.3 + 1e-6
+    reports = verify_path(spec, res.scheme, res.q, res.v, res.tau, res.h, res.tau_mid)
+    assert [r.term for r in reports] == ["catch_speed", "catch_box", "posture"]
+    assert all(r.holds and r.samples == 1 for r in reports)
+
+
+def test_other_running_and_clearance_terms_solve(robot) -> None:
+    terms = (bt.joint_weights((0.01,), (0.1, 0.1)), bt.cost_of_transport(0.5, weight=0.1),
+             bt.frame_clearance("shoulder", 0.3))
+    spec = _swing(robot, 20, terms=terms)
+    res = solve_phase(spec, resolved(Transcription(), robot))
+    reports = verify_path(spec, res.scheme, res.q, res.v, res.tau, res.h, res.tau_mid)
+    assert res.report.success and reports[0].term == "clear_shoulder" and reports[0].holds
+    with pytest.raises(InvalidParameter, match="joint weights need 1 torque and 2 velocity"):
+        build_phase(_swing(robot, terms=(bt.joint_weights((1.0, 1.0), (1.0,)),)),
+                    resolved(Transcription(), robot))
