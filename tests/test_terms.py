@@ -294,3 +294,18 @@ def test_other_running_and_clearance_terms_solve(robot) -> None:
     with pytest.raises(InvalidParameter, match="joint weights need 1 torque and 2 velocity"):
         build_phase(_swing(robot, terms=(bt.joint_weights((1.0, 1.0), (1.0,)),)),
                     resolved(Transcription(), robot))
+
+
+def test_cli_plans_a_scenario_with_terms(tmp_path, capsys) -> None:
+    import json
+
+    from monkeybar_pin import cli
+
+    path = tmp_path / "capped.toml"
+    path.write_text('[bars]\nspacing = 1.5\ncount = 2\n[[terms]]\ntype = "power_cap"\n'
+                    'power = 40.0\n')
+    assert cli.main(["plan", str(path), "--out", str(tmp_path / "out"), "--no-html"]) == 0
+    assert "max path violation" in capsys.readouterr().out
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["verification"]["path_verified"] is True
+    assert summary["scenario"]["terms"][0]["name"] == "power"

@@ -216,6 +216,9 @@ def _print_totals(say: Any, traj: Any, result: dict[str, Any], out: Path) -> Non
             ("max hand error [m]", f"{ver.get('max_hand_error', math.nan):.2e}"),
             ("min torque margin [N m]", f"{ver.get('min_torque_margin', math.nan):.3f}"),
             ("output", str(out))]
+    if "path" in ver:  # user path terms, checked between knots (docs/terms.md)
+        rows.insert(-1, ("max path violation", f"{ver['max_path_violation']:.2e} "
+                                               f"({len(ver['path'])} checks)"))
     say("-" * 40)
     for name, value in rows:
         say(f"{name:<24} {value}")
