@@ -115,3 +115,28 @@ def mechanical_work(traj: Trajectory, step: float = 1e-3) -> float:
 def lowest_point(traj: Trajectory, step: float = 1e-3) -> float:
     """Lowest layout height of the grip, any joint or the free hand over the motion [m]."""
     return min(float(pts[..., 1].min()) for pts in link_points(traj, step))
+
+
+def _seg_seg(a, b, c, d) -> np.ndarray:
+    """Distance between segments a-b (arrays of points) and the fixed segment c-d [m]."""
+    def cross(u, v):
+        return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+    ab, cd = b - a, d - c
+    crossing = ((cross(ab, c - a) * cross(ab, d - a) < 0)
+                & (cross(cd, a - c) * cross(cd, b - c) < 0))
+    n = len(a)
+    ends = np.minimum.reduce([
+        segment_distance(np.broadcast_to(c, (n, 2)).copy(), a, b),
+        segment_distance(np.broadcast_to(d, (n, 2)).copy(), a, b),
+        segment_distance(a, np.broadcast_to(c, (n, 2)).copy(), np.broadcast_to(d, (n, 2)).copy()),
+        segment_distance(b, np.broadcast_to(c, (n, 2)).copy(), np.broadcast_to(d, (n, 2)).copy()),
+    ])
+    return np.where(crossing, 0.0, ends)
+
+
+def min_segment_distance(traj: Trajectory, c, d, step: float = 1e-3) -> float:
+    """Smallest distance of any link's segment from the segment ``c``-``d`` [m]."""
+    c, d = np.asarray(c, dtype=float), np.asarray(d, dtype=float)
+    return min(float(_seg_seg(pts[:, i], pts[:, i + 1], c, d).min())
+               for pts in link_points(traj, step) for i in range(pts.shape[1] - 1))

@@ -3,7 +3,13 @@
 from __future__ import annotations
 
 import pytest
-from motion_checks import lowest_point, mechanical_work, min_disc_distance, peak_power
+from motion_checks import (
+    lowest_point,
+    mechanical_work,
+    min_disc_distance,
+    min_segment_distance,
+    peak_power,
+)
 
 from monkeybar_pin.ocp import builtin_terms as bt
 from monkeybar_pin.ocp.graph import TraverseSpec
@@ -61,3 +67,16 @@ def test_terms_on_a_robot_of_another_size() -> None:
     assert plan.stats["success"] and plan.verification["path_verified"]
     assert peak_power(plan) <= cap * (1 + 1e-3)
     assert lowest_point(plan) >= floor
+
+
+@pytest.mark.slow
+def test_a_post_is_not_crossed_by_any_link(robot) -> None:
+    """A post below the middle of a swing, with points 0.05 m apart on the 1 m links."""
+    post = ((2.25, -2.5), (2.25, -1.6))
+    layout = BarLayout.equal(1.5, 4)
+    default = plan_traverse(TraverseSpec(robot, layout))
+    assert min_segment_distance(default, *post) == 0.0  # the default plan crosses it
+    wall = bt.obstacle_segment(*post, margin=0.05, samples=21, between=2)
+    plan = plan_traverse(TraverseSpec(robot, layout, terms=(wall,)))
+    assert plan.stats["success"] and plan.verification["path_verified"]
+    assert min_segment_distance(plan, *post) > 0.0

@@ -70,8 +70,8 @@ class SegmentClearance:
 
     Rows: for each link, its distance from the segment's two ends, then the
     distances of ``samples`` points spread along the link from the segment. A link
-    cannot cross the segment while every row is at least ``margin`` if the points
-    are at most ``2 margin`` apart (``link length / (samples - 1) <= 2 margin``).
+    cannot cross the segment while every row is at least ``d`` if the points are at
+    most ``2 d`` apart.
     """
 
     a: tuple[float, float]
@@ -214,17 +214,22 @@ def obstacle_circle(center: Sequence[float], radius: float, margin: float = 0.0,
 
 
 def obstacle_segment(a: Sequence[float], b: Sequence[float], margin: float,
-                     samples: int = 9, name: str = "wall", phases: Phases = None) -> Term:
+                     samples: int = 9, between: int = 0, name: str = "wall",
+                     phases: Phases = None) -> Term:
     """Every link stays ``margin`` [m] (> 0) from the segment ``a``-``b`` (a wall).
 
-    ``samples`` points per link are kept clear (see :class:`SegmentClearance`); as
-    for :func:`obstacle_circle`, the verifier accepts up to the margin between nodes.
+    ``samples`` points per link are kept clear (see :class:`SegmentClearance`). The
+    distances carry no sign, so between the nodes the verifier accepts only half the
+    margin: no link crosses the segment if the points are at most ``margin`` apart
+    (``link length / (samples - 1) <= margin``). ``between`` adds interpolated points
+    per interval (:attr:`~monkeybar_pin.ocp.terms.Term.between`).
     """
     if not margin > 0 or not isinstance(samples, int) or samples < 2:
         raise InvalidParameter(f"term {name!r}: a segment needs a margin > 0 m and >= 2 "
                                f"samples per link, got {margin!r} and {samples!r}")
     fn = SegmentClearance(_point(a, f"{name}: a"), _point(b, f"{name}: b"), samples)
-    return Term(name, "path", fn, lower=float(margin), phases=phases, tolerance=float(margin))
+    return Term(name, "path", fn, lower=float(margin), phases=phases,
+                tolerance=float(margin) / 2, between=between)
 
 
 def floor(height: float, margin: float = 0.0, name: str = "floor",
