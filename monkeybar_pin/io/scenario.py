@@ -25,6 +25,7 @@ from monkeybar_pin.io.scenario_checks import (
     check_moving,
     check_unused,
 )
+from monkeybar_pin.io.scenario_terms import terms_from_list
 from monkeybar_pin.ocp.graph import TraverseSpec
 from monkeybar_pin.ocp.layout import BarLayout
 from monkeybar_pin.ocp.problem import CostWeights, SolverOptions, Transcription
@@ -60,11 +61,11 @@ def _scalar_fields(cls: type) -> dict[str, FieldInfo]:
     return {name: info for name, info in field_table(cls).items() if info.nested is None}
 
 
-_PLAN_KEYS = _scalar_fields(TraverseSpec)
+_PLAN_KEYS = {k: v for k, v in _scalar_fields(TraverseSpec).items() if k != "terms"}
 _TRANSCRIPTION_KEYS = _scalar_fields(Transcription)
 _WEIGHT_KEYS = _scalar_fields(CostWeights)
 _SOLVER_KEYS = _scalar_fields(SolverOptions)
-_TOP_KEYS = ("robot", "bars", "plan", "transcription", "solver", *_PLAN_KEYS)
+_TOP_KEYS = ("robot", "bars", "plan", "transcription", "solver", "terms", *_PLAN_KEYS)
 
 
 def _type_name(types: tuple[type, ...]) -> str:
@@ -280,11 +281,12 @@ def scenario_from_dict(d: Mapping[str, Any],
     transcription = _transcription(_table(d, "transcription"))
     check_limits_exist(robot, transcription)
     check_horizon(robot, transcription, kw)
+    terms = terms_from_list(d["terms"], robot) if "terms" in d else ()
     try:
         return TraverseSpec(robot, layout, transcription=transcription,
-                            solver=_solver(_table(d, "solver")), **kw)
+                            solver=_solver(_table(d, "solver")), terms=terms, **kw)
     except InvalidParameter as err:
-        raise ScenarioError(f"[plan]: {err}") from err
+        raise ScenarioError(f"[{'terms' if 'term ' in str(err) else 'plan'}]: {err}") from err
     except TypeError as err:  # pragma: no cover - guarded by the key checks above
         raise ScenarioError(str(err)) from err
 
