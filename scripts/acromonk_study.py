@@ -162,7 +162,8 @@ def plan_section(bars: int, schemes: tuple[str, ...],
         verifies = False
     outcomes.append(("unrefined", verifies))
     return out + ["", f"The paper-sized knot counts ({base.swing_knots} per swing, "
-                  f"{base.transcription.scheme} without refinement) "
+                  f"{base.transcription.scheme} at AcroMonk's own {1e3 * base.transcription.step:g} "
+                  "ms step from its scales, `docs/scales.md`, without refinement) "
                   + ("verify" if verifies else "do not verify") + " for AcroMonk; the table "
                   "shows how many knots each scheme needed to reach "
                   f"{base.max_state_error:g}. Wall time includes building the solvers.", ""]
@@ -173,8 +174,8 @@ def claims(model: dict[str, float], outcomes: list[tuple[str, bool]]) -> list[Cl
 
     The URDF gives the published accelerations within :data:`MISMATCH`; a 5 % mass
     error of any moving link shows up at least :data:`RESOLUTION` times larger; every
-    ladder plan is a success (converged and verified); the scenario's own knots do
-    not verify without refinement.
+    ladder plan is a success (converged and verified); the scenario's own knots, at
+    the step from the robot's own scales, verify without refinement.
     """
     plans = [(label, ok) for label, ok in outcomes if label != "unrefined"]
     unrefined = dict(outcomes).get("unrefined")
@@ -186,8 +187,8 @@ def claims(model: dict[str, float], outcomes: list[tuple[str, bool]]) -> list[Cl
            count_claim("ladder plans that are a success", sum(ok for _, ok in plans),
                        len(plans))]
     if unrefined is not None:
-        out.append(Claim("the scenario's own knots do not verify without refinement",
-                         not unrefined))
+        out.append(Claim("the scenario's own knots verify without refinement at the "
+                         "robot's own step", unrefined))
     return out
 
 

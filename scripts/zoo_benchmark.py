@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -182,8 +183,9 @@ def holds(row: dict[str, Any]) -> bool:
     return False
 
 
-def markdown(rows: list[dict[str, Any]], command: str) -> str:
-    """The ``docs/zoo.md`` report."""
+def markdown(rows: list[dict[str, Any]], command: str, load: tuple[float, float] | None = None,
+             ) -> str:
+    """The ``docs/zoo.md`` report (``load``: the machine's 1-minute load at start and end)."""
     verified = sum(r["outcome"] == "verified" for r in rows)
     refused = sum(r["outcome"] == "refused" for r in rows)
     lines = [
@@ -193,7 +195,9 @@ def markdown(rows: list[dict[str, Any]], command: str) -> str:
         "and `verify` agreeing). Each robot is planned by `monkeybar plan` with its physical",
         "data only (URDF, grip joint, actuated joints, torque, position and speed limits):",
         "the step, the scheme and the weights come from its own scales (`docs/scales.md`).",
-        "", f"Run: `{command}`. {verified} of {len(rows)} robots verified, {refused} refused.",
+        "", f"Run: `{command}`. {verified} of {len(rows)} robots verified, {refused} refused."
+        + ("" if load is None else f" Wall times on {os.cpu_count()} cores at a load average "
+           f"of {load[0]:.1f} (start) and {load[1]:.1f} (end)."),
         "", "| robot | about | bars | outcome | verified error | wall [s] | iterations | "
         "knots per phase | refinement rounds | scheme, step [s], torque weight |",
         "|---|---|---|---|---|---|---|---|---|---|"]
@@ -229,6 +233,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"zoo_benchmark: unknown robot(s) {', '.join(unknown)}", file=sys.stderr)
         return 2
     rows = []
+    start_load = os.getloadavg()[0]
     with tempfile.TemporaryDirectory(prefix="mbp-zoo-") as tmp:
         for z in ZOO:
             if z.name in names:
@@ -239,7 +244,7 @@ def main(argv: list[str] | None = None) -> int:
                       f"knots {row.get('knots', '-')}  rounds {row.get('rounds', '-')}", flush=True)
     command = "python scripts/zoo_benchmark.py" + (f" --only {args.only}" if args.only else "")
     if args.markdown:
-        args.markdown.write_text(markdown(rows, command))
+        args.markdown.write_text(markdown(rows, command, (start_load, os.getloadavg()[0])))
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1))
     bad = [r["robot"] for r in rows if not holds(r)]

@@ -34,7 +34,7 @@ from pathlib import Path
 from monkeybar_pin.cli import _interrupt
 from monkeybar_pin.viz import worker as w
 assert _interrupt.install()
-assert [t.name for t in threading.enumerate()][1:] == ["monkeybar-sigint"], threading.enumerate()
+assert [t.name for t in threading.enumerate()][1:] == ["monkeybar-signals"], threading.enumerate()
 with w.DrawingWorker() as d:
     assert d._pid is not None
     d.draw(Path({str(npz)!r}), Path({str(tmp_path)!r}))

@@ -40,7 +40,7 @@ def test_backtracking_re_solves_the_previous_phase_into_its_other_pose(monkeypat
     real = sequential.solve_one
     calls: list[tuple[int, int | None]] = []
 
-    def solve_one(spec, graph, p, results, warm, pose=None):  # noqa: ANN001, ANN202
+    def solve_one(spec, graph, p, results, warm, pose=None, progress=None):  # noqa: ANN001, ANN202
         calls.append((p, pose))
         if p == 1 and branch_index(results[0].spec, results[0].q[-1]) == 0:
             return None, 0, None  # nothing starts from the hanging pose
@@ -62,7 +62,7 @@ def test_no_pose_left_to_backtrack_to_ends_in_the_last_resort(monkeypatch) -> No
     spec = TraverseSpec(nominal_robot(), BarLayout.equal(1.5, 2), mode="sequential")
     real = sequential.solve_one
 
-    def solve_one(spec, graph, p, results, warm, pose=None):  # noqa: ANN001, ANN202
+    def solve_one(spec, graph, p, results, warm, pose=None, progress=None):  # noqa: ANN001, ANN202
         if p == 0:
             return None, 0, None
         return real(spec, graph, p, results, warm, pose)
@@ -89,7 +89,7 @@ def test_last_resort_fails_diagnosed_when_the_relaxed_torque_is_too_high(monkeyp
         plan_traverse(spec)
     assert err.value.reason == "torque" and "limit 1.0 N m" in str(err.value)
     needed = err.value.stats["diagnosis"]["needed_torque"][0]
-    assert needed > 2.0 and f"needs {needed:.1f} N m" in str(err.value)
+    assert needed > 2.0 and f"at most {needed:.1f} N m" in str(err.value)
 
 
 @pytest.fixture()

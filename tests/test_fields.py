@@ -46,9 +46,9 @@ LAYOUT = BarLayout.equal(1.5, 3)
     (lambda r: Transcription(weights={"q": 1.0}),  # type: ignore[arg-type]
      "Transcription.weights must be a CostWeights, got dict"),
     (lambda r: Transcription(dt_goal="0.05"),  # type: ignore[arg-type]
-     "Transcription.dt_goal must be a number, got str '0.05'"),
-    (lambda r: CostWeights(q=None),  # type: ignore[arg-type]
-     "CostWeights.q must be a number, got NoneType None"),
+     "Transcription.dt_goal must be a number or None, got str '0.05'"),
+    (lambda r: CostWeights(q="1"),  # type: ignore[arg-type]
+     "CostWeights.q must be a number or None, got str '1'"),
     (lambda r: PhaseSpec(r, (1.5, 0.0), knots="20"),  # type: ignore[arg-type]
      "PhaseSpec.knots must be an integer, got str '20'"),
     (lambda r: PhaseSpec("r", (1.5, 0.0)),  # type: ignore[arg-type]

@@ -43,6 +43,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``monkeybar`` command, its warnings shown as one line each (see :func:`_run`)."""
     with warnings.catch_warnings():
         warnings.showwarning = _one_line
+        # A library's deprecation notice is nothing the command's user can act on.
+        warnings.filterwarnings("ignore", category=DeprecationWarning)
         return _run(argv)
 
 

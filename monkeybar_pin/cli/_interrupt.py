@@ -128,6 +128,16 @@ def report() -> None:
             print(MESSAGE + extra, file=sys.stderr, flush=True)
 
 
+def consume() -> None:
+    """Take a Ctrl-C (or SIGTERM, SIGHUP) as the command's normal end.
+
+    For a command that runs until it is stopped (``monkeybar view``): no
+    "interrupted" line and no forced exit; the command cleans up and exits 0.
+    """
+    with _LOCK:
+        _STATE["reported"] = True
+
+
 def interrupted() -> bool:
     """Whether a Ctrl-C arrived (also when its ``KeyboardInterrupt`` was swallowed)."""
     return bool(_STATE["interrupted"])

@@ -22,6 +22,7 @@ from monkeybar_pin.cli._common import (
     load_trajectory,
     robot_options,
 )
+from monkeybar_pin.cli._interrupt import consume
 from monkeybar_pin.errors import ScenarioError
 from monkeybar_pin.io.outputs import write_text_atomic
 from monkeybar_pin.io.scenario import load_options
@@ -94,15 +95,15 @@ def view_cmd(args: argparse.Namespace) -> int:
     if args.html:
         print(static_html(traj, args.html))
         return EXIT_OK
-    with _stopped_by_signals():
+    with _stopped_by_signals(), TrajectoryViewer(traj, host=args.host,
+                                                 port=args.port) as viewer:
+        print(f"MeshCat viewer at {viewer.url} (Ctrl-C to stop)", flush=True)
         try:
-            with TrajectoryViewer(traj, host=args.host, port=args.port) as viewer:
-                print(f"MeshCat viewer at {viewer.url} (Ctrl-C to stop)", flush=True)
-                while True:
-                    viewer.play()
-                    time.sleep(1.0)
+            while True:
+                viewer.play()
+                time.sleep(1.0)
         except (KeyboardInterrupt, _Stop):
-            pass
+            consume()  # stopping the viewer is how it ends: clean up (on leaving), exit 0
     return EXIT_OK
 
 

@@ -37,7 +37,17 @@ from typing import IO
 
 REPORT_TIMEOUT = 120.0
 """Longest wait for the worker's report [s] before the command draws by itself."""
-_QUIET_THREADS = ("monkeybar-sigint",)  # threads that hold no lock a fork could inherit
+_QUIET_THREADS = ("monkeybar-signals",)  # threads that hold no lock a fork could inherit
+
+
+def _default_signals() -> None:
+    """In a forked worker: SIGINT, SIGTERM and SIGHUP unblocked, with their default effect."""
+    names = ("SIGINT", "SIGTERM", "SIGHUP")
+    sigs = {getattr(signal, n) for n in names if hasattr(signal, n)}
+    for sig in sigs:
+        signal.signal(sig, signal.SIG_DFL)
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, sigs)
 
 
 def _fork_is_safe() -> bool:
@@ -77,6 +87,7 @@ class DrawingWorker:
         if pid == 0:  # the worker: never returns into the command
             code = 0
             try:
+                _default_signals()  # a kill ends it at once (the command's watcher is not here)
                 os.close(req_w)
                 os.close(rep_r)
                 with os.fdopen(req_r) as requests, os.fdopen(rep_w, "w") as reports:
