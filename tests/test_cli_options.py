@@ -157,6 +157,8 @@ def test_scenario_format_doc_lists_every_key() -> None:
         for name, info in field_table(cls).items():
             if dict in info.types:
                 assert f".{name}]" in DOC, f"{cls.__name__}.{name}"  # a table: [solver.ipopt]
+            elif name == "terms":
+                assert "[[terms]]" in DOC  # tables of their own (docs/terms.md)
             elif info.nested is None and name not in ("robot", "layout"):
                 assert f"{name} =" in DOC, f"{cls.__name__}.{name}"
     for key, kind in ROBOT_OPTIONS.items():
@@ -411,4 +413,4 @@ def test_out_through_a_symbolic_link(tmp_path: Path, own_solvers: None) -> None:
 def test_field_table_walk_sees_new_fields() -> None:
     """The walks read TraverseSpec's fields from the class (a guard on the walk itself)."""
     names = {f.name for f in dataclasses.fields(TraverseSpec)}
-    assert set(_plan_fields()) == names - {"robot", "layout", "transcription", "solver"}
+    assert set(_plan_fields()) == names - {"robot", "layout", "transcription", "solver", "terms"}

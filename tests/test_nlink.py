@@ -24,8 +24,8 @@ from monkeybar_pin import (
     plan_traverse,
     simulate,
 )
-from monkeybar_pin.errors import InvalidParameter, MalformedURDF, ModelStructureError
-from monkeybar_pin.ocp.problem import CostWeights, Transcription
+from monkeybar_pin.errors import MalformedURDF, ModelStructureError
+from monkeybar_pin.ocp.problem import Transcription
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.rerooting import RootSwap, reroot
 from monkeybar_pin.robot.urdf import UNBOUNDED, normalize_urdf, parse_urdf
@@ -153,16 +153,17 @@ def test_four_link_plan_files_plots_and_tracking(four_link_traj, tmp_path) -> No
                                            ("double_pendulum.urdf", 0.22),
                                            ("double_pendulum_continuous.urdf", 0.22)])
 def test_double_pendulums_plan_four_bars(name: str, tip: float) -> None:
-    """Each example-robot-data double pendulum, with only ``actuated=``, plans a verified
-    4-bar traverse hanging from two bars 0.2 m apart (Lobatto, 30 ms steps: the 0.3 kg
-    arm has 1e-3 kg m^2 about the elbow). The simple one has a tip link 0.2 m past the
-    elbow; the other two end at the elbow and get a hand where link2's mesh ends, 0.22 m
-    past it. All three are drawn standing up (q = 0 upright) and hang by turning over."""
+    """Each example-robot-data double pendulum, with only ``actuated=`` (its step, scheme
+    and weights from its own scales: 20 ms, the torque weight from its gravity torque),
+    plans a verified 4-bar traverse hanging from two bars 0.2 m apart. The simple one
+    has a tip link 0.2 m past the elbow; the other two end at the elbow and get a hand
+    where link2's mesh ends, 0.22 m past it. All three are drawn standing up (q = 0
+    upright) and hang by turning over."""
     robot = load_robot(PENDULUMS / name, actuated=("joint2",))
     assert list(robot.link_lengths.values()) == pytest.approx([0.1, tip], abs=1e-8)
-    tr = Transcription(scheme="lobatto5", dt_goal=0.03, weights=CostWeights(tau=100.0))
-    traj = plan_traverse(TraverseSpec(robot, BarLayout.equal(0.2, 4), start="two_bars",
-                                      swing_knots=40, transcription=tr))
+    spec = TraverseSpec(robot, BarLayout.equal(0.2, 4), start="two_bars")
+    assert spec.transcription.dt_goal == 0.02
+    traj = plan_traverse(spec)
     assert traj.n_phases == 2 and traj.verification["max_hand_error"] < 1e-6
     assert traj.verification["max_state_error"] <= traj.verification["tolerance"]
     assert traj.verification["max_catch_position_jump"] < 1e-9

@@ -181,11 +181,11 @@ def test_study_claims_fail_on_contrary_results(monkeypatch) -> None:
     assert _holds(rm.claims(model, ladder))[-1] is False
 
     am = _module("acromonk_study", monkeypatch)
-    good = [("lobatto5, rest", True), ("unrefined", False)]
+    good = [("lobatto5, rest", True), ("unrefined", True)]
     assert all(_holds(am.claims({"nominal": 0.1, "heavier": 2.0}, good)))
     assert not _holds(am.claims({"nominal": 0.2, "heavier": 4.0}, good))[0]
     assert not _holds(am.claims({"nominal": 0.1, "heavier": 2.0},
-                                [("lobatto5, rest", True), ("unrefined", True)]))[-1]
+                                [("lobatto5, rest", True), ("unrefined", False)]))[-1]
 
     ts = _module("tracking_study", monkeypatch)
     report = NS(trials=2, modes={"tvlqr": NS(success_rate=1.0),

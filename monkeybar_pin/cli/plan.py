@@ -58,8 +58,12 @@ _SECTION_OPTIONS: dict[str, tuple[type, str]] = {  # scenario section -> (spec, 
 
 
 def _plan_fields() -> list[str]:
-    """The scalar :class:`TraverseSpec` fields: each is a ``plan`` option."""
-    return [name for name, info in field_table(TraverseSpec).items() if info.nested is None]
+    """The scalar :class:`TraverseSpec` fields: each is a ``plan`` option.
+
+    User terms are tables of their own (``[[terms]]``), not an option.
+    """
+    return [name for name, info in field_table(TraverseSpec).items()
+            if info.nested is None and name != "terms"]
 
 
 def add_parser(sub: Any) -> None:

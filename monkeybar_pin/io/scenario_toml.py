@@ -33,7 +33,8 @@ def scalars(obj: Any, cls: type) -> dict[str, Any]:
     out = {}
     for name, info in field_table(cls).items():
         value = getattr(obj, name)
-        if info.nested is None and value is not None and not isinstance(value, dict):
+        if (info.nested is None and value is not None and not isinstance(value, dict)
+                and value != ()):  # an empty sequence (no user terms) is the default
             out[name] = value
     return out
 

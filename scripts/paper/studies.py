@@ -20,6 +20,7 @@ from monkeybar_pin.ocp.dircol import PhaseSpec
 from monkeybar_pin.ocp.layout import PAPER_MIXED_SPACINGS, BarLayout
 from monkeybar_pin.ocp.phase import PhaseResult, solve_phase
 from monkeybar_pin.ocp.planner import TraverseSpec, plan_traverse
+from monkeybar_pin.ocp.scales import resolved
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
 from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.editing import edit_robot
@@ -112,6 +113,7 @@ def _cold_guess(spec: PhaseSpec, tr: Transcription, seed: int) -> PhaseResult:
     A :class:`PhaseResult` holding only the arrays a warm start takes (no
     accelerations, report or verification), for ``solve_phase(..., warm=...)``.
     """
+    tr = resolved(tr, spec.robot)  # the step and scheme the robot's scales give
     rng = np.random.default_rng(seed)
     n, nq, nu = spec.knots, spec.robot.nq, spec.robot.nu
     x = rng.normal(0.0, 0.1, (n, 2 * nq))
