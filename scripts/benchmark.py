@@ -42,6 +42,10 @@ from monkeybar_pin.ocp.problem import SolverOptions, Transcription
 from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.ocp.verify import DEFAULT_TOLERANCE
 from monkeybar_pin.errors import PlanningFailed
+from study_checks import Claim, count_claim, guard_line, verdict  # scripts/, next to this one
+
+CHECK = "python scripts/benchmark.py --smoke --check"
+"""The command that checks the report's claims (quick enough for the test suite)."""
 
 
 def _peak_mb() -> float:
@@ -107,12 +111,12 @@ def traverse_case(robot: Robot, bars: int, scheme: str, mode: str, catch: str,
                         transcription=Transcription(scheme=scheme))
     solve_mod._SOLVERS.clear()
     t0 = time.perf_counter()
-    first = plan_traverse(spec)
+    first = _plan_or_unverified(spec)
     first_wall = time.perf_counter() - t0
     runs, walls = [], []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        runs.append(plan_traverse(spec))
+        runs.append(_plan_or_unverified(spec))
         walls.append(time.perf_counter() - t0)
     times = [_solve_times(r) for r in runs]
     solve, ipopt, evals, iters = times[-1]
@@ -125,7 +129,7 @@ def traverse_case(robot: Robot, bars: int, scheme: str, mode: str, catch: str,
             "ipopt_ms": 1e3 * ipopt, "eval_ms": 1e3 * evals,
             "effort": runs[-1].stats["total_effort"],
             "max_state_error": runs[-1].verification["max_state_error"],
-            "peak_rss_mb": _peak_mb()}
+            "verified": bool(runs[-1].stats["success"]), "peak_rss_mb": _peak_mb()}
 
 
 KNOT_VARIANTS: dict[str, dict[str, Any]] = {
@@ -146,14 +150,18 @@ def _plan_or_unverified(spec: TraverseSpec) -> Trajectory:
         return err.trajectory
 
 
-def knot_accuracy(repeats: int) -> list[dict[str, Any]]:
+def knot_accuracy(repeats: int, n_cases: int | None = None) -> list[dict[str, Any]]:
     """The nine traverses under each of :data:`KNOT_VARIANTS`: error, knots, time.
 
     Without refinement a plan may converge above the tolerance; it is then not a
     success, and its error is what the row reports.
+
+    Args:
+        repeats: Timed runs per case and variant (after one building run).
+        n_cases: Only the first this many traverses (all nine by default).
     """
     rows = []
-    for case, (robot, layout) in traverse_cases().items():
+    for case, (robot, layout) in list(traverse_cases().items())[:n_cases]:
         for variant, kwargs in KNOT_VARIANTS.items():
             spec = TraverseSpec(robot, layout, **kwargs)
             _plan_or_unverified(spec)  # builds (or reuses) the solvers
@@ -167,6 +175,7 @@ def knot_accuracy(repeats: int) -> list[dict[str, Any]]:
                      for p in range(traj.n_phases)]
             rows.append({"case": case, "variant": variant, "knots": knots,
                          "max_state_error": traj.verification["max_state_error"],
+                         "verified": bool(traj.stats["success"]),
                          "solve_ms": 1e3 * statistics.median(_solve_times(r)[0] for r in runs),
                          "wall_ms": 1e3 * statistics.median(walls),
                          "effort": traj.stats["total_effort"]})
@@ -268,8 +277,39 @@ def markdown(rows: list[dict[str, Any]], replan: dict[str, Any], profile: str,
         *knot_table(knots), "",
         "## Hot spots (cached 6-bar graph plan, cProfile, own time)", "", "```", profile, "```",
         "", "## Rerun", "", "```bash", "python scripts/benchmark.py --codegen --markdown "
-        "docs/performance.md   # full", "python scripts/benchmark.py --quick          "
-        "           # smoke run", "```", ""])
+        "docs/performance.md --check  # full", "python scripts/benchmark.py --quick          "
+        "                  # the quick timing run", "```", "",
+        guard_line("python scripts/benchmark.py --codegen --check", CHECK)
+        + " The claims: every traverse case and every paper traverse (default "
+        "refinement; Lobatto without) verified, a warm re-plan faster than a cold one, "
+        "compiled and interpreted solutions equal to 1e-8.", ""])
+
+
+def claims(data: dict[str, Any]) -> list[Claim]:
+    """The report's claims, from its results (``--json`` output).
+
+    * Every traverse case is a verified plan (a refused one is a row, not a crash).
+    * With the default refinement, every paper traverse is verified; Lobatto at the
+      paper's knots is verified without refinement.
+    * A plan warm-started after moving a bar is faster than a cold one.
+    * Compiled and interpreted evaluation give the same solution (to 1e-8).
+    """
+    cases = [r for r in data["cases"] if r["mode"] != "-"]
+    out = [count_claim("traverse cases verified within their tolerance",
+                       sum(r["verified"] for r in cases), len(cases))]
+    for variant in ("hermite_simpson + refinement", "lobatto5"):
+        rows = [r for r in data["paper_knots"] if r["variant"] == variant]
+        out.append(count_claim(f"paper traverses verified, {variant}",
+                               sum(r["verified"] for r in rows), len(rows)))
+    ratio = data["replanning"]["ratio"]
+    out.append(Claim(f"warm re-plan after moving a bar takes {ratio:.2f}x the cold plan (< 1)",
+                     ratio < 1.0))
+    diffs = [r["max_solution_difference"] for r in data["cases"]
+             if "max_solution_difference" in r]
+    if diffs:
+        out.append(Claim(f"compiled against interpreted solution: largest difference "
+                         f"{max(diffs):.1e} (<= 1e-8)", max(diffs) <= 1e-8))
+    return out
 
 
 def _fmt(row: dict[str, Any]) -> str:
@@ -292,7 +332,14 @@ def main(argv: list[str] | None = None) -> int:
                         help="also time compiled NLPs (compiles C once per structure)")
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
     parser.add_argument("--markdown", metavar="PATH", help="also write the report (Markdown)")
+    parser.add_argument("--smoke", action="store_true",
+                        help="the smallest run: one repeat, one 4-bar traverse, one paper "
+                        "traverses (for --check in the test suite)")
+    parser.add_argument("--check", action="store_true",
+                        help="exit 1 unless every claim of the report holds")
     args = parser.parse_args(argv)
+    if args.smoke:
+        return _smoke(args.check)
     repeats = 1 if args.quick else args.repeats
     robot = nominal_robot()
     rows: list[dict[str, Any]] = []
@@ -320,9 +367,10 @@ def main(argv: list[str] | None = None) -> int:
                         knots)
         with open(args.markdown, "w") as fh:
             fh.write(text)
+    data = {"cases": rows, "replanning": replan, "paper_knots": knots}
     if args.json:
-        print(json.dumps({"cases": rows, "replanning": replan, "paper_knots": knots}, indent=2))
-        return 0
+        print(json.dumps(data, indent=2))
+        return verdict(claims(data)) if args.check else 0
     print("case      scheme           mode       catch  C  build first/cached, solve median "
           "[min-max], wall median, IPOPT iterations, time in IPOPT / function evaluations")
     for row in rows:
@@ -337,7 +385,17 @@ def main(argv: list[str] | None = None) -> int:
         print(f"  {r['case']:<12} {r['variant']:<29} knots {'+'.join(map(str, r['knots'])):<16}"
               f" err {r['max_state_error']:.1e}  solve {r['solve_ms']:6.0f} ms  "
               f"wall {r['wall_ms']:6.0f} ms  effort {r['effort']:.1f}")
-    return 0
+    return verdict(claims(data)) if args.check else 0
+
+
+def _smoke(check: bool) -> int:
+    """The claims on the smallest run (4 bars, one paper traverse, one repeat)."""
+    robot = nominal_robot()
+    data = {"cases": [traverse_case(robot, 4, "hermite_simpson", "graph", "rest", 1)],
+            "replanning": replanning(robot, 1), "paper_knots": knot_accuracy(1, n_cases=1)}
+    for row in data["cases"]:
+        print(_fmt(row))
+    return verdict(claims(data)) if check else 0
 
 
 if __name__ == "__main__":

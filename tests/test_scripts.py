@@ -75,6 +75,8 @@ def _run_script(name: str, args: list[str], monkeypatch) -> int:  # noqa: ANN001
 
 
 QUICK_CHECKS = [
+    pytest.param("benchmark.py", ["--smoke", "--check"], id="benchmark"),
+    pytest.param("mpc_benchmark.py", ["--quick", "--check"], id="mpc_benchmark"),
     pytest.param("benchmark_design.py", ["--quick", "--check"], id="benchmark_design"),
     pytest.param("ricmonk_study.py", ["--quick", "--check"], id="ricmonk_study"),
     pytest.param("tracking_study.py", ["--quick", "--check"], id="tracking_study",
@@ -131,7 +133,8 @@ def test_study_claims_fail_on_contrary_results(monkeypatch) -> None:
     ratio above 1.3, MPC scoring below TVLQR, a missed run not recovered, a RicMonk
     residual median above 3e-3, an AcroMonk model mismatch above 0.15, a TVLQR miss
     on the exact model, a co-design saving its re-plan does not reproduce, a failed
-    paper traverse."""
+    paper traverse, a refused benchmark case or a warm re-plan no faster than cold, an
+    MPC re-plan solver that fails, disagrees or misses its budget."""
     from types import SimpleNamespace as NS
 
     rb = _module("robustness", monkeypatch)
@@ -145,6 +148,26 @@ def test_study_claims_fail_on_contrary_results(monkeypatch) -> None:
     assert not all(_holds(rb.claims({**data, "checked": [{"feasible_after_all": True}]})))
     assert not all(_holds(rb.claims({**data, "constructed": [
         {"case": "starved", "reason": None}]})))
+
+    bm = _module("benchmark", monkeypatch)
+    case = {"mode": "graph", "verified": True}
+    paper = [{"variant": v, "verified": True} for v in ("hermite_simpson + refinement",
+                                                        "lobatto5")]
+    perf = {"cases": [case, {"mode": "-", "verified": False, "max_solution_difference": 0.0}],
+            "paper_knots": paper, "replanning": {"ratio": 0.4}}
+    assert all(_holds(bm.claims(perf)))
+    assert not all(_holds(bm.claims({**perf, "cases": [{**case, "verified": False}]})))
+    assert not all(_holds(bm.claims({**perf, "replanning": {"ratio": 1.2}})))
+    assert not all(_holds(bm.claims({**perf, "paper_knots": [{**paper[1], "verified": False}]})))
+    assert not all(_holds(bm.claims({**perf, "cases": [
+        case, {"mode": "-", "max_solution_difference": 1e-3}]})))
+
+    mb = _module("mpc_benchmark", monkeypatch)
+    solver = {"converged": 5, "replans": 5, "deviation": 1e-6, "median_ms": 6.0}
+    assert all(_holds(mb.claims({"IPOPT, C code": solver}, 0.02)))
+    assert not all(_holds(mb.claims({"IPOPT, C code": {**solver, "median_ms": 25.0}}, 0.02)))
+    assert not all(_holds(mb.claims({"FATROP": {**solver, "converged": 4}}, 0.02)))
+    assert not all(_holds(mb.claims({"FATROP": {**solver, "deviation": 1e-3}}, 0.02)))
 
     bd = _module("benchmark_design", monkeypatch)
     side, sweep = {"ratio": 0.9}, {"statuses": {"ok": 2}, "cases": 2}
