@@ -115,8 +115,12 @@ def test_ros_style_export_plans_four_bars(ros_robot) -> None:
 
 @pytest.fixture(scope="module")
 def four_link_traj(four_link) -> Trajectory:
+    # The first rung's verified plan, caught in another pose than the hanging one: the
+    # ladder's search for a hanging catch (which this chain does not reach) is not what
+    # this module tests.
     return plan_traverse(TraverseSpec(four_link, BarLayout.equal(1.2, 3), start="two_bars",
-                                      transcription=Transcription(scheme="lobatto5")))
+                                      transcription=Transcription(scheme="lobatto5"),
+                                      retry_budget=0.0))
 
 
 @pytest.mark.slow

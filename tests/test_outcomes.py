@@ -3,7 +3,9 @@
 The constructed case: the nominal robot's short traverse held to a tolerance its
 knots cannot reach (1e-6 rad with no refinement; the plan re-integrates at about
 5e-4). The same plan held to a tolerance above its error is a success, so the
-tolerance, and nothing else, decides.
+tolerance, and nothing else, decides. The retry ladder is off (``retry_budget=0``):
+every rung would converge to a plan above so tight a tolerance, and the ladder's own
+outcomes are tested in ``test_retry.py`` and ``test_fallbacks.py``.
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ TIGHT = 1e-6
 
 def _tight(mode: str, tolerance: float = TIGHT, bars: int = 3) -> TraverseSpec:
     return TraverseSpec(nominal_robot(), BarLayout.equal(1.5, bars), mode=mode, refinements=0,
-                        max_state_error=tolerance)
+                        max_state_error=tolerance, retry_budget=0.0)
 
 
 @pytest.fixture(scope="module", params=["graph", "sequential"])
@@ -98,7 +100,8 @@ def test_cli_plan_and_verify_agree_on_an_unverified_plan(
     for name, text in earlier.items():  # plan outputs: a success would replace them
         (out / name).write_text(text)
     rc = cli.main(["plan", "--bars", "1.5,1.5", "--max-state-error", str(TIGHT),
-                   "--refinements", "0", "--no-html", "--quiet", "--out", str(out)])
+                   "--refinements", "0", "--retry-budget", "0", "--no-html", "--quiet",
+                   "--out", str(out)])
     assert rc == EXIT_FAILED
     assert {p.name: p.read_text() for p in out.iterdir()} == earlier
     failed = tmp_path / "out.failed"
@@ -145,7 +148,8 @@ def test_sweep_marks_an_unverified_case_and_exits_non_zero(
     exits 1."""
     path = tmp_path / "tight.toml"
     path.write_text(f"[bars]\nspacing = 1.5\ncount = 2\n[plan]\nmode = \"sequential\"\n"
-                    f"max_state_error = {TIGHT}\nrefinements = 0\n[sweep]\nkind = \"grid\"\n"
+                    f"max_state_error = {TIGHT}\nrefinements = 0\nretry_budget = 0\n"
+                    "[sweep]\nkind = \"grid\"\n"
                     "[sweep.parameters]\n\"shoulder.mass\" = [3.0, 3.5]\n")
     out = tmp_path / "cli"
     assert cli.main(["sweep", str(path), "--out", str(out)]) == EXIT_UNVERIFIED
