@@ -60,7 +60,7 @@ def test_failed_plan_leaves_good_output_byte_identical(tmp_path: Path) -> None:
     assert _plan("--out", str(out)) == 0
     before = _tree(out)
     assert {"trajectory.npz", "summary.json", "plots/strobe.png"} <= set(before)
-    assert _plan("--out", str(out), "--max-iter", "1") == 3
+    assert _plan("--out", str(out), "--max-iter", "1", "--retry-budget", "0") == 3
     assert _tree(out) == before
     report = failure_dir(out)
     assert json.loads((report / "summary.json").read_text())["success"] is False
