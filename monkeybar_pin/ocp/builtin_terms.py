@@ -9,7 +9,7 @@ the layout's coordinates (the bars' ``(x, z)``) [m].
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -138,17 +138,42 @@ class Torques:
         return ca.vertcat(node.tau, -node.tau)
 
 
+Point = str | Callable[[Node], Any]
+"""A frame name, or a function of the node giving a point in the plane relative to the
+gripping bar [m] (:meth:`~monkeybar_pin.ocp.terms.Node.point`); "" is the free hand."""
+
+
+def _pick(node: Node, point: Point) -> Point:
+    return point if (callable(point) or point) else node.robot.free_hand_frame
+
+
 @dataclass(frozen=True)
 class FrameVelocity:
-    """A frame's velocity in the plane (x, z) [m/s] (the free hand's if ``frame`` is "")."""
+    """A point's velocity in the plane (x, z) [m/s] (the free hand's if ``frame`` is "")."""
 
-    frame: str = ""
+    frame: Point = ""
     squared: bool = False
 
     def __call__(self, node: Node) -> ca.SX:
         """The term's value at ``node``."""
-        vel = node.velocity(self.frame or node.robot.free_hand_frame)
+        vel = node.point_velocity(_pick(node, self.frame))
         return ca.sumsqr(vel) if self.squared else vel
+
+
+@dataclass(frozen=True)
+class CatchBox:
+    """Rows: a point relative to the target bar (x, z) [m], then its velocity [m/s]."""
+
+    frame: Point = ""
+    velocity: bool = True
+
+    def __call__(self, node: Node) -> ca.SX:
+        """The term's value at ``node``."""
+        point = _pick(node, self.frame)
+        rows = [node.point(point) - node.target]
+        if self.velocity:
+            rows.append(node.point_velocity(point))
+        return ca.vertcat(*rows)
 
 
 @dataclass(frozen=True)
@@ -182,18 +207,21 @@ class JointWeights:
 
 @dataclass(frozen=True)
 class BarDistances:
-    """A frame's distance [m] from each other bar (and from the target if asked)."""
+    """A point's distance [m] from each other bar, then the target and the gripped bar if asked."""
 
-    frame: str
+    frame: Point
     include_target: bool = False
+    include_grip: bool = False
 
     def __call__(self, node: Node) -> ca.SX:
         """The term's value at ``node``."""
-        p = node.position(self.frame)
+        p = node.point(_pick(node, self.frame))
         rows = [ca.sqrt(ca.sumsqr(p - node.bars[j, :].T) + _EPS)
                 for j in range(node.bars.shape[0])]
         if self.include_target:
             rows.append(ca.sqrt(ca.sumsqr(p - node.target) + _EPS))
+        if self.include_grip:
+            rows.append(ca.sqrt(ca.sumsqr(p) + _EPS))
         return ca.vertcat(*rows) if rows else ca.SX(0, 1)
 
 
@@ -302,11 +330,37 @@ def catch_posture(lower: Sequence[float], upper: Sequence[float], name: str = "p
     return Term(name, "catch", Angles(), lower=tuple(lower), upper=tuple(upper), phases=phases)
 
 
-def catch_box(velocity_lower: Sequence[float], velocity_upper: Sequence[float],
-              frame: str = "", name: str = "catch_box", phases: Phases = None) -> Term:
-    """The free hand's (or ``frame``'s) velocity (x, z) within a box [m/s] at the catch."""
-    return Term(name, "catch", FrameVelocity(frame), lower=tuple(velocity_lower),
-                upper=tuple(velocity_upper), phases=phases)
+def catch_box(velocity_lower: Sequence[float] | None = None,
+              velocity_upper: Sequence[float] | None = None, frame: Point = "",
+              name: str = "catch_box", phases: Phases = None,
+              position_lower: Sequence[float] | None = None,
+              position_upper: Sequence[float] | None = None) -> Term:
+    """The catching point's velocity (x, z) [m/s], and its position, within boxes at the catch.
+
+    ``frame`` is the free hand (""), a frame name or a point function (:data:`Point`).
+    With a velocity box only, the hand still ends on the target bar. With a position
+    box (relative to the target bar [m]), the box replaces the phase's
+    ``hand = target``: a hook that catches while moving (a ``"grip"`` term; the
+    phase must be the traverse's last, :func:`~monkeybar_pin.ocp.terms.check_grips`).
+    """
+    boxed = position_lower is not None or position_upper is not None
+    if velocity_lower is None and velocity_upper is None and not boxed:
+        raise InvalidParameter(f"term {name!r}: a catch box needs a velocity or a position box")
+    inf2 = (-math.inf, -math.inf), (math.inf, math.inf)
+    v_lo = tuple(velocity_lower) if velocity_lower is not None else inf2[0]
+    v_hi = tuple(velocity_upper) if velocity_upper is not None else inf2[1]
+    if not boxed:
+        return Term(name, "catch", FrameVelocity(frame), lower=v_lo, upper=v_hi, phases=phases)
+    p_lo = tuple(position_lower) if position_lower is not None else inf2[0]
+    p_hi = tuple(position_upper) if position_upper is not None else inf2[1]
+    for what, box in (("position", p_lo + p_hi), ("velocity", v_lo + v_hi)):
+        if len(box) != 4:
+            raise InvalidParameter(f"term {name!r}: {what} bounds must be (x, z) pairs")
+    with_velocity = velocity_lower is not None or velocity_upper is not None
+    fn = CatchBox(frame, with_velocity)
+    lower = p_lo + (v_lo if with_velocity else ())
+    upper = p_hi + (v_hi if with_velocity else ())
+    return Term(name, "grip", fn, lower=lower, upper=upper, phases=phases)
 
 
 def joint_weights(torque: Sequence[float], velocity: Sequence[float], weight: float = 1.0,
@@ -316,11 +370,23 @@ def joint_weights(torque: Sequence[float], velocity: Sequence[float], weight: fl
     return Term(name, "running", fn, weight=weight, phases=phases)
 
 
-def frame_clearance(frame: str, distance: float, include_target: bool = False,
-                    name: str = "", phases: Phases = None) -> Term:
-    """``frame`` (a tail tip, say) at least ``distance`` [m] from every other bar."""
-    return Term(name or f"clear_{frame}", "path", BarDistances(frame, include_target),
-                lower=_nonneg(distance, "distance"), phases=phases)
+def frame_clearance(frame: Point, distance: float | Sequence[float],
+                    include_target: bool = False, name: str = "", phases: Phases = None,
+                    include_grip: bool = False) -> Term:
+    """``frame`` (a tail tip, say) at least ``distance`` [m] from every other bar.
+
+    ``frame`` is a frame name or a :data:`Point` function (which needs a ``name``).
+    ``include_target`` and ``include_grip`` add the target and the gripped bar.
+    ``distance`` is one number, or one per row: the other bars in layout order, then
+    the target, then the gripped bar.
+    """
+    if not (name or isinstance(frame, str)):
+        raise InvalidParameter("a clearance of a point function needs a name")
+    lower = np.atleast_1d(np.asarray(distance, dtype=float))
+    bound = tuple(_nonneg(float(d), "distance") for d in lower)
+    return Term(name or f"clear_{frame}", "path",
+                BarDistances(frame, include_target, include_grip),
+                lower=bound if len(bound) > 1 else bound[0], phases=phases)
 
 
 def step_range(lower: float, upper: float, name: str = "steps", phases: Phases = None) -> Term:

@@ -41,7 +41,7 @@ from monkeybar_pin.ocp.nlp import NLP, Templates
 from monkeybar_pin.ocp.problem import MAX_NLP_VARIABLES, SolverOptions, Transcription
 from monkeybar_pin.ocp.scales import resolved
 from monkeybar_pin.ocp.schemes import get_scheme
-from monkeybar_pin.ocp.terms import Term, check_terms
+from monkeybar_pin.ocp.terms import Term, check_grips, check_terms
 from monkeybar_pin.ocp.verify import DEFAULT_TOLERANCE
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.rerooting import RootSwap, reroot
@@ -120,6 +120,7 @@ class TraverseSpec:
         check_types(self)
         n_phases = len(self.layout) - (1 if self.start == "dead_hang" else 2)
         object.__setattr__(self, "terms", check_terms(self.terms, n_phases))
+        check_grips(self.terms, n_phases)
         # The step, scheme and weights left unset come from the robot's own scales.
         object.__setattr__(self, "transcription", resolved(self.transcription, self.robot))
         if self.catch not in CATCH_EDGES:

@@ -23,7 +23,7 @@ from monkeybar_pin.ocp.problem import SolverOptions, Transcription
 from monkeybar_pin.ocp.scales import resolved
 from monkeybar_pin.ocp.schemes import cubic_hermite, get_scheme
 from monkeybar_pin.ocp.solve import SolveReport, solve_nlp
-from monkeybar_pin.ocp.verify import VerificationReport, verify_phase
+from monkeybar_pin.ocp.verify import VerificationReport, hand_target, verify_phase
 
 
 @dataclass(frozen=True, eq=False)
@@ -277,7 +277,7 @@ def result_from(nlp: NLP, block: PhaseBlock, w: NDArray[np.float64], report: Sol
     ver = None
     if verify:
         ver = verify_phase(block.spec.robot, block.scheme.name, arr["q"], arr["v"], arr["tau"],
-                           arr["h"], block.spec.target, arr["tau_mid"])
+                           arr["h"], hand_target(block.spec, arr["q"][-1]), arr["tau_mid"])
     return PhaseResult(block.spec, block.scheme.name, arr["time"], arr["q"], arr["v"], arr["a"],
                        arr["tau"], arr["tau_mid"], arr["h"], report, ver, arr["stages"])
 

@@ -17,7 +17,7 @@ import numpy as np
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.nlp import NLP
 from monkeybar_pin.ocp.schemes import Scheme, cubic_hermite
-from monkeybar_pin.ocp.terms import Term, node_function
+from monkeybar_pin.ocp.terms import CATCH_KINDS, CONSTRAINT_KINDS, Term, grip_terms, node_function
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.parametric import link_parameters, topology_key
 
@@ -126,7 +126,7 @@ def add_terms(nlp: NLP, spec: Any, scheme: Scheme, prefix: str, X: ca.SX, U: ca.
             nlp.minimize(term.weight * total)
         elif term.kind == "terminal":
             nlp.minimize(term.weight * ev(X[-1, :], U[-1, :], H[-1]))
-        elif term.kind == "catch":
+        elif term.kind in CATCH_KINDS:
             nlp.constrain(name, ev(X[-1, :], U[-1, :], H[-1]).T)
         else:
             count = term.between if term.kind == "path" else 0
@@ -192,11 +192,13 @@ def term_numbers(nlp: NLP, spec: Any, prefix: str) -> None:
         return
     nlp.set_parameter(f"{prefix}/origin", spec.origin)
     nlp.set_parameter(f"{prefix}/bars", np.asarray(spec.bars, dtype=float))
+    if grip_terms(terms):  # a box on the catching point replaces hand = target
+        nlp.set_constraint_bounds(f"{prefix}/catch", -np.inf, np.inf)
     for term in terms:
         f, rows = term_function(term, spec.robot, len(spec.bars))
         if rows == 0:
             continue
-        if term.kind not in ("path", "catch"):
+        if term.kind not in CONSTRAINT_KINDS:
             _check_start(term, spec, f, None)
             continue
         name = f"{prefix}/term/{term.name}"

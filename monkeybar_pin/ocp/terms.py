@@ -13,6 +13,9 @@ expression. Its :attr:`Term.kind` says how the phase uses it:
   checked between the knots on the re-integrated motion by
   :func:`~monkeybar_pin.ocp.verify.verify_path`;
 * ``"catch"``: ``lower <= f <= upper`` at the catch (the last knot);
+* ``"grip"``: a catch constraint that replaces the phase's own ``hand = target``:
+  the catching point (e.g. the free hand relative to the target bar) within a box
+  (a hook that catches while moving, :func:`~monkeybar_pin.ocp.builtin_terms.catch_box`);
 * ``"peak"``: an epigraph variable ``s`` per phase with ``f <= s`` at every node,
   and the cost ``weight * s`` (peak values, e.g. the peak torque);
 * ``"steps"``: no expression; every time step of the phase lies in
@@ -40,8 +43,10 @@ from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.parametric import parametric_dynamics_of
 
 _NAME = re.compile(r"[\w.\-]+")
-TermKind = Literal["running", "terminal", "path", "catch", "peak", "steps"]
-CONSTRAINT_KINDS = ("path", "catch")
+TermKind = Literal["running", "terminal", "path", "catch", "grip", "peak", "steps"]
+CONSTRAINT_KINDS = ("path", "catch", "grip")
+CATCH_KINDS = ("catch", "grip")
+"""Kinds imposed at the catch (the last knot) only."""
 PATH_TOLERANCE = 1e-3
 """Default verification tolerance of a path constraint between the knots, relative to
 ``max(1, |bound|)`` [units of the term's output]."""
@@ -100,6 +105,22 @@ class Node:
         pd = parametric_dynamics_of(self.robot).frame(frame).pdot(self.q, self.v, self.theta)
         return self._plane(pd)
 
+    def point(self, point: str | Callable[[Node], Any]) -> ca.SX:
+        """A point of the robot relative to the gripping bar, 2 x 1 [m].
+
+        ``point`` is a frame name (its :meth:`position`) or a function of the node
+        returning a position in the plane (e.g. a point of a simplified model).
+        """
+        if isinstance(point, str):
+            return self.position(point)
+        return ca.SX(point(self))
+
+    def point_velocity(self, point: str | Callable[[Node], Any]) -> ca.SX:
+        """The velocity of :meth:`point` [m/s]: the frame's, or ``d point / dq @ v``."""
+        if isinstance(point, str):
+            return self.velocity(point)
+        return ca.jtimes(self.point(point), self.q, self.v)
+
     @property
     def joint_speed(self) -> ca.SX:
         """Speed of each motor's joint, nu x 1 [rad/s] (``S^T v``)."""
@@ -145,8 +166,8 @@ class Term:
 
     Attributes:
         name: Unique name; it names the NLP blocks and every error about the term.
-        kind: ``"running"``, ``"terminal"``, ``"path"``, ``"catch"``, ``"peak"`` or
-            ``"steps"``.
+        kind: ``"running"``, ``"terminal"``, ``"path"``, ``"catch"``, ``"grip"``,
+            ``"peak"`` or ``"steps"``.
         fn: ``fn(node) -> expression`` (a scalar or a column); ``None`` for ``"steps"``.
             Its identity (or value, for the built-in terms' frozen dataclasses) is
             part of the phase's structure: different functions never share a
@@ -180,7 +201,7 @@ class Term:
         if not (isinstance(self.name, str) and _NAME.fullmatch(self.name)):
             raise InvalidParameter("term name must be letters, digits, '_', '.' or '-', "
                                    f"got {self.name!r}")
-        if self.kind not in ("running", "terminal", "path", "catch", "peak", "steps"):
+        if self.kind not in ("running", "terminal", "path", "catch", "grip", "peak", "steps"):
             raise InvalidParameter(f"term {self.name!r}: unknown kind {self.kind!r}")
         if (self.fn is None) != (self.kind == "steps") or (
                 self.fn is not None and not callable(self.fn)):
@@ -262,6 +283,30 @@ def check_terms(terms: Sequence[Term], n_phases: int | None = None) -> tuple[Ter
                 0 <= p < n_phases for p in t.phases):
             raise InvalidParameter(f"term {t.name!r}: phases {t.phases} outside 0..{n_phases - 1}")
     return out
+
+
+def grip_terms(terms: Sequence[Term]) -> tuple[Term, ...]:
+    """The ``"grip"`` terms of ``terms`` (those replacing a phase's ``hand = target``)."""
+    return tuple(t for t in terms if t.kind == "grip")
+
+
+def check_grips(terms: Sequence[Term], n_phases: int) -> None:
+    """Refuse a ``"grip"`` term on a phase that another phase follows.
+
+    A box on the catching point leaves the hand off the bar's centre; the next
+    phase would pivot about a point that is not its bar.
+
+    Raises:
+        InvalidParameter: Naming the term and the phase.
+    """
+    for t in grip_terms(terms):
+        phases = range(n_phases) if t.phases is None else t.phases
+        early = [p for p in phases if p < n_phases - 1]
+        if early:
+            raise InvalidParameter(
+                f"term {t.name!r} (a catch box on position) applies to phase {early[0]}, "
+                f"which phase {early[0] + 1} follows: its hand may end off its bar; give "
+                f"phases=[{n_phases - 1}] (the last catch) or a velocity box only")
 
 
 def node_function(term: Term, robot: Robot, n_bars: int) -> tuple[ca.Function, int]:

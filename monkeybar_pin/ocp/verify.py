@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from monkeybar_pin.ocp.schemes import get_scheme
 from monkeybar_pin.ocp.term_nlp import term_function
-from monkeybar_pin.ocp.terms import Term
+from monkeybar_pin.ocp.terms import CATCH_KINDS, CONSTRAINT_KINDS, Term, grip_terms
 from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.rerooting import rooted_at
@@ -115,6 +115,22 @@ def verify_phase(robot: Robot, scheme: str, q: ArrayLike, v: ArrayLike, tau: Arr
     return VerificationReport(tuple(errors), float(max(errors, default=0.0)), hand_error, margin)
 
 
+def hand_target(spec: Any, q_end: ArrayLike) -> NDArray[np.float64]:
+    """Where a phase's free hand must end, relative to its gripping bar (x, z) [m].
+
+    The target bar, unless a ``"grip"`` term (a catch box on position) replaces the
+    phase's ``hand = target``: then the planned hand itself, whose box is checked on
+    the re-integrated catch by :func:`verify_path`.
+    """
+    if not grip_terms(spec.terms):
+        return np.asarray(spec.target, dtype=float)
+    robot = spec.robot
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, np.asarray(q_end, dtype=float))
+    hand = data.oMf[robot.frame_id(robot.free_hand_frame)].translation
+    return np.asarray(robot.plane.to_plane(hand), dtype=float)
+
+
 def verify_trajectory(traj: Trajectory) -> list[VerificationReport]:
     """Re-run :func:`verify_phase` on every phase of a saved ``traj``.
 
@@ -126,16 +142,29 @@ def verify_trajectory(traj: Trajectory) -> list[VerificationReport]:
     """
     source = traj.robot()
     scheme = get_scheme(traj.scheme)
+    boxed = _boxed_phases(traj)
     reports = []
     for p in range(traj.n_phases):
         robot = rooted_at(source, traj.grip_hand[p])
         s = traj.phase_slice(p)
         grip, target = (int(i) for i in traj.phase_bars[p])
         mid = traj.tau_mid[s][:-1] if scheme.uses_midpoint else None
-        reports.append(verify_phase(robot, traj.scheme, traj.q[s], traj.v[s], traj.tau[s],
-                                    np.diff(traj.time[s]), traj.bars[target] - traj.bars[grip],
-                                    mid))
+        rep = verify_phase(robot, traj.scheme, traj.q[s], traj.v[s], traj.tau[s],
+                           np.diff(traj.time[s]), traj.bars[target] - traj.bars[grip], mid)
+        if p in boxed:  # a catch box on position: the hand need not end on the bar
+            rep = replace(rep, hand_error=0.0)
+        reports.append(rep)
     return reports
+
+
+def _boxed_phases(traj: Trajectory) -> set[int]:
+    """Phases whose catch a ``"grip"`` term (a box on position) replaced, from the record."""
+    out: set[int] = set()
+    for t in (traj.scenario or {}).get("terms") or []:
+        if isinstance(t, dict) and t.get("kind") == "grip":
+            phases = t.get("phases")
+            out |= set(range(traj.n_phases)) if phases is None else {int(p) for p in phases}
+    return out
 
 
 @dataclass(frozen=True)
@@ -307,7 +336,7 @@ def verify_path(spec: Any, scheme: str, q: ArrayLike, v: ArrayLike, tau: ArrayLi
     Returns:
         One report per path or catch term of the phase (none without such terms).
     """
-    terms: list[Term] = [t for t in spec.terms if t.kind in ("path", "catch")]
+    terms: list[Term] = [t for t in spec.terms if t.kind in CONSTRAINT_KINDS]
     if not terms:
         return []
     from monkeybar_pin.robot.parametric import link_parameters
@@ -321,7 +350,7 @@ def verify_path(spec: Any, scheme: str, q: ArrayLike, v: ArrayLike, tau: ArrayLi
         f, rows = term_function(term, spec.robot, len(spec.bars))
         if rows == 0:
             continue
-        rng = slice(None) if term.kind == "path" else slice(-1, None)
+        rng = slice(-1, None) if term.kind in CATCH_KINDS else slice(None)
         n = len(t[rng])
         g = np.asarray(f.map(n)(qs[rng].T, vs[rng].T, us[rng].T, hs[rng][None, :], *fixed))
         lo, hi = term.bounds(rows)
