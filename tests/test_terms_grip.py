@@ -77,10 +77,13 @@ def test_without_the_position_box_the_hand_ends_on_the_bar(robot) -> None:
     assert np.linalg.norm(pos - np.array([1.5, 0.0])) < 1e-6
 
 
-def test_a_position_box_before_another_phase_is_refused(robot) -> None:
+def test_a_position_box_before_another_phase_is_refused_in_graph_mode(robot) -> None:
     box = bt.catch_box(position_lower=LOW, position_upper=HIGH, name="hook")
-    with pytest.raises(InvalidParameter, match="term 'hook' .*applies to phase 0, which phase 1"):
+    with pytest.raises(InvalidParameter, match="term 'hook' .*applies to phase 0, which phase 1"
+                       ".*in graph mode"):
         TraverseSpec(robot, BarLayout.equal(1.5, 4), start="two_bars", terms=(box,))
+    TraverseSpec(robot, BarLayout.equal(1.5, 4), start="two_bars", terms=(box,),
+                 mode="sequential")
     last = bt.catch_box(position_lower=LOW, position_upper=HIGH, phases=(1,))
     TraverseSpec(robot, BarLayout.equal(1.5, 4), start="two_bars", terms=(last,))
     with pytest.raises(InvalidParameter, match="needs a velocity or a position box"):
@@ -132,3 +135,27 @@ def test_point_functions_give_the_frames_velocity(robot) -> None:
     assert np.allclose(np.asarray(f_frame(*args)), np.asarray(f_point(*args)), atol=1e-12)
     _, vel = _hand(robot, args[0], args[1])
     assert np.allclose(np.asarray(f_point(*args)).ravel(), vel, atol=1e-9)
+
+
+def test_the_next_phase_grips_where_the_hand_caught(robot, tmp_path) -> None:
+    """Sequential mode: phase 0 catches 4-6 cm short of bar 2, phase 1 swings from that
+    point (its target, start and world frames consistent), the plan is verified and the
+    saved plan verifies alike."""
+    box = bt.catch_box(position_lower=LOW, position_upper=HIGH, phases=(0,))
+    layout = BarLayout.equal(1.5, 4)
+    traj = plan_traverse(TraverseSpec(robot, layout, start="two_bars", mode="sequential",
+                                      swing_knots=20, terms=(box,)))
+    assert traj.stats["success"] and traj.verification["verified"]
+    end0 = int(np.flatnonzero(traj.phase == 0)[-1])
+    caught, _ = _hand(robot, traj.q[end0])
+    delta = caught - (layout.array[2] - layout.array[1])
+    assert np.all(delta >= np.array(LOW) - 1e-6) and np.all(delta <= np.array(HIGH) + 1e-6)
+    # phase 1 grips at bar 2 + delta, and its hand ends on bar 3
+    grip1 = robot.plane.to_plane(traj.frames[traj.grip_hand[1]][end0 + 1])
+    assert np.allclose(grip1, layout.array[2] + delta, atol=1e-9)
+    assert traj.verification["max_catch_position_jump"] < 1e-9
+    assert traj.verification["max_hand_error"] <= hand_tolerance(robot.reach)
+    traj.save(tmp_path / "t.npz")
+    reports = verify_trajectory(Trajectory.load(tmp_path / "t.npz"))
+    assert judge(reports, 1e-3, robot.reach).verified
+    assert reports[1].hand_error <= hand_tolerance(robot.reach)

@@ -9,7 +9,7 @@ from monkeybar_pin.ocp.graph import PhaseGraph, TraverseSpec
 from monkeybar_pin.ocp.phase import PhaseResult
 from monkeybar_pin.ocp.stats import PlanStats
 from monkeybar_pin.ocp.trajectory import ROLES, Trajectory
-from monkeybar_pin.ocp.verify import PathReport, judge, verify_path
+from monkeybar_pin.ocp.verify import PathReport, catch_offset, judge, verify_path
 from monkeybar_pin.robot.model import Robot
 
 
@@ -79,7 +79,10 @@ def assemble(spec: TraverseSpec, graph: PhaseGraph, results: list[PhaseResult],
             q_src = np.array([np.asarray(back.apply(qk, np.zeros(robot.nv))[0],
                                          dtype=float).ravel() for qk in res.q])
         gripping = roles["grip_hand"] if robot is source else roles["free_hand"]
-        world = _world_frames(spec, gripping, bars[graph.grip_bars[p]], q_src)
+        # After a catch box on position the phase grips where the hand caught.
+        caught = (catch_offset(results[p - 1].spec, results[p - 1].q[-1]) if p > 0
+                  else np.zeros(2))
+        world = _world_frames(spec, gripping, bars[graph.grip_bars[p]] + caught, q_src)
         for name in names:
             frames[name].append(world[name])
         grip_xz = np.array([source.plane.to_plane(x) for x in world[roles["grip_hand"]]])

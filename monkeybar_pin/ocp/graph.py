@@ -120,7 +120,7 @@ class TraverseSpec:
         check_types(self)
         n_phases = len(self.layout) - (1 if self.start == "dead_hang" else 2)
         object.__setattr__(self, "terms", check_terms(self.terms, n_phases))
-        check_grips(self.terms, n_phases)
+        check_grips(self.terms, n_phases, self.mode)
         # The step, scheme and weights left unset come from the robot's own scales.
         object.__setattr__(self, "transcription", resolved(self.transcription, self.robot))
         if self.catch not in CATCH_EDGES:

@@ -34,6 +34,8 @@ from monkeybar_pin.ocp.phase import PhaseResult, build_phase, refine, result_fro
 from monkeybar_pin.ocp.retry import Attempt, Rung, StepOutcome, merit, solve_step
 from monkeybar_pin.ocp.solve import solve_nlp
 from monkeybar_pin.ocp.stats import PlanStats
+from monkeybar_pin.ocp.terms import moved_grip
+from monkeybar_pin.ocp.verify import catch_offset
 
 Progress = Callable[[str], None]
 
@@ -77,6 +79,8 @@ def phase_start(graph: PhaseGraph, p: int, results: list[PhaseResult]) -> PhaseS
         x_next = edge.apply(np.concatenate([prev.q[-1], prev.v[-1]]))
         nq = ph.robot.nq
         ph = replace(ph, start=(x_next[:nq] - graph.wraps[p - 1], x_next[nq:]))
+        # A catch box on position: the next grip is where the hand caught.
+        ph = moved_grip(ph, catch_offset(prev.spec, prev.q[-1]))
     return ph
 
 

@@ -30,7 +30,7 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Callable, Hashable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Literal
 
 import casadi as ca
@@ -290,23 +290,44 @@ def grip_terms(terms: Sequence[Term]) -> tuple[Term, ...]:
     return tuple(t for t in terms if t.kind == "grip")
 
 
-def check_grips(terms: Sequence[Term], n_phases: int) -> None:
-    """Refuse a ``"grip"`` term on a phase that another phase follows.
+def check_grips(terms: Sequence[Term], n_phases: int, mode: str = "sequential") -> None:
+    """Refuse a ``"grip"`` term on a phase that another phase follows, in graph mode.
 
-    A box on the catching point leaves the hand off the bar's centre; the next
-    phase would pivot about a point that is not its bar.
+    A box on the catching point leaves the hand off the bar's centre. In sequential
+    mode the next phase grips where the hand caught (:func:`moved_grip`); one graph
+    NLP would have to move the next phase's bar with the previous phase's solution.
 
     Raises:
         InvalidParameter: Naming the term and the phase.
     """
+    if mode != "graph":
+        return
     for t in grip_terms(terms):
         phases = range(n_phases) if t.phases is None else t.phases
         early = [p for p in phases if p < n_phases - 1]
         if early:
             raise InvalidParameter(
                 f"term {t.name!r} (a catch box on position) applies to phase {early[0]}, "
-                f"which phase {early[0] + 1} follows: its hand may end off its bar; give "
-                f"phases=[{n_phases - 1}] (the last catch) or a velocity box only")
+                f"which phase {early[0] + 1} follows: in graph mode the next grip must be "
+                f"on its bar; use mode='sequential' or phases=[{n_phases - 1}]")
+
+
+def moved_grip(spec: Any, offset: NDArray[np.float64]) -> Any:
+    """``spec`` (a phase) gripping ``offset`` [m] (x, z) away from its bar's centre.
+
+    Where a catch box on position let the previous hand catch: the target, the other
+    bars and the user terms' bars are then relative to that point.
+    """
+    d = np.asarray(offset, dtype=float)
+    if not np.any(d):
+        return spec
+
+    def rel(points: Sequence[Sequence[float]]) -> tuple[tuple[float, float], ...]:
+        return tuple((float(x - d[0]), float(z - d[1])) for x, z in points)
+
+    return replace(spec, target=rel([spec.target])[0], other_bars=rel(spec.other_bars),
+                   bars=rel(spec.bars), origin=(float(spec.origin[0] + d[0]),
+                                                float(spec.origin[1] + d[1])))
 
 
 def node_function(term: Term, robot: Robot, n_bars: int) -> tuple[ca.Function, int]:

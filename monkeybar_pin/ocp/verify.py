@@ -131,6 +131,13 @@ def hand_target(spec: Any, q_end: ArrayLike) -> NDArray[np.float64]:
     return np.asarray(robot.plane.to_plane(hand), dtype=float)
 
 
+def catch_offset(spec: Any, q_end: ArrayLike) -> NDArray[np.float64]:
+    """Where a phase's hand caught relative to its target bar (x, z) [m] (0 on the bar)."""
+    if not grip_terms(spec.terms):
+        return np.zeros(2)
+    return hand_target(spec, q_end) - np.asarray(spec.target, dtype=float)
+
+
 def verify_trajectory(traj: Trajectory) -> list[VerificationReport]:
     """Re-run :func:`verify_phase` on every phase of a saved ``traj``.
 
@@ -149,8 +156,11 @@ def verify_trajectory(traj: Trajectory) -> list[VerificationReport]:
         s = traj.phase_slice(p)
         grip, target = (int(i) for i in traj.phase_bars[p])
         mid = traj.tau_mid[s][:-1] if scheme.uses_midpoint else None
+        # After a catch box on position the phase grips where the hand caught.
+        grip_xz = (source.plane.to_plane(traj.frames[traj.grip_hand[p]][s][0])
+                   if p - 1 in boxed else traj.bars[grip])
         rep = verify_phase(robot, traj.scheme, traj.q[s], traj.v[s], traj.tau[s],
-                           np.diff(traj.time[s]), traj.bars[target] - traj.bars[grip], mid)
+                           np.diff(traj.time[s]), traj.bars[target] - grip_xz, mid)
         if p in boxed:  # a catch box on position: the hand need not end on the bar
             rep = replace(rep, hand_error=0.0)
         reports.append(rep)
