@@ -14,10 +14,12 @@ with our Pinocchio dynamics of the URDF:
 3. Ladder: a traverse from dead hang over ``--bars`` bars 0.34 m apart within 6 N m,
    12 rad/s and RicMonk's joint limits, verified by re-integration, then tracked by
    TVLQR in the hybrid simulator. Figures in ``docs/figures/ricmonk_*.png``.
+4. BF as its authors pose it (``scripts/ricmonk_bf.py``): their cost and constraints
+   as built-in terms, planned cold, verified, its cost against the published one.
 
 Prints Markdown; ``--markdown PATH`` also writes it (``docs/ricmonk.md``).
 ``--check`` exits 1 when a claim of the report no longer holds (:func:`claims`);
-``--quick`` skips the ladder traverse.
+``--quick`` skips the ladder traverse and section 4.
 """
 
 from __future__ import annotations
@@ -285,7 +287,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--markdown", type=Path, help="also write the report here")
     ap.add_argument("--save", type=Path, help="save the planned traverse (.npz)")
     ap.add_argument("--quick", action="store_true",
-                    help="sections 1 and 2 only (no ladder traverse)")
+                    help="sections 1 and 2 only (no ladder traverse, no BF)")
     ap.add_argument("--check", action="store_true",
                     help="exit 1 when a claim of the report no longer holds")
     args = ap.parse_args(argv)
@@ -311,11 +313,18 @@ def main(argv: list[str] | None = None) -> int:
             traj.save(args.save)
         ladder = ladder_results(spec, traj)
         lines += ladder_section(spec, traj, wall, ladder, figures=args.markdown is not None)
+    stated = claims(model, ladder)
+    if not args.quick:  # section 4: their BF problem with built-in terms
+        from ricmonk_bf import run
+
+        bf_lines, bf_claims = run()
+        lines += bf_lines
+        stated += bf_claims
     text = "\n".join(lines)
     print(text)
     if args.markdown:
         args.markdown.write_text(text)
-    return verdict(claims(model, ladder)) if args.check else 0
+    return verdict(stated) if args.check else 0
 
 
 if __name__ == "__main__":
