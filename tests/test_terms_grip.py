@@ -159,3 +159,33 @@ def test_the_next_phase_grips_where_the_hand_caught(robot, tmp_path) -> None:
     reports = verify_trajectory(Trajectory.load(tmp_path / "t.npz"))
     assert judge(reports, 1e-3, robot.reach).verified
     assert reports[1].hand_error <= hand_tolerance(robot.reach)
+
+
+def test_a_path_term_violated_between_the_nodes_is_refined(robot) -> None:
+    """A power cap held at the nodes but exceeded between them (state error within the
+    tolerance): the phase needs refinement, the violated and active intervals are split,
+    and the refined phase holds the cap on the re-integrated motion."""
+    from monkeybar_pin.ocp.dircol import nominal_steps
+    from monkeybar_pin.ocp.phase import refine, remesh
+    from monkeybar_pin.ocp.sequential import needs_refinement
+
+    tr = resolved(Transcription(), robot)
+    free = solve_phase(_swing(robot), tr)
+    cap = 0.7 * float(np.max(np.abs(free.tau * (free.v @ robot.actuation))))
+    spec = _swing(robot, (bt.power_cap(cap),))
+    res = solve_phase(spec, tr, warm=free)
+    ver = res.verification
+    assert ver is not None and ver.max_state_error <= 1e-3 and ver.path_violated
+    ratios = np.array(ver.path_ratios)
+    assert len(ratios) == spec.knots - 1 and ratios.max() > 1
+    [rep] = verify_path(spec, res.scheme, res.q, res.v, res.tau, res.h, res.tau_mid)
+    assert not rep.holds and rep.worst_violation / rep.tolerance == pytest.approx(ratios.max())
+    assert needs_refinement(TraverseSpec(robot, BarLayout.equal(1.5, 3)), res)
+    times, _ = remesh(res, 1e-3, nominal_steps(spec, tr))
+    inside = [int(np.sum((times > res.time[k]) & (times < res.time[k + 1])))
+              for k in range(spec.knots - 1)]
+    assert all(inside[k] >= 1 for k in np.flatnonzero(ratios >= -1.0))
+    fine = refine(res, tr, tolerance=1e-3)
+    assert fine.verification is not None and not fine.verification.path_violated
+    assert all(r.holds for r in verify_path(fine.spec, fine.scheme, fine.q, fine.v, fine.tau,
+                                            fine.h, fine.tau_mid))

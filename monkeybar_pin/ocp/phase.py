@@ -23,7 +23,13 @@ from monkeybar_pin.ocp.problem import SolverOptions, Transcription
 from monkeybar_pin.ocp.scales import resolved
 from monkeybar_pin.ocp.schemes import cubic_hermite, get_scheme
 from monkeybar_pin.ocp.solve import SolveReport, solve_nlp
-from monkeybar_pin.ocp.verify import VerificationReport, hand_target, verify_phase
+from monkeybar_pin.ocp.verify import (
+    VerificationReport,
+    hand_target,
+    path_excess,
+    verify_phase,
+    with_path_ratios,
+)
 
 
 @dataclass(frozen=True, eq=False)
@@ -165,6 +171,7 @@ def remesh(result: PhaseResult, tolerance: float, nominal: NDArray[np.float64],
     order = get_scheme(result.scheme).local_order
     split_order = min(order, SPLIT_ORDER)
     target = tolerance / REFINE_SAFETY
+    errors = np.maximum(errors, target * path_excess(result.verification))  # path terms
     pieces = np.ones(len(errors), dtype=int)
     bad = errors > target
     pieces[bad] = np.minimum(MAX_SPLIT, np.maximum(2, np.ceil(
@@ -278,6 +285,7 @@ def result_from(nlp: NLP, block: PhaseBlock, w: NDArray[np.float64], report: Sol
     if verify:
         ver = verify_phase(block.spec.robot, block.scheme.name, arr["q"], arr["v"], arr["tau"],
                            arr["h"], hand_target(block.spec, arr["q"][-1]), arr["tau_mid"])
+        ver = with_path_ratios(ver, block.spec, block.scheme.name, arr)
     return PhaseResult(block.spec, block.scheme.name, arr["time"], arr["q"], arr["v"], arr["a"],
                        arr["tau"], arr["tau_mid"], arr["h"], report, ver, arr["stages"])
 

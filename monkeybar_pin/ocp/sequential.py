@@ -41,9 +41,14 @@ Progress = Callable[[str], None]
 
 
 def needs_refinement(spec: TraverseSpec, result: PhaseResult) -> bool:
-    """Whether ``result`` re-integrates with an error above ``spec.max_state_error``."""
+    """Whether ``result`` needs a finer mesh.
+
+    It re-integrates with an error above ``spec.max_state_error``, or violates a path
+    term between its nodes.
+    """
     ver = result.verification
-    return ver is not None and not ver.max_state_error <= spec.max_state_error
+    return ver is not None and (not ver.max_state_error <= spec.max_state_error
+                                or ver.path_violated)
 
 
 def report_phase(progress: Progress | None, label: str, p: int, graph: PhaseGraph,

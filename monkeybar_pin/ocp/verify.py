@@ -8,7 +8,6 @@ next knot.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, replace
 from typing import Any
@@ -17,9 +16,17 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from monkeybar_pin.ocp.path_check import (  # noqa: F401 - re-exported
+    PATH_SAMPLE,
+    PathReport,
+    _rhs,
+    catch_offset,
+    hand_target,
+    path_ratios,
+    reintegrated_samples,
+    verify_path,
+)
 from monkeybar_pin.ocp.schemes import get_scheme
-from monkeybar_pin.ocp.term_nlp import term_function
-from monkeybar_pin.ocp.terms import CATCH_KINDS, CONSTRAINT_KINDS, Term, grip_terms
 from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.rerooting import rooted_at
@@ -46,26 +53,29 @@ class VerificationReport:
         hand_error: Distance of the free hand from the target bar at the end [m].
         torque_margin: Smallest ``limit - |tau|`` over knots and midpoints [N m]
             (negative when a limit is violated).
+        path_ratios: Per interval, the worst signed violation of the phase's path
+            terms on the re-integrated motion over its tolerance (negative inside the
+            bounds; above 1 the phase is refined, :func:`path_ratios`); empty without
+            path terms.
     """
 
     interval_errors: tuple[float, ...]
     max_state_error: float
     hand_error: float
     torque_margin: float
+    path_ratios: tuple[float, ...] = ()
+
+    @property
+    def path_violated(self) -> bool:
+        """Whether a path term is violated (beyond its tolerance) in some interval."""
+        return max(self.path_ratios, default=0.0) > 1.0
 
     def to_dict(self) -> dict[str, object]:
-        """JSON-serialisable form."""
-        return asdict(self)
-
-
-def _rhs(robot: Robot, data: pin.Data, tau_of_s):  # noqa: ANN001, ANN202
-    nq = robot.nq
-
-    def f(s: float, x: NDArray[np.float64]) -> NDArray[np.float64]:
-        tau = robot.actuation @ tau_of_s(s)
-        return np.concatenate([x[nq:], pin.aba(robot.model, data, x[:nq], x[nq:], tau)])
-
-    return f
+        """JSON-serialisable form (``path_ratios`` only when there are path terms)."""
+        out = asdict(self)
+        if not self.path_ratios:
+            del out["path_ratios"]
+        return out
 
 
 def verify_phase(robot: Robot, scheme: str, q: ArrayLike, v: ArrayLike, tau: ArrayLike,
@@ -115,27 +125,33 @@ def verify_phase(robot: Robot, scheme: str, q: ArrayLike, v: ArrayLike, tau: Arr
     return VerificationReport(tuple(errors), float(max(errors, default=0.0)), hand_error, margin)
 
 
-def hand_target(spec: Any, q_end: ArrayLike) -> NDArray[np.float64]:
-    """Where a phase's free hand must end, relative to its gripping bar (x, z) [m].
+def with_path_ratios(report: VerificationReport, spec: Any, scheme: str,
+                     arr: dict[str, Any]) -> VerificationReport:
+    """``report`` with the per-interval path-term violations of the phase (:func:`path_ratios`).
 
-    The target bar, unless a ``"grip"`` term (a catch box on position) replaces the
-    phase's ``hand = target``: then the planned hand itself, whose box is checked on
-    the re-integrated catch by :func:`verify_path`.
+    Unchanged for a phase without path terms.
     """
-    if not grip_terms(spec.terms):
-        return np.asarray(spec.target, dtype=float)
-    robot = spec.robot
-    data = robot.model.createData()
-    pin.framesForwardKinematics(robot.model, data, np.asarray(q_end, dtype=float))
-    hand = data.oMf[robot.frame_id(robot.free_hand_frame)].translation
-    return np.asarray(robot.plane.to_plane(hand), dtype=float)
+    ratios = path_ratios(spec, scheme, arr["q"], arr["v"], arr["tau"], arr["h"], arr["tau_mid"])
+    return replace(report, path_ratios=ratios) if ratios else report
 
 
-def catch_offset(spec: Any, q_end: ArrayLike) -> NDArray[np.float64]:
-    """Where a phase's hand caught relative to its target bar (x, z) [m] (0 on the bar)."""
-    if not grip_terms(spec.terms):
-        return np.zeros(2)
-    return hand_target(spec, q_end) - np.asarray(spec.target, dtype=float)
+def path_excess(report: VerificationReport) -> NDArray[np.float64]:
+    """Per interval, the path terms' share of the refinement error, in units of its target.
+
+    Mesh refinement reads ``target * excess`` as an interval error. When a path term
+    is violated somewhere in the phase (a ratio above 1), the violated intervals get
+    their ratio (split by their own violation) and every other interval where a path
+    term comes within its tolerance of its bound (active, ratio >= -1) just above 1
+    (split in two): a bound held only at the nodes is exceeded between them along the
+    whole active stretch, not only where it was seen. Otherwise active intervals get
+    just below 1 (not merged), the rest 0.
+    """
+    r = np.asarray(report.path_ratios or np.full(len(report.interval_errors), -np.inf),
+                   dtype=float)
+    active = r >= -1.0
+    if np.any(r > 1.0):
+        return np.where(r > 1.0, r, np.where(active, 1.0 + 1e-9, 0.0))
+    return np.where(active, 1.0 - 1e-9, 0.0)
 
 
 def verify_trajectory(traj: Trajectory) -> list[VerificationReport]:
@@ -245,129 +261,3 @@ def judge(reports: Sequence[VerificationReport], tolerance: float, reach: float,
         parts.append(f"phase {h} ends {reports[h].hand_error:.3g} m from its bar "
                      f"(tolerance {hand_tol:.3g} m)")
     return Verdict(not parts, tolerance, hand_tol, worst, k, err, "; ".join(parts))
-
-
-PATH_SAMPLE = 1e-3
-"""Spacing of the samples at which path constraints are checked between knots [s]."""
-
-
-@dataclass(frozen=True)
-class PathReport:
-    """A path (or catch) constraint checked on a phase's re-integrated motion.
-
-    Attributes:
-        term: The term's name.
-        phase: The phase index.
-        worst_violation: Largest distance outside the bounds over all samples and
-            outputs [units of the term's output] (0 when it holds).
-        time: Phase time of the worst sample [s].
-        tolerance: The violation tolerated at that output.
-        samples: Number of samples checked.
-    """
-
-    term: str
-    phase: int
-    worst_violation: float
-    time: float
-    tolerance: float
-    samples: int
-
-    @property
-    def holds(self) -> bool:
-        """Whether the constraint holds within its tolerance everywhere."""
-        return self.worst_violation <= self.tolerance
-
-    def to_dict(self) -> dict[str, object]:
-        """JSON-serialisable form."""
-        return {**asdict(self), "holds": self.holds}
-
-
-def reintegrated_samples(robot: Robot, scheme: str, q: ArrayLike, v: ArrayLike, tau: ArrayLike,
-                         h: ArrayLike, tau_mid: ArrayLike | None = None,
-                         step: float = PATH_SAMPLE, rtol: float = 1e-10, atol: float = 1e-10,
-                         ) -> tuple[NDArray[np.float64], ...]:
-    """The phase re-integrated interval by interval (as :func:`verify_phase`), sampled.
-
-    Each interval starts from its knot and is integrated with the planned torque on
-    ``pinocchio.aba``; samples are at most ``step`` [s] apart, both ends included.
-
-    Returns:
-        ``(t, q, v, tau, h)``: sample times from the phase start [s], angles [rad],
-        velocities [rad/s], torques [N m] and the sample's interval step [s], one
-        row per sample.
-    """
-    from scipy.integrate import solve_ivp
-
-    sch = get_scheme(scheme)
-    q, v, tau = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (q, v, tau))
-    h = np.asarray(h, dtype=float).ravel()
-    um = None if tau_mid is None else np.atleast_2d(np.asarray(tau_mid, dtype=float))
-    data = robot.model.createData()
-    x = np.hstack([q, v])
-    nq = robot.nq
-    out: list[list[Any]] = [[], [], [], [], []]
-    t0 = 0.0
-    for k in range(len(h)):
-        umk = um[k] if um is not None else None
-
-        def tau_of(s: float, k: int = k, umk: Any = umk) -> NDArray[np.float64]:
-            return np.asarray(sch.torque(s, h[k], tau[k], tau[k + 1], umk), dtype=float)
-
-        sol = solve_ivp(_rhs(robot, data, tau_of), (0.0, h[k]), x[k], method="DOP853",
-                        rtol=rtol, atol=atol, dense_output=True)
-        s = np.linspace(0.0, h[k], max(2, math.ceil(h[k] / step) + 1))
-        xs = sol.sol(s).T
-        for col, vals in zip(out, (t0 + s, xs[:, :nq], xs[:, nq:],
-                                   np.array([tau_of(si) for si in s]), np.full(len(s), h[k])),
-                             strict=True):
-            col.append(vals)
-        t0 += h[k]
-    return tuple(np.concatenate(c) for c in out)
-
-
-def verify_path(spec: Any, scheme: str, q: ArrayLike, v: ArrayLike, tau: ArrayLike, h: ArrayLike,
-                tau_mid: ArrayLike | None = None, step: float = PATH_SAMPLE) -> list[PathReport]:
-    """Check ``spec``'s path and catch terms on the re-integrated motion.
-
-    Path terms are evaluated at samples at most ``step`` [s] apart on every interval
-    (re-integrated from its knot, as :func:`verify_phase`); catch terms at the end
-    of the re-integrated last interval.
-
-    Args:
-        spec: The phase (a :class:`~monkeybar_pin.ocp.dircol.PhaseSpec` with ``terms``).
-        scheme: Collocation scheme name.
-        q: Knot angles, N x nq [rad].
-        v: Knot velocities, N x nv [rad/s].
-        tau: Knot torques, N x nu [N m].
-        h: Interval durations, N - 1 [s].
-        tau_mid: Midpoint torques, (N - 1) x nu [N m], or ``None``.
-        step: Largest sample spacing [s].
-
-    Returns:
-        One report per path or catch term of the phase (none without such terms).
-    """
-    terms: list[Term] = [t for t in spec.terms if t.kind in CONSTRAINT_KINDS]
-    if not terms:
-        return []
-    from monkeybar_pin.robot.parametric import link_parameters
-
-    t, qs, vs, us, hs = reintegrated_samples(spec.robot, scheme, q, v, tau, h, tau_mid, step)
-    bars = np.asarray(spec.bars, dtype=float).reshape(len(spec.bars), 2)
-    fixed = [link_parameters(spec.robot), np.asarray(spec.origin, dtype=float), bars,
-             np.asarray(spec.target, dtype=float)]
-    reports = []
-    for term in terms:
-        f, rows = term_function(term, spec.robot, len(spec.bars))
-        if rows == 0:
-            continue
-        rng = slice(-1, None) if term.kind in CATCH_KINDS else slice(None)
-        n = len(t[rng])
-        g = np.asarray(f.map(n)(qs[rng].T, vs[rng].T, us[rng].T, hs[rng][None, :], *fixed))
-        lo, hi = term.bounds(rows)
-        viol = np.maximum(np.maximum(lo[:, None] - g, g - hi[:, None]), 0.0)
-        viol = np.where(np.isnan(g), np.inf, viol)
-        tol = term.tolerance_for(rows)
-        row, col = np.unravel_index(int(np.argmax(viol / tol[:, None])), viol.shape)
-        reports.append(PathReport(term.name, spec.index, float(viol[row, col]),
-                                  float(t[rng][col]), float(tol[row]), n))
-    return reports
