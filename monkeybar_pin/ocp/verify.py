@@ -143,15 +143,14 @@ def path_excess(report: VerificationReport) -> NDArray[np.float64]:
     their ratio (split by their own violation) and every other interval where a path
     term comes within its tolerance of its bound (active, ratio >= -1) just above 1
     (split in two): a bound held only at the nodes is exceeded between them along the
-    whole active stretch, not only where it was seen. Otherwise active intervals get
-    just below 1 (not merged), the rest 0.
+    whole active stretch, not only where it was seen. Without a violation: 0 (the
+    mesh is refined by the state error alone, as without path terms).
     """
     r = np.asarray(report.path_ratios or np.full(len(report.interval_errors), -np.inf),
                    dtype=float)
-    active = r >= -1.0
-    if np.any(r > 1.0):
-        return np.where(r > 1.0, r, np.where(active, 1.0 + 1e-9, 0.0))
-    return np.where(active, 1.0 - 1e-9, 0.0)
+    if not np.any(r > 1.0):
+        return np.zeros(len(r))
+    return np.where(r > 1.0, r, np.where(r >= -1.0, 1.0 + 1e-9, 0.0))
 
 
 def verify_trajectory(traj: Trajectory) -> list[VerificationReport]:
