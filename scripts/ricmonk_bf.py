@@ -100,6 +100,15 @@ class PlanarTip:
                           -(self.l1 * ca.cos(q[0]) + self.l2 * ca.cos(a)))
 
 
+@dataclass(frozen=True)
+class MotorTorques:
+    """The motor torques [N m] (their first knot's are zero)."""
+
+    def __call__(self, node: Node) -> ca.SX:
+        """The torques at ``node``."""
+        return node.tau
+
+
 GRIPPER = PlanarTip(ARM, ARM)
 GRIPPER_BOX = PlanarTip(ARM, ARM_BOX)
 TAIL_TIP = PlanarTip(ARM, TAIL, through_phi=False)
@@ -130,6 +139,7 @@ def bf_terms(hp: dict[str, Any]) -> tuple[Term, ...]:
     pos = fin[:2] - target
     return (joint_weights(tuple(r), tuple(k), weight=2.0, name="their_cost"),
             step_range(hp["min_timestep"], hp["max_timestep"]),
+            Term("first_torque", "start", MotorTorques(), lower=0.0, upper=0.0),
             catch_box(frame=GRIPPER_BOX, name="gripper_position",
                       position_lower=tuple(pos - POSITION_BOX),
                       position_upper=tuple(pos + POSITION_BOX)),
@@ -335,6 +345,8 @@ def section(hp: dict[str, Any], cold: list[BFResult], warm: BFResult | None,
            f"| {hp['n']} knots, equal steps, {hp['min_timestep']}-{hp['max_timestep']} s | "
            f"`knots={hp['n']}`, `time_mode=\"shared\"`, `step_range({hp['min_timestep']}, "
            f"{hp['max_timestep']})` |",
+           "| zero torque at the first knot | `Term(\"first_torque\", \"start\", "
+           "torques, lower=0, upper=0)` |",
            f"| `|u| <= {hp['tau_limit']}` N m, `|qd| <= {hp['speed_limit']}` rad/s, "
            f"`|q| <= {hp['theta_limit']}` | torque limits {hp['tau_limit']} N m, "
            f"`max_speed={hp['speed_limit']}`, `joint_limits=True` |",
@@ -353,7 +365,7 @@ def section(hp: dict[str, Any], cold: list[BFResult], warm: BFResult | None,
            "`hook_2` frame lies up to a few cm from their gripper point). Their "
            "constraints hold at the knots; here the clearances and limits "
            "also hold at the midpoints and are checked between the knots on the "
-           "re-integrated motion. Not posed: their first knot's zero torque.", "",
+           "re-integrated motion.", "",
            f"The cost J by their formula (the trapezoid): the published trajectory's "
            f"{pub_100:.0f} on its {len(rows['t'])} rows at 100 Hz ({pub_knots:.0f} on its "
            f"{hp['n']} equal-step knots, interpolated from the rows). Ours on 100 Hz samples "

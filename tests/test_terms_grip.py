@@ -189,3 +189,20 @@ def test_a_path_term_violated_between_the_nodes_is_refined(robot) -> None:
     assert fine.verification is not None and not fine.verification.path_violated
     assert all(r.holds for r in verify_path(fine.spec, fine.scheme, fine.q, fine.v, fine.tau,
                                             fine.h, fine.tau_mid))
+
+
+def test_a_start_term_holds_at_the_first_knot(robot) -> None:
+    """A ``"start"`` term bounds the first knot only (here its torque), also as checked."""
+    tr = resolved(Transcription(), robot)
+    first = Term("first_torque", "start", _Torque(), lower=0.5, upper=0.5)
+    spec = _swing(robot, (first,))
+    res = solve_phase(spec, tr, warm=solve_phase(_swing(robot), tr))
+    assert res.tau[0, 0] == pytest.approx(0.5, abs=1e-6) and abs(res.tau[1, 0] - 0.5) > 1e-3
+    [rep] = verify_path(spec, res.scheme, res.q, res.v, res.tau, res.h, res.tau_mid)
+    assert rep.term == "first_torque" and rep.samples == 1 and rep.time == 0.0 and rep.holds
+
+
+@dataclass(frozen=True)
+class _Torque:
+    def __call__(self, node: Node) -> ca.SX:
+        return node.tau

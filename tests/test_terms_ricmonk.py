@@ -29,6 +29,7 @@ def test_their_numbers_become_the_terms(bf) -> None:
     assert terms["their_cost"].fn.velocity == (0.0, 500.0, 200.0)
     assert (terms["steps"].lower, terms["steps"].upper) == (0.005, 0.5)
     assert terms["gripper_position"].kind == "grip"
+    assert terms["first_torque"].kind == "start" and terms["first_torque"].upper == 0.0
     assert np.allclose(terms["gripper_position"].lower, (0.015, 0.025))
     assert np.allclose(terms["gripper_velocity"].upper, (0.91, -1.19))
     assert terms["gripper_clearance"].lower == (0.003, 0.03, 0.09)

@@ -187,7 +187,8 @@ def _violations(spec: Any, terms: Sequence[Term], samples: tuple[NDArray[np.floa
                                 NDArray[np.float64]]]:
     """Per term: its sample times, violations (rows x samples) and tolerances per row.
 
-    Path terms at every sample, catch terms at the last one; ``signed`` keeps the
+    Path terms at every sample, catch terms at the last one, start terms at the
+    first; ``signed`` keeps the
     distances inside the bounds as negative numbers.
     """
     from monkeybar_pin.robot.parametric import link_parameters
@@ -201,7 +202,8 @@ def _violations(spec: Any, terms: Sequence[Term], samples: tuple[NDArray[np.floa
         f, rows = term_function(term, spec.robot, len(spec.bars))
         if rows == 0:
             continue
-        rng = slice(-1, None) if term.kind in CATCH_KINDS else slice(None)
+        rng = (slice(-1, None) if term.kind in CATCH_KINDS
+               else slice(0, 1) if term.kind == "start" else slice(None))
         n = len(t[rng])
         g = np.asarray(f.map(n)(qs[rng].T, vs[rng].T, us[rng].T, hs[rng][None, :], *fixed))
         lo, hi = term.bounds(rows)

@@ -128,6 +128,8 @@ def add_terms(nlp: NLP, spec: Any, scheme: Scheme, prefix: str, X: ca.SX, U: ca.
             nlp.minimize(term.weight * ev(X[-1, :], U[-1, :], H[-1]))
         elif term.kind in CATCH_KINDS:
             nlp.constrain(name, ev(X[-1, :], U[-1, :], H[-1]).T)
+        elif term.kind == "start":
+            nlp.constrain(name, ev(X[0, :], U[0, :], H[0]).T)
         else:
             count = term.between if term.kind == "path" else 0
             extra = _between(scheme, X, U, Um, A, H, col, count)

@@ -13,6 +13,7 @@ expression. Its :attr:`Term.kind` says how the phase uses it:
   checked between the knots on the re-integrated motion by
   :func:`~monkeybar_pin.ocp.verify.verify_path`;
 * ``"catch"``: ``lower <= f <= upper`` at the catch (the last knot);
+* ``"start"``: ``lower <= f <= upper`` at the first knot (e.g. a zero first torque);
 * ``"grip"``: a catch constraint that replaces the phase's own ``hand = target``:
   the catching point (e.g. the free hand relative to the target bar) within a box
   (a hook that catches while moving, :func:`~monkeybar_pin.ocp.builtin_terms.catch_box`);
@@ -43,8 +44,8 @@ from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.parametric import parametric_dynamics_of
 
 _NAME = re.compile(r"[\w.\-]+")
-TermKind = Literal["running", "terminal", "path", "catch", "grip", "peak", "steps"]
-CONSTRAINT_KINDS = ("path", "catch", "grip")
+TermKind = Literal["running", "terminal", "path", "catch", "grip", "start", "peak", "steps"]
+CONSTRAINT_KINDS = ("path", "catch", "grip", "start")
 CATCH_KINDS = ("catch", "grip")
 """Kinds imposed at the catch (the last knot) only."""
 PATH_TOLERANCE = 1e-3
@@ -167,7 +168,7 @@ class Term:
     Attributes:
         name: Unique name; it names the NLP blocks and every error about the term.
         kind: ``"running"``, ``"terminal"``, ``"path"``, ``"catch"``, ``"grip"``,
-            ``"peak"`` or ``"steps"``.
+            ``"start"``, ``"peak"`` or ``"steps"``.
         fn: ``fn(node) -> expression`` (a scalar or a column); ``None`` for ``"steps"``.
             Its identity (or value, for the built-in terms' frozen dataclasses) is
             part of the phase's structure: different functions never share a
@@ -201,7 +202,8 @@ class Term:
         if not (isinstance(self.name, str) and _NAME.fullmatch(self.name)):
             raise InvalidParameter("term name must be letters, digits, '_', '.' or '-', "
                                    f"got {self.name!r}")
-        if self.kind not in ("running", "terminal", "path", "catch", "grip", "peak", "steps"):
+        if self.kind not in ("running", "terminal", "path", "catch", "grip", "start", "peak",
+                             "steps"):
             raise InvalidParameter(f"term {self.name!r}: unknown kind {self.kind!r}")
         if (self.fn is None) != (self.kind == "steps") or (
                 self.fn is not None and not callable(self.fn)):
