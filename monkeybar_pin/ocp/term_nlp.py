@@ -207,7 +207,7 @@ def term_numbers(nlp: NLP, spec: Any, prefix: str) -> None:
         lo, hi = term.bounds(rows)
         shape = _constraint_shape(nlp, name)
         nlp.set_constraint_bounds(name, np.broadcast_to(lo, shape), np.broadcast_to(hi, shape))
-        _check_start(term, spec, f, (lo, hi) if term.kind == "path" else None)
+        _check_start(term, spec, f, (lo, hi) if term.kind in ("path", "start") else None)
 
 
 def step_bounds(spec: Any) -> tuple[float, float] | None:
