@@ -34,14 +34,21 @@ from monkeybar_pin.ocp.phase import PhaseResult, build_phase, refine, result_fro
 from monkeybar_pin.ocp.retry import Attempt, Rung, StepOutcome, merit, solve_step
 from monkeybar_pin.ocp.solve import solve_nlp
 from monkeybar_pin.ocp.stats import PlanStats
+from monkeybar_pin.ocp.terms import moved_grip
+from monkeybar_pin.ocp.verify import catch_offset
 
 Progress = Callable[[str], None]
 
 
 def needs_refinement(spec: TraverseSpec, result: PhaseResult) -> bool:
-    """Whether ``result`` re-integrates with an error above ``spec.max_state_error``."""
+    """Whether ``result`` needs a finer mesh.
+
+    It re-integrates with an error above ``spec.max_state_error``, or violates a path
+    term between its nodes.
+    """
     ver = result.verification
-    return ver is not None and not ver.max_state_error <= spec.max_state_error
+    return ver is not None and (not ver.max_state_error <= spec.max_state_error
+                                or ver.path_violated)
 
 
 def report_phase(progress: Progress | None, label: str, p: int, graph: PhaseGraph,
@@ -77,6 +84,8 @@ def phase_start(graph: PhaseGraph, p: int, results: list[PhaseResult]) -> PhaseS
         x_next = edge.apply(np.concatenate([prev.q[-1], prev.v[-1]]))
         nq = ph.robot.nq
         ph = replace(ph, start=(x_next[:nq] - graph.wraps[p - 1], x_next[nq:]))
+        # A catch box on position: the next grip is where the hand caught.
+        ph = moved_grip(ph, catch_offset(prev.spec, prev.q[-1]))
     return ph
 
 
