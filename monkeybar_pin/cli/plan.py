@@ -39,6 +39,7 @@ from monkeybar_pin.io.outputs import (
     summary,
 )
 from monkeybar_pin.io.scenario import default_scenario, read_scenario, scenario_from_dict
+from monkeybar_pin.io.scenario_field import field_of
 from monkeybar_pin.ocp.edges import CATCH_EDGES
 from monkeybar_pin.ocp.graph import TraverseSpec
 from monkeybar_pin.ocp.planner import plan_traverse
@@ -300,21 +301,31 @@ def run(args: argparse.Namespace) -> int:
         check_interrupt()  # a Ctrl-C that a library swallowed stops here
         say(line)
 
+    field = field_of(d)
+    if field is not None:
+        field.check_spacing(spec.robot)  # bars inside each other: exit 2 before any solve
     n_phases = len(spec.layout) - (1 if spec.start == "dead_hang" else 2)
     tr = spec.transcription
-    say(f"planning {n_phases} phase{'s' if n_phases != 1 else ''} over {len(spec.layout)} "
-        f"bars ({spec.mode}, {spec.catch} catch, {tr.scheme}, {1e3 * tr.step:g} ms steps, "
-        f"tolerance {spec.max_state_error:g})")
+    what = (f"a route over {len(field)} bars from bar {field.start} to bar {field.goal}"
+            if field is not None else f"{n_phases} phase{'s' if n_phases != 1 else ''} over "
+            f"{len(spec.layout)} bars")
+    say(f"planning {what} ({spec.mode}, {spec.catch} catch, {tr.scheme}, {1e3 * tr.step:g} ms "
+        f"steps, tolerance {spec.max_state_error:g})")
     t0 = time.perf_counter()
     worker = DrawingWorker(not args.no_html)  # imports the drawing libraries during the plan
     with partial(staging_dir(out)) as stage, worker:
         try:
-            traj = plan_traverse(spec, progress=progress)
+            if field is None:
+                traj = plan_traverse(spec, progress=progress)
+            else:
+                spec, traj = _plan_field(field, spec, progress, say)
         except PlanningFailed as err:
             check_interrupt()  # a solve stopped by Ctrl-C is an interruption, not a failure
             return _failed(stage, out, spec, err, t0, say)
         check_interrupt()
         result = _write(stage, traj, spec, not args.no_html, worker)
+        if field is not None:  # the route drawn over the whole field
+            _strobe_over_field(stage, traj, field)
         with uninterruptible():
             publish(stage, out)
             shutil.rmtree(failure_dir(out), ignore_errors=True)  # stale after a success
@@ -322,6 +333,26 @@ def run(args: argparse.Namespace) -> int:
         say(phase_line(traj, p))
     _print_totals(say, traj, result, Path(args.out))
     return EXIT_OK
+
+
+def _plan_field(field: Any, spec: TraverseSpec, progress: Any,
+                say: Any) -> tuple[TraverseSpec, Trajectory]:
+    """The route over a field (``[bars] points``), planned; its traverse and trajectory."""
+    from monkeybar_pin.ocp.route import plan_route
+
+    planned = plan_route(field, spec, progress=progress)
+    say(f"route {' -> '.join(map(str, planned.route.bars))} (field bars; search "
+        f"{planned.search_time:.1f} s, {planned.primitives} phases planned, "
+        f"{planned.hits} cached)")
+    return planned.spec, planned.trajectory
+
+
+def _strobe_over_field(stage: Path, traj: Trajectory, field: Any) -> None:
+    import matplotlib.pyplot as plt
+
+    from monkeybar_pin.viz.plots import plot_strobe
+
+    plt.close(plot_strobe(traj, stage / "plots" / "strobe.png", field=field.array))
 
 
 def _print_totals(say: Any, traj: Any, result: dict[str, Any], out: Path) -> None:

@@ -25,6 +25,7 @@ from monkeybar_pin.io.scenario_checks import (
     check_moving,
     check_unused,
 )
+from monkeybar_pin.io.scenario_field import FIELD_KEYS, field_from_table
 from monkeybar_pin.io.scenario_terms import terms_from_list
 from monkeybar_pin.ocp.graph import TraverseSpec
 from monkeybar_pin.ocp.layout import BarLayout
@@ -53,7 +54,7 @@ ROBOT_OPTIONS: dict[str, str] = {
 takes: a name, an array of names, an array of numbers, or a table of ``[lower, upper]``
 pairs. ``monkeybar plan`` and ``monkeybar robot`` derive their robot options from it."""
 _ROBOT_KEYS = ("urdf", *ROBOT_OPTIONS, *_ROBOT_TABLES)
-_BARS_KEYS = ("spacing", "count", "spacings", "positions", "heights")
+_BARS_KEYS = ("spacing", "count", "spacings", "positions", "heights", *FIELD_KEYS)
 
 
 def _scalar_fields(cls: type) -> dict[str, FieldInfo]:
@@ -182,6 +183,9 @@ def _robot(table: dict[str, Any], base_dir: Path) -> Robot:
 
 def _layout(table: dict[str, Any]) -> BarLayout:
     _check_keys(table, _BARS_KEYS, "bars.")
+    field = field_from_table(table)
+    if field is not None:  # a field: the route replaces this (start, goal) layout
+        return field.layout((field.start, field.goal))
     given = [k for k in ("spacing", "spacings", "positions") if k in table]
     if len(given) > 1:
         raise ScenarioError(f"[bars] takes one of spacing, spacings or positions, got {given}")

@@ -158,7 +158,7 @@ def bar_marker_radius(traj: Trajectory) -> float:
 
 
 def plot_strobe(traj: Trajectory, path: str | os.PathLike[str] | None = None,
-                every: int = 2) -> Figure:
+                every: int = 2, field: np.ndarray | None = None) -> Figure:
     """Stroboscopic side view of every joint of the robot every ``every`` knots; bars.
 
     Plane coordinates: x along the plane's horizontal, z up [m], anchored at the
@@ -166,7 +166,9 @@ def plot_strobe(traj: Trajectory, path: str | os.PathLike[str] | None = None,
     at knot ``i * every`` (then the final knot if not already drawn), through
     :func:`strobe_points`: grip hand, each joint, free hand. The bar markers
     (:func:`bar_marker_radius`) and the figure's height follow the layout, so the
-    strip is filled whatever the robot's size.
+    strip is filled whatever the robot's size. With ``field`` (every bar of a
+    handhold field, (B, 2) [m]) the bars off the route are drawn hollow and the
+    route as a dashed line through its bars.
 
     Raises:
         InvalidParameter: ``every < 1``.
@@ -178,7 +180,8 @@ def plot_strobe(traj: Trajectory, path: str | os.PathLike[str] | None = None,
         knots.append(len(traj.time) - 1)
     lines = strobe_points(traj, knots)
     radius = bar_marker_radius(traj)
-    pts = np.concatenate([*lines, traj.bars])
+    extra = np.zeros((0, 2)) if field is None else np.asarray(field, dtype=float).reshape(-1, 2)
+    pts = np.concatenate([*lines, traj.bars, extra])
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     pad = 0.05 * float(max(hi - lo)) + 2 * radius
     lo, hi = lo - pad, hi + pad
@@ -194,6 +197,8 @@ def plot_strobe(traj: Trajectory, path: str | os.PathLike[str] | None = None,
     for b, (x, z) in enumerate(traj.bars):
         ax.add_patch(plt.Circle((x, z), radius, color="0.2", zorder=5,
                                 label="bar" if b == 0 else None))
+    if field is not None:
+        _draw_route(ax, traj.bars, extra, radius)
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     ax.set_aspect("equal")
@@ -204,6 +209,15 @@ def plot_strobe(traj: Trajectory, path: str | os.PathLike[str] | None = None,
               borderaxespad=0.2)
     ax.grid(alpha=0.3)
     return _finish(fig, path)
+
+
+def _draw_route(ax: Axes, route: np.ndarray, field: np.ndarray, radius: float) -> None:
+    """The field's bars off the route (hollow) and the route through its bars (dashed)."""
+    off = [p for p in field if np.min(np.linalg.norm(route - p, axis=1)) > 1e-9]
+    for n, (x, z) in enumerate(off):
+        ax.add_patch(plt.Circle((x, z), radius, fill=False, color="0.4", zorder=5,
+                                label="bar off the route" if n == 0 else None))
+    ax.plot(route[:, 0], route[:, 1], "--", color="tab:red", lw=1.2, zorder=4, label="route")
 
 
 def plot_overlay(trajs: Mapping[str, Trajectory], path: str | os.PathLike[str] | None = None,
