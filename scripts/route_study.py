@@ -88,12 +88,12 @@ def simple_routes(robot: Robot, field: HandholdField) -> list[tuple[int, ...]]:
 
 def summed_cost(spec: TraverseSpec, field: HandholdField, bars: tuple[int, ...],
                 cache: PrimitiveCache) -> float:
-    """The search's objective for ``bars``: its phases' primitive costs summed (inf if one fails)."""
+    """The search's objective for ``bars``: its phases' primitive costs summed (or inf)."""
     arr, robots, total = field.array, (spec.robot, reroot(spec.robot)), 0.0
     for p in range(len(bars) - 1):
         behind = None if p == 0 else arr[bars[p - 1]] - arr[bars[p]]
         c = primitive_cost(spec, STEP_KINDS["swing"], robots[p % 2], behind,
-                           arr[bars[p + 1]] - arr[bars[p]], cache)
+                           arr[bars[p + 1]] - arr[bars[p]], cache, last=p == len(bars) - 2)
         if c is None:
             return float("inf")
         total += c

@@ -22,8 +22,8 @@ from monkeybar_pin.ocp.route import (
     NoRoute,
     PrimitiveCache,
     Route,
-    plan_cost,
     plan_route,
+    primitive_cost,
     register_step,
     robot_key,
     route_spec,
@@ -38,7 +38,7 @@ SMALL = load_robot(str(robots_dir() / "zoo" / "small.urdf"))
 
 def _spec(robot, **kw) -> TraverseSpec:  # noqa: ANN001
     return TraverseSpec(robot, BarLayout(((0.0, 0.0), (1.0, 0.0))), swing_up_knots=24,
-                        swing_knots=16, retry_budget=0.0, **kw)
+                        swing_knots=16, **kw)
 
 
 def _scaled(robot, points) -> HandholdField:  # noqa: ANN001
@@ -46,42 +46,65 @@ def _scaled(robot, points) -> HandholdField:  # noqa: ANN001
     return HandholdField(tuple((x * robot.reach, z * robot.reach) for x, z in points))
 
 
-BACKWARD = ((0, 0), (-0.3, 0.6), (0.5, 0.9), (1.3, 0.95))
+BACKWARD = ((0, 0), (-0.4, 0.4), (0.35, 0.9), (1.1, 1.0))
 """The goal (bar 3) is reachable only by first stepping back and up to bar 1."""
 
 
-@pytest.mark.parametrize("robot", [NOMINAL, SMALL], ids=["nominal", "small"])
-def test_a_route_that_starts_backward(robot) -> None:  # noqa: ANN001
+def test_a_route_that_starts_backward() -> None:
     """Where only a step back leads on, the route takes it, and the route's plan is one
-    verified traverse over exactly those bars, its objective the summed phase costs."""
-    field = _scaled(robot, BACKWARD)
-    assert step_refusal(robot, field, 0, 2) and step_refusal(robot, field, 0, 3)
-    planned = plan_route(field, _spec(robot))
+    verified traverse over exactly those bars whose objective is the summed phase costs
+    (each phase solved as its primitive was)."""
+    field = _scaled(NOMINAL, BACKWARD)
+    assert step_refusal(NOMINAL, field, 0, 2) and step_refusal(NOMINAL, field, 0, 3)
+    planned = plan_route(field, _spec(NOMINAL))
     assert planned.route.bars == (0, 1, 2, 3)
     assert planned.trajectory.stats["success"]
     assert planned.trajectory.verification["max_state_error"] <= 1e-3
     np.testing.assert_allclose(planned.trajectory.bars, field.array)
-    assert planned.cost == pytest.approx(planned.route.cost, rel=1e-3)
+    assert planned.cost == pytest.approx(planned.route.cost, rel=1e-6)
 
 
-def test_search_is_the_least_summed_cost_and_skips_a_bar_that_costs() -> None:
+@pytest.mark.slow
+def test_a_small_robot_skips_a_bar() -> None:
+    """The 0.6 m zoo robot on a field drawn in its reaches: a route is found, planned and
+    verified, and it is the cheaper of the two routes (one long swing-up, or a swing-up
+    and a swing)."""
+    field = _scaled(SMALL, ((0, 0), (0.45, 0.05), (0.9, 0.0)))
+    spec, cache = _spec(SMALL), PrimitiveCache()
+    planned = plan_route(field, spec, cache=cache)
+    assert planned.trajectory.verification["max_state_error"] <= 1e-3
+    arr, other = field.array, {(0, 2): (0, 1, 2), (0, 1, 2): (0, 2)}[planned.route.bars]
+    costs = [primitive_cost(spec, STEP_KINDS["swing"], r, b, a, cache, last)
+             for r, b, a, last in _phases(SMALL, arr, other)]
+    assert None in costs or planned.route.cost <= sum(costs)
+
+
+def _phases(robot, arr, bars):  # noqa: ANN001, ANN202
+    """(gripping robot, bar behind, target, last) of each phase of route ``bars``."""
+    robots = (robot, reroot(robot))
+    return [(robots[p % 2], None if p == 0 else arr[bars[p - 1]] - arr[bars[p]],
+             arr[bars[p + 1]] - arr[bars[p]], p == len(bars) - 2) for p in range(len(bars) - 1)]
+
+
+def test_search_is_the_least_summed_cost_of_every_simple_route() -> None:
     """On a field with bars to skip or take backward, the search's route has the least
-    summed phase cost of every simple route (each route's phase-by-phase plan)."""
-    field = _scaled(NOMINAL, ((0, 0), (0.45, 0.05), (0.7, -0.05), (1.15, 0.0)))
+    summed phase cost of every simple route of feasible steps."""
+    field = _scaled(NOMINAL, ((0, 0), (0.42, 0.0), (0.84, 0.05), (1.26, 0.0)))
     spec, cache = _spec(NOMINAL), PrimitiveCache()
     route = search_route(field, spec, cache=cache)
-    arr = field.array
     sums = {}
-    middles = [m for k in range(3) for m in itertools.permutations((1, 2), k)]
-    for bars in ((0, *m, 3) for m in middles):
-        if any(step_refusal(NOMINAL, field, a, b) for a, b in zip(bars, bars[1:])):
+    for middle in (m for k in range(3) for m in itertools.permutations((1, 2), k)):
+        bars = (0, *middle, 3)
+        if any(step_refusal(NOMINAL, field, a, b) for a, b in zip(bars, bars[1:], strict=False)):
             continue
-        layout = BarLayout(tuple(tuple(arr[i]) for i in bars))
-        sums[bars] = plan_cost(plan_traverse(replace(spec, layout=layout, mode="sequential")))
+        costs = [primitive_cost(spec, STEP_KINDS["swing"], r, b, a, cache, last)
+                 for r, b, a, last in _phases(NOMINAL, field.array, bars)]
+        if None not in costs:
+            sums[bars] = sum(costs)
     assert len(sums) >= 2
     best = min(sums, key=sums.__getitem__)
+    assert route.cost == pytest.approx(sums[best], rel=1e-12)
     assert route.bars == best
-    assert route.cost == pytest.approx(sums[best], rel=1e-6)
 
 
 def test_a_ladder_field_plans_exactly_as_the_ladder() -> None:
@@ -89,7 +112,7 @@ def test_a_ladder_field_plans_exactly_as_the_ladder() -> None:
     the plan of the route is the chain planner's plan of that ladder, knot for knot; the
     repeated phases come from the cache."""
     bars = tuple((1.5 * k, 0.0) for k in range(4))
-    spec, cache = _spec(NOMINAL), PrimitiveCache()
+    spec, cache = _spec(NOMINAL, mode="sequential"), PrimitiveCache()
     planned = plan_route(HandholdField(bars), spec, cache=cache)
     assert planned.route.bars == (0, 1, 2, 3)
     assert cache.hits >= 1  # the steady 1.5 m swing is planned once (symmetric robot)
@@ -158,3 +181,21 @@ def test_routes_refuse_user_terms_and_symmetric_robots_share_primitives() -> Non
     assert robot_key(reroot(NOMINAL), NOMINAL) == robot_key(NOMINAL, NOMINAL)
     spec = route_spec(field, _spec(NOMINAL), Route((0, 1), ("swing",), (1.0,)))
     assert spec.layout.bars == field.bars and spec.start == "dead_hang"
+
+
+@pytest.mark.slow
+def test_route_study_quick_check(tmp_path: Path, monkeypatch, capsys) -> None:  # noqa: ANN001
+    """The route study's quick variant (one 6-bar field, every simple route planned)
+    checks its claims: every one holds, and the report names its check."""
+    import runpy
+
+    scripts = Path(__file__).resolve().parents[1] / "scripts"
+    out = tmp_path / "route.md"
+    monkeypatch.syspath_prepend(str(scripts))
+    monkeypatch.setattr(sys, "argv", ["route_study.py", "--quick", "--check", "--out", str(out)])
+    with pytest.raises(SystemExit) as done:
+        runpy.run_path(str(scripts / "route_study.py"), run_name="__main__")
+    text = capsys.readouterr().out
+    assert done.value.code == 0, text[-2000:]
+    assert "check: 3 of 3 claims hold" in text and "DOES NOT HOLD" not in text
+    assert "`python scripts/route_study.py --quick --check`" in out.read_text()

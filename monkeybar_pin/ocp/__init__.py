@@ -6,5 +6,5 @@ container (``nlp``), one DIRCOL phase (``dircol``, ``phase``), initial guesses
 wrapper (``solve``), re-integration (``verify``), and the planner that ties them
 together and assembles the :class:`~monkeybar_pin.ocp.trajectory.Trajectory`.
 Above the chain planner, handhold fields (``field``) and the route search over
-them (``route``).
+them (``route``, with its step kinds ``route_steps`` and cached ``primitives``).
 """
