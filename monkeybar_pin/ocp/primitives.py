@@ -128,8 +128,9 @@ def _rescued(traj: Trajectory) -> bool:
     """Whether the primitive's phase was kept only by the planner's last resort.
 
     In a route the planner re-solves the previous phase into another catch pose
-    before it rescues a phase from its relaxed-torque solve, so such a phase would
-    not be planned as the primitive was: it is not an edge.
+    before it rescues a later phase from its relaxed-torque solve, so such a phase
+    would not be planned as the primitive was: it is not an edge (the swing-up, with
+    no phase before it, is rescued in a route as alone).
     """
     return any(a["rung"]["guess"] == "relaxed" for a in traj.stats["phase_attempts"][-1])
 
@@ -159,8 +160,8 @@ def primitive_cost(spec: TraverseSpec, kind: StepKind, grip: Robot, behind: np.n
 
     Returns:
         The verified phase's objective, or ``None`` if it fails, is not verified, is
-        kept only by the planner's relaxed-torque rescue, or (not ``last``) ends in
-        another catch pose.
+        (after the swing-up) kept only by the planner's relaxed-torque rescue, or (not
+        ``last``) ends in another catch pose.
     """
     resolution = 1e-4 * spec.robot.reach
     key = (kind.name, _rounded(behind, resolution), _rounded(ahead, resolution),
@@ -171,8 +172,9 @@ def primitive_cost(spec: TraverseSpec, kind: StepKind, grip: Robot, behind: np.n
         t0 = time.perf_counter()
         try:
             traj = plan_traverse(_primitive_spec(spec, kind, grip, behind, ahead))
-            cache.costs[key] = None if _rescued(traj) else (plan_cost(traj),
-                                                            _end_pose(grip, ahead, traj))
+            rescued = behind is not None and _rescued(traj)  # the swing-up cannot backtrack
+            cache.costs[key] = None if rescued else (plan_cost(traj),
+                                                     _end_pose(grip, ahead, traj))
         except (PlanningFailed, UnreachableBar):
             cache.costs[key] = None
         cache.solved += 1
