@@ -195,3 +195,26 @@ def test_route_study_quick_check(tmp_path: Path, monkeypatch, capsys) -> None:  
     assert done.value.code == 0, text[-2000:]
     assert "check: 3 of 3 claims hold" in text and "DOES NOT HOLD" not in text
     assert "`python scripts/route_study.py --quick --check`" in out.read_text()
+
+
+@pytest.mark.slow
+def test_cli_plans_a_field_and_records_the_route(tmp_path: Path) -> None:
+    """``monkeybar plan`` on a field: exit 0, the route in summary.json as field indices
+    (with the field), the trajectory over the route's bars, the strobe drawn."""
+    import json
+
+    scenario = tmp_path / "field.toml"
+    scenario.write_text("[bars]\npoints = [[0, 0], [1.0, 0], [1.4, 0.1]]\ngoal_bar = 2\n\n"
+                        "[plan]\nswing_up_knots = 24\nswing_knots = 16\n")
+    out = tmp_path / "out"
+    run = subprocess.run([sys.executable, "-m", "monkeybar_pin", "plan", str(scenario),
+                          "--out", str(out), "--no-html"],
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    route = summary["route"]
+    assert route["start_bar"] == 0 and route["goal_bar"] == 2 and len(route["field"]) == 3
+    assert route["bars"][0] == 0 and route["bars"][-1] == 2
+    assert summary["verification"]["verified"]
+    assert "route 0 -> " in run.stdout
+    assert (out / "plots" / "strobe.png").is_file()

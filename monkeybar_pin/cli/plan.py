@@ -315,17 +315,20 @@ def run(args: argparse.Namespace) -> int:
     worker = DrawingWorker(not args.no_html)  # imports the drawing libraries during the plan
     with partial(staging_dir(out)) as stage, worker:
         try:
+            route: dict[str, Any] | None = None
             if field is None:
                 traj = plan_traverse(spec, progress=progress)
             else:
-                spec, traj = _plan_field(field, spec, progress, say)
+                spec, traj, route = _plan_field(field, spec, progress, say)
         except PlanningFailed as err:
             check_interrupt()  # a solve stopped by Ctrl-C is an interruption, not a failure
             return _failed(stage, out, spec, err, t0, say)
         check_interrupt()
         result = _write(stage, traj, spec, not args.no_html, worker)
-        if field is not None:  # the route drawn over the whole field
+        if field is not None:  # the route drawn over the whole field, and recorded
             _strobe_over_field(stage, traj, field)
+            result["route"] = route
+            write_json(stage / "summary.json", result)
         with uninterruptible():
             publish(stage, out)
             shutil.rmtree(failure_dir(out), ignore_errors=True)  # stale after a success
@@ -336,15 +339,24 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _plan_field(field: Any, spec: TraverseSpec, progress: Any,
-                say: Any) -> tuple[TraverseSpec, Trajectory]:
-    """The route over a field (``[bars] points``), planned; its traverse and trajectory."""
+                say: Any) -> tuple[TraverseSpec, Trajectory, dict[str, Any]]:
+    """The route over a field (``[bars] points``), planned.
+
+    Returns:
+        The route's traverse, its trajectory and the summary's ``route`` record (the
+        field's bars, start, goal and the route as field indices).
+    """
     from monkeybar_pin.ocp.route import plan_route
 
     planned = plan_route(field, spec, progress=progress)
     say(f"route {' -> '.join(map(str, planned.route.bars))} (field bars; search "
         f"{planned.search_time:.1f} s, {planned.primitives} phases planned, "
         f"{planned.hits} cached)")
-    return planned.spec, planned.trajectory
+    record = {"field": [list(b) for b in field.bars], "start_bar": field.start,
+              "goal_bar": field.goal, "bars": list(planned.route.bars),
+              "summed_phase_cost": planned.route.cost, "search_time": planned.search_time,
+              "phases_planned": planned.primitives, "cache_hits": planned.hits}
+    return planned.spec, planned.trajectory, record
 
 
 def _strobe_over_field(stage: Path, traj: Trajectory, field: Any) -> None:
