@@ -22,11 +22,12 @@ from monkeybar_pin._fields import spec_dict
 from monkeybar_pin.errors import PlanningFailed, UnreachableBar
 from monkeybar_pin.ocp.branches import HANGING, branch_index
 from monkeybar_pin.ocp.dircol import PhaseSpec
-from monkeybar_pin.ocp.graph import Start, TraverseSpec
+from monkeybar_pin.ocp.graph import PhaseGraph, TraverseSpec, build_graph
 from monkeybar_pin.ocp.guess import goal_configurations
 from monkeybar_pin.ocp.layout import BarLayout
-from monkeybar_pin.ocp.planner import plan_traverse
+from monkeybar_pin.ocp.planner import plan_traverse, verified
 from monkeybar_pin.ocp.route_steps import StepKind
+from monkeybar_pin.ocp.sequential import solve_sequential
 from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.parametric import link_parameters, topology_key
@@ -98,20 +99,53 @@ class PrimitiveCache:
     solve_time: float = 0.0
 
 
-def _primitive_spec(spec: TraverseSpec, kind: StepKind, grip: Robot,
-                    behind: np.ndarray | None, ahead: np.ndarray) -> TraverseSpec:
-    d = (float(ahead[0]), float(ahead[1]))
-    start: Start
-    if behind is None:
-        layout, start = BarLayout(((0.0, 0.0), d)), "dead_hang"
-    else:
-        layout = BarLayout(((float(behind[0]), float(behind[1])), (0.0, 0.0), d))
-        start = "two_bars"
-    return kind.prepare(replace(spec, robot=grip, layout=layout, start=start,
-                                mode="sequential", terms=()))
+def _swing_up(spec: TraverseSpec, kind: StepKind, ahead: np.ndarray,
+              ) -> tuple[float, np.ndarray, bool]:
+    """The route's first phase: the swing-up from the dead hang, on a 2-bar layout."""
+    layout = BarLayout(((0.0, 0.0), (float(ahead[0]), float(ahead[1]))))
+    traj = plan_traverse(kind.prepare(replace(spec, layout=layout, start="dead_hang",
+                                              mode="sequential", terms=())))
+    return plan_cost(traj), traj.q[-1], False
 
 
-def _end_pose(grip: Robot, ahead: np.ndarray, traj: Trajectory) -> int:
+def _swing(spec: TraverseSpec, kind: StepKind, grip: Robot, behind: np.ndarray,
+           ahead: np.ndarray) -> tuple[float, np.ndarray, bool]:
+    """A later phase, from the catch pose the route's plan starts it in.
+
+    The bars behind, gripped and target (and, for the source robot's phases, one bar
+    mirrored behind them) are laid out as a traverse of the source robot from the
+    dead hang, so the swing's start is the previous phase's hanging catch pose mapped
+    through the catch edge, exactly as in the route; only that swing is solved (the
+    chain planner's phase-by-phase solve).
+
+    Returns:
+        The verified phase's objective, its end angles [rad] and whether only the
+        relaxed-torque rescue kept it.
+
+    Raises:
+        PlanningFailed: The phase fails or is not verified.
+    """
+    source, b, a = spec.robot, (float(behind[0]), float(behind[1])), (float(ahead[0]),
+                                                                        float(ahead[1]))
+    # The source robot grips the even phases of a route, its re-rooted twin the odd ones.
+    k = 2 if grip is source else 1
+    pts = ((2 * b[0], 2 * b[1]), b, (0.0, 0.0), a) if k == 2 else (b, (0.0, 0.0), a)
+    chain = kind.prepare(replace(spec, layout=BarLayout(pts), start="dead_hang",
+                                 mode="sequential", terms=()))
+    graph = build_graph(chain)
+    q0 = graph.nominal_starts[k]
+    phase = replace(graph.phases[k], start=(q0, np.zeros(grip.nv)), index=0, other_bars=(),
+                    bars=())
+    results, stats = solve_sequential(chain, PhaseGraph((phase,), (), (k,), (), (q0,)))
+    res = verified(results[0])
+    ver = res.verification
+    if ver is None or not ver.max_state_error <= spec.max_state_error:
+        raise PlanningFailed("Unverified", {}, None, reason="verification")
+    rescued = any(a.rung.guess == "relaxed" for a in stats.attempts[0])
+    return float(res.report.cost), res.q[-1], rescued
+
+
+def _end_pose(grip: Robot, ahead: np.ndarray, q_end: np.ndarray) -> int:
     """The catch pose the primitive ended in (0: hanging), or -1 if a whole turn off it.
 
     A phase that ends a turn away from its catch pose (the robot swung over the bar)
@@ -119,20 +153,9 @@ def _end_pose(grip: Robot, ahead: np.ndarray, traj: Trajectory) -> int:
     starts.
     """
     target = (float(ahead[0]), float(ahead[1]))
-    pose = branch_index(PhaseSpec(grip, target), traj.q[-1])
+    pose = branch_index(PhaseSpec(grip, target), q_end)
     nominal = goal_configurations(grip, target)[pose]
-    return pose if np.allclose(traj.q[-1], nominal, atol=1e-4) else -1
-
-
-def _rescued(traj: Trajectory) -> bool:
-    """Whether the primitive's phase was kept only by the planner's last resort.
-
-    In a route the planner re-solves the previous phase into another catch pose
-    before it rescues a later phase from its relaxed-torque solve, so such a phase
-    would not be planned as the primitive was: it is not an edge (the swing-up, with
-    no phase before it, is rescued in a route as alone).
-    """
-    return any(a["rung"]["guess"] == "relaxed" for a in traj.stats["phase_attempts"][-1])
+    return pose if np.allclose(q_end, nominal, atol=1e-4) else -1
 
 
 def _rounded(offset: np.ndarray | None, resolution: float) -> tuple[int, ...] | None:
@@ -171,10 +194,12 @@ def primitive_cost(spec: TraverseSpec, kind: StepKind, grip: Robot, behind: np.n
     else:
         t0 = time.perf_counter()
         try:
-            traj = plan_traverse(_primitive_spec(spec, kind, grip, behind, ahead))
-            rescued = behind is not None and _rescued(traj)  # the swing-up cannot backtrack
-            cache.costs[key] = None if rescued else (plan_cost(traj),
-                                                     _end_pose(grip, ahead, traj))
+            # A later phase kept only by the relaxed-torque rescue is not an edge: in a
+            # route the planner would first re-solve the previous phase into its other
+            # catch pose (the swing-up has no phase before it).
+            cost, q_end, rescued = (_swing_up(spec, kind, ahead) if behind is None
+                                    else _swing(spec, kind, grip, behind, ahead))
+            cache.costs[key] = None if rescued else (cost, _end_pose(grip, ahead, q_end))
         except (PlanningFailed, UnreachableBar):
             cache.costs[key] = None
         cache.solved += 1
