@@ -2,8 +2,8 @@
 
 :func:`primitive_cost` plans one phase of a route as the chain planner would plan it
 inside the route (``docs/route.md``): the swing-up from the dead hang on a 2-bar
-layout, or a swing from the hanging catch pose between the bar behind and the bar
-gripped on a 3-bar layout started on two bars. Its cost is the verified plan's
+layout, or a swing from the previous phase's hanging catch pose between the bar
+behind and the bar gripped, mapped through the catch edge. Its cost is the verified plan's
 objective (:func:`plan_cost`), cached in a :class:`PrimitiveCache` by step kind,
 offsets, robot structure (:func:`robot_key`) and plan settings (:func:`settings_key`).
 """

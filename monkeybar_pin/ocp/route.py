@@ -9,8 +9,9 @@ A layer above the chain planner (:func:`~monkeybar_pin.ocp.planner.plan_traverse
 2. **Edge costs from primitives.** A phase's cost is the objective of the verified
    plan of that phase alone (:func:`primitive_cost`): from the start bar, the swing-up
    from the dead hang (a 2-bar layout); from any other bar, the bar-to-bar swing from
-   rest in the hanging catch pose between the bar behind and the bar gripped (a 3-bar
-   layout started on two bars). A phase that is not the route's last is an edge only
+   rest in the previous phase's hanging catch pose between the bar behind and the bar
+   gripped, mapped through the catch edge as the route's plan starts it. A phase that
+   is not the route's last is an edge only
    if it ends in the hanging catch pose (no whole turn off it) and was solved by the
    planner's own ladder (not its relaxed-torque rescue): then the route's
    phase-by-phase plan solves exactly these phases, from exactly these starts. Costs
