@@ -26,6 +26,7 @@ from monkeybar_pin.cli._interrupt import consume
 from monkeybar_pin.errors import ScenarioError
 from monkeybar_pin.io.outputs import write_text_atomic
 from monkeybar_pin.io.scenario import load_options
+from monkeybar_pin.ocp.flight_assemble import phase_kinds, release_tension
 from monkeybar_pin.ocp.verify import DEFAULT_TOLERANCE, judge, verify_trajectory
 from monkeybar_pin.robot.editing import edit_robot
 from monkeybar_pin.robot.model import Robot, load_robot
@@ -125,9 +126,17 @@ def verify_cmd(args: argparse.Namespace) -> int:
         print(f"phase {p}: bar {grip} -> {target}  state error {rep.max_state_error:.2e}  "
               f"hand error {rep.hand_error:.2e} m  torque margin {rep.torque_margin:.3f} N m  "
               f"{'ok' if good else 'FAILED'}")
+    verified, message = verdict.verified, verdict.message
+    if "flight" in phase_kinds(traj):  # a release must pull on the bar up to the release
+        least = release_tension(traj)
+        print(f"arm tension before each release >= {least:.3g} N")
+        if not least >= 0.0:
+            verified = False
+            message = "; ".join(m for m in (message, f"the hand pushes on the bar before a "
+                                            f"release (arm tension {least:.3g} N)") if m)
     print(f"verified (state error <= {tol:g}, hand error <= {verdict.hand_tolerance:.3g} m)"
-          if verdict.verified else f"NOT verified: {verdict.message}")
-    return EXIT_OK if verdict.verified else EXIT_UNVERIFIED
+          if verified else f"NOT verified: {message}")
+    return EXIT_OK if verified else EXIT_UNVERIFIED
 
 
 def parse_sets(items: Sequence[str]) -> dict[str, dict[str, float]]:

@@ -67,6 +67,9 @@ class PhaseSpec:
         origin: The gripping bar in the layout (x, z) [m] (user terms' world frame).
         bars: The layout's other bars (neither gripped nor the target), relative to
             the gripping bar (x, z) [m], for user terms.
+        release: The swing ends in a release into a flight
+            (:mod:`~monkeybar_pin.ocp.flight`): no catch at its end, and ``target``
+            (the bar the flight reaches) may lie beyond the reach.
     """
 
     robot: Robot
@@ -81,6 +84,7 @@ class PhaseSpec:
     terms: tuple[Term, ...] = ()
     origin: tuple[float, float] = (0.0, 0.0)
     bars: tuple[tuple[float, float], ...] = ()
+    release: bool = False
 
     def __post_init__(self) -> None:
         check_types(self)
@@ -114,6 +118,8 @@ class PhaseSpec:
         lengths = list(self.robot.link_lengths.values())
         reach = self.robot.reach
         inner = max(0.0, 2 * max(lengths) - sum(lengths)) if lengths else 0.0
+        if self.release:
+            return
         if distance > reach - _REACH_MARGIN:
             raise UnreachableBar(self.index, distance, reach)
         if distance < inner + _REACH_MARGIN:
@@ -258,6 +264,8 @@ def phase_numbers(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> 
                        given[1] / float(np.max(steps / total))))
         nlp.set_bounds(f"{prefix}/T", t_lo, t_hi, float(np.clip(total, t_lo, t_hi)))
     term_numbers(nlp, spec, prefix)
+    free = np.inf if spec.release else 0.0  # a release has no catch
+    nlp.set_constraint_bounds(f"{prefix}/catch", -free, free)
     if _clears(spec, tr):
         nlp.set_parameter(f"{prefix}/other_bars", np.asarray(spec.other_bars))
         nlp.set_constraint_bounds(f"{prefix}/clearance", tr.clearance**2, np.inf)

@@ -95,6 +95,13 @@ class TraverseSpec:
             (about four times the phase solves).
         terms: User costs and constraints (:class:`~monkeybar_pin.ocp.terms.Term`),
             each on every phase or on the phases it names (``docs/terms.md``).
+        allow_flight: Cross a bar beyond the robot's reach by a ricochetal step: a
+            swing that ends in a release, a flight (both hands free) and a catch from
+            flight with an inelastic impact (``docs/flight.md``). The other steps stay
+            swings; without such a gap the plan is the same as without the option.
+        flight_knots: Knots of each flight phase, or ``None``: from the robot's fall
+            time over its reach at the nominal step
+            (:func:`~monkeybar_pin.ocp.flight.flight_knots`).
     """
 
     robot: Robot
@@ -115,9 +122,14 @@ class TraverseSpec:
     retry_budget: float = 30.0
     catch_poses: CatchPoses = "hanging"
     terms: tuple[Term, ...] = ()
+    allow_flight: bool = False
+    flight_knots: int | None = None
 
     def __post_init__(self) -> None:
         check_types(self)
+        if self.flight_knots is not None and self.flight_knots < 3:
+            raise InvalidParameter(f"flight_knots must be an integer >= 3 or None, got "
+                                   f"{self.flight_knots}")
         n_phases = len(self.layout) - (1 if self.start == "dead_hang" else 2)
         object.__setattr__(self, "terms", check_terms(self.terms, n_phases))
         # The step, scheme and weights left unset come from the robot's own scales.

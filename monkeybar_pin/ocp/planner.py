@@ -18,6 +18,7 @@ import numpy as np
 from monkeybar_pin.errors import InvalidParameter, PlanningFailed
 from monkeybar_pin.ocp.assemble import assemble
 from monkeybar_pin.ocp.dircol import nominal_steps
+from monkeybar_pin.ocp.flight_plan import flight_gaps, plan_flight
 from monkeybar_pin.ocp.graph import PhaseGraph, TraverseSpec, build_graph, build_traverse
 from monkeybar_pin.ocp.guess import WarmStart
 from monkeybar_pin.ocp.phase import PhaseResult, remesh, resample, result_from
@@ -241,11 +242,18 @@ def plan_traverse(spec: TraverseSpec, warm: Trajectory | None = None,
         progress: Called with one line per phase as it is solved (and per graph
             solve), e.g. ``print``.
 
+    With ``spec.allow_flight``, a step whose bar lies beyond the reach is planned as
+    a release, a flight and a catch (:func:`~monkeybar_pin.ocp.flight_plan.plan_flight`).
+
     Raises:
         UnreachableBar: Before any solve, if a step's bar is out of reach.
         PlanningFailed: If IPOPT fails (graph mode) or on the first failing phase.
         InvalidParameter: If ``warm`` does not fit the traverse.
     """
+    if flight_gaps(spec):  # allow_flight and a bar beyond the reach: ricochetal steps
+        if warm is not None:
+            raise InvalidParameter("a plan with flight phases does not take a warm start")
+        return plan_flight(spec, progress)
     t0 = time.perf_counter()
     given = spec
     graph = build_graph(spec)

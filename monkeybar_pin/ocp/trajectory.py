@@ -30,10 +30,11 @@ from monkeybar_pin.robot.model import Robot, load_robot
 
 FORMAT = "monkeybar_pin.trajectory"
 FORMAT_VERSION = 3  # 2: Lobatto interior node states (``stages``); 3: ``roles``, ``robot_options``
+FLIGHT_VERSION = 4  # files with flight phases (``flight_root``); the others stay at 3
 ROLES = ("grip_hand", "free_hand", "shoulder")
 FRAME_NAMES = ("hand1", "hand2", "shoulder")  # the roles' frames in files without ``roles``
 _ARRAYS = ("time", "q", "v", "a", "tau", "tau_mid", "phase", "bars", "phase_bars",
-           "q_world", "torque_limits", "plane_normal", "stages")
+           "q_world", "torque_limits", "plane_normal", "stages", "flight_root")
 _JSON = ("scenario", "stats", "verification", "versions", "roles", "robot_options")
 _TIME_TOL = 1e-9  # [s] catch times of consecutive phases must agree to this
 
@@ -92,6 +93,9 @@ class Trajectory:
             ``shoulder``.
         robot_options: The keyword options :func:`~monkeybar_pin.robot.model.load_robot`
             needs to rebuild the source robot from :attr:`urdf` (see :meth:`robot`).
+        flight_root: (K, 6) ``[x, z, xdot, zdot, xddot, zddot]`` of the released hand
+            from the release bar at flight knots [m, m/s, m/s^2], NaN elsewhere (their
+            ``q, v, a``: the flying robot's joints); (0, 6) without flight (default).
 
     Raises:
         InvalidParameter: Inconsistent shapes, phases, times or non-JSON dicts.
@@ -121,6 +125,7 @@ class Trajectory:
     roles: dict[str, str] = field(default_factory=lambda: dict(zip(ROLES, FRAME_NAMES,
                                                                   strict=True)))
     robot_options: dict[str, Any] = field(default_factory=dict)
+    flight_root: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 6)))
 
     def __post_init__(self) -> None:
         def put(name: str, value: Any) -> None:
@@ -152,6 +157,7 @@ class Trajectory:
         shapes = {"q": (K, nq), "v": (K, nv), "a": (K, nv), "tau": (K, nu),
                   "tau_mid": (K, nu), "phase": (K,), "q_world": (K, nq + 2),
                   "torque_limits": (nu,), "plane_normal": (3,),
+                  "flight_root": (K if self.flight_root.size else 0, 6),
                   "stages": (K, len(SCHEMES[self.scheme].interior), nq + 2 * nv)}
         got = {name: getattr(self, name).shape for name in shapes}
         shapes |= {f"frames[{n!r}]": (K, 3) for n in self.frames}
@@ -288,13 +294,15 @@ class Trajectory:
     # --- files -------------------------------------------------------------
 
     def _payload(self) -> dict[str, NDArray[Any]]:
-        out: dict[str, NDArray[Any]] = {n: getattr(self, n) for n in _ARRAYS}
+        out: dict[str, NDArray[Any]] = {n: getattr(self, n) for n in _ARRAYS
+                                        if n != "flight_root" or self.flight_root.size}
         out |= {f"frame__{n}": p for n, p in self.frames.items()}
         text = {"format": FORMAT, "scheme": self.scheme, "urdf": self.urdf,
                 "grip_hand": json.dumps(list(self.grip_hand))}
         text |= {n: json.dumps(getattr(self, n)) for n in _JSON}
         out |= {n: np.array(s) for n, s in text.items()}
-        out["format_version"] = np.array(FORMAT_VERSION)
+        out["format_version"] = np.array(FLIGHT_VERSION if self.flight_root.size
+                                         else FORMAT_VERSION)
         return out
 
     def save(self, path: str | os.PathLike[str]) -> Path:
@@ -323,10 +331,10 @@ class Trajectory:
                 if "format" not in z or str(z["format"]) != FORMAT:
                     raise InvalidParameter(f"no {FORMAT!r} marker")
                 version = int(z["format_version"])
-                if version > FORMAT_VERSION:
+                if version > FLIGHT_VERSION:
                     raise InvalidParameter(f"format version {version}; this monkeybar_pin "
-                                           f"reads <= {FORMAT_VERSION}: upgrade it")
-                optional = ("stages", "roles", "robot_options")  # v1: no stages; v2: no roles
+                                           f"reads <= {FLIGHT_VERSION}: upgrade it")
+                optional = ("stages", "roles", "robot_options", "flight_root")  # v1: no stages
                 missing = [n for n in (*_ARRAYS, *_JSON) if n not in z.files and n not in optional]
                 if missing:
                     raise InvalidParameter(f"missing entry {missing[0]!r}")
@@ -349,21 +357,13 @@ class Trajectory:
 
     def _source_columns(self) -> tuple[tuple[str, ...], tuple[str, ...], NDArray[np.float64],
                                        NDArray[np.float64], NDArray[np.float64]]:
-        """Joint names, actuated names, and ``q, v, tau`` at the knots in source coordinates.
+        """Joint names, actuated names, and ``q, v, tau`` in source coordinates.
 
-        Each phase's knots are mapped from its rooted model to the source URDF's
-        coordinates (:func:`~monkeybar_pin.robot.rerooting.to_source`): the angles are
-        :attr:`q_world` without the root position.
+        See :func:`~monkeybar_pin.ocp.trajectory_columns.source_columns`.
         """
-        from monkeybar_pin.robot.rerooting import joint_names, rooted_at, to_source
+        from monkeybar_pin.ocp.trajectory_columns import source_columns
 
-        source = self.robot()
-        q, v, tau = np.zeros_like(self.q), np.zeros_like(self.v), np.zeros_like(self.tau)
-        for p in range(self.n_phases):
-            A, a0, T = to_source(source, rooted_at(source, self.grip_hand[p]))
-            s = self.phase_slice(p)
-            q[s], v[s], tau[s] = self.q[s] @ A.T + a0, self.v[s] @ A.T, self.tau[s] @ T.T
-        return joint_names(source), tuple(source.actuated_joints), q, v, tau
+        return source_columns(self)
 
     def csv_header(self) -> list[str]:
         """CSV column names, with units: the source URDF's joints (see :meth:`to_csv`)."""

@@ -10,13 +10,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from monkeybar_pin.ocp.flight_verify import free_hand_xz, reintegrate_flight
 from monkeybar_pin.ocp.schemes import get_scheme
 from monkeybar_pin.ocp.term_nlp import term_function
 from monkeybar_pin.ocp.terms import Term
@@ -115,26 +116,65 @@ def verify_phase(robot: Robot, scheme: str, q: ArrayLike, v: ArrayLike, tau: Arr
     return VerificationReport(tuple(errors), float(max(errors, default=0.0)), hand_error, margin)
 
 
+def verify_flight(robot: Robot, scheme: str, q: ArrayLike, v: ArrayLike, tau: ArrayLike,
+                  h: ArrayLike, target: ArrayLike, tau_mid: ArrayLike | None = None,
+                  ) -> VerificationReport:
+    """Re-integrate a flight interval by interval on the free planar root model.
+
+    Args:
+        robot: The robot rooted at the hand that released.
+        scheme: Collocation scheme name.
+        q: Free-root knot configurations ``[x, z, angles]``, N x (nq + 2).
+        v: Free-root knot velocities, N x (nv + 2).
+        tau: Knot torques, N x nu [N m].
+        h: Steps, N - 1 [s].
+        target: Target bar relative to the release bar (x, z) [m].
+        tau_mid: Midpoint torques or ``None``.
+
+    Returns:
+        The report; ``hand_error`` is the free hand's distance from the target at
+        the end [m].
+    """
+    errors, _ = reintegrate_flight(robot, scheme, q, v, tau, h, tau_mid)
+    end = np.atleast_2d(np.asarray(q, dtype=float))[-1]
+    hand_error = float(np.linalg.norm(free_hand_xz(robot, end) - np.asarray(target, dtype=float)))
+    torques = np.vstack([np.atleast_2d(tau)] + ([np.atleast_2d(tau_mid)]
+                                                 if tau_mid is not None else []))
+    margin = float(np.min(np.asarray(robot.torque_limits)[None, :] - np.abs(torques)))
+    return VerificationReport(tuple(errors), float(max(errors, default=0.0)), hand_error, margin)
+
+
 def verify_trajectory(traj: Trajectory) -> list[VerificationReport]:
     """Re-run :func:`verify_phase` on every phase of a saved ``traj``.
 
     Phase p uses the source robot (from the trajectory's URDF and load options) rooted at the hand
-    that grips in that phase.
+    that grips in that phase. A flight phase (finite :attr:`Trajectory.flight_root`) is
+    re-integrated on the free planar root model (:func:`verify_flight`); the swing
+    before it ends in a release, not a catch, so its hand error is 0.
 
     Returns:
         One :class:`VerificationReport` per phase.
     """
     source = traj.robot()
     scheme = get_scheme(traj.scheme)
+    root = traj.flight_root
+    fly = [bool(root.size) and bool(np.isfinite(root[traj.phase_slice(p), 0]).all())
+           for p in range(traj.n_phases)]
     reports = []
     for p in range(traj.n_phases):
         robot = rooted_at(source, traj.grip_hand[p])
         s = traj.phase_slice(p)
         grip, target = (int(i) for i in traj.phase_bars[p])
         mid = traj.tau_mid[s][:-1] if scheme.uses_midpoint else None
-        reports.append(verify_phase(robot, traj.scheme, traj.q[s], traj.v[s], traj.tau[s],
-                                    np.diff(traj.time[s]), traj.bars[target] - traj.bars[grip],
-                                    mid))
+        offset = traj.bars[target] - traj.bars[grip]
+        if fly[p]:
+            reports.append(verify_flight(robot, traj.scheme, np.hstack([root[s, :2], traj.q[s]]),
+                                         np.hstack([root[s, 2:4], traj.v[s]]), traj.tau[s],
+                                         np.diff(traj.time[s]), offset, mid))
+            continue
+        rep = verify_phase(robot, traj.scheme, traj.q[s], traj.v[s], traj.tau[s],
+                           np.diff(traj.time[s]), offset, mid)
+        reports.append(replace(rep, hand_error=0.0) if p + 1 < len(fly) and fly[p + 1] else rep)
     return reports
 
 
