@@ -113,8 +113,13 @@ def _verification(spec: TraverseSpec, plan: FlightPlan, world: dict[str, NDArray
     return ver
 
 
-def assemble_flight(spec: TraverseSpec, plan: FlightPlan, wall_time: float) -> Trajectory:
-    """Concatenate the phases of a flight plan with their world positions and reports."""
+def assemble_flight(spec: TraverseSpec, plan: FlightPlan, wall_time: float,
+                    how: str = "steps") -> Trajectory:
+    """Concatenate the phases of a flight plan with their world positions and reports.
+
+    ``how``: how the plan was solved (``"steps"``, ``"one NLP"``...), stored as
+    ``stats["flight_solve"]``.
+    """
     source = spec.robot
     bars = spec.layout.array
     from monkeybar_pin.robot.rerooting import reroot
@@ -155,8 +160,8 @@ def assemble_flight(spec: TraverseSpec, plan: FlightPlan, wall_time: float) -> T
         "iterations": int(sum(r.iterations for r in reports)),
         "solve_time": float(sum(r.solve_time for r in reports)),
         "seed_solve_time": 0.0, "total_solve_time": float(sum(r.solve_time for r in reports)),
-        "phase_kinds": list(plan.kinds), "flight_phases": [p for p, k in enumerate(plan.kinds)
-                                                           if k == "flight"],
+        "phase_kinds": list(plan.kinds), "flight_solve": how,
+        "flight_phases": [p for p, k in enumerate(plan.kinds) if k == "flight"],
     })
     return Trajectory(
         time=cat["time"], q=cat["q"], v=cat["v"], a=cat["a"], tau=cat["tau"],

@@ -7,13 +7,15 @@ a swing with the traverse's own catch. The steps are solved in order, each from 
 end of the previous one through its edge (the catch map of a swing, the inelastic
 impact of :class:`~monkeybar_pin.ocp.flight_edges.FlightCatch` after a flight):
 swings through the retry ladder and its verified refinement, as in sequential
-mode, a ricochetal step as one NLP over its swing and flight. Every phase is
-re-integrated, and the plan is returned only if all of them verify.
+mode, a ricochetal step as one NLP over its swing and flight. In graph mode the steps
+then start one NLP over the whole traverse (:mod:`~monkeybar_pin.ocp.flight_graph`).
+Every phase is re-integrated, and the plan is returned only if all of them verify.
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -25,12 +27,15 @@ from monkeybar_pin.ocp.edges import catch_edge
 from monkeybar_pin.ocp.flight import FlightSpec, flight_knots
 from monkeybar_pin.ocp.flight_assemble import assemble_flight
 from monkeybar_pin.ocp.flight_edges import FlightCatch
+from monkeybar_pin.ocp.flight_graph import solve_graph
 from monkeybar_pin.ocp.flight_unit import FlightPlan, UnitResult, solve_unit
 from monkeybar_pin.ocp.graph import TraverseSpec
 from monkeybar_pin.ocp.guess import goal_configuration, wrap_centre
 from monkeybar_pin.ocp.phase import PhaseResult
+from monkeybar_pin.ocp.problem import SolverOptions
 from monkeybar_pin.ocp.retry import solve_step
 from monkeybar_pin.ocp.sequential import Progress, refined
+from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.rerooting import RootSwap, reroot
 
@@ -103,14 +108,18 @@ def _unit(spec: TraverseSpec, ph: PhaseSpec, p: int, catch: FlightCatch,
     return unit
 
 
-def plan_flight_steps(spec: TraverseSpec, progress: Progress | None = None) -> FlightPlan:
+def plan_flight_steps(spec: TraverseSpec, progress: Progress | None = None,
+                      gaps: Sequence[int] | None = None) -> FlightPlan:
     """Solve every step of ``spec`` in order, flights across :func:`flight_gaps`.
+
+    ``gaps``: the steps (their gripped bar) to cross in flight instead, e.g. a gap
+    within reach, to compare a ricochetal step with a swing (``scripts/flight_study.py``).
 
     Raises:
         PlanningFailed: The first step that fails.
         UnreachableBar: A bar too close to be gripped.
     """
-    gaps = set(flight_gaps(spec))
+    leaps = set(flight_gaps(spec) if gaps is None else gaps)
     bars = spec.layout.array
     first = 0 if spec.start == "dead_hang" else 1
     a = spec.robot
@@ -132,7 +141,7 @@ def plan_flight_steps(spec: TraverseSpec, progress: Progress | None = None) -> F
         i, k = first + p, p % 2
         robot, other = (a, b) if k == 0 else (b, a)
         last = p == n_steps - 1
-        if i in gaps:
+        if i in leaps:
             ph = _phase_spec(spec, robot, i, p, start, False, True)
             catch = FlightCatch(robot, other, swaps[k], spec.max_impulse)
             unit = _unit(spec, ph, p, catch, progress)
@@ -155,20 +164,76 @@ def plan_flight_steps(spec: TraverseSpec, progress: Progress | None = None) -> F
     return FlightPlan(tuple(phases), tuple(kinds), tuple(grips), tuple(units), tuple(rounds))
 
 
-def plan_flight(spec: TraverseSpec, progress: Progress | None = None) -> Any:
+def _verified(spec: TraverseSpec, plan: FlightPlan) -> bool:
+    """Whether every phase of ``plan`` re-integrates within the tolerance and pulls."""
+    return (all(r.verification is not None
+                and r.verification.max_state_error <= spec.max_state_error
+                for r in plan.phases) and all(u.pulls for u in plan.units))
+
+
+def _steps_cost(plan: FlightPlan) -> float:
+    """The objective of the step-by-step plan: each step's own NLP objective, summed."""
+    swings = [r.report.cost for r, k in zip(plan.phases, plan.kinds, strict=True)
+              if k == "swing"]
+    return float(sum(swings) + sum(u.report.cost for u in plan.units))
+
+
+def _graph(spec: TraverseSpec, plan: FlightPlan, solver: SolverOptions,
+           progress: Progress | None) -> tuple[FlightPlan, str]:
+    """The plan as one NLP from its steps (graph mode).
+
+    Kept only if it converges, every phase verifies and its objective is at most
+    the steps' (the same cost terms on the same meshes), else the steps are kept.
+    """
+    a = spec.robot
+    b = reroot(a)
+    forward = RootSwap.between(a, b)
+    edge_cls = catch_edge(spec.catch)
+    edges = (edge_cls.build(a, b, forward, spec.max_impulse),
+             edge_cls.build(b, a, forward.inverse(), spec.max_impulse))
+    out = solve_graph(spec, plan, edges, solver)
+    if out is None:
+        verdict = "steps (the whole-traverse NLP failed)"
+    elif not out[1].success or not _verified(spec, out[0]):
+        verdict = "steps (the whole-traverse NLP does not verify)"
+    elif out[1].cost > _steps_cost(plan) + 1e-9 * abs(_steps_cost(plan)):
+        verdict = "steps (the whole-traverse NLP ends costlier)"
+    else:
+        verdict = "one NLP"
+    if progress is not None:
+        progress(f"whole-traverse NLP over {len(plan.phases)} phases: kept {verdict}")
+    return (out[0], verdict) if out is not None and verdict == "one NLP" else (plan, verdict)
+
+
+def plan_flight(spec: TraverseSpec, progress: Progress | None = None,
+                gaps: Sequence[int] | None = None,
+                graph_solver: SolverOptions | None = None) -> Trajectory:
     """Plan a traverse with flight phases and return the verified trajectory.
+
+    In graph mode (``spec.mode``) the steps solved one by one start one NLP over the
+    whole traverse (:func:`~monkeybar_pin.ocp.flight_graph.solve_graph`), kept if every
+    phase still verifies; sequential mode keeps the steps.
+
+    Args:
+        spec: The traverse.
+        progress: Called with one line per step.
+        gaps: As :func:`plan_flight_steps` (default: :func:`flight_gaps`).
+        graph_solver: IPOPT options of the whole-traverse NLP (default: the spec's).
 
     Raises:
         PlanningFailed: A step fails, or the plan does not verify (the plan attached).
     """
     t0 = time.perf_counter()
-    plan = plan_flight_steps(spec, progress)
-    traj = assemble_flight(spec, plan, time.perf_counter() - t0)
+    plan = plan_flight_steps(spec, progress, gaps)
+    how = "steps"
+    if spec.mode == "graph":
+        plan, how = _graph(spec, plan, graph_solver or spec.solver, progress)
+    traj = assemble_flight(spec, plan, time.perf_counter() - t0, how)
     if not traj.stats["success"]:
         ver = traj.verification
         raise PlanningFailed("Unverified", {"verification": {k: v for k, v in ver.items()
                                                               if k != "phases"}}, None,
                              step=ver.get("worst_phase"), reason="verification",
-                             diagnosis=ver.get("message"), tried=("flight plan",),
+                             diagnosis=ver.get("message"), tried=("flight plan", how),
                              trajectory=traj)
     return traj

@@ -59,6 +59,7 @@ class UnitResult:
         min_tension: Smallest arm tension on the re-integrated swing [N].
         tension_tolerance: The tension tolerated below zero [N].
         impulse: The catch's impulse on the hand (horizontal, vertical) [N s].
+        catch: The catch from flight that ends the step.
     """
 
     swing: PhaseResult
@@ -67,6 +68,7 @@ class UnitResult:
     min_tension: float
     tension_tolerance: float
     impulse: NDArray[np.float64]
+    catch: FlightCatch
 
     @property
     def pulls(self) -> bool:
@@ -74,18 +76,18 @@ class UnitResult:
         return self.min_tension >= -self.tension_tolerance
 
 
-def build_unit(swing: PhaseSpec, flight: FlightSpec, tr: Transcription,
-               catch: FlightCatch) -> tuple[NLP, PhaseBlock, FlightBlock]:
-    """Transcribe a ricochetal step (no solve)."""
-    robot = swing.robot
-    nlp = NLP()
-    sb = add_phase(nlp, swing, tr, "phase0")
-    fb = add_flight(nlp, flight, tr, "flight0")
+def link_release(nlp: NLP, sb: PhaseBlock, fb: FlightBlock, name: str = "release") -> None:
+    """Start the flight ``fb`` from the end of the swing ``sb``; keep the arm pulling.
+
+    The arm tension over the robot's weight is kept at least :data:`TENSION_MARGIN` at
+    every knot and inner collocation node of the swing.
+    """
+    robot = sb.spec.robot
     release = ReleaseEdge(robot)
     nq = robot.nq
     qf0, vf0 = release.apply(sb.X[-1, :nq].T, sb.X[-1, nq:].T)
-    nlp.constrain("release", fb.X[0, :].T - ca.vertcat(qf0, vf0))
-    theta = nlp.parameter("release/theta", release.theta_size, 1, release.link_parameters())
+    nlp.constrain(name, fb.X[0, :].T - ca.vertcat(qf0, vf0))
+    theta = nlp.parameter(f"{name}/theta", release.theta_size, 1, release.link_parameters())
     weight = float(sum(robot.masses.values())) * 9.81
     points = [(sb.X, sb.A)] + ([(sb.Xm, sb.Am)] if sb.Xm is not None and sb.Am is not None
                                else [])
@@ -93,9 +95,19 @@ def build_unit(swing: PhaseSpec, flight: FlightSpec, tr: Transcription,
     for j, (Xs, As) in enumerate(points):  # knots, then the scheme's inner nodes
         tension = release.tension_function().map(Xs.shape[0])(Xs[:, :nq].T, Xs[:, nq:].T,
                                                                As.T, theta)
-        nlp.constrain(f"release/tension{j}", tension.T / weight, TENSION_MARGIN, np.inf)
+        nlp.constrain(f"{name}/tension{j}", tension.T / weight, TENSION_MARGIN, np.inf)
+
+
+def build_unit(swing: PhaseSpec, flight: FlightSpec, tr: Transcription,
+               catch: FlightCatch) -> tuple[NLP, PhaseBlock, FlightBlock]:
+    """Transcribe a ricochetal step (no solve)."""
+    nlp = NLP()
+    sb = add_phase(nlp, swing, tr, "phase0")
+    fb = add_flight(nlp, flight, tr, "flight0")
+    link_release(nlp, sb, fb)
     if catch.max_impulse is not None:
         nqf = flight.nq
+        theta = nlp.parameter("catch/theta", catch.theta_size, 1, catch.link_parameters())
         impulse = catch.casadi_function()(fb.X[-1, :nqf].T, fb.X[-1, nqf:].T, theta)[2]
         nlp.constrain("catch/impulse", catch.max_impulse**2 - ca.sumsqr(impulse), 0.0, np.inf)
     return nlp, sb, fb
@@ -216,7 +228,7 @@ def finish_unit(sres: PhaseResult, fres: FlightResult, report: SolveReport,
     weight = float(sum(robot.masses.values())) * 9.81
     impulse = catch.impulse(fres.q[-1], fres.v[-1])
     return UnitResult(sres, fres, report, float(tension.min()), TENSION_TOLERANCE * weight,
-                      impulse)
+                      impulse, catch)
 
 
 @dataclass(frozen=True, eq=False)

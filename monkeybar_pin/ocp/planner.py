@@ -253,7 +253,7 @@ def plan_traverse(spec: TraverseSpec, warm: Trajectory | None = None,
     if flight_gaps(spec):  # allow_flight and a bar beyond the reach: ricochetal steps
         if warm is not None:
             raise InvalidParameter("a plan with flight phases does not take a warm start")
-        return plan_flight(spec, progress)
+        return plan_flight(spec, progress, graph_solver=_warm_solver(spec).solver)
     t0 = time.perf_counter()
     given = spec
     graph = build_graph(spec)

@@ -164,7 +164,8 @@ def plot_strobe(traj: Trajectory, path: str | os.PathLike[str] | None = None,
     Plane coordinates: x along the plane's horizontal, z up [m], anchored at the
     source grip hand's plane position from ``q_world``. ``ax.lines[i]`` is the robot
     at knot ``i * every`` (then the final knot if not already drawn), through
-    :func:`strobe_points`: grip hand, each joint, free hand. The bar markers
+    :func:`strobe_points`: grip hand, each joint, free hand; knots of a flight phase
+    are drawn dashed in red ("in flight" in the legend). The bar markers
     (:func:`bar_marker_radius`) and the figure's height follow the layout, so the
     strip is filled whatever the robot's size.
 
@@ -187,10 +188,15 @@ def plot_strobe(traj: Trajectory, path: str | os.PathLike[str] | None = None,
     height = float(np.clip(0.85 * width * aspect + 1.3, 2.6, 9.0))
     fig, ax = plt.subplots(figsize=(width, height))
     cmap = plt.get_cmap("viridis")
+    fly = (np.isfinite(traj.flight_root[:, 0]) if traj.flight_root.size
+           else np.zeros(len(traj.time), dtype=bool))
+    flown = [n for n, k in enumerate(knots) if fly[k]]
     for n, xy in enumerate(lines):
-        ax.plot(xy[:, 0], xy[:, 1], "-o", ms=3, lw=1.5,
-                color=cmap(n / max(len(knots) - 1, 1)), alpha=0.8,
-                label="robot (early -> late)" if n == 0 else None)
+        style = dict(ls="--", marker="s", color="tab:red") if n in flown else dict(
+            ls="-", marker="o", color=cmap(n / max(len(knots) - 1, 1)))
+        ax.plot(xy[:, 0], xy[:, 1], ms=3, lw=1.5, alpha=0.8, **style,  # type: ignore[arg-type]
+                label="robot (early -> late)" if n == 0 else
+                "in flight (both hands free)" if flown and n == flown[0] else None)
     for b, (x, z) in enumerate(traj.bars):
         ax.add_patch(plt.Circle((x, z), radius, color="0.2", zorder=5,
                                 label="bar" if b == 0 else None))

@@ -1,0 +1,273 @@
+"""Ricochetal brachiation: a gap beyond the reach crossed in flight, and a gap both can cross.
+
+Plans, with ``allow_flight``, a ladder whose one gap is 1.25 times the robot's reach
+(the nominal robot from a dead hang, and the zoo's small robot), and checks that the
+gap is crossed by a release, a flight and a catch while the other steps stay swings,
+every phase verified on numeric Pinocchio. Then, for a gap within the reach (0.9
+reaches, so that both can cross it), plans the same traverse continuously (a swing
+across the gap) and ricochetally (a release, a flight and a catch across it) and
+compares effort, duration and peak torque, of the crossing and of the whole traverse.
+On every flight the centre of mass of the re-integrated motion is checked to be
+ballistic. Writes ``docs/flight.md`` (``--out`` to choose another file).
+
+    python scripts/flight_study.py [--check]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from study_checks import Claim, guard_line, verdict  # scripts/, beside this
+
+from monkeybar_pin.ocp.flight_assemble import phase_kinds
+from monkeybar_pin.ocp.flight_plan import plan_flight
+from monkeybar_pin.ocp.flight_verify import reintegrate_flight
+from monkeybar_pin.ocp.graph import TraverseSpec
+from monkeybar_pin.ocp.layout import BarLayout
+from monkeybar_pin.ocp.planner import plan_traverse
+from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.robot.dynamics import free_root_model
+from monkeybar_pin.robot.model import Robot, load_robot, nominal_robot, robots_dir
+from monkeybar_pin.robot.rerooting import rooted_at
+
+GAP = 1.25
+"""The gap beyond the reach [reaches]."""
+SHARED_GAP = 0.9
+"""The gap both plans cross [reaches]."""
+SIDE = 0.7
+"""The other spacings of the comparison traverse [reaches]."""
+LADDER = 0.75
+"""The other spacings of the acceptance ladder [reaches]."""
+TOLERANCE = 1e-3
+
+
+@dataclass
+class Plan:
+    """One plan and what was measured on it."""
+
+    name: str
+    traj: Trajectory
+    wall: float
+
+    @property
+    def error(self) -> float:
+        return float(self.traj.verification["max_state_error"])
+
+    @property
+    def kinds(self) -> list[str]:
+        return list(self.traj.verification.get("phase_kinds", ["swing"] * self.traj.n_phases))
+
+    def totals(self, phases: list[int] | None = None) -> tuple[float, float, float]:
+        """Effort [N^2 m^2 s], duration [s] and peak |torque| [N m] of ``phases`` (all)."""
+        phases = list(range(self.traj.n_phases)) if phases is None else phases
+        efforts = self.traj.stats["phase_efforts"]
+        durations = self.traj.stats["phase_durations"]
+        peak = 0.0
+        for p in phases:
+            s = self.traj.phase_slice(p)
+            tau = np.abs(np.vstack([self.traj.tau[s], self.traj.tau_mid[s][:-1]]))
+            peak = max(peak, float(np.nanmax(tau)))
+        return (float(sum(efforts[p] for p in phases)), float(sum(durations[p] for p in phases)),
+                peak)
+
+
+def ballistic_residual(traj: Trajectory) -> float:
+    """Largest deviation [m] of the flights' re-integrated centre of mass from a free fall.
+
+    Each interval is integrated from its knot on numeric Pinocchio and sampled; on each,
+    the centre of mass must move as ``c0 + v0 t - g t^2 / 2`` (a line after adding
+    ``g t^2 / 2`` to its height).
+    """
+    robot = traj.robot()
+    worst = 0.0
+    for p, kind in enumerate(phase_kinds(traj)):
+        if kind != "flight":
+            continue
+        s = traj.phase_slice(p)
+        rooted = rooted_at(robot, traj.grip_hand[p])
+        root = traj.flight_root[s]
+        _, pieces = reintegrate_flight(rooted, traj.scheme, np.hstack([root[:, :2], traj.q[s]]),
+                                       np.hstack([root[:, 2:4], traj.v[s]]), traj.tau[s],
+                                       np.diff(traj.time[s]), traj.tau_mid[s][:-1], samples=6)
+        model = free_root_model(rooted)
+        data = model.createData()
+        g = float(np.linalg.norm(model.gravity.linear))
+        for x in pieces:  # each interval, integrated from its knot
+            com = np.array([pin.centerOfMass(model, data, row[1:rooted.nq + 3]) for row in x])
+            t = x[:, 0]
+            for c in (com @ rooted.plane.horizontal,
+                      com @ rooted.plane.vertical + 0.5 * g * t**2):
+                worst = max(worst, float(np.max(np.abs(c - np.polyval(np.polyfit(t, c, 1),
+                                                                      t)))))
+    return worst
+
+
+def _timed(name: str, make: Any) -> Plan:
+    t0 = time.perf_counter()
+    traj = make()
+    return Plan(name, traj, time.perf_counter() - t0)
+
+
+def run() -> dict[str, Any]:
+    """Plan every case of the study."""
+    out: dict[str, Any] = {}
+    for key, robot in (("nominal", nominal_robot()),
+                       ("small", load_robot(robots_dir() / "zoo" / "small.urdf"))):
+        r = robot.reach
+        layout = BarLayout.from_spacings([LADDER * r, LADDER * r, GAP * r, LADDER * r])
+        out[f"ladder_{key}"] = _timed(f"{robot.name}: ladder with a {GAP:g}-reach gap", lambda:
+                                      plan_traverse(TraverseSpec(robot, layout, allow_flight=True)))
+        out[f"robot_{key}"] = robot
+    robot = out["robot_nominal"]
+    r = robot.reach
+    layout = BarLayout.from_spacings([SIDE * r, SHARED_GAP * r, SIDE * r])
+    spec = TraverseSpec(robot, layout, start="two_bars", mode="sequential", allow_flight=True)
+    out["continuous"] = _timed("continuous", lambda: plan_traverse(spec))
+    out["ricochetal"] = _timed("ricochetal", lambda: plan_flight(spec, gaps=(1,)))
+    return out
+
+
+def _row(name: str, values: tuple[float, float, float]) -> str:
+    return f"| {name} | {values[0]:.1f} | {values[1]:.3f} | {values[2]:.2f} |"
+
+
+def _robot_line(robot: Robot) -> str:
+    return (f"{robot.name} (reach {robot.reach:g} m, torque limit "
+            f"{float(np.max(robot.torque_limits)):g} N m)")
+
+
+def report(res: dict[str, Any]) -> str:
+    """The markdown report."""
+    lines = ["# Ricochetal brachiation: flight phases", "",
+             "Generated by `scripts/flight_study.py`. "
+             + guard_line("python scripts/flight_study.py --check"), "",
+             "With `allow_flight = true` (`TraverseSpec.allow_flight`, `monkeybar plan "
+             "--allow-flight`, `[plan] allow_flight = true`), a step whose bar lies beyond the "
+             "robot's reach is planned as a swing that ends in a release, a flight of the "
+             "floating chain (both hands free; the free planar root dynamics of the bridge, "
+             "`dynamics_of(robot, free_root=True)`) and a catch from flight (an inelastic impact "
+             "of the free hand on the bar). Every other step stays a swing, and a traverse "
+             "without such a gap is planned exactly as without the option.", "",
+             "## How a ricochetal step is transcribed", "",
+             "- **Release** (`ocp/flight_edges.py`, `ReleaseEdge`): the flight starts from the "
+             "swing's last state, `q_f = [0, 0, q]`, `v_f = [0, 0, v]` (the released hand on "
+             "the bar, at rest): positions, velocities, the hands' velocities and the momentum "
+             "are continuous.",
+             "- **The hand pulls on the bar until it lets go**: the bar's force on the hand is "
+             "the root rows of `M_f a_f + b_f` on the free-root model with the hand held; its "
+             "component along the first link (the arm tension) is kept at least 1 % of the "
+             "robot's weight at every knot and collocation node of the swing before the release, "
+             "and checked `>= 0` on the re-integrated swing (numeric Pinocchio RNEA) by the "
+             "planner and by `monkeybar verify`.",
+             "- **Flight** (`ocp/flight.py`): DIRCOL of the free-root ABA with the torques "
+             "`S tau` (the grip row passive), the phase's own scheme; the free hand ends on the "
+             "target bar. Only gravity acts on the chain: its centre of mass is ballistic and "
+             "the torques only shape the posture. The cost is the torque term of the objective "
+             "(and the step drift); flights are re-integrated on numeric Pinocchio "
+             "(`pinocchio.aba` on `free_root_model`) like every other phase.",
+             "- **Catch from flight** (`FlightCatch`): the KKT impact system of `ImpactCatch`, "
+             "from the whole flight velocity; the next swing starts from the swapped angles and "
+             "the post-impact velocities (`max_impulse` bounds the impulse).",
+             "- **Solving**: the steps are solved in order, each from the end of the previous "
+             "one through its edge; a swing by the retry ladder and its verified refinement, a "
+             "ricochetal step as one NLP over its swing and its flight, refined until both "
+             "verify. The guess of a ricochetal step swings to the catch pose that reaches "
+             f"{0.9:g} of the reach towards the target, then glides in that pose to the bar.", ""]
+    lines += ["## A gap of 1.25 reaches", "",
+              "| robot | phases | max state error | least arm tension [N] | COM off free fall "
+              "[m] | wall [s] |", "|---|---|---|---|---|---|"]
+    for key in ("nominal", "small"):
+        plan, robot = res[f"ladder_{key}"], res[f"robot_{key}"]
+        lines.append(f"| {_robot_line(robot)} | {', '.join(plan.kinds)} | {plan.error:.2e} | "
+                     f"{plan.traj.verification['min_grip_tension']:.3g} | "
+                     f"{ballistic_residual(plan.traj):.1e} | {plan.wall:.1f} |")
+    lines += ["", f"Both ladders have five bars, spacings {LADDER:g}, {LADDER:g}, {GAP:g} and "
+              f"{LADDER:g} reaches, from a dead hang under bar 0: the third step is found beyond "
+              "the reach and crossed in flight, the others are swings with rest catches.", ""]
+    cont, ric = res["continuous"], res["ricochetal"]
+    lines += [f"## A gap both can cross ({SHARED_GAP:g} reaches)", "",
+              f"{_robot_line(res['robot_nominal'])}, holding bar 1 with the free hand on bar 0 "
+              f"(spacings {SIDE:g}, {SHARED_GAP:g}, {SIDE:g} reaches, rest catches): the gap from "
+              "bar 1 to bar 2 crossed by a swing, then by a release, a flight and a catch; the "
+              "step to bar 3 is a swing in both.", "",
+              "| plan | effort int tau^2 dt [N^2 m^2 s] | duration [s] | peak torque [N m] |",
+              "|---|---|---|---|",
+              _row("continuous: the crossing", cont.totals([0])),
+              _row("ricochetal: the crossing (swing + flight)", ric.totals([0, 1])),
+              _row("continuous: whole traverse", cont.totals()),
+              _row("ricochetal: whole traverse", ric.totals()), "",
+              f"Max state errors: continuous {cont.error:.2e}, ricochetal {ric.error:.2e} "
+              f"(flight {ric.traj.verification['phases'][1]['max_state_error']:.2e}); the "
+              f"catch impulse of the ricochetal step is "
+              f"{np.linalg.norm(ric.traj.verification['catch_impulses'][0]):.2f} N s.", ""]
+    lines += _findings(res)
+    return "\n".join(lines) + "\n"
+
+
+def _findings(res: dict[str, Any]) -> list[str]:
+    cont, ric = res["continuous"], res["ricochetal"]
+    (ec, dc, pc), (er, dr, pr) = cont.totals([0]), ric.totals([0, 1])
+    word = lambda a, b: "less" if a < b else "more"  # noqa: E731
+    return ["## Findings", "",
+            f"- Crossing the {SHARED_GAP:g}-reach gap ricochetally takes {dr:.2f} s against "
+            f"{dc:.2f} s for the swing, with {word(er, ec)} effort ({er:.1f} against {ec:.1f} "
+            f"N^2 m^2 s) and a peak torque of {pr:.1f} against {pc:.1f} N m.",
+            "- Over the whole traverse the ricochetal plan pays for the catch from flight in "
+            "the next swing, which starts with the post-impact velocity and must end at rest "
+            f"(whole traverse: {ric.totals()[0]:.1f} against {cont.totals()[0]:.1f} "
+            "N^2 m^2 s).",
+            "- The cost terms differ by phase kind (a flight has no hanging pose to weight its "
+            "angles against), so the comparison is by the measured effort, duration and peak "
+            "torque, not by the objective.", ""]
+
+
+def claims(res: dict[str, Any]) -> list[Claim]:
+    """The report's claims against the results."""
+    out = []
+    for key in ("nominal", "small"):
+        plan = res[f"ladder_{key}"]
+        out.append(Claim(f"{key}: the {GAP:g}-reach gap is crossed in flight, the others are "
+                         f"swings ({', '.join(plan.kinds)})",
+                         plan.kinds == ["swing", "swing", "release", "flight", "swing"]))
+        out.append(Claim(f"{key}: verified below {TOLERANCE:g} ({plan.error:.2e})",
+                         bool(plan.traj.stats["success"]) and plan.error < TOLERANCE))
+        out.append(Claim(f"{key}: the hand pulls on the bar until the release "
+                         f"({plan.traj.verification['min_grip_tension']:.3g} N)",
+                         plan.traj.verification["min_grip_tension"] >= 0.0))
+        res_b = ballistic_residual(plan.traj)
+        out.append(Claim(f"{key}: the flight's centre of mass is ballistic ({res_b:.1e} m)",
+                         res_b < 1e-7))
+    cont, ric = res["continuous"], res["ricochetal"]
+    out.append(Claim("both plans of the shared gap verify",
+                     bool(cont.traj.stats["success"]) and bool(ric.traj.stats["success"])))
+    out.append(Claim("the ricochetal plan crosses the shared gap in flight",
+                     ric.kinds == ["release", "flight", "swing"]))
+    (ec, dc, pc), (er, dr, pr) = cont.totals([0]), ric.totals([0, 1])
+    out.append(Claim(f"the ricochetal crossing is quicker ({dr:.2f} s < {dc:.2f} s)", dr < dc))
+    return out
+
+
+def main() -> int:
+    """Run the study and write the report; with ``--check``, check its claims."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path,
+                        default=Path(__file__).resolve().parents[1] / "docs" / "flight.md")
+    parser.add_argument("--check", action="store_true",
+                        help="exit 1 when a claim of the report no longer holds")
+    args = parser.parse_args()
+    res = run()
+    text = report(res)
+    args.out.write_text(text)
+    print(text)
+    return verdict(claims(res)) if args.check else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
