@@ -32,6 +32,7 @@ from monkeybar_pin.ocp.flight_verify import reintegrate_flight
 from monkeybar_pin.ocp.graph import TraverseSpec
 from monkeybar_pin.ocp.layout import BarLayout
 from monkeybar_pin.ocp.planner import plan_traverse
+from monkeybar_pin.ocp.problem import Transcription
 from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.dynamics import free_root_model
 from monkeybar_pin.robot.model import Robot, load_robot, nominal_robot, robots_dir
@@ -46,6 +47,9 @@ SIDE = 0.7
 LADDER = 0.75
 """The other spacings of the acceptance ladder [reaches]."""
 TOLERANCE = 1e-3
+OBJECTIVES = ("quadratic", "effort", "min_time")
+"""The objectives both plans of the shared gap are solved with."""
+PLANS = ("continuous, rest catches", "continuous, impact catches", "ricochetal")
 
 
 @dataclass
@@ -58,10 +62,12 @@ class Plan:
 
     @property
     def error(self) -> float:
+        """Largest re-integrated state error of the plan [rad, rad/s]."""
         return float(self.traj.verification["max_state_error"])
 
     @property
     def kinds(self) -> list[str]:
+        """Kind of each phase: ``swing``, ``release`` or ``flight``."""
         return list(self.traj.verification.get("phase_kinds", ["swing"] * self.traj.n_phases))
 
     def totals(self, phases: list[int] | None = None) -> tuple[float, float, float]:
@@ -122,15 +128,24 @@ def run() -> dict[str, Any]:
                        ("small", load_robot(robots_dir() / "zoo" / "small.urdf"))):
         r = robot.reach
         layout = BarLayout.from_spacings([LADDER * r, LADDER * r, GAP * r, LADDER * r])
-        out[f"ladder_{key}"] = _timed(f"{robot.name}: ladder with a {GAP:g}-reach gap", lambda:
-                                      plan_traverse(TraverseSpec(robot, layout, allow_flight=True)))
+        spec = TraverseSpec(robot, layout, allow_flight=True)
+        out[f"ladder_{key}"] = _timed(f"{robot.name}: ladder with a {GAP:g}-reach gap",
+                                      lambda spec=spec: plan_traverse(spec))
         out[f"robot_{key}"] = robot
     robot = out["robot_nominal"]
     r = robot.reach
     layout = BarLayout.from_spacings([SIDE * r, SHARED_GAP * r, SIDE * r])
-    spec = TraverseSpec(robot, layout, start="two_bars", mode="sequential", allow_flight=True)
-    out["continuous"] = _timed("continuous", lambda: plan_traverse(spec))
-    out["ricochetal"] = _timed("ricochetal", lambda: plan_flight(spec, gaps=(1,)))
+    for objective in OBJECTIVES:
+        tr = Transcription(objective=objective)
+        for catch in ("rest", "impact"):
+            spec = TraverseSpec(robot, layout, start="two_bars", mode="sequential",
+                                catch=catch, transcription=tr)
+            out[(objective, f"continuous, {catch} catches")] = _timed(
+                "continuous", lambda spec=spec: plan_traverse(spec))
+        spec = TraverseSpec(robot, layout, start="two_bars", mode="sequential",
+                            transcription=tr)
+        out[(objective, "ricochetal")] = _timed("ricochetal",
+                                                lambda spec=spec: plan_flight(spec, gaps=(1,)))
     return out
 
 
@@ -191,41 +206,63 @@ def report(res: dict[str, Any]) -> str:
     lines += ["", f"Both ladders have five bars, spacings {LADDER:g}, {LADDER:g}, {GAP:g} and "
               f"{LADDER:g} reaches, from a dead hang under bar 0: the third step is found beyond "
               "the reach and crossed in flight, the others are swings with rest catches.", ""]
-    cont, ric = res["continuous"], res["ricochetal"]
     lines += [f"## A gap both can cross ({SHARED_GAP:g} reaches)", "",
               f"{_robot_line(res['robot_nominal'])}, holding bar 1 with the free hand on bar 0 "
-              f"(spacings {SIDE:g}, {SHARED_GAP:g}, {SIDE:g} reaches, rest catches): the gap from "
-              "bar 1 to bar 2 crossed by a swing, then by a release, a flight and a catch; the "
-              "step to bar 3 is a swing in both.", "",
-              "| plan | effort int tau^2 dt [N^2 m^2 s] | duration [s] | peak torque [N m] |",
-              "|---|---|---|---|",
-              _row("continuous: the crossing", cont.totals([0])),
-              _row("ricochetal: the crossing (swing + flight)", ric.totals([0, 1])),
-              _row("continuous: whole traverse", cont.totals()),
-              _row("ricochetal: whole traverse", ric.totals()), "",
-              f"Max state errors: continuous {cont.error:.2e}, ricochetal {ric.error:.2e} "
-              f"(flight {ric.traj.verification['phases'][1]['max_state_error']:.2e}); the "
-              f"catch impulse of the ricochetal step is "
-              f"{np.linalg.norm(ric.traj.verification['catch_impulses'][0]):.2f} N s.", ""]
+              f"(spacings {SIDE:g}, {SHARED_GAP:g}, {SIDE:g} reaches): the gap from bar 1 to "
+              "bar 2 crossed by a swing (with rest catches, or impact catches), then by a "
+              "release, a flight and a catch (rest catch at the last bar); the step to bar 3 is "
+              "a swing that ends at rest in every plan. Each plan is solved with each "
+              "objective (the paper's quadratic cost, the effort `int tau^2 dt`, the minimum "
+              "time); the crossing is the first swing of a continuous plan, the swing and the "
+              "flight of the ricochetal one.", "",
+              "| objective | plan | crossing: effort [N^2 m^2 s] | duration [s] | peak torque "
+              "[N m] | whole traverse: effort | duration [s] | peak torque [N m] | max state "
+              "error |", "|---|---|---|---|---|---|---|---|---|"]
+    for objective in OBJECTIVES:
+        for name in PLANS:
+            plan = res[(objective, name)]
+            cross = plan.totals(_crossing(plan))
+            whole = plan.totals()
+            lines.append(f"| {objective} | {name} | {cross[0]:.2f} | {cross[1]:.3f} | "
+                         f"{cross[2]:.2f} | {whole[0]:.2f} | {whole[1]:.3f} | {whole[2]:.2f} | "
+                         f"{plan.error:.1e} |")
+    impulses = [float(np.linalg.norm(res[(o, "ricochetal")].traj.verification[
+        "catch_impulses"][0])) for o in OBJECTIVES]
+    lines += ["", "The catch impulse of the ricochetal step: "
+              + ", ".join(f"{o} {i:.2f} N s" for o, i in zip(OBJECTIVES, impulses, strict=True))
+              + ".", ""]
     lines += _findings(res)
     return "\n".join(lines) + "\n"
 
 
+def _crossing(plan: Plan) -> list[int]:
+    """The phases that cross the shared gap: the first swing, or the swing and the flight."""
+    return [0, 1] if "flight" in plan.kinds else [0]
+
+
+def _cross(res: dict[str, Any], objective: str, name: str) -> tuple[float, float, float]:
+    plan = res[(objective, name)]
+    return plan.totals(_crossing(plan))
+
+
 def _findings(res: dict[str, Any]) -> list[str]:
-    cont, ric = res["continuous"], res["ricochetal"]
-    (ec, dc, pc), (er, dr, pr) = cont.totals([0]), ric.totals([0, 1])
-    word = lambda a, b: "less" if a < b else "more"  # noqa: E731
+    ric_t, rest_t, imp_t = (_cross(res, "min_time", n)[1] for n in
+                            ("ricochetal", *PLANS[:2]))
+    ric_e, rest_e, imp_e = (_cross(res, "effort", n)[0] for n in ("ricochetal", *PLANS[:2]))
+    whole_r, whole_c = (res[("effort", n)].totals()[0] for n in ("ricochetal", PLANS[0]))
     return ["## Findings", "",
-            f"- Crossing the {SHARED_GAP:g}-reach gap ricochetally takes {dr:.2f} s against "
-            f"{dc:.2f} s for the swing, with {word(er, ec)} effort ({er:.1f} against {ec:.1f} "
-            f"N^2 m^2 s) and a peak torque of {pr:.1f} against {pc:.1f} N m.",
-            "- Over the whole traverse the ricochetal plan pays for the catch from flight in "
-            "the next swing, which starts with the post-impact velocity and must end at rest "
-            f"(whole traverse: {ric.totals()[0]:.1f} against {cont.totals()[0]:.1f} "
-            "N^2 m^2 s).",
-            "- The cost terms differ by phase kind (a flight has no hanging pose to weight its "
-            "angles against), so the comparison is by the measured effort, duration and peak "
-            "torque, not by the objective.", ""]
+            f"- Fastest crossing: in flight {ric_t:.2f} s, against {rest_t:.2f} s (swing to "
+            f"rest) and {imp_t:.2f} s (swing into an impact catch): letting go saves "
+            f"{100 * (1 - ric_t / min(rest_t, imp_t)):.0f} % of the time.",
+            f"- Cheapest crossing: in flight {ric_e:.2f} N^2 m^2 s, against {rest_e:.2f} (swing "
+            f"to rest) and {imp_e:.2f} (swing into an impact catch): a swing that must stop at "
+            "the bar pays for braking, one that may hit it at speed is as cheap as a leap.",
+            f"- The whole traverse pays for the leap in the next swing, which starts with the "
+            f"post-impact velocity and must end at rest (effort objective: {whole_r:.2f} "
+            f"against {whole_c:.2f} N^2 m^2 s for the continuous plan with rest catches).",
+            "- The flight's cost has no state terms (a floating chain has no hanging pose to "
+            "weight its angles against), so the plans are compared by the measured effort, "
+            "duration and peak torque, not by their objectives.", ""]
 
 
 def claims(res: dict[str, Any]) -> list[Claim]:
@@ -244,13 +281,21 @@ def claims(res: dict[str, Any]) -> list[Claim]:
         res_b = ballistic_residual(plan.traj)
         out.append(Claim(f"{key}: the flight's centre of mass is ballistic ({res_b:.1e} m)",
                          res_b < 1e-7))
-    cont, ric = res["continuous"], res["ricochetal"]
-    out.append(Claim("both plans of the shared gap verify",
-                     bool(cont.traj.stats["success"]) and bool(ric.traj.stats["success"])))
-    out.append(Claim("the ricochetal plan crosses the shared gap in flight",
-                     ric.kinds == ["release", "flight", "swing"]))
-    (ec, dc, pc), (er, dr, pr) = cont.totals([0]), ric.totals([0, 1])
-    out.append(Claim(f"the ricochetal crossing is quicker ({dr:.2f} s < {dc:.2f} s)", dr < dc))
+    plans = [res[(o, n)] for o in OBJECTIVES for n in PLANS]
+    out.append(Claim(f"all {len(plans)} plans of the shared gap verify below {TOLERANCE:g}",
+                     all(bool(p.traj.stats["success"]) and p.error < TOLERANCE for p in plans)))
+    out.append(Claim("every ricochetal plan crosses the shared gap in flight",
+                     all(res[(o, "ricochetal")].kinds == ["release", "flight", "swing"]
+                         for o in OBJECTIVES)))
+    ric_t, rest_t, imp_t = (_cross(res, "min_time", n)[1] for n in ("ricochetal", *PLANS[:2]))
+    out.append(Claim(f"minimum time: the crossing in flight is the quickest ({ric_t:.2f} s "
+                     f"against {rest_t:.2f} and {imp_t:.2f} s)", ric_t < min(rest_t, imp_t)))
+    ric_e, rest_e = (_cross(res, "effort", n)[0] for n in ("ricochetal", PLANS[0]))
+    out.append(Claim(f"minimum effort: the crossing in flight costs less than a swing to rest "
+                     f"({ric_e:.2f} against {rest_e:.2f} N^2 m^2 s)", ric_e < rest_e))
+    whole_r, whole_c = (res[("effort", n)].totals()[0] for n in ("ricochetal", PLANS[0]))
+    out.append(Claim(f"minimum effort: the whole ricochetal traverse costs more ({whole_r:.2f} "
+                     f"against {whole_c:.2f} N^2 m^2 s)", whole_r > whole_c))
     return out
 
 

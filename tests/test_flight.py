@@ -220,3 +220,28 @@ def test_small_robot_crosses_its_gap_in_flight() -> None:
     assert traj.stats["success"] and phase_kinds(traj) == ("swing", "flight")
     assert traj.verification["max_state_error"] < 1e-3
     assert traj.verification["min_grip_tension"] >= 0.0
+
+
+def test_allow_flight_from_a_scenario_and_the_command_line() -> None:
+    from monkeybar_pin import cli
+    from monkeybar_pin.cli.plan import scenario_dict
+    from monkeybar_pin.io.scenario import scenario_from_dict
+
+    spec = scenario_from_dict({"plan": {"allow_flight": True, "flight_knots": 9}})
+    assert spec.allow_flight and spec.flight_knots == 9
+    assert not scenario_from_dict({}).allow_flight
+    args = cli.build_parser().parse_args(["plan", "--allow-flight"])
+    d, base = scenario_dict(args)
+    assert scenario_from_dict(d, base).allow_flight
+
+
+@pytest.mark.slow
+def test_tracking_refuses_a_plan_with_flight(leap) -> None:
+    from monkeybar_pin.tracking.simulate import simulate
+    from monkeybar_pin.tracking.tvlqr import open_loop_controller
+
+    traj = leap[1]
+    with pytest.raises(InvalidParameter, match="flight phases"):
+        open_loop_controller(traj)
+    with pytest.raises(InvalidParameter, match="flight phases"):
+        simulate(traj, None)  # type: ignore[arg-type]

@@ -329,9 +329,13 @@ def simulate(traj: Trajectory, controller: Controller, plant: Plant | None = Non
         miss); the missed attempts that were retried in ``SimResult.missed``.
 
     Raises:
-        InvalidParameter: The controller and the plan disagree on the phases, or an
-            unknown ``catch``.
+        InvalidParameter: The controller and the plan disagree on the phases, an
+            unknown ``catch``, or a plan with flight phases.
     """
+    if traj.flight_root.size:
+        raise InvalidParameter("this plan has flight phases (ricochetal steps), which the "
+                               "hybrid simulator does not run; simulate a plan without "
+                               "--allow-flight")
     catch = catch or str(traj.scenario.get("catch", "rest"))
     if catch not in CATCH_EDGES:
         raise InvalidParameter(f"catch must be {' or '.join(map(repr, CATCH_EDGES))}, "

@@ -188,7 +188,15 @@ class PhaseReference:
 
     @classmethod
     def from_trajectory(cls, traj: Trajectory, p: int, robot: Robot) -> PhaseReference:
-        """Phase ``p`` of ``traj`` on ``robot`` (its rooting of that phase)."""
+        """Phase ``p`` of ``traj`` on ``robot`` (its rooting of that phase).
+
+        Raises:
+            InvalidParameter: ``traj`` has flight phases (not tracked).
+        """
+        if traj.flight_root.size:
+            raise InvalidParameter("this plan has flight phases (ricochetal steps), which "
+                                   "the tracking controllers and the hybrid simulator do not "
+                                   "run; track a plan without --allow-flight")
         s = traj.phase_slice(p)
         t = traj.time[s]
         grip, target = (int(i) for i in traj.phase_bars[p])
