@@ -28,6 +28,7 @@ from study_checks import Claim, guard_line, verdict  # scripts/, beside this
 
 from monkeybar_pin.ocp.flight_assemble import phase_kinds
 from monkeybar_pin.ocp.flight_plan import plan_flight
+from monkeybar_pin.ocp.flight_unit import RELEASE_REACHES
 from monkeybar_pin.ocp.flight_verify import reintegrate_flight
 from monkeybar_pin.ocp.graph import TraverseSpec
 from monkeybar_pin.ocp.layout import BarLayout
@@ -37,6 +38,7 @@ from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.dynamics import free_root_model
 from monkeybar_pin.robot.model import Robot, load_robot, nominal_robot, robots_dir
 from monkeybar_pin.robot.rerooting import rooted_at
+from monkeybar_pin.viz.plots import plot_strobe
 
 GAP = 1.25
 """The gap beyond the reach [reaches]."""
@@ -194,7 +196,9 @@ def report(res: dict[str, Any]) -> str:
              "one through its edge; a swing by the retry ladder and its verified refinement, a "
              "ricochetal step as one NLP over its swing and its flight, refined until both "
              "verify. The guess of a ricochetal step swings to the catch pose that reaches "
-             f"{0.9:g} of the reach towards the target, then glides in that pose to the bar.", ""]
+             f"{RELEASE_REACHES[0]:g} of the reach towards the target, then glides in that "
+             "pose to the bar (then, if IPOPT fails, "
+             + " and ".join(f"{f:g}" for f in RELEASE_REACHES[1:]) + ").", ""]
     lines += ["## A gap of 1.25 reaches", "",
               "| robot | phases | max state error | least arm tension [N] | COM off free fall "
               "[m] | wall [s] |", "|---|---|---|---|---|---|"]
@@ -205,7 +209,9 @@ def report(res: dict[str, Any]) -> str:
                      f"{ballistic_residual(plan.traj):.1e} | {plan.wall:.1f} |")
     lines += ["", f"Both ladders have five bars, spacings {LADDER:g}, {LADDER:g}, {GAP:g} and "
               f"{LADDER:g} reaches, from a dead hang under bar 0: the third step is found beyond "
-              "the reach and crossed in flight, the others are swings with rest catches.", ""]
+              "the reach and crossed in flight, the others are swings with rest catches. The "
+              "nominal robot's plan (flight knots dashed in red):", "",
+              "![flight strobe](figures/flight_strobe.png)", ""]
     lines += [f"## A gap both can cross ({SHARED_GAP:g} reaches)", "",
               f"{_robot_line(res['robot_nominal'])}, holding bar 1 with the free hand on bar 0 "
               f"(spacings {SIDE:g}, {SHARED_GAP:g}, {SIDE:g} reaches): the gap from bar 1 to "
@@ -308,6 +314,8 @@ def main() -> int:
                         help="exit 1 when a claim of the report no longer holds")
     args = parser.parse_args()
     res = run()
+    plot_strobe(res["ladder_nominal"].traj, args.out.parent / "figures" / "flight_strobe.png",
+                every=3)
     text = report(res)
     args.out.write_text(text)
     print(text)

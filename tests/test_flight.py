@@ -21,7 +21,7 @@ from monkeybar_pin.robot.dynamics import free_root_model
 from monkeybar_pin.robot.model import load_robot, nominal_robot, robots_dir
 from monkeybar_pin.robot.rerooting import RootSwap, reroot, rooted_at
 
-G = 9.81
+G = float(np.linalg.norm(nominal_robot().model.gravity.linear))  # [m/s^2], 9.81
 
 
 def _momentum(model: pin.Model, q: np.ndarray, v: np.ndarray,

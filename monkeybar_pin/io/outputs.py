@@ -26,7 +26,9 @@ def phase_line(traj: Trajectory, p: int) -> str:
     eff = traj.stats.get("phase_efforts", [math.nan] * traj.n_phases)[p]
     phases = traj.verification.get("phases", [])
     err = phases[p]["max_state_error"] if p < len(phases) else math.nan
-    return (f"phase {p}: bar {grip} -> {target}  duration {dur:7.3f} s  "
+    kinds = traj.verification.get("phase_kinds")  # plans with flight phases only
+    kind = f" ({kinds[p]})" if kinds and p < len(kinds) else ""
+    return (f"phase {p}: bar {grip} -> {target}{kind}  duration {dur:7.3f} s  "
             f"effort {eff:9.3f} N^2 m^2 s  verified error {err:.2e}")
 
 

@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.ocp.flight_verify import free_actuation
+from monkeybar_pin.ocp.flight_verify import free_actuation, gravity
 from monkeybar_pin.ocp.nlp import NLP
 from monkeybar_pin.ocp.phase_bounds import torque_bounds
 from monkeybar_pin.ocp.problem import Transcription
@@ -41,9 +41,6 @@ from monkeybar_pin.robot.parametric import (
     topology_key,
 )
 
-GRAVITY = 9.81
-"""Gravity [m/s^2] of the flight time scale (the models carry Pinocchio's own)."""
-
 
 def flight_knots(robot: Robot, dt: float) -> int:
     """Knots of a flight from the robot's scales: its fall time over its reach.
@@ -51,7 +48,7 @@ def flight_knots(robot: Robot, dt: float) -> int:
     ``T = sqrt(2 reach / g)`` [s] (0.64 s for a 2 m reach) at the nominal step ``dt``
     [s], at least 5 knots.
     """
-    return max(5, int(round(math.sqrt(2.0 * robot.reach / GRAVITY) / dt)) + 1)
+    return max(5, int(round(math.sqrt(2.0 * robot.reach / gravity(robot)) / dt)) + 1)
 
 
 @dataclass(frozen=True, eq=False)

@@ -10,6 +10,7 @@ the floating robot as it draws a swing.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -18,7 +19,7 @@ from numpy.typing import NDArray
 from monkeybar_pin.ocp.assemble import _path_verdict, _world_frames, role_frames
 from monkeybar_pin.ocp.flight_unit import FlightPlan
 from monkeybar_pin.ocp.graph import TraverseSpec
-from monkeybar_pin.ocp.stats import PlanStats
+from monkeybar_pin.ocp.stats import PlanStats, SeedStats
 from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.ocp.verify import judge
 from monkeybar_pin.robot.rerooting import RootSwap
@@ -144,11 +145,10 @@ def assemble_flight(spec: TraverseSpec, plan: FlightPlan, wall_time: float,
     cat = {k: np.concatenate(v) for k, v in cols.items()}
     world_all = {k: np.concatenate(v) for k, v in frames.items()}
     verification = _verification(spec, plan, world_all, ends)
-    reports = [u.report for u in plan.units] + [r.report for r, k in
-                                                zip(plan.phases, plan.kinds, strict=True)
-                                                if k == "swing"]
-    stats = PlanStats.sequential([r.report for r in plan.phases], plan.refinements)
-    converged = all(r.success for r in reports)
+    steps = PlanStats.sequential(plan.reports, plan.refinements)
+    stats = steps if plan.graph_report is None else replace(
+        PlanStats.graph(plan.graph_report), seeding=SeedStats(plan.reports, plan.refinements))
+    converged = all(r.success for r in stats.reports)
     verified = converged and bool(verification["verified"])
     efforts = [r.effort for r in plan.phases]
     totals = stats.to_dict()
@@ -157,9 +157,8 @@ def assemble_flight(spec: TraverseSpec, plan: FlightPlan, wall_time: float,
         "status": "Verified" if verified else "Unverified" if converged else "Failed",
         "phase_efforts": efforts, "total_effort": float(sum(efforts)),
         "phase_durations": [r.duration for r in plan.phases], "duration": float(offset),
-        "iterations": int(sum(r.iterations for r in reports)),
-        "solve_time": float(sum(r.solve_time for r in reports)),
-        "seed_solve_time": 0.0, "total_solve_time": float(sum(r.solve_time for r in reports)),
+        "iterations": stats.iterations, "solve_time": stats.solve_time,
+        "seed_solve_time": stats.seed_solve_time, "total_solve_time": stats.total_solve_time,
         "phase_kinds": list(plan.kinds), "flight_solve": how,
         "flight_phases": [p for p, k in enumerate(plan.kinds) if k == "flight"],
     })

@@ -136,4 +136,4 @@ def solve_graph(spec: TraverseSpec, plan: FlightPlan, edges: tuple[CatchEdge, Ca
         if kind == "flight":
             units.append(finish_unit(phases[p - 1], phases[p], report, catches[k]))
             k += 1
-    return replace(plan, phases=tuple(phases), units=tuple(units)), report
+    return replace(plan, phases=tuple(phases), units=tuple(units), graph_report=report), report

@@ -92,12 +92,19 @@ def _swing(spec: TraverseSpec, ph: PhaseSpec, p: int, progress: Progress | None,
     return res, outcome.refinements
 
 
-def _unit(spec: TraverseSpec, ph: PhaseSpec, p: int, catch: FlightCatch,
+def _unit(spec: TraverseSpec, ph: PhaseSpec, p: int, i: int, catch: FlightCatch,
           progress: Progress | None) -> UnitResult:
     tr = spec.transcription
     knots = spec.flight_knots or flight_knots(ph.robot, tr.step)
     flight = FlightSpec(ph.robot, ph.target, knots, index=p, origin=ph.origin)
-    unit = solve_unit(ph, flight, tr, spec.solver, catch, spec.max_state_error, spec.refinements)
+    try:
+        unit = solve_unit(ph, flight, tr, spec.solver, catch, spec.max_state_error,
+                          spec.refinements)
+    except PlanningFailed as err:
+        if err.reason is not None:
+            raise
+        raise PlanningFailed(err.status, err.stats, err.best_iterate, step=p, bars=(i, i + 1),
+                             tried=err.tried, phase=err.phase) from err
     if progress is not None:
         errs = [r.verification.max_state_error for r in (unit.swing, unit.flight)
                 if r.verification is not None]
@@ -136,6 +143,7 @@ def plan_flight_steps(spec: TraverseSpec, progress: Progress | None = None,
     grips: list[int] = []
     units: list[UnitResult] = []
     rounds: list[int] = []
+    reports: list[Any] = []
     n_steps = len(bars) - 1 - first
     for p in range(n_steps):
         i, k = first + p, p % 2
@@ -144,12 +152,13 @@ def plan_flight_steps(spec: TraverseSpec, progress: Progress | None = None,
         if i in leaps:
             ph = _phase_spec(spec, robot, i, p, start, False, True)
             catch = FlightCatch(robot, other, swaps[k], spec.max_impulse)
-            unit = _unit(spec, ph, p, catch, progress)
+            unit = _unit(spec, ph, p, i, catch, progress)
             phases += [unit.swing, unit.flight]
             kinds += ["release", "flight"]
             grips += [i, i]
             units.append(unit)
-            rounds += [0, 0]
+            rounds.append(unit.rounds)
+            reports.append(unit.report)
             q_next, v_next = catch.apply(unit.flight.q[-1], unit.flight.v[-1])
         else:
             ph = _phase_spec(spec, robot, i, p, start, edge_cls.rest_required or last, False)
@@ -158,10 +167,12 @@ def plan_flight_steps(spec: TraverseSpec, progress: Progress | None = None,
             kinds.append("swing")
             grips.append(i)
             rounds.append(done)
+            reports.append(res.report)
             x = edges[k].apply(np.concatenate([res.q[-1], res.v[-1]]))
             q_next, v_next = x[:a.nq], x[a.nq:]
         start = (_wrapped(np.asarray(q_next, dtype=float), other), np.asarray(v_next, dtype=float))
-    return FlightPlan(tuple(phases), tuple(kinds), tuple(grips), tuple(units), tuple(rounds))
+    return FlightPlan(tuple(phases), tuple(kinds), tuple(grips), tuple(units), tuple(rounds),
+                      tuple(reports))
 
 
 def _verified(spec: TraverseSpec, plan: FlightPlan) -> bool:

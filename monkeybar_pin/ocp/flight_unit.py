@@ -19,6 +19,7 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
+from monkeybar_pin.errors import PlanningFailed
 from monkeybar_pin.ocp.dircol import PhaseBlock, PhaseSpec, add_phase, nominal_steps
 from monkeybar_pin.ocp.flight import (
     FlightBlock,
@@ -29,7 +30,7 @@ from monkeybar_pin.ocp.flight import (
     flight_result,
 )
 from monkeybar_pin.ocp.flight_edges import FlightCatch, ReleaseEdge
-from monkeybar_pin.ocp.flight_verify import free_hand_xz, grip_forces
+from monkeybar_pin.ocp.flight_verify import free_hand_xz, grip_forces, weight
 from monkeybar_pin.ocp.guess import WarmStart, goal_configuration, warm_guess
 from monkeybar_pin.ocp.nlp import NLP
 from monkeybar_pin.ocp.phase import PhaseResult, combined, remesh, resample, result_from
@@ -37,8 +38,9 @@ from monkeybar_pin.ocp.problem import SolverOptions, Transcription
 from monkeybar_pin.ocp.solve import SolveReport, solve_nlp
 from monkeybar_pin.ocp.verify import reintegrated_samples
 
-RELEASE_REACH = 0.9
-"""The guess's release pose reaches towards the target bar this fraction of the reach."""
+RELEASE_REACHES = (0.9, 0.75, 0.97)
+"""The guesses' release poses reach towards the target bar these fractions of the
+reach, tried in order until one solve converges."""
 TENSION_MARGIN = 1e-2
 """The NLP keeps the arm tension at least this fraction of the robot's weight [N/N] at
 every knot and inner node of the swing before a release, so that the re-integrated
@@ -60,6 +62,7 @@ class UnitResult:
         tension_tolerance: The tension tolerated below zero [N].
         impulse: The catch's impulse on the hand (horizontal, vertical) [N s].
         catch: The catch from flight that ends the step.
+        rounds: Mesh refinement rounds of the step.
     """
 
     swing: PhaseResult
@@ -69,6 +72,7 @@ class UnitResult:
     tension_tolerance: float
     impulse: NDArray[np.float64]
     catch: FlightCatch
+    rounds: int = 0
 
     @property
     def pulls(self) -> bool:
@@ -88,14 +92,14 @@ def link_release(nlp: NLP, sb: PhaseBlock, fb: FlightBlock, name: str = "release
     qf0, vf0 = release.apply(sb.X[-1, :nq].T, sb.X[-1, nq:].T)
     nlp.constrain(name, fb.X[0, :].T - ca.vertcat(qf0, vf0))
     theta = nlp.parameter(f"{name}/theta", release.theta_size, 1, release.link_parameters())
-    weight = float(sum(robot.masses.values())) * 9.81
+    load = weight(robot)
     points = [(sb.X, sb.A)] + ([(sb.Xm, sb.Am)] if sb.Xm is not None and sb.Am is not None
                                else [])
     points += list(zip(sb.Z, sb.Az, strict=True))
     for j, (Xs, As) in enumerate(points):  # knots, then the scheme's inner nodes
         tension = release.tension_function().map(Xs.shape[0])(Xs[:, :nq].T, Xs[:, nq:].T,
                                                                As.T, theta)
-        nlp.constrain(f"{name}/tension{j}", tension.T / weight, TENSION_MARGIN, np.inf)
+        nlp.constrain(f"{name}/tension{j}", tension.T / load, TENSION_MARGIN, np.inf)
 
 
 def build_unit(swing: PhaseSpec, flight: FlightSpec, tr: Transcription,
@@ -114,11 +118,11 @@ def build_unit(swing: PhaseSpec, flight: FlightSpec, tr: Transcription,
 
 
 def unit_guess(swing: PhaseSpec, flight: FlightSpec, tr: Transcription,
-               ) -> tuple[WarmStart, WarmStart]:
+               fraction: float = RELEASE_REACHES[0]) -> tuple[WarmStart, WarmStart]:
     """Straight-line guesses: to a pose reaching towards the target, then a glide to it.
 
     The swing goes from its start to the catch pose that puts the free hand
-    :data:`RELEASE_REACH` of the reach towards the target; the flight keeps that
+    ``fraction`` of the reach towards the target; the flight keeps that
     pose and carries the robot (at constant velocity) until the free hand is on the
     target bar.
     """
@@ -126,7 +130,7 @@ def unit_guess(swing: PhaseSpec, flight: FlightSpec, tr: Transcription,
     assert swing.start is not None
     q0 = swing.start[0]
     target = np.asarray(flight.target, dtype=float)
-    aim = RELEASE_REACH * robot.reach * target / np.linalg.norm(target)
+    aim = fraction * robot.reach * target / np.linalg.norm(target)
     q_rel = goal_configuration(robot, aim)
     q_rel = q_rel + 2 * np.pi * np.round((q0 - q_rel) / (2 * np.pi))
     ts = nominal_steps(swing, tr)
@@ -192,11 +196,26 @@ def solve_unit(swing: PhaseSpec, flight: FlightSpec, tr: Transcription, solver: 
                warm: tuple[WarmStart, WarmStart] | None = None) -> UnitResult:
     """Solve a ricochetal step, refining both meshes until both phases verify.
 
+    Without ``warm`` the guesses of :data:`RELEASE_REACHES` are tried in order.
+
     Raises:
-        PlanningFailed: If IPOPT fails.
+        PlanningFailed: If IPOPT fails from every guess.
     """
-    warm = unit_guess(swing, flight, tr) if warm is None else warm
-    sres, fres, report = _solve_once(swing, flight, tr, solver, catch, warm)
+    guesses = ([warm] if warm is not None else
+               [unit_guess(swing, flight, tr, f) for f in RELEASE_REACHES])
+    failure: PlanningFailed | None = None
+    for guess in guesses:
+        try:
+            sres, fres, report = _solve_once(swing, flight, tr, solver, catch, guess)
+            break
+        except PlanningFailed as err:
+            failure = err
+    else:
+        assert failure is not None
+        raise PlanningFailed(failure.status, failure.stats, failure.best_iterate,
+                             step=swing.index, tried=tuple(
+                                 f"release pose reaching {f:g} of the reach: {failure.status}"
+                                 for f in RELEASE_REACHES[:len(guesses)]), phase=swing)
     rounds = 0
     while rounds < refinements and (_over(sres, tolerance) or _over(fres, tolerance)):
         rounds += 1
@@ -210,7 +229,7 @@ def solve_unit(swing: PhaseSpec, flight: FlightSpec, tr: Transcription, solver: 
         warm = (resample(sres, st), _flight_warm(fres, ft))
         sres, fres, report = _solve_once(swing, flight, tr, solver, catch, warm)
         report = combined(report, earlier)
-    return finish_unit(sres, fres, report, catch)
+    return replace(finish_unit(sres, fres, report, catch), rounds=rounds)
 
 
 def finish_unit(sres: PhaseResult, fres: FlightResult, report: SolveReport,
@@ -225,9 +244,9 @@ def finish_unit(sres: PhaseResult, fres: FlightResult, report: SolveReport,
     a = np.array([pin.aba(robot.model, data, qk, vk, robot.actuation @ uk)
                   for qk, vk, uk in zip(q, v, tau, strict=True)])
     tension = grip_forces(robot, q, v, a)
-    weight = float(sum(robot.masses.values())) * 9.81
+    load = weight(robot)
     impulse = catch.impulse(fres.q[-1], fres.v[-1])
-    return UnitResult(sres, fres, report, float(tension.min()), TENSION_TOLERANCE * weight,
+    return UnitResult(sres, fres, report, float(tension.min()), TENSION_TOLERANCE * load,
                       impulse, catch)
 
 
@@ -240,7 +259,10 @@ class FlightPlan:
         kinds: ``"swing"``, ``"release"`` (a swing ending in a release) or ``"flight"``.
         grip_bars: The bar each phase starts from (gripped, or released for a flight).
         units: The ricochetal steps' records (arm tension, catch impulse).
-        refinements: Refinement rounds per phase.
+        refinements: Refinement rounds per step.
+        reports: The step-by-step solves, one per step (a ricochetal step's covers its
+            swing and its flight).
+        graph_report: The whole-traverse NLP's solve, when its result is the plan.
     """
 
     phases: tuple[Any, ...]
@@ -248,3 +270,5 @@ class FlightPlan:
     grip_bars: tuple[int, ...]
     units: tuple[UnitResult, ...]
     refinements: tuple[int, ...]
+    reports: tuple[SolveReport, ...] = ()
+    graph_report: SolveReport | None = None

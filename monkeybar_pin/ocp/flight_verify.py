@@ -135,3 +135,13 @@ def next_link(robot: Robot) -> str:
     from monkeybar_pin.robot.urdf import parse_urdf
 
     return parse_urdf(robot.urdf).joints[robot.chain_joints[1]].child
+
+
+def gravity(robot: Robot) -> float:
+    """The magnitude of the gravity of ``robot``'s model [m/s^2]."""
+    return float(np.linalg.norm(robot.model.gravity.linear))
+
+
+def weight(robot: Robot) -> float:
+    """The robot's weight [N]: its total mass times its model's gravity."""
+    return float(sum(robot.masses.values())) * gravity(robot)
