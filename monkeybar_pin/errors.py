@@ -143,7 +143,8 @@ class UnreachableBar(MonkeybarError):
                       "closer in length")
         else:
             advice = (f"but the robot reaches at most {_metres(reach)} m; the bar is too far: "
-                      "move it closer or lengthen the arms")
+                      "move it closer, lengthen the arms or let the robot fly across it "
+                      "(allow_flight, --allow-flight)")
         super().__init__(
             f"bar of step {index} is {_metres(distance)} m from the gripping hand {advice}")
 

@@ -26,6 +26,7 @@ import numpy as np
 import pinocchio as pin
 from study_checks import Claim, guard_line, verdict  # scripts/, beside this
 
+from monkeybar_pin.errors import PlanningFailed
 from monkeybar_pin.ocp.flight_assemble import phase_kinds
 from monkeybar_pin.ocp.flight_plan import plan_flight
 from monkeybar_pin.ocp.flight_unit import RELEASE_REACHES
@@ -134,6 +135,16 @@ def run() -> dict[str, Any]:
         out[f"ladder_{key}"] = _timed(f"{robot.name}: ladder with a {GAP:g}-reach gap",
                                       lambda spec=spec: plan_traverse(spec))
         out[f"robot_{key}"] = robot
+    trio = load_robot(robots_dir() / "zoo" / "trio.urdf")
+    r = trio.reach
+    spec = TraverseSpec(trio, BarLayout.from_spacings([LADDER * r, LADDER * r, GAP * r,
+                                                        LADDER * r]), allow_flight=True)
+    t0 = time.perf_counter()
+    try:
+        plan_traverse(spec)
+        out["trio"] = ("verified", time.perf_counter() - t0)
+    except PlanningFailed as err:
+        out["trio"] = (f"refused: {err}".split(". The plan is kept")[0], time.perf_counter() - t0)
     robot = out["robot_nominal"]
     r = robot.reach
     layout = BarLayout.from_spacings([SIDE * r, SHARED_GAP * r, SIDE * r])
@@ -195,7 +206,10 @@ def report(res: dict[str, Any]) -> str:
              "- **Solving**: the steps are solved in order, each from the end of the previous "
              "one through its edge; a swing by the retry ladder and its verified refinement, a "
              "ricochetal step as one NLP over its swing and its flight, refined until both "
-             "verify. The guess of a ricochetal step swings to the catch pose that reaches "
+             "verify. In graph mode (the default) the solved steps then start one NLP over the "
+             "whole traverse (`ocp/flight_graph.py`), kept when it converges, every phase "
+             "verifies and its objective is no higher; otherwise the steps are the plan. The "
+             "guess of a ricochetal step swings to the catch pose that reaches "
              f"{RELEASE_REACHES[0]:g} of the reach towards the target, then glides in that "
              "pose to the bar (then, if IPOPT fails, "
              + " and ".join(f"{f:g}" for f in RELEASE_REACHES[1:]) + ").", ""]
@@ -237,7 +251,7 @@ def report(res: dict[str, Any]) -> str:
     lines += ["", "The catch impulse of the ricochetal step: "
               + ", ".join(f"{o} {i:.2f} N s" for o, i in zip(OBJECTIVES, impulses, strict=True))
               + ".", ""]
-    lines += _findings(res)
+    lines += _findings(res) + _limits(res)
     return "\n".join(lines) + "\n"
 
 
@@ -249,6 +263,17 @@ def _crossing(plan: Plan) -> list[int]:
 def _cross(res: dict[str, Any], objective: str, name: str) -> tuple[float, float, float]:
     plan = res[(objective, name)]
     return plan.totals(_crossing(plan))
+
+
+def _limits(res: dict[str, Any]) -> list[str]:
+    outcome, wall = res["trio"]
+    return ["## Limits", "",
+            f"- The zoo's three-link robot (`robots/zoo/trio.urdf`) on the same ladder: "
+            f"{outcome} ({wall:.0f} s). A plan that does not verify is refused, never returned.",
+            "- Flights are planned but not tracked: the hybrid simulator and the tracking "
+            "controllers refuse a plan with flight phases.",
+            "- A flight keeps no clearance from other bars, and user terms apply to the swings "
+            "only.", ""]
 
 
 def _findings(res: dict[str, Any]) -> list[str]:

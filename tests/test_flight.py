@@ -233,6 +233,12 @@ def test_allow_flight_from_a_scenario_and_the_command_line() -> None:
     args = cli.build_parser().parse_args(["plan", "--allow-flight"])
     d, base = scenario_dict(args)
     assert scenario_from_dict(d, base).allow_flight
+    from pathlib import Path
+
+    from monkeybar_pin.io.scenario import load_scenario
+
+    shipped = load_scenario(Path(__file__).resolve().parents[1] / "scenarios" / "flight_gap.toml")
+    assert shipped.allow_flight and flight_gaps(shipped) == (2,)
 
 
 @pytest.mark.slow
