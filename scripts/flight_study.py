@@ -144,7 +144,8 @@ def run() -> dict[str, Any]:
         plan_traverse(spec)
         out["trio"] = ("verified", time.perf_counter() - t0)
     except PlanningFailed as err:
-        out["trio"] = (f"refused: {err}".split(". The plan is kept")[0], time.perf_counter() - t0)
+        first = str(err).split(". The plan is kept")[0].split(". Try another")[0]
+        out["trio"] = (f"refused ({first})", time.perf_counter() - t0)
     robot = out["robot_nominal"]
     r = robot.reach
     layout = BarLayout.from_spacings([SIDE * r, SHARED_GAP * r, SIDE * r])

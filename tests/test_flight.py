@@ -251,3 +251,22 @@ def test_tracking_refuses_a_plan_with_flight(leap) -> None:
         open_loop_controller(traj)
     with pytest.raises(InvalidParameter, match="flight phases"):
         simulate(traj, None)  # type: ignore[arg-type]
+
+
+@pytest.mark.slow
+def test_strobe_plot_marks_the_flight(leap) -> None:
+    """Knots of the flight are drawn dashed; the others solid (one line per drawn knot)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from monkeybar_pin.viz.plots import plot_strobe
+
+    traj = leap[1]
+    fig = plot_strobe(traj, every=1)
+    ax = fig.axes[0]
+    flight = traj.phase_slice(1)
+    assert len(ax.lines) == len(traj.time)
+    styles = [ln.get_linestyle() for ln in ax.lines]
+    assert all(styles[k] == "--" for k in range(flight.start, flight.stop))
+    assert all(s == "-" for k, s in enumerate(styles) if not flight.start <= k < flight.stop)
+    assert "in flight (both hands free)" in [t.get_text() for t in ax.get_legend().get_texts()]

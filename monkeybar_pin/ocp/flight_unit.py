@@ -227,7 +227,10 @@ def solve_unit(swing: PhaseSpec, flight: FlightSpec, tr: Transcription, solver: 
         flight = replace(fres.spec, knots=len(ft), steps=tuple(fn),
                          dt_goal=fres.spec.dt_goal or tr.step)
         warm = (resample(sres, st), _flight_warm(fres, ft))
-        sres, fres, report = _solve_once(swing, flight, tr, solver, catch, warm)
+        try:
+            sres, fres, report = _solve_once(swing, flight, tr, solver, catch, warm)
+        except PlanningFailed:
+            break  # the last solution stands (and is refused if it does not verify)
         report = combined(report, earlier)
     return replace(finish_unit(sres, fres, report, catch), rounds=rounds)
 
