@@ -39,6 +39,7 @@ from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.dynamics import free_root_model
 from monkeybar_pin.robot.model import Robot, load_robot, nominal_robot, robots_dir
 from monkeybar_pin.robot.rerooting import rooted_at
+from monkeybar_pin.tracking.perturb import monte_carlo
 from monkeybar_pin.viz.plots import plot_strobe
 
 GAP = 1.25
@@ -50,6 +51,8 @@ SIDE = 0.7
 LADDER = 0.75
 """The other spacings of the acceptance ladder [reaches]."""
 TOLERANCE = 1e-3
+TRIALS = 10
+"""Perturbed plants the nominal ladder is tracked on (the default perturbations)."""
 OBJECTIVES = ("quadratic", "effort", "min_time")
 """The objectives both plans of the shared gap are solved with."""
 PLANS = ("continuous, rest catches", "continuous, impact catches", "ricochetal")
@@ -135,6 +138,9 @@ def run() -> dict[str, Any]:
         out[f"ladder_{key}"] = _timed(f"{robot.name}: ladder with a {GAP:g}-reach gap",
                                       lambda spec=spec: plan_traverse(spec))
         out[f"robot_{key}"] = robot
+    t0 = time.perf_counter()
+    out["tracking"] = (monte_carlo(out["ladder_nominal"].traj, trials=TRIALS, seed=0),
+                       time.perf_counter() - t0)
     trio = load_robot(robots_dir() / "zoo" / "trio.urdf")
     r = trio.reach
     spec = TraverseSpec(trio, BarLayout.from_spacings([LADDER * r, LADDER * r, GAP * r,
@@ -252,7 +258,7 @@ def report(res: dict[str, Any]) -> str:
     lines += ["", "The catch impulse of the ricochetal step: "
               + ", ".join(f"{o} {i:.2f} N s" for o, i in zip(OBJECTIVES, impulses, strict=True))
               + ".", ""]
-    lines += _findings(res) + _limits(res)
+    lines += _findings(res) + _tracking(res) + _limits(res)
     return "\n".join(lines) + "\n"
 
 
@@ -266,13 +272,31 @@ def _cross(res: dict[str, Any], objective: str, name: str) -> tuple[float, float
     return plan.totals(_crossing(plan))
 
 
+def _tracking(res: dict[str, Any]) -> list[str]:
+    report_, wall = res["tracking"]
+    plan = res["ladder_nominal"]
+    lines = ["## Tracking the leap", "",
+             f"The nominal robot's ladder plan tracked in the hybrid simulator on {TRIALS} "
+             "perturbed plants (the default `PerturbationSpec` of `monkeybar track`: link "
+             "masses and inertias within 10 %, initial angles within 1 degree), by TVLQR and "
+             "by the feedforward torques alone. The swing before the flight runs to its "
+             "scheduled time and lets go; the flight is simulated on the floating robot and "
+             "caught when the free hand meets the bar (the inelastic impact on the plant). "
+             "Each cell: the trials whose phase ended in its catch (or release).", "",
+             "| controller | " + " | ".join(f"{p}: {k}" for p, k in enumerate(plan.kinds))
+             + " | every bar |", "|---|" + "---|" * (len(plan.kinds) + 1)]
+    for name, stats in report_.modes.items():
+        rates = stats.catch_rates
+        lines.append(f"| {name} | " + " | ".join(f"{round(r * TRIALS)}/{TRIALS}" for r in rates)
+                     + f" | {round(stats.success_rate * TRIALS)}/{TRIALS} |")
+    return lines + ["", f"({wall:.0f} s for the {len(report_.modes) * TRIALS} runs.)", ""]
+
+
 def _limits(res: dict[str, Any]) -> list[str]:
     outcome, wall = res["trio"]
     return ["## Limits", "",
             f"- The zoo's three-link robot (`robots/zoo/trio.urdf`) on the same ladder: "
             f"{outcome} ({wall:.0f} s). A plan that does not verify is refused, never returned.",
-            "- Flights are planned but not tracked: the hybrid simulator and the tracking "
-            "controllers refuse a plan with flight phases.",
             "- A flight keeps no clearance from other bars, and user terms apply to the swings "
             "only.", ""]
 

@@ -242,15 +242,19 @@ def test_allow_flight_from_a_scenario_and_the_command_line() -> None:
 
 
 @pytest.mark.slow
-def test_tracking_refuses_a_plan_with_flight(leap) -> None:
+def test_hybrid_simulator_releases_flies_and_catches(leap) -> None:
+    """TVLQR on the exact plant: the release at its time, the flight caught, the last bar."""
     from monkeybar_pin.tracking.simulate import simulate
-    from monkeybar_pin.tracking.tvlqr import open_loop_controller
+    from monkeybar_pin.tracking.tvlqr import TVLQRController
 
     traj = leap[1]
-    with pytest.raises(InvalidParameter, match="flight phases"):
-        open_loop_controller(traj)
-    with pytest.raises(InvalidParameter, match="flight phases"):
-        simulate(traj, None)  # type: ignore[arg-type]
+    res = simulate(traj, TVLQRController.from_trajectory(traj))
+    release, flight, last = res.phases
+    assert release.caught and release.reason == "released"
+    assert release.end_time == pytest.approx(release.scheduled_time)
+    assert flight.x.shape[1] == 2 * (traj.q.shape[1] + 2)  # the floating chain's states
+    assert flight.caught and flight.hand_error < 2e-3
+    assert last.caught and last.hand_error < 2e-3
 
 
 @pytest.mark.slow

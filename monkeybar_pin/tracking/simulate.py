@@ -36,7 +36,7 @@ from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.edges import CATCH_EDGES
 from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.model import Robot
-from monkeybar_pin.robot.rerooting import RootSwap
+from monkeybar_pin.tracking.flight_track import flight_plant, kinds, reset
 from monkeybar_pin.tracking.noise import Noise
 from monkeybar_pin.tracking.plant import Plant
 from monkeybar_pin.tracking.protocols import Control, Controller, Recoverer
@@ -329,13 +329,9 @@ def simulate(traj: Trajectory, controller: Controller, plant: Plant | None = Non
         miss); the missed attempts that were retried in ``SimResult.missed``.
 
     Raises:
-        InvalidParameter: The controller and the plan disagree on the phases, an
-            unknown ``catch``, or a plan with flight phases.
+        InvalidParameter: The controller and the plan disagree on the phases, or an
+            unknown ``catch``.
     """
-    if traj.flight_root.size:
-        raise InvalidParameter("this plan has flight phases (ricochetal steps), which the "
-                               "hybrid simulator does not run; simulate a plan without "
-                               "--allow-flight")
     catch = catch or str(traj.scenario.get("catch", "rest"))
     if catch not in CATCH_EDGES:
         raise InvalidParameter(f"catch must be {' or '.join(map(repr, CATCH_EDGES))}, "
@@ -349,20 +345,24 @@ def simulate(traj: Trajectory, controller: Controller, plant: Plant | None = Non
     x = np.asarray(controller.start_state(0) if x0 is None else x0, dtype=float).copy()
     outcomes, starts, t_global = [], [], float(traj.time[0])
     missed: list[PhaseOutcome] = []
+    kind = kinds(traj) if traj.flight_root.size else ("swing",) * traj.n_phases
     for p in range(traj.n_phases):
         robot = plant.rooted(traj.grip_hand[p])
+        robot, damping = flight_plant(robot, damping_vector(robot, dict(plant.damping)), kind[p])
         s = traj.phase_slice(p)
         knots = traj.time[s] - traj.time[s.start]
         grip, target = (int(i) for i in traj.phase_bars[p])
         def control(t: float, xm: NDArray[np.float64], p: int = p) -> NDArray[np.float64]:
             return controller.control(p, t, xm)
 
-        run = partial(simulate_phase, robot, target=traj.bars[target] - traj.bars[grip],
-                      index=p, damping=damping_vector(robot, dict(plant.damping)),
+        run = partial(simulate_phase, robot, target=None if kind[p] == "release" else
+                      traj.bars[target] - traj.bars[grip], index=p, damping=damping,
                       options=options)
         out = run(x, control, float(knots[-1]), breaks=knots,
                   noise=replace(noise, seed=noise.seed + p))
-        for k in range(recovery.attempts if recovery is not None else 0):
+        if kind[p] == "release":  # runs to its scheduled time and lets go
+            out = replace(out, caught=True, reason="released")
+        for k in range(recovery.attempts if recovery is not None and kind[p] == "swing" else 0):
             retry = None if out.caught or recovery is None else recovery.retry(
                 p, traj.grip_hand[p], out.x[-1], traj.bars[target] - traj.bars[grip], k)
             if retry is None:
@@ -376,8 +376,10 @@ def simulate(traj: Trajectory, controller: Controller, plant: Plant | None = Non
         t_global += out.end_time
         if not out.caught:
             break
-        if p + 1 < traj.n_phases:
+        if p + 1 < traj.n_phases:  # the catch, the release or the catch from flight
             nxt = plant.rooted(traj.grip_hand[p + 1])
-            x = edge_cls(robot, nxt, RootSwap.between(robot, nxt)).apply(out.x[-1])
-            x[: nxt.nq] = wrap_angle(x[: nxt.nq])
+            x = reset(plant.rooted(traj.grip_hand[p]), nxt, kind[p], out.x[-1], edge_cls)
+            if kind[p] != "release":
+                x[: nxt.nq] = wrap_angle(x[: nxt.nq])
     return SimResult(tuple(outcomes), traj.n_phases, tuple(starts), tuple(missed))
+

@@ -190,17 +190,17 @@ class PhaseReference:
     def from_trajectory(cls, traj: Trajectory, p: int, robot: Robot) -> PhaseReference:
         """Phase ``p`` of ``traj`` on ``robot`` (its rooting of that phase).
 
-        Raises:
-            InvalidParameter: ``traj`` has flight phases (not tracked).
+        A flight phase is referenced on the floating robot
+        (:func:`~monkeybar_pin.tracking.flight_track.floating`), ``x = [q_f, v_f]``.
         """
-        if traj.flight_root.size:
-            raise InvalidParameter("this plan has flight phases (ricochetal steps), which "
-                                   "the tracking controllers and the hybrid simulator do not "
-                                   "run; track a plan without --allow-flight")
+        from monkeybar_pin.tracking.flight_track import flight_sampler, floating, kinds
+
         s = traj.phase_slice(p)
         t = traj.time[s]
         grip, target = (int(i) for i in traj.phase_bars[p])
-        return cls.fit(robot, t, lambda tk: np.concatenate(traj.sample(tk)[:3]),
+        fly = bool(traj.flight_root.size) and kinds(traj)[p] == "flight"
+        return cls.fit(floating(robot) if fly else robot, t, flight_sampler(traj, p) if fly
+                       else lambda tk: np.concatenate(traj.sample(tk)[:3]),
                        SCHEMES[traj.scheme].reference_degree,
                        traj.bars[target] - traj.bars[grip])
 
@@ -327,10 +327,13 @@ class TVLQRController:
             InvalidParameter: Weights of the wrong size, or a failed sweep.
         """
         weights = weights or TrackingWeights()
-        nx, nu = phases[0].robot.nq + phases[0].robot.nv, phases[0].robot.nu
-        Q, R, Qf = weights.matrices(nx, nu)
         grids, gains = [], []
-        for ref in phases:
+        for ref in phases:  # a flight's states are the floating robot's
+            nx, nu = ref.robot.nq + ref.robot.nv, ref.robot.nu
+            Q, R, Qf = weights.matrices(nx, nu)
+            if ref.robot.grip_joint not in ref.robot.model.names:  # a flight: the hand's
+                root = [0, 1, ref.robot.nq, ref.robot.nq + 1]      # root is weighted at
+                Q[root, root] = Qf[root, root] = 0.0               # the catch only
             if open_loop:
                 grid = np.array([0.0, ref.duration])
                 grids.append(grid)
@@ -364,8 +367,9 @@ class TVLQRController:
         if self.open_loop:
             return u_ff
         e = np.asarray(x, dtype=float) - x_ref
-        nq = self.phases[p].robot.nq
-        e[:nq] = wrap_angle(e[:nq])
+        robot = self.phases[p].robot
+        first = 0 if robot.grip_joint in robot.model.names else 2  # a flight's x, z: metres
+        e[first:robot.nq] = wrap_angle(e[first:robot.nq])
         return u_ff - self.gain(p, s) @ e
 
     def start_state(self, p: int = 0) -> NDArray[np.float64]:
