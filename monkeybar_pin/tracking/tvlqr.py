@@ -323,6 +323,11 @@ class TVLQRController:
                         gain_dt: float = 2e-3, rtol: float = 1e-8) -> TVLQRController:
         """The controller of given phase references (Riccati sweeps unless ``open_loop``).
 
+        A flight (a floating robot's reference) keeps the running weights but takes the
+        final weights of :data:`LOW_FINAL_WEIGHTS` (the catch from flight cannot be
+        corrected in its last milliseconds: the default final gains saturate the
+        motors), and its free root is weighted only through the catching hand.
+
         Raises:
             InvalidParameter: Weights of the wrong size, or a failed sweep.
         """
@@ -331,15 +336,17 @@ class TVLQRController:
         for ref in phases:  # a flight's states are the floating robot's
             nx, nu = ref.robot.nq + ref.robot.nv, ref.robot.nu
             Q, R, Qf = weights.matrices(nx, nu)
-            if ref.robot.grip_joint not in ref.robot.model.names:  # a flight: the hand's
-                root = [0, 1, ref.robot.nq, ref.robot.nq + 1]      # root is weighted at
-                Q[root, root] = Qf[root, root] = 0.0               # the catch only
+            hand = weights.hand
+            if ref.robot.grip_joint not in ref.robot.model.names:  # a flight (floating)
+                Qf, hand = LOW_FINAL_WEIGHTS.matrices(nx, nu)[2], LOW_FINAL_WEIGHTS.hand
+                root = [0, 1, ref.robot.nq, ref.robot.nq + 1]  # the released hand's x, z:
+                Q[root, root] = Qf[root, root] = 0.0          # through the catching hand
             if open_loop:
                 grid = np.array([0.0, ref.duration])
                 grids.append(grid)
                 gains.append(np.zeros((2, nu, nx)))
             else:
-                grid, K = _riccati(ref, Q, R, Qf, weights.hand, gain_dt, rtol)
+                grid, K = _riccati(ref, Q, R, Qf, hand, gain_dt, rtol)
                 grids.append(grid)
                 gains.append(K)
         return cls(tuple(phases), weights, tuple(grids), tuple(gains), open_loop)
