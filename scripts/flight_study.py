@@ -293,8 +293,8 @@ def _tracking(res: dict[str, Any]) -> list[str]:
     rates = report_.modes["tvlqr"].catch_rates
     others = [round(r * TRIALS) for k, r in enumerate(rates) if k < fly]
     return lines + ["", f"({wall:.0f} s for the {len(report_.modes) * TRIALS} runs.) TVLQR "
-                    f"makes the swings and the release before the flight in {min(others)} of "
-                    f"{TRIALS} trials or more, the catch from flight in "
+                    f"makes each swing and the release before the flight in at least "
+                    f"{min(others)} of {TRIALS} trials, the catch from flight in "
                     f"{round(rates[fly] * TRIALS)}: in flight no torque moves the centre of "
                     "mass, so an error at the release (a heavier arm, an early swing) can only "
                     "be met by reshaping the chain towards the bar, and a catch from flight "
