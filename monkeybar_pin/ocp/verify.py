@@ -16,6 +16,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from monkeybar_pin.ocp.flight_verify import free_hand_xz, reintegrate_flight
 from monkeybar_pin.ocp.path_check import (  # noqa: F401 - re-exported
     PATH_SAMPLE,
     PathReport,
@@ -153,11 +154,41 @@ def path_excess(report: VerificationReport) -> NDArray[np.float64]:
     return np.where(r > 1.0, r, np.where(r >= -1.0, 1.0 + 1e-9, 0.0))
 
 
+def verify_flight(robot: Robot, scheme: str, q: ArrayLike, v: ArrayLike, tau: ArrayLike,
+                  h: ArrayLike, target: ArrayLike, tau_mid: ArrayLike | None = None,
+                  ) -> VerificationReport:
+    """Re-integrate a flight interval by interval on the free planar root model.
+
+    Args:
+        robot: The robot rooted at the hand that released.
+        scheme: Collocation scheme name.
+        q: Free-root knot configurations ``[x, z, angles]``, N x (nq + 2).
+        v: Free-root knot velocities, N x (nv + 2).
+        tau: Knot torques, N x nu [N m].
+        h: Steps, N - 1 [s].
+        target: Target bar relative to the release bar (x, z) [m].
+        tau_mid: Midpoint torques or ``None``.
+
+    Returns:
+        The report; ``hand_error`` is the free hand's distance from the target at
+        the end [m].
+    """
+    errors, _ = reintegrate_flight(robot, scheme, q, v, tau, h, tau_mid)
+    end = np.atleast_2d(np.asarray(q, dtype=float))[-1]
+    hand_error = float(np.linalg.norm(free_hand_xz(robot, end) - np.asarray(target, dtype=float)))
+    torques = np.vstack([np.atleast_2d(tau)] + ([np.atleast_2d(tau_mid)]
+                                                 if tau_mid is not None else []))
+    margin = float(np.min(np.asarray(robot.torque_limits)[None, :] - np.abs(torques)))
+    return VerificationReport(tuple(errors), float(max(errors, default=0.0)), hand_error, margin)
+
+
 def verify_trajectory(traj: Trajectory) -> list[VerificationReport]:
     """Re-run :func:`verify_phase` on every phase of a saved ``traj``.
 
     Phase p uses the source robot (from the trajectory's URDF and load options) rooted at the hand
-    that grips in that phase.
+    that grips in that phase. A flight phase (finite :attr:`Trajectory.flight_root`) is
+    re-integrated on the free planar root model (:func:`verify_flight`); the swing
+    before it ends in a release, not a catch, so its hand error is 0.
 
     Returns:
         One :class:`VerificationReport` per phase.
@@ -165,18 +196,28 @@ def verify_trajectory(traj: Trajectory) -> list[VerificationReport]:
     source = traj.robot()
     scheme = get_scheme(traj.scheme)
     boxed = _boxed_phases(traj)
+    root = traj.flight_root
+    fly = [bool(root.size) and bool(np.isfinite(root[traj.phase_slice(p), 0]).all())
+           for p in range(traj.n_phases)]
     reports = []
     for p in range(traj.n_phases):
         robot = rooted_at(source, traj.grip_hand[p])
         s = traj.phase_slice(p)
         grip, target = (int(i) for i in traj.phase_bars[p])
         mid = traj.tau_mid[s][:-1] if scheme.uses_midpoint else None
+        if fly[p]:
+            offset = traj.bars[target] - traj.bars[grip]
+            reports.append(verify_flight(robot, traj.scheme, np.hstack([root[s, :2], traj.q[s]]),
+                                         np.hstack([root[s, 2:4], traj.v[s]]), traj.tau[s],
+                                         np.diff(traj.time[s]), offset, mid))
+            continue
         # After a catch box on position the phase grips where the hand caught.
         grip_xz = (source.plane.to_plane(traj.frames[traj.grip_hand[p]][s][0])
                    if p - 1 in boxed else traj.bars[grip])
         rep = verify_phase(robot, traj.scheme, traj.q[s], traj.v[s], traj.tau[s],
                            np.diff(traj.time[s]), traj.bars[target] - grip_xz, mid)
-        if p in boxed:  # a catch box on position: the hand need not end on the bar
+        if p in boxed or (p + 1 < len(fly) and fly[p + 1]):
+            # a catch box on position (the hand need not end on the bar), or a release
             rep = replace(rep, hand_error=0.0)
         reports.append(rep)
     return reports

@@ -188,11 +188,19 @@ class PhaseReference:
 
     @classmethod
     def from_trajectory(cls, traj: Trajectory, p: int, robot: Robot) -> PhaseReference:
-        """Phase ``p`` of ``traj`` on ``robot`` (its rooting of that phase)."""
+        """Phase ``p`` of ``traj`` on ``robot`` (its rooting of that phase).
+
+        A flight phase is referenced on the floating robot
+        (:func:`~monkeybar_pin.tracking.flight_track.floating`), ``x = [q_f, v_f]``.
+        """
+        from monkeybar_pin.tracking.flight_track import flight_sampler, floating, kinds
+
         s = traj.phase_slice(p)
         t = traj.time[s]
         grip, target = (int(i) for i in traj.phase_bars[p])
-        return cls.fit(robot, t, lambda tk: np.concatenate(traj.sample(tk)[:3]),
+        fly = bool(traj.flight_root.size) and kinds(traj)[p] == "flight"
+        return cls.fit(floating(robot) if fly else robot, t, flight_sampler(traj, p) if fly
+                       else lambda tk: np.concatenate(traj.sample(tk)[:3]),
                        SCHEMES[traj.scheme].reference_degree,
                        traj.bars[target] - traj.bars[grip])
 
@@ -315,20 +323,30 @@ class TVLQRController:
                         gain_dt: float = 2e-3, rtol: float = 1e-8) -> TVLQRController:
         """The controller of given phase references (Riccati sweeps unless ``open_loop``).
 
+        A flight (a floating robot's reference) keeps the running weights but takes the
+        final weights of :data:`LOW_FINAL_WEIGHTS` (the catch from flight cannot be
+        corrected in its last milliseconds: the default final gains saturate the
+        motors), and its free root is weighted only through the catching hand.
+
         Raises:
             InvalidParameter: Weights of the wrong size, or a failed sweep.
         """
         weights = weights or TrackingWeights()
-        nx, nu = phases[0].robot.nq + phases[0].robot.nv, phases[0].robot.nu
-        Q, R, Qf = weights.matrices(nx, nu)
         grids, gains = [], []
-        for ref in phases:
+        for ref in phases:  # a flight's states are the floating robot's
+            nx, nu = ref.robot.nq + ref.robot.nv, ref.robot.nu
+            Q, R, Qf = weights.matrices(nx, nu)
+            hand = weights.hand
+            if ref.robot.grip_joint not in ref.robot.model.names:  # a flight (floating)
+                Qf, hand = LOW_FINAL_WEIGHTS.matrices(nx, nu)[2], LOW_FINAL_WEIGHTS.hand
+                root = [0, 1, ref.robot.nq, ref.robot.nq + 1]  # the released hand's x, z:
+                Q[root, root] = Qf[root, root] = 0.0          # through the catching hand
             if open_loop:
                 grid = np.array([0.0, ref.duration])
                 grids.append(grid)
                 gains.append(np.zeros((2, nu, nx)))
             else:
-                grid, K = _riccati(ref, Q, R, Qf, weights.hand, gain_dt, rtol)
+                grid, K = _riccati(ref, Q, R, Qf, hand, gain_dt, rtol)
                 grids.append(grid)
                 gains.append(K)
         return cls(tuple(phases), weights, tuple(grids), tuple(gains), open_loop)
@@ -356,8 +374,9 @@ class TVLQRController:
         if self.open_loop:
             return u_ff
         e = np.asarray(x, dtype=float) - x_ref
-        nq = self.phases[p].robot.nq
-        e[:nq] = wrap_angle(e[:nq])
+        robot = self.phases[p].robot
+        first = 0 if robot.grip_joint in robot.model.names else 2  # a flight's x, z: metres
+        e[first:robot.nq] = wrap_angle(e[first:robot.nq])
         return u_ff - self.gain(p, s) @ e
 
     def start_state(self, p: int = 0) -> NDArray[np.float64]:
