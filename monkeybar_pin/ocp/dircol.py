@@ -263,9 +263,9 @@ def phase_numbers(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> 
                       (given[0] / float(np.min(steps / total)),
                        given[1] / float(np.max(steps / total))))
         nlp.set_bounds(f"{prefix}/T", t_lo, t_hi, float(np.clip(total, t_lo, t_hi)))
-    term_numbers(nlp, spec, prefix)
     free = np.inf if spec.release else 0.0  # a release has no catch
     nlp.set_constraint_bounds(f"{prefix}/catch", -free, free)
+    term_numbers(nlp, spec, prefix)  # after: a catch box on position frees the catch
     if _clears(spec, tr):
         nlp.set_parameter(f"{prefix}/other_bars", np.asarray(spec.other_bars))
         nlp.set_constraint_bounds(f"{prefix}/clearance", tr.clearance**2, np.inf)
