@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -12,8 +14,10 @@ from monkeybar_pin.ocp.phase import (
     MAX_SPLIT,
     REFINE_SAFETY,
     PhaseResult,
+    refined_spec,
     remesh,
 )
+from monkeybar_pin.ocp.problem import Transcription
 from monkeybar_pin.ocp.planner import plan_traverse
 from monkeybar_pin.ocp.solve import SolveReport
 from monkeybar_pin.ocp.verify import VerificationReport
@@ -71,20 +75,39 @@ def test_needless_intervals_are_merged_far_from_any_split(robot) -> None:
     np.testing.assert_allclose(t2, ordinary.time)
 
 
+def test_spread_error_refines_uniformly_localised_error_where_it_is(robot) -> None:
+    """A uniform mesh with a tenth or more of its intervals above the split target gets
+    1.5 times its intervals and a step shrunk alike (uniform, no per-interval steps);
+    one with the error at a single interval is split there only; a phase refined
+    uniformly before stays uniform whatever its errors."""
+    tr = Transcription(dt_goal=0.05)
+    spread = _result(robot, [2e-3 if k % 4 == 0 else 1e-5 for k in range(20)])
+    new, warm = refined_spec(spread, TOL, tr)
+    assert (new.knots, new.steps) == (1 + int(np.ceil(1.5 * 20)), None)
+    assert new.dt_goal == pytest.approx(0.05 * 20 / 30)
+    assert len(warm.h) == new.knots - 1
+    local = _result(robot, [1e-5] * 9 + [5e-2] + [1e-5] * 10)
+    new, _ = refined_spec(local, TOL, tr)
+    assert new.steps is not None and new.dt_goal == 0.05
+    assert 21 < new.knots < 31 and np.sum(new.steps) == pytest.approx(20 * 0.05)
+    once = replace(local, spec=replace(local.spec, dt_goal=0.05 * 20 / 30))
+    new, _ = refined_spec(once, TOL, tr)
+    assert (new.knots, new.steps) == (31, None)
+
+
 @pytest.mark.slow
-def test_refinement_verifies_with_fewer_knots_than_uniform_splitting(robot) -> None:
+def test_refinement_of_a_spread_error_verifies(robot) -> None:
     """The paper's 1:2 robot needs refinement at its default knots (one swing-up
-    interval re-integrates at 0.13): the refined plan verifies below the tolerance in
-    at most two rounds, and adds knots only where the error was: each refined phase
-    has under three quarters of the knots of a uniform mesh at its finest step."""
+    interval re-integrates at 0.13, a third of them above the split target): the
+    refined plan verifies below the tolerance, each refined phase on a uniform mesh
+    (the swing-up's error is spread over the phase)."""
     heavy = edit_robot(robot, masses={"shoulder": 1.0, "hand1": 2.0, "hand2": 2.0})
     spec = TraverseSpec(heavy, BarLayout.equal(1.5, 3), mode="sequential")
     traj = plan_traverse(spec)
     assert traj.stats["success"] and traj.verification["max_state_error"] <= TOL
-    assert max(traj.stats["refinements"]) <= 2
-    assert max(traj.stats["refinements"]) >= 1
-    for p in range(traj.n_phases):
-        if traj.stats["refinements"][p]:
-            t = traj.time[traj.phase_slice(p)]
-            h = np.diff(t)
-            assert len(h) < 0.75 * (t[-1] - t[0]) / h.min()
+    assert 1 <= max(traj.stats["refinements"]) <= spec.refinements
+    for p, done in enumerate(traj.stats["refinements"]):
+        knots = spec.swing_up_knots if p == 0 else spec.swing_knots
+        for _ in range(done):  # the uniform rounds' knot counts
+            knots = 1 + int(np.ceil(1.5 * (knots - 1)))
+        assert int(np.count_nonzero(traj.phase == p)) == knots

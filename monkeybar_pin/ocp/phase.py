@@ -192,26 +192,59 @@ def remesh(result: PhaseResult, tolerance: float, nominal: NDArray[np.float64],
     return np.array(times), np.array(steps)
 
 
+SPREAD_FRACTION = 0.1
+"""A uniform mesh with at least this fraction of its intervals above the split target
+has its error spread over the phase, not at a few corners: it is refined uniformly
+(:data:`UNIFORM_FACTOR` times the intervals, the nominal step shrunk alike), as
+equidistributing such an error would refine nearly every interval anyway, and the
+mesh stays uniform (in later rounds too: a uniformly refined phase is refined
+uniformly until it verifies)."""
+UNIFORM_FACTOR = 1.5
+"""Interval factor of a uniform refinement (:data:`SPREAD_FRACTION`)."""
+
+
+def refined_spec(result: PhaseResult, tolerance: float, transcription: Transcription,
+                 ) -> tuple[PhaseSpec, WarmStart]:
+    """The phase of ``result`` on the mesh its re-integration errors ask for, and its guess.
+
+    A uniform mesh whose error is spread (:data:`SPREAD_FRACTION` of its intervals
+    above ``tolerance / REFINE_SAFETY``), or one refined uniformly before, gets
+    :data:`UNIFORM_FACTOR` times its intervals, the nominal step shrunk by the same
+    factor (the duration bounds stay); otherwise the mesh is refined where the
+    error is (:func:`remesh`). The guess is ``result`` resampled on the new knots.
+    """
+    spec = result.spec
+    assert result.verification is not None
+    errors = np.asarray(result.verification.interval_errors, dtype=float)
+    dt = spec.dt_goal or transcription.step
+    spread = np.mean(errors > tolerance / REFINE_SAFETY) >= SPREAD_FRACTION
+    once = dt <= transcription.step / UNIFORM_FACTOR * (1 + 1e-9)  # refined uniformly before
+    if spec.steps is None and (spread or once):
+        intervals = int(np.ceil(UNIFORM_FACTOR * (spec.knots - 1)))
+        new = replace(spec, knots=intervals + 1, dt_goal=dt * (spec.knots - 1) / intervals)
+        return new, resample(result, intervals + 1)
+    times, steps = remesh(result, tolerance, nominal_steps(spec, transcription))
+    return (replace(spec, knots=len(times), steps=tuple(steps), dt_goal=dt),
+            resample(result, times))
+
+
 def refine(result: PhaseResult, transcription: Transcription = Transcription(),
            solver: SolverOptions = SolverOptions(), factor: float = 1.5,
            tolerance: float | None = None) -> PhaseResult:
     """Re-plan a phase on a finer mesh, warm-started from it.
 
-    With ``tolerance`` [rad, rad/s] the mesh is refined where the re-integration
-    error is (:func:`remesh`: intervals split by their own error, needless ones
-    merged; the phase's duration bounds stay). Without it every interval is
-    split: ``factor`` times as many,
-    the nominal step shrunk by the same factor. The previous solution, resampled,
-    keeps the solver in the same local optimum. The returned report also counts
-    the solves that produced ``result``.
+    With ``tolerance`` [rad, rad/s] the mesh is refined as its re-integration
+    errors ask (:func:`refined_spec`: uniformly where the error is spread, else
+    intervals split by their own error and needless ones merged; the phase's
+    duration bounds stay). Without it every interval is split: ``factor`` times
+    as many, the nominal step shrunk by the same factor. The previous solution,
+    resampled, keeps the solver in the same local optimum. The returned report
+    also counts the solves that produced ``result``.
     """
     transcription = resolved(transcription, result.spec.robot)
     spec = result.spec
     if tolerance is not None and result.verification is not None:
-        times, steps = remesh(result, tolerance, nominal_steps(spec, transcription))
-        new = replace(spec, knots=len(times), steps=tuple(steps),
-                      dt_goal=spec.dt_goal or transcription.step)
-        warm = resample(result, times)
+        new, warm = refined_spec(result, tolerance, transcription)
     else:
         intervals = int(np.ceil(factor * (spec.knots - 1)))
         dt = (spec.dt_goal or transcription.step) * (spec.knots - 1) / intervals

@@ -17,10 +17,9 @@ import numpy as np
 
 from monkeybar_pin.errors import InvalidParameter, PlanningFailed
 from monkeybar_pin.ocp.assemble import assemble
-from monkeybar_pin.ocp.dircol import nominal_steps
 from monkeybar_pin.ocp.graph import PhaseGraph, TraverseSpec, build_graph, build_traverse
 from monkeybar_pin.ocp.guess import WarmStart
-from monkeybar_pin.ocp.phase import PhaseResult, remesh, resample, result_from
+from monkeybar_pin.ocp.phase import PhaseResult, refined_spec, result_from
 from monkeybar_pin.ocp.sequential import (
     Progress,
     needs_refinement,
@@ -97,17 +96,12 @@ def _refine_graph(spec: TraverseSpec, results: list[PhaseResult], stats: PlanSta
         steps: list[tuple[float, ...] | None] = []
         warm: list[WarmStart] = []
         for r in results:
-            dt = r.spec.dt_goal or tr.step
-            if needs_refinement(spec, r):
-                times, nominal = remesh(r, spec.max_state_error, nominal_steps(r.spec, tr))
-                knots.append(len(times))
-                steps.append(tuple(nominal))
-                warm.append(resample(r, times))
-            else:
-                knots.append(r.spec.knots)
-                steps.append(r.spec.steps)
-                warm.append(r.warm_start())
-            dts.append(dt)
+            ph, guess = (refined_spec(r, spec.max_state_error, tr) if needs_refinement(spec, r)
+                         else (r.spec, r.warm_start()))
+            knots.append(ph.knots)
+            steps.append(ph.steps)
+            warm.append(guess)
+            dts.append(ph.dt_goal or tr.step)
         if progress is not None:
             changed = [f"phase {p} {r.spec.knots} -> {n} knots" for p, (r, n)
                        in enumerate(zip(results, knots, strict=True)) if r.spec.knots != n]
