@@ -208,20 +208,18 @@ def test_impact_catch_stops_the_hand_and_loses_energy(ricmonk) -> None:
             assert kin == pytest.approx(after, abs=1e-9)
 
 
-@pytest.mark.slow
-def test_ricmonk_ladder_traverse_from_dead_hang_is_verified_or_refused() -> None:
-    """The published setting (``scenarios/ricmonk.toml``): from dead hang over 5 bars
-    0.34 m apart. Verified or refused: either every catch is on its bar, the
-    re-integrated error within the tolerance, torques within 6 N m, speeds within
-    12 rad/s and the joint limits held; or the plan is refused because it does not
-    verify, with the unverified plan attached and above the tolerance (since the
-    error-driven refinement its swing-up is refused at about 2e-2; open in the zoo
-    report). It is never a success above the tolerance."""
-    from monkeybar_pin import load_scenario
-
-    spec = load_scenario(Path(__file__).resolve().parents[1] / "scenarios" / "ricmonk.toml")
-    assert len(spec.layout) == 5 and spec.start == "dead_hang"
-    assert spec.transcription.joint_limits and spec.transcription.max_speed == 12.0
+def test_ricmonk_swing_from_physical_data_only_is_verified_or_refused(ricmonk) -> None:
+    """One swing along RicMonk's ladder (two bars held, the next 0.34 m on) with its
+    physical data only: 6 N m, 12 rad/s and its joint limits, the step, scheme and
+    weights from its own scales (Lobatto: its light arm's fastest motion is under
+    four 20 ms steps). Verified or refused: either the catch is on the bar, the
+    re-integrated error within the tolerance, torques, speeds and joint limits held;
+    or the plan is refused because it does not verify, with the unverified plan
+    attached. Never a success above the tolerance. (The 5-bar traverse from dead
+    hang is ``scripts/benchmark_ricmonk.py``'s.)"""
+    tr = Transcription(joint_limits=True, max_speed=12.0)
+    spec = TraverseSpec(ricmonk, BarLayout.equal(0.34, 3), start="two_bars", transcription=tr)
+    assert spec.transcription.scheme == "lobatto5" and spec.transcription.dt_goal == 0.02
     try:
         traj = plan_traverse(spec)
     except PlanningFailed as err:
@@ -230,8 +228,15 @@ def test_ricmonk_ladder_traverse_from_dead_hang_is_verified_or_refused() -> None
         assert not err.trajectory.stats["success"] and not ver["verified"]
         assert ver["max_state_error"] > ver["tolerance"] == spec.max_state_error
         return
-    assert traj.n_phases == 4
+    assert traj.n_phases == 1
     assert traj.stats["success"] and traj.verification["max_state_error"] <= 1e-3
     assert traj.verification["max_hand_error"] < 1e-6
     assert np.abs(traj.tau).max() <= 6.0 + 1e-6 and np.abs(traj.v).max() <= 12.0 + 1e-6
     assert joint_limit_excess(spec, traj.q, traj.phase) <= 1e-6
+    # ...at the scheme's interior nodes too, not only at the knots
+    nq = ricmonk.nq
+    inner = traj.stages[:-1]
+    assert inner.shape[1] == 3 and np.isfinite(inner).all()
+    assert joint_limit_excess(spec, inner[:, :, :nq].reshape(-1, nq),
+                              np.zeros(3 * len(inner), int)) <= 1e-6
+    assert np.abs(inner[:, :, nq:2 * nq]).max() <= 12.0 + 1e-6

@@ -20,7 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 from monkeybar_pin._fields import check_types
 from monkeybar_pin.errors import InvalidParameter, UnreachableBar
 from monkeybar_pin.ocp.nlp import NLP
-from monkeybar_pin.ocp.phase_bounds import state_bounds, torque_bounds
+from monkeybar_pin.ocp.phase_bounds import limit_bounds, state_bounds, torque_bounds
 from monkeybar_pin.ocp.problem import Transcription
 from monkeybar_pin.ocp.schemes import Scheme, get_scheme
 from monkeybar_pin.ocp.term_nlp import add_terms, step_bounds, term_numbers, terms_structure
@@ -242,6 +242,9 @@ def phase_numbers(nlp: NLP, spec: PhaseSpec, tr: Transcription, prefix: str) -> 
     nlp.set_parameter(f"{prefix}/steps", steps)
     nlp.set_parameter(f"{prefix}/weights", wv.values())
     nlp.set_bounds(f"{prefix}/x", *state_bounds(spec, tr))
+    lb, ub = limit_bounds(robot, tr)  # the limits hold at a scheme's interior nodes too
+    for i in range(len(get_scheme(tr.scheme_name).interior)):
+        nlp.set_bounds(f"{prefix}/z{i}", lb, ub)
     limits = torque_bounds(np.asarray(robot.torque_limits, dtype=float))
     nlp.set_bounds(f"{prefix}/u", -limits, limits, 0.0)
     if get_scheme(tr.scheme_name).uses_midpoint:

@@ -35,18 +35,30 @@ def speed_limits(robot: Robot, tr: Transcription) -> NDArray[np.float64]:
     return speed
 
 
+def limit_bounds(robot: Robot, tr: Transcription,
+                 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Bounds of one state ``[q, v]`` from the limits alone: joint ranges, speeds.
+
+    They hold at every node of the motion (knots and a scheme's interior nodes).
+    """
+    nq, nv = robot.nq, robot.nv
+    lb = np.full(nq + nv, -np.inf)
+    ub = np.full(nq + nv, np.inf)
+    if tr.joint_limits:  # where the URDF gives a range (lower = upper = 0 means none)
+        lower, upper = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
+        lb[:nq] = np.where(lower < upper, lower, -np.inf)
+        ub[:nq] = np.where(lower < upper, upper, np.inf)
+    speed = speed_limits(robot, tr)
+    lb[nq:], ub[nq:] = -speed, speed
+    return lb, ub
+
+
 def state_bounds(spec: Any, tr: Transcription) -> tuple[NDArray[np.float64], ...]:
     """Bounds and guess of the knot states: joint limits, fixed start, rest at the end."""
     robot, n = spec.robot, spec.knots
     nq, nv = robot.nq, robot.nv
-    lbx = np.full((n, nq + nv), -np.inf)
-    ubx = np.full((n, nq + nv), np.inf)
-    if tr.joint_limits:  # where the URDF gives a range (lower = upper = 0 means none)
-        lower, upper = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
-        lbx[:, :nq] = np.where(lower < upper, lower, -np.inf)
-        ubx[:, :nq] = np.where(lower < upper, upper, np.inf)
-    speed = speed_limits(robot, tr)
-    lbx[:, nq:], ubx[:, nq:] = -speed, speed
+    lb, ub = limit_bounds(robot, tr)
+    lbx, ubx = np.tile(lb, (n, 1)), np.tile(ub, (n, 1))
     guess_x = np.zeros((n, nq + nv))
     if spec.start is not None:
         x0 = np.concatenate(spec.start)
