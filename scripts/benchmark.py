@@ -129,11 +129,14 @@ def traverse_case(robot: Robot, bars: int, scheme: str, mode: str, catch: str,
 
 
 KNOT_VARIANTS: dict[str, dict[str, Any]] = {
-    "hermite_simpson": {"refinements": 0},
+    "hermite_simpson": {"refinements": 0, "retry_budget": 0.0},
     "hermite_simpson + refinement": {},
-    "lobatto5": {"refinements": 0, "transcription": Transcription(scheme="lobatto5")},
+    "lobatto5": {"refinements": 0, "retry_budget": 0.0,
+                 "transcription": Transcription(scheme="lobatto5")},
 }
-"""Planner settings compared at the paper's knots (graph mode, rest catches)."""
+"""Planner settings compared at the paper's knots (graph mode, rest catches). The rows
+without refinement keep the paper's knots: no retry ladder either, whose wider
+horizons would look for a verified plan on more knots."""
 
 
 def _plan_or_unverified(spec: TraverseSpec) -> Trajectory:
