@@ -69,7 +69,7 @@ def test_a_small_robot_skips_a_bar() -> None:
     verified, and it is the cheaper of the two routes (one long swing-up, or a swing-up
     and a swing)."""
     field = _scaled(SMALL, ((0, 0), (0.45, 0.05), (0.9, 0.0)))
-    spec, cache = _spec(SMALL), PrimitiveCache()
+    spec, cache = _spec(SMALL, retry_budget=0.0), PrimitiveCache()  # first rungs only
     planned = plan_route(field, spec, cache=cache)
     assert planned.trajectory.verification["max_state_error"] <= 1e-3
     arr, other = field.array, {(0, 2): (0, 1, 2), (0, 1, 2): (0, 2)}[planned.route.bars]
