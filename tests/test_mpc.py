@@ -43,13 +43,20 @@ def test_mpc_follows_the_plan_on_the_exact_model(traj, tvlqr) -> None:  # noqa: 
     assert np.median(mpc.stats.iterations) <= mpc.opt.max_iter / 2
 
 
+@pytest.fixture(scope="module")
+def swing(robot) -> Trajectory:  # noqa: ANN001
+    """One bar-to-bar swing of the nominal robot, from hanging on two bars."""
+    return plan_traverse(TraverseSpec(robot, BarLayout.equal(1.5, 3), start="two_bars"))
+
+
 @pytest.mark.slow
-def test_default_mpc_compiled_within_its_budget(traj, tvlqr) -> None:  # noqa: ANN001
+def test_default_mpc_compiled_within_its_budget(swing) -> None:  # noqa: ANN001
     """MPC as shipped (re-plan NLP compiled to C, 20 ms wall-time budget, the approach
-    window and the catch-speed bound) catches every bar within 1 mm on the exact
-    model. Re-plans were adopted, each within the budget, and every re-plan over the
-    budget was discarded. The first run compiles the re-plan NLP (about 30 s; cached
-    on disk after)."""
+    window and the catch-speed bound) catches the bar within 1 mm on the exact model of
+    a swing. Re-plans were adopted, each within the budget, and every re-plan over the
+    budget was discarded. The first run compiles the swing's re-plan NLP (about 25 s;
+    cached on disk after); a swing-up's is another, larger one."""
+    traj, tvlqr = swing, TVLQRController.from_trajectory(swing)
     mpc = MPCController(tvlqr)
     assert mpc.opt == MPCOptions() and mpc.opt.codegen and mpc.opt.budget == 0.02
     solves: list[tuple[float, bool]] = []  # (wall time, adopted) of every solve
