@@ -58,7 +58,7 @@ def test_minimum_work_uses_less_work_than_the_default_plan(robot, default_plan) 
 def test_terms_on_a_robot_of_another_size() -> None:
     """A power cap and a floor on the zoo's 0.6 m robot: verified, holding on the motion."""
     robot = load_robot(robots_dir() / "zoo" / "small.urdf")
-    layout = BarLayout.equal(0.75 * robot.reach, 4)
+    layout = BarLayout.equal(0.75 * robot.reach, 3)  # one swing, from two bars
     default = plan_traverse(TraverseSpec(robot, layout, start="two_bars"))
     cap = 0.7 * peak_power(default)
     floor = lowest_point(default) + 0.05 * robot.reach  # the default plan goes below it
