@@ -283,6 +283,8 @@ def markdown(rows: list[dict[str, Any]], replan: dict[str, Any], profile: str,
         "per interval,",
         "the same knots and torque variables, started from the Hermite-Simpson plan).", "",
         *knot_table(knots), "",
+        "RicMonk's cost per IPOPT iteration and where its planning time goes: "
+        "[ricmonk_performance.md](ricmonk_performance.md).", "",
         "## Hot spots (cached 6-bar graph plan, cProfile, own time)", "", "```", profile, "```",
         "", "## Rerun", "", "```bash", "python scripts/benchmark.py --codegen --markdown "
         "docs/performance.md --check  # full", "python scripts/benchmark.py --quick          "
