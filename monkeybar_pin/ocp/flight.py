@@ -30,7 +30,7 @@ from monkeybar_pin.ocp.flight_verify import free_actuation, gravity
 from monkeybar_pin.ocp.nlp import NLP
 from monkeybar_pin.ocp.phase_bounds import torque_bounds
 from monkeybar_pin.ocp.problem import Transcription
-from monkeybar_pin.ocp.schemes import Scheme, get_scheme
+from monkeybar_pin.ocp.schemes import Scheme, effort_of, get_scheme
 from monkeybar_pin.ocp.verify import VerificationReport, verify_flight
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.parametric import (
@@ -257,10 +257,7 @@ class FlightResult:
     @property
     def effort(self) -> float:
         """Integral of tau^2 dt by the scheme's quadrature [N^2 m^2 s]."""
-        sq = np.sum(self.tau**2, axis=1)
-        if self.tau_mid is not None:
-            return float(np.sum(self.h / 6 * (sq[:-1] + 4 * np.sum(self.tau_mid**2, 1) + sq[1:])))
-        return float(np.sum(self.h / 2 * (sq[:-1] + sq[1:])))
+        return effort_of(self.tau, self.tau_mid, self.h)
 
 
 def extract_flight(nlp: NLP, block: FlightBlock, w: NDArray[np.float64]) -> dict[str, Any]:

@@ -21,7 +21,7 @@ from monkeybar_pin.ocp.guess import WarmStart, seed_guess, warm_guess
 from monkeybar_pin.ocp.nlp import NLP, Templates
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
 from monkeybar_pin.ocp.scales import resolved
-from monkeybar_pin.ocp.schemes import cubic_hermite, get_scheme
+from monkeybar_pin.ocp.schemes import cubic_hermite, effort_of, get_scheme
 from monkeybar_pin.ocp.solve import SolveReport, solve_nlp
 from monkeybar_pin.ocp.verify import (
     VerificationReport,
@@ -73,10 +73,7 @@ class PhaseResult:
     @property
     def effort(self) -> float:
         """Integral of tau^2 dt by the scheme's quadrature [N^2 m^2 s]."""
-        sq = np.sum(self.tau**2, axis=1)
-        if self.tau_mid is not None:
-            return float(np.sum(self.h / 6 * (sq[:-1] + 4 * np.sum(self.tau_mid**2, 1) + sq[1:])))
-        return float(np.sum(self.h / 2 * (sq[:-1] + sq[1:])))
+        return effort_of(self.tau, self.tau_mid, self.h)
 
     def warm_start(self) -> WarmStart:
         """This solution as the initial guess of a solve with the same knots."""

@@ -321,3 +321,20 @@ def get_scheme(name: str) -> Scheme:
         InvalidParameter: For an unknown name.
     """
     return lookup(SCHEMES, name, "collocation scheme", sorted(SCHEMES))
+
+
+def effort_of(tau: NDArray[np.float64], tau_mid: NDArray[np.float64] | None,
+              h: NDArray[np.float64]) -> float:
+    """Integral of |tau|^2 dt over a phase [N^2 m^2 s].
+
+    Simpson's rule with the midpoint torques (Hermite-Simpson), else the trapezoidal rule.
+
+    Args:
+        tau: Knot torques, N x nu [N m].
+        tau_mid: Midpoint torques, (N - 1) x nu [N m], or ``None``.
+        h: Interval durations, N - 1 [s].
+    """
+    sq = np.sum(tau**2, axis=1)
+    if tau_mid is not None:
+        return float(np.sum(h / 6 * (sq[:-1] + 4 * np.sum(tau_mid**2, 1) + sq[1:])))
+    return float(np.sum(h / 2 * (sq[:-1] + sq[1:])))
