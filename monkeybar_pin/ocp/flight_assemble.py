@@ -18,11 +18,12 @@ from numpy.typing import NDArray
 
 from monkeybar_pin.ocp.assemble import _path_verdict, _world_frames, role_frames
 from monkeybar_pin.ocp.flight_unit import FlightPlan
+from monkeybar_pin.ocp.flight_verify import grip_forces
 from monkeybar_pin.ocp.graph import TraverseSpec
 from monkeybar_pin.ocp.stats import PlanStats, SeedStats
 from monkeybar_pin.ocp.trajectory import Trajectory
-from monkeybar_pin.ocp.verify import judge
-from monkeybar_pin.robot.rerooting import RootSwap
+from monkeybar_pin.ocp.verify import judge, reintegrated_samples
+from monkeybar_pin.robot.rerooting import RootSwap, reroot, rooted_at
 
 
 def phase_kinds(traj: Trajectory) -> tuple[str, ...]:
@@ -123,7 +124,6 @@ def assemble_flight(spec: TraverseSpec, plan: FlightPlan, wall_time: float,
     """
     source = spec.robot
     bars = spec.layout.array
-    from monkeybar_pin.robot.rerooting import reroot
 
     back = RootSwap.between(source, reroot(source)).inverse()
     names = list(dict.fromkeys(role_frames(source).values()))
@@ -184,9 +184,6 @@ def release_tension(traj: Trajectory) -> float:
     """
     import pinocchio as pin
 
-    from monkeybar_pin.ocp.flight_verify import grip_forces
-    from monkeybar_pin.ocp.verify import reintegrated_samples
-    from monkeybar_pin.robot.rerooting import rooted_at
 
     kinds = phase_kinds(traj)
     source = traj.robot()

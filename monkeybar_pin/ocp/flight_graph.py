@@ -32,7 +32,7 @@ from monkeybar_pin.ocp.flight_unit import (
     link_release,
 )
 from monkeybar_pin.ocp.graph import TraverseSpec
-from monkeybar_pin.ocp.guess import warm_guess
+from monkeybar_pin.ocp.guess import WarmStart, warm_guess
 from monkeybar_pin.ocp.nlp import NLP
 from monkeybar_pin.ocp.phase import result_from
 from monkeybar_pin.ocp.problem import SolverOptions
@@ -101,7 +101,6 @@ def _blocks(spec: TraverseSpec, plan: FlightPlan, edges: tuple[CatchEdge, CatchE
 
 
 def _warm(res: Any) -> Any:
-    from monkeybar_pin.ocp.guess import WarmStart
 
     return WarmStart(np.hstack([res.q, res.v]), res.tau, res.tau_mid, res.h, res.a, res.stages)
 

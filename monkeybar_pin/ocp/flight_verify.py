@@ -13,6 +13,7 @@ from numpy.typing import ArrayLike, NDArray
 from monkeybar_pin.ocp.schemes import get_scheme
 from monkeybar_pin.robot.dynamics import free_root_model
 from monkeybar_pin.robot.model import Robot
+from monkeybar_pin.robot.urdf import parse_urdf
 
 
 def free_actuation(robot: Robot) -> NDArray[np.float64]:
@@ -132,8 +133,6 @@ def grip_forces(robot: Robot, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> NDArr
 
 def next_link(robot: Robot) -> str:
     """The link after the grip's link: its frame sits on the second chain joint."""
-    from monkeybar_pin.robot.urdf import parse_urdf
-
     return parse_urdf(robot.urdf).joints[robot.chain_joints[1]].child
 
 

@@ -23,7 +23,20 @@ from monkeybar_pin.ocp.schemes import get_scheme
 from monkeybar_pin.ocp.term_nlp import term_function
 from monkeybar_pin.ocp.terms import CATCH_KINDS, CONSTRAINT_KINDS, Term, grip_terms
 from monkeybar_pin.robot.model import Robot
+from monkeybar_pin.robot.parametric import link_parameters
 
+
+def phase_arrays(q: ArrayLike, v: ArrayLike, tau: ArrayLike, h: ArrayLike,
+                 tau_mid: ArrayLike | None) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                                     NDArray[np.float64], NDArray[np.float64],
+                                                     NDArray[np.float64] | None]:
+    """A phase's knot arrays as float arrays.
+
+    ``q``, ``v``, ``tau`` and ``tau_mid`` 2-D (one row per knot or interval), ``h`` 1-D.
+    """
+    q, v, tau = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (q, v, tau))
+    um = None if tau_mid is None else np.atleast_2d(np.asarray(tau_mid, dtype=float))
+    return q, v, tau, np.asarray(h, dtype=float).ravel(), um
 
 def _rhs(robot: Robot, data: pin.Data, tau_of_s):  # noqa: ANN001, ANN202
     nq = robot.nq
@@ -122,9 +135,7 @@ def _samples(robot: Robot, scheme: str, q: ArrayLike, v: ArrayLike, tau: ArrayLi
     from scipy.integrate import solve_ivp
 
     sch = get_scheme(scheme)
-    q, v, tau = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (q, v, tau))
-    h = np.asarray(h, dtype=float).ravel()
-    um = None if tau_mid is None else np.atleast_2d(np.asarray(tau_mid, dtype=float))
+    q, v, tau, h, um = phase_arrays(q, v, tau, h, tau_mid)
     data = robot.model.createData()
     x = np.hstack([q, v])
     nq = robot.nq
@@ -191,8 +202,6 @@ def _violations(spec: Any, terms: Sequence[Term], samples: tuple[NDArray[np.floa
     first; ``signed`` keeps the
     distances inside the bounds as negative numbers.
     """
-    from monkeybar_pin.robot.parametric import link_parameters
-
     t, qs, vs, us, hs = samples[:5]
     bars = np.asarray(spec.bars, dtype=float).reshape(len(spec.bars), 2)
     fixed = [link_parameters(spec.robot), np.asarray(spec.origin, dtype=float), bars,

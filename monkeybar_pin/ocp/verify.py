@@ -24,6 +24,7 @@ from monkeybar_pin.ocp.path_check import (  # noqa: F401 - re-exported
     catch_offset,
     hand_target,
     path_ratios,
+    phase_arrays,
     reintegrated_samples,
     verify_path,
 )
@@ -102,9 +103,7 @@ def verify_phase(robot: Robot, scheme: str, q: ArrayLike, v: ArrayLike, tau: Arr
     from scipy.integrate import solve_ivp  # 0.4 s to import: loaded on first use
 
     sch = get_scheme(scheme)
-    q, v, tau = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (q, v, tau))
-    h = np.asarray(h, dtype=float).ravel()
-    um = None if tau_mid is None else np.atleast_2d(np.asarray(tau_mid, dtype=float))
+    q, v, tau, h, um = phase_arrays(q, v, tau, h, tau_mid)
     data = robot.model.createData()
     x = np.hstack([q, v])
     errors = []
