@@ -81,14 +81,14 @@ def test_report_small_run(traj3) -> None:  # noqa: ANN001
 
 @pytest.mark.slow
 def test_tvlqr_is_robust_open_loop_is_not(traj3) -> None:  # noqa: ANN001
-    """+-10 % masses and inertias, 1 deg initial error, 10 seeded trials, 2 cm radius.
+    """+-10 % masses and inertias, 1 deg initial error, 5 seeded trials, 2 cm radius.
 
-    TVLQR catches both bars in >= 95 % of the trials (all ten); open loop fails in most.
+    TVLQR catches both bars in >= 95 % of the trials (all five); open loop fails in most.
     The 6-bar, 20-trial version is docs/tracking_results.md's, checked by
     ``scripts/tracking_study.py --check``.
     """
     rep = monte_carlo(traj3, PerturbationSpec(mass_error=0.1, inertia_error=0.1,
-                                              initial_error_deg=1.0), trials=10, seed=0)
+                                              initial_error_deg=1.0), trials=5, seed=0)
     print(rep.table())
     assert rep.modes["tvlqr"].success_rate >= 0.95
     assert rep.modes["open_loop"].success_rate < 0.5

@@ -92,12 +92,12 @@ def test_track_robustness_command(traj, tmp_path, capsys) -> None:  # noqa: ANN0
 def test_track_filter_command(traj, tmp_path) -> None:  # noqa: ANN001
     """monkeybar track --filter under 0.2 rad/s + 1 deg sensor noise on the exact model:
     TVLQR behind the angle-only EKF with the noise weights catches more bars than with
-    the raw measurement fed to the default gains."""
+    the raw measurement fed to the default gains, both sampled every 5 ms."""
     path = tmp_path / "plan.npz"
     traj.save(path)
     noisy = ["--velocity-noise", "0.2", "--angle-noise-deg", "1", "--noise-dt", "0.005",
              "--mass-error", "0", "--inertia-error", "0", "--initial-error-deg", "0",
-             "--trials", "2", "--quiet"]
+             "--trials", "2", "--controller", "tvlqr", "--control-dt", "0.005", "--quiet"]
     rates = {}
     for flag in ([], ["--filter"]):
         out = tmp_path / ("filtered" if flag else "raw")

@@ -14,6 +14,7 @@ from monkeybar_pin.design.sweep import SweepSpec
 from monkeybar_pin.design.sweep_file import load_sweep
 from monkeybar_pin.design.table import read_results
 from monkeybar_pin.errors import InvalidParameter, LinkNotFound
+from monkeybar_pin.ocp import solve as solve_mod
 from monkeybar_pin.ocp.graph import TraverseSpec
 from monkeybar_pin.ocp.layout import BarLayout
 from monkeybar_pin.ocp.trajectory import Trajectory
@@ -40,8 +41,9 @@ def _spec() -> SweepSpec:
 
 @pytest.fixture(scope="module")
 def serial(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[dict]]:
-    """The 2 x 2 sweep run serially in this process."""
+    """The 2 x 2 sweep run serially in this process, with no solver built before it."""
     out = tmp_path_factory.mktemp("serial")
+    solve_mod._SOLVERS.clear()  # whatever ran before in this process
     return out, sweep(_spec(), out, progress=False)
 
 

@@ -71,13 +71,14 @@ def test_terms_on_a_robot_of_another_size() -> None:
 
 @pytest.mark.slow
 def test_a_post_is_not_crossed_by_any_link(robot) -> None:
-    """A post below the middle of the swing from bar 1 to bar 2, kept clear by points
-    0.1 m apart on the 1 m links with a 0.1 m margin (so no link can slip through)."""
+    """A post below the middle of the swing from bar 1 to bar 2 (started from two bars),
+    kept clear by points 0.1 m apart on the 1 m links with a 0.1 m margin (so no link
+    can slip through)."""
     post = ((2.25, -2.5), (2.25, -1.6))
     layout = BarLayout.equal(1.5, 3)
-    default = plan_traverse(TraverseSpec(robot, layout))
+    default = plan_traverse(TraverseSpec(robot, layout, start="two_bars"))
     assert min_segment_distance(default, *post) == 0.0  # the default plan crosses it
     wall = bt.obstacle_segment(*post, margin=0.1, samples=11, between=2)
-    plan = plan_traverse(TraverseSpec(robot, layout, terms=(wall,)))
+    plan = plan_traverse(TraverseSpec(robot, layout, start="two_bars", terms=(wall,)))
     assert plan.stats["success"] and plan.verification["path_verified"]
     assert min_segment_distance(plan, *post) > 0.0
