@@ -18,15 +18,15 @@ from monkeybar_pin.errors import (
     UnreachableBar,
 )
 from monkeybar_pin.io.scenario import load_scenario
-from monkeybar_pin.ocp.dircol import PhaseSpec
-from monkeybar_pin.ocp.edges import ImpactCatch, RestCatch
-from monkeybar_pin.ocp.graph import TraverseSpec, build_graph, build_traverse
-from monkeybar_pin.ocp.layout import BarLayout
-from monkeybar_pin.ocp.phase import PhaseResult, solve_phase
-from monkeybar_pin.ocp.planner import plan_traverse
-from monkeybar_pin.ocp.problem import CostWeights, SolverOptions, Transcription
-from monkeybar_pin.ocp.trajectory import Trajectory
-from monkeybar_pin.ocp.verify import VerificationReport, verify_phase, verify_trajectory
+from monkeybar_pin.ocp.planning.graph import TraverseSpec, build_graph, build_traverse
+from monkeybar_pin.ocp.planning.layout import BarLayout
+from monkeybar_pin.ocp.planning.phase import PhaseResult, solve_phase
+from monkeybar_pin.ocp.planning.planner import plan_traverse
+from monkeybar_pin.ocp.result.trajectory import Trajectory
+from monkeybar_pin.ocp.result.verify import VerificationReport, verify_phase, verify_trajectory
+from monkeybar_pin.ocp.transcription.dircol import PhaseSpec
+from monkeybar_pin.ocp.transcription.edges import ImpactCatch, RestCatch
+from monkeybar_pin.ocp.transcription.problem import CostWeights, SolverOptions, Transcription
 from monkeybar_pin.robot.editing import edit_robot, edit_urdf
 from monkeybar_pin.robot.model import (
     Robot,

@@ -30,20 +30,20 @@ from typing import Any
 
 import numpy as np
 from paper.cases import traverse_cases  # scripts/paper, next to this script
-
-from monkeybar_pin.ocp import solve as solve_mod
-from monkeybar_pin.ocp.dircol import PhaseSpec
-from monkeybar_pin.ocp.guess import goal_configuration
-from monkeybar_pin.ocp.layout import BarLayout
-from monkeybar_pin.robot.model import Robot, nominal_robot
-from monkeybar_pin.ocp.phase import solve_phase
-from monkeybar_pin.ocp.graph import TraverseSpec
-from monkeybar_pin.ocp.planner import plan_traverse
-from monkeybar_pin.ocp.problem import SolverOptions, Transcription
-from monkeybar_pin.ocp.trajectory import Trajectory
-from monkeybar_pin.ocp.verify import DEFAULT_TOLERANCE
-from monkeybar_pin.errors import PlanningFailed
 from study_checks import Claim, count_claim, guard_line, verdict  # scripts/, next to this one
+
+from monkeybar_pin.errors import PlanningFailed
+from monkeybar_pin.ocp.planning.graph import TraverseSpec
+from monkeybar_pin.ocp.planning.guess import goal_configuration
+from monkeybar_pin.ocp.planning.layout import BarLayout
+from monkeybar_pin.ocp.planning.phase import solve_phase
+from monkeybar_pin.ocp.planning.planner import plan_traverse
+from monkeybar_pin.ocp.result.trajectory import Trajectory
+from monkeybar_pin.ocp.result.verify import DEFAULT_TOLERANCE
+from monkeybar_pin.ocp.transcription import solve as solve_mod
+from monkeybar_pin.ocp.transcription.dircol import PhaseSpec
+from monkeybar_pin.ocp.transcription.problem import SolverOptions, Transcription
+from monkeybar_pin.robot.model import Robot, nominal_robot
 
 LOAD_AT_START = os.getloadavg()[0]
 """The machine's one-minute load average when the benchmark started."""

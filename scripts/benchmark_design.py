@@ -36,13 +36,13 @@ from study_checks import Claim, count_claim, guard_line, verdict
 
 from monkeybar_pin.design.runner import run_sweep
 from monkeybar_pin.design.sweep import SweepSpec
-from monkeybar_pin.ocp import phase as phase_mod
-from monkeybar_pin.ocp import planner as planner_mod
-from monkeybar_pin.ocp import sequential as sequential_mod
-from monkeybar_pin.ocp import solve as solve_mod
-from monkeybar_pin.ocp.graph import TraverseSpec
-from monkeybar_pin.ocp.layout import BarLayout
-from monkeybar_pin.ocp.planner import plan_traverse
+from monkeybar_pin.ocp.planning import phase as phase_mod
+from monkeybar_pin.ocp.planning import planner as planner_mod
+from monkeybar_pin.ocp.planning import sequential as sequential_mod
+from monkeybar_pin.ocp.planning.graph import TraverseSpec
+from monkeybar_pin.ocp.planning.layout import BarLayout
+from monkeybar_pin.ocp.planning.planner import plan_traverse
+from monkeybar_pin.ocp.transcription import solve as solve_mod
 from monkeybar_pin.robot import parametric as parametric_mod
 from monkeybar_pin.robot.editing import edit_robot
 from monkeybar_pin.robot.model import nominal_robot

@@ -42,11 +42,11 @@ def per_iteration(knots: int, iterations: int, repeats: int = 3) -> dict[str, ob
     """The cost of one IPOPT iteration on RicMonk's swing-up phase (physical data only)."""
     from monkeybar_pin import ricmonk_robot
     from monkeybar_pin.errors import PlanningFailed
-    from monkeybar_pin.ocp.graph import TraverseSpec, build_graph
-    from monkeybar_pin.ocp.guess import seed_guess
-    from monkeybar_pin.ocp.phase import build_phase
-    from monkeybar_pin.ocp.problem import SolverOptions, Transcription
-    from monkeybar_pin.ocp.solve import solve_nlp
+    from monkeybar_pin.ocp.planning.graph import TraverseSpec, build_graph
+    from monkeybar_pin.ocp.planning.guess import seed_guess
+    from monkeybar_pin.ocp.planning.phase import build_phase
+    from monkeybar_pin.ocp.transcription.problem import SolverOptions, Transcription
+    from monkeybar_pin.ocp.transcription.solve import solve_nlp
 
     # RicMonk's own scales' scheme and step (as its physical data give them), set here so
     # that trees before the scales were derived measure the same phase
@@ -83,7 +83,7 @@ def run(bars: int, physical: bool = False) -> dict[str, object]:
     """Plan the traverse once; its numbers (a refusal as its reason and plan)."""
     from monkeybar_pin import TraverseSpec, ricmonk_robot
     from monkeybar_pin.errors import PlanningFailed
-    from monkeybar_pin.ocp.problem import Transcription
+    from monkeybar_pin.ocp.transcription.problem import Transcription
 
     if physical:  # its physical data only: everything else from its scales
         spec = TraverseSpec(ricmonk_robot(), BarLayout.equal(0.34, bars),

@@ -30,10 +30,10 @@ from monkeybar_pin.design.codesign import REPLAN_TOL, DesignResult, optimize_des
 from monkeybar_pin.design.params import apply_design
 from monkeybar_pin.design.runner import sweep
 from monkeybar_pin.design.sweep import SweepSpec
-from monkeybar_pin.ocp.graph import TraverseSpec
-from monkeybar_pin.ocp.layout import PAPER_MIXED_SPACINGS, BarLayout
-from monkeybar_pin.ocp.planner import plan_traverse
-from monkeybar_pin.ocp.problem import Transcription
+from monkeybar_pin.ocp.planning.graph import TraverseSpec
+from monkeybar_pin.ocp.planning.layout import PAPER_MIXED_SPACINGS, BarLayout
+from monkeybar_pin.ocp.planning.planner import plan_traverse
+from monkeybar_pin.ocp.transcription.problem import Transcription
 from monkeybar_pin.robot.model import load_robot, nominal_robot
 
 FREE = {"arm1.length": (0.7, 1.3), "arm2.length": (0.7, 1.3), "hand1.mass": (0.4, 1.6),

@@ -27,15 +27,15 @@ import pinocchio as pin
 from study_checks import Claim, guard_line, verdict  # scripts/, beside this
 
 from monkeybar_pin.errors import PlanningFailed
-from monkeybar_pin.ocp.flight_assemble import phase_kinds
-from monkeybar_pin.ocp.flight_plan import plan_flight
-from monkeybar_pin.ocp.flight_unit import RELEASE_REACHES
-from monkeybar_pin.ocp.flight_verify import reintegrate_flight
-from monkeybar_pin.ocp.graph import TraverseSpec
-from monkeybar_pin.ocp.layout import BarLayout
-from monkeybar_pin.ocp.planner import plan_traverse
-from monkeybar_pin.ocp.problem import Transcription
-from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.planning.flight_assemble import phase_kinds
+from monkeybar_pin.ocp.planning.flight_plan import plan_flight
+from monkeybar_pin.ocp.planning.flight_unit import RELEASE_REACHES
+from monkeybar_pin.ocp.planning.graph import TraverseSpec
+from monkeybar_pin.ocp.planning.layout import BarLayout
+from monkeybar_pin.ocp.planning.planner import plan_traverse
+from monkeybar_pin.ocp.result.flight_verify import reintegrate_flight
+from monkeybar_pin.ocp.result.trajectory import Trajectory
+from monkeybar_pin.ocp.transcription.problem import Transcription
 from monkeybar_pin.robot.dynamics import free_root_model
 from monkeybar_pin.robot.model import Robot, load_robot, nominal_robot, robots_dir
 from monkeybar_pin.robot.rerooting import rooted_at
@@ -191,7 +191,8 @@ def report(res: dict[str, Any]) -> str:
              "of the free hand on the bar). Every other step stays a swing, and a traverse "
              "without such a gap is planned exactly as without the option.", "",
              "## How a ricochetal step is transcribed", "",
-             "- **Release** (`ocp/flight_edges.py`, `ReleaseEdge`): the flight starts from the "
+             "- **Release** (`ocp/transcription/flight_edges.py`, `ReleaseEdge`): the flight "
+             "starts from the "
              "swing's last state, `q_f = [0, 0, q]`, `v_f = [0, 0, v]` (the released hand on "
              "the bar, at rest): positions, velocities, the hands' velocities and the momentum "
              "are continuous.",
@@ -201,7 +202,8 @@ def report(res: dict[str, Any]) -> str:
              "robot's weight at every knot and collocation node of the swing before the release, "
              "and checked `>= 0` on the re-integrated swing (numeric Pinocchio RNEA) by the "
              "planner and by `monkeybar verify`.",
-             "- **Flight** (`ocp/flight.py`): DIRCOL of the free-root ABA with the torques "
+             "- **Flight** (`ocp/transcription/flight.py`): DIRCOL of the free-root ABA with the "
+             "torques "
              "`S tau` (the grip row passive), the phase's own scheme; the free hand ends on the "
              "target bar. Only gravity acts on the chain: its centre of mass is ballistic and "
              "the torques only shape the posture. The cost is the torque term of the objective "
@@ -214,7 +216,7 @@ def report(res: dict[str, Any]) -> str:
              "one through its edge; a swing by the retry ladder and its verified refinement, a "
              "ricochetal step as one NLP over its swing and its flight, refined until both "
              "verify. In graph mode (the default) the solved steps then start one NLP over the "
-             "whole traverse (`ocp/flight_graph.py`), kept when it converges, every phase "
+             "whole traverse (`ocp/planning/flight_graph.py`), kept when it converges, every phase "
              "verifies and its objective is no higher; otherwise the steps are the plan. The "
              "guess of a ricochetal step swings to the catch pose that reaches "
              f"{RELEASE_REACHES[0]:g} of the reach towards the target, then glides in that "

@@ -29,17 +29,17 @@ from typing import Any
 
 import casadi as ca
 import numpy as np
+from study_checks import Claim, count_claim, guard_line, verdict  # scripts/, next to this one
 
 from monkeybar_pin import BarLayout, TraverseSpec, nominal_robot, plan_traverse
 from monkeybar_pin.errors import PlanningFailed
-from monkeybar_pin.ocp.nlp import NLP
-from monkeybar_pin.ocp.solve import solve_nlp
-from monkeybar_pin.ocp.trajectory import package_versions
+from monkeybar_pin.ocp.result.trajectory import package_versions
+from monkeybar_pin.ocp.transcription.nlp import NLP
+from monkeybar_pin.ocp.transcription.solve import solve_nlp
 from monkeybar_pin.tracking import mpc as mpc_module
 from monkeybar_pin.tracking.mpc import MPCController, MPCOptions
 from monkeybar_pin.tracking.simulate import SimOptions, simulate
 from monkeybar_pin.tracking.tvlqr import TVLQRController
-from study_checks import Claim, count_claim, guard_line, verdict  # scripts/, next to this one
 
 CHECK = "python scripts/mpc_benchmark.py --check"
 QUICK_CHECK = "python scripts/mpc_benchmark.py --quick --check"

@@ -46,7 +46,7 @@ def stages() -> dict[str, float]:
     from monkeybar_pin.cli import build_parser  # the command's imports
     from monkeybar_pin.io.outputs import summary
     from monkeybar_pin.io.scenario import default_scenario, scenario_from_dict
-    from monkeybar_pin.ocp.planner import plan_traverse
+    from monkeybar_pin.ocp.planning.planner import plan_traverse
 
     out["import monkeybar_pin.cli"] = time.perf_counter() - t
     build_parser()

@@ -15,7 +15,7 @@ from the three bars. The gripper and the tail tip are points of their planar kin
 (arms of 0.314645 m, the tail 0.439 m, angles from the hanging pose), given to the
 built-in terms as point functions; the dynamics are the URDF's (``robots/ricmonk.urdf``).
 
-Every term is a built-in (:mod:`monkeybar_pin.ocp.builtin_terms`): ``joint_weights``,
+Every term is a built-in (:mod:`monkeybar_pin.ocp.transcription.builtin_terms`): ``joint_weights``,
 ``step_range``, ``catch_box`` (position and velocity) and ``frame_clearance``. The plan
 starts cold (our straight-line guess over their 4 s guess duration; they warm-started
 from earlier trajectories), is verified by re-integration (refined if needed) and its
@@ -42,14 +42,25 @@ import numpy as np
 from study_checks import Claim, verdict
 
 from monkeybar_pin.errors import PlanningFailed
-from monkeybar_pin.ocp.builtin_terms import catch_box, frame_clearance, joint_weights, step_range
-from monkeybar_pin.ocp.dircol import PhaseSpec, hand_in_plane
-from monkeybar_pin.ocp.guess import WarmStart, warm_guess
-from monkeybar_pin.ocp.phase import PhaseResult, build_phase, refine, result_from, solve_phase
-from monkeybar_pin.ocp.problem import CostWeights, SolverOptions, Transcription
-from monkeybar_pin.ocp.solve import solve_nlp
-from monkeybar_pin.ocp.terms import Node, Term
-from monkeybar_pin.ocp.verify import DEFAULT_TOLERANCE, reintegrated_samples, verify_path
+from monkeybar_pin.ocp.planning.guess import WarmStart, warm_guess
+from monkeybar_pin.ocp.planning.phase import (
+    PhaseResult,
+    build_phase,
+    refine,
+    result_from,
+    solve_phase,
+)
+from monkeybar_pin.ocp.result.verify import DEFAULT_TOLERANCE, reintegrated_samples, verify_path
+from monkeybar_pin.ocp.transcription.builtin_terms import (
+    catch_box,
+    frame_clearance,
+    joint_weights,
+    step_range,
+)
+from monkeybar_pin.ocp.transcription.dircol import PhaseSpec, hand_in_plane
+from monkeybar_pin.ocp.transcription.problem import CostWeights, SolverOptions, Transcription
+from monkeybar_pin.ocp.transcription.solve import solve_nlp
+from monkeybar_pin.ocp.transcription.terms import Node, Term
 from monkeybar_pin.robot.model import RICMONK_OPTIONS, Robot, load_robot, robots_dir
 
 REPO = Path(__file__).resolve().parents[1]

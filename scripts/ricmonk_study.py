@@ -45,8 +45,8 @@ from monkeybar_pin import (
     ricmonk_robot,
     simulate,
 )
-from monkeybar_pin.ocp.graph import build_graph
-from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.planning.graph import build_graph
+from monkeybar_pin.ocp.result.trajectory import Trajectory
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.viz.plots import plot_strobe, plot_torque
 

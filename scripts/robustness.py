@@ -37,14 +37,14 @@ from paper.cases import traverse_cases  # scripts/paper, next to this script
 from study_checks import Claim, count_claim, guard_line, verdict
 
 from monkeybar_pin.errors import PlanningFailed, UnreachableBar
-from monkeybar_pin.ocp.graph import TraverseSpec
-from monkeybar_pin.ocp.guess import goal_configurations
-from monkeybar_pin.ocp.horizon import pendulum_period
-from monkeybar_pin.ocp.layout import BarLayout
-from monkeybar_pin.ocp.phase import solve_phase
-from monkeybar_pin.ocp.planner import plan_traverse
-from monkeybar_pin.ocp.problem import SolverOptions, Transcription
-from monkeybar_pin.ocp.verify import DEFAULT_TOLERANCE
+from monkeybar_pin.ocp.planning.graph import TraverseSpec
+from monkeybar_pin.ocp.planning.guess import goal_configurations
+from monkeybar_pin.ocp.planning.horizon import pendulum_period
+from monkeybar_pin.ocp.planning.layout import BarLayout
+from monkeybar_pin.ocp.planning.phase import solve_phase
+from monkeybar_pin.ocp.planning.planner import plan_traverse
+from monkeybar_pin.ocp.result.verify import DEFAULT_TOLERANCE
+from monkeybar_pin.ocp.transcription.problem import SolverOptions, Transcription
 from monkeybar_pin.robot.editing import edit_robot
 from monkeybar_pin.robot.model import Robot, nominal_robot
 

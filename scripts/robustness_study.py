@@ -26,7 +26,7 @@ import numpy as np
 from study_checks import Claim, guard_line, verdict
 
 from monkeybar_pin import BarLayout, TraverseSpec, nominal_robot, plan_traverse
-from monkeybar_pin.ocp.trajectory import Trajectory, package_versions
+from monkeybar_pin.ocp.result.trajectory import Trajectory, package_versions
 from monkeybar_pin.tracking.estimation import Filtered, FilterOptions
 from monkeybar_pin.tracking.mpc import MPCController, MPCOptions
 from monkeybar_pin.tracking.perturb import PerturbationSpec

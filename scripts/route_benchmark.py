@@ -1,7 +1,7 @@
 """Route search on a large seeded field: 25 bars, start to goal, planned and verified.
 
 Builds ``seeded_field(robot, 25, seed, spacing=0.6, band=0.5)`` for the nominal robot
-(or ``--urdf``), chooses the route (:func:`monkeybar_pin.ocp.route.plan_route`) and
+(or ``--urdf``), chooses the route (:func:`monkeybar_pin.ocp.planning.route.plan_route`) and
 plans it as one traverse, and prints the numbers: feasible steps, phases planned for
 the search (cache misses) and answered from the cache, the search, plan and total wall
 times, and the verification. Run it alone on the machine (one solver process).
@@ -18,10 +18,10 @@ import os
 import sys
 import time
 
-from monkeybar_pin.ocp.field import seeded_field
-from monkeybar_pin.ocp.graph import TraverseSpec
-from monkeybar_pin.ocp.layout import BarLayout
-from monkeybar_pin.ocp.route import STEP_KINDS, feasible_steps, plan_route
+from monkeybar_pin.ocp.planning.field import seeded_field
+from monkeybar_pin.ocp.planning.graph import TraverseSpec
+from monkeybar_pin.ocp.planning.layout import BarLayout
+from monkeybar_pin.ocp.planning.route import STEP_KINDS, feasible_steps, plan_route
 from monkeybar_pin.robot.model import load_robot, nominal_robot
 
 

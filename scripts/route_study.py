@@ -2,7 +2,7 @@
 
 For each of ten seeded fields of 6 to 8 bars (``seeded_field``, the nominal robot,
 bars about 0.45 reach apart along a corridor 0.5 reach high), the route search
-(:func:`monkeybar_pin.ocp.route.plan_route`) chooses a route and plans it as one
+(:func:`monkeybar_pin.ocp.planning.route.plan_route`) chooses a route and plans it as one
 DIRCOL, verified. Then every simple route of feasible steps from the start to the
 goal is planned the same way (exhaustive search), and the route found is compared
 with the cheapest verified one by the final plan's objective. Writes ``docs/route.md``
@@ -24,11 +24,11 @@ from pathlib import Path
 from study_checks import Claim, count_claim, guard_line, verdict  # scripts/, beside this
 
 from monkeybar_pin.errors import PlanningFailed
-from monkeybar_pin.ocp.field import HandholdField, seeded_field, step_refusal
-from monkeybar_pin.ocp.graph import TraverseSpec
-from monkeybar_pin.ocp.layout import BarLayout
-from monkeybar_pin.ocp.planner import plan_traverse
-from monkeybar_pin.ocp.route import (
+from monkeybar_pin.ocp.planning.field import HandholdField, seeded_field, step_refusal
+from monkeybar_pin.ocp.planning.graph import TraverseSpec
+from monkeybar_pin.ocp.planning.layout import BarLayout
+from monkeybar_pin.ocp.planning.planner import plan_traverse
+from monkeybar_pin.ocp.planning.route import (
     STEP_KINDS,
     PrimitiveCache,
     Route,

@@ -29,8 +29,8 @@ import json, sys, time
 import numpy as np
 sys.path.insert(0, sys.argv[2])
 from paper.cases import traverse_cases
-from monkeybar_pin.ocp.graph import TraverseSpec
-from monkeybar_pin.ocp.planner import plan_traverse
+from monkeybar_pin.ocp.planning.graph import TraverseSpec
+from monkeybar_pin.ocp.planning.planner import plan_traverse
 arrays, times = {}, {}
 for name, (robot, layout) in traverse_cases().items():
     t0 = time.perf_counter()

@@ -24,13 +24,13 @@ import pinocchio as pin
 from study_checks import Claim, count_claim, guard_line, verdict  # scripts/, beside this
 
 from monkeybar_pin.io.scenario import scenario_from_dict
-from monkeybar_pin.ocp import builtin_terms as bt
-from monkeybar_pin.ocp.graph import TraverseSpec
-from monkeybar_pin.ocp.layout import BarLayout
-from monkeybar_pin.ocp.planner import plan_traverse
-from monkeybar_pin.ocp.schemes import get_scheme
-from monkeybar_pin.ocp.trajectory import Trajectory
-from monkeybar_pin.ocp.verify import reintegrated_samples
+from monkeybar_pin.ocp.planning.graph import TraverseSpec
+from monkeybar_pin.ocp.planning.layout import BarLayout
+from monkeybar_pin.ocp.planning.planner import plan_traverse
+from monkeybar_pin.ocp.result.trajectory import Trajectory
+from monkeybar_pin.ocp.result.verify import reintegrated_samples
+from monkeybar_pin.ocp.transcription import builtin_terms as bt
+from monkeybar_pin.ocp.transcription.schemes import get_scheme
 from monkeybar_pin.robot.model import nominal_robot
 from monkeybar_pin.robot.rerooting import rooted_at
 

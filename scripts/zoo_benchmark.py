@@ -134,7 +134,7 @@ def _rounds(stats: dict[str, Any]) -> str:
 
 def run_robot(robot: ZooRobot, work: Path, timeout: float) -> dict[str, Any]:
     """Plan ``robot`` through ``monkeybar plan`` and re-check it with ``monkeybar verify``."""
-    from monkeybar_pin.ocp.trajectory import Trajectory
+    from monkeybar_pin.ocp.result.trajectory import Trajectory
 
     scenario = work / f"{robot.name}.toml"
     scenario.write_text(scenario_text(robot))

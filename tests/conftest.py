@@ -14,7 +14,7 @@ def hanging_from_two_bars(robot: Robot, spacing: float) -> tuple[np.ndarray, np.
     The robot (symmetric) hangs between bars ``spacing`` apart; the free hand is on
     the bar at ``-spacing``, so the next swing goes to ``+spacing``.
     """
-    from monkeybar_pin.ocp.guess import goal_configuration
+    from monkeybar_pin.ocp.planning.guess import goal_configuration
 
     qg = goal_configuration(robot, (spacing, 0.0))
     q0 = np.array([qg[0] + qg[1] + np.pi, -qg[1]])

@@ -11,8 +11,8 @@ import numpy as np
 import pinocchio as pin
 from scipy.integrate import solve_ivp
 
-from monkeybar_pin.ocp.schemes import get_scheme
-from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.result.trajectory import Trajectory
+from monkeybar_pin.ocp.transcription.schemes import get_scheme
 from monkeybar_pin.robot.rerooting import rooted_at
 
 

@@ -17,10 +17,10 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from monkeybar_pin.ocp.result.trajectory import Trajectory
+from monkeybar_pin.ocp.transcription.schemes import SCHEMES
 from monkeybar_pin.robot.dynamics import free_root_model
 from monkeybar_pin.robot.model import Robot, nominal_robot
-from monkeybar_pin.ocp.trajectory import Trajectory
-from monkeybar_pin.ocp.schemes import SCHEMES
 
 SPACING = 1.2
 ALPHA = float(np.arcsin(SPACING / 2.0))  # arm angle from vertical with both hands on bars

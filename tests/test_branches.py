@@ -8,9 +8,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from monkeybar_pin.ocp.branches import HANGING, branch_index, catch_pose_count
-from monkeybar_pin.ocp.dircol import PhaseSpec
-from monkeybar_pin.ocp.guess import goal_configuration, goal_configurations, wrap_centre
+from monkeybar_pin.ocp.planning.branches import HANGING, branch_index, catch_pose_count
+from monkeybar_pin.ocp.planning.guess import goal_configuration, goal_configurations, wrap_centre
+from monkeybar_pin.ocp.transcription.dircol import PhaseSpec
 from monkeybar_pin.robot.model import load_robot
 
 

@@ -16,8 +16,8 @@ from urdf_builders import tipless_chain
 from monkeybar_pin import cli
 from monkeybar_pin.cli.plan import scenario_dict
 from monkeybar_pin.io.scenario import ROBOT_OPTIONS
-from monkeybar_pin.ocp.trajectory import Trajectory
-from monkeybar_pin.ocp.verify import DEFAULT_TOLERANCE
+from monkeybar_pin.ocp.result.trajectory import Trajectory
+from monkeybar_pin.ocp.result.verify import DEFAULT_TOLERANCE
 from monkeybar_pin.robot.model import load_robot
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -27,7 +27,7 @@ from monkeybar_pin.cli import track as track_cli
 from monkeybar_pin.cli.plan import _SECTION_OPTIONS, _plan_fields, scenario_dict
 from monkeybar_pin.errors import ScenarioError
 from monkeybar_pin.io.scenario import ROBOT_OPTIONS, scenario_from_dict
-from monkeybar_pin.ocp.graph import TraverseSpec
+from monkeybar_pin.ocp.planning.graph import TraverseSpec
 
 ROOT = Path(__file__).resolve().parents[1]
 URDF = str(ROOT / "robots" / "brachiator.urdf")
@@ -38,7 +38,8 @@ DOC = (ROOT / "docs" / "scenario_format.md").read_text()
 def own_solvers() -> Any:
     """Plans made by a test leave no solver behind for later tests (whose counts of
     solvers built would change)."""
-    from monkeybar_pin.ocp import phase, solve
+    from monkeybar_pin.ocp.planning import phase
+    from monkeybar_pin.ocp.transcription import solve
 
     solvers, templates = solve._SOLVERS.copy(), phase.TEMPLATES._items.copy()
     yield

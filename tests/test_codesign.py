@@ -14,10 +14,10 @@ from monkeybar_pin.design.codesign import optimize_design
 from monkeybar_pin.design.designmap import fit_design_maps
 from monkeybar_pin.design.params import apply_design
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.ocp.graph import TraverseSpec
-from monkeybar_pin.ocp.layout import BarLayout
-from monkeybar_pin.ocp.planner import plan_traverse
-from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.planning.graph import TraverseSpec
+from monkeybar_pin.ocp.planning.layout import BarLayout
+from monkeybar_pin.ocp.planning.planner import plan_traverse
+from monkeybar_pin.ocp.result.trajectory import Trajectory
 from monkeybar_pin.robot.model import load_robot, nominal_robot
 from monkeybar_pin.robot.parametric import link_parameters
 from monkeybar_pin.robot.rerooting import reroot

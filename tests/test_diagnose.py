@@ -11,13 +11,13 @@ import pytest
 from monkeybar_pin.cli import plan as cli_plan
 from monkeybar_pin.errors import FAILED_ITERATE_FILE, PlanningFailed
 from monkeybar_pin.io.outputs import failure_dir
-from monkeybar_pin.ocp.diagnose import relaxed_step, rescue
-from monkeybar_pin.ocp.dircol import PhaseSpec
-from monkeybar_pin.ocp.graph import TraverseSpec
-from monkeybar_pin.ocp.layout import BarLayout
-from monkeybar_pin.ocp.planner import plan_traverse
-from monkeybar_pin.ocp.problem import SolverOptions, Transcription
-from monkeybar_pin.ocp.scales import resolved
+from monkeybar_pin.ocp.planning.diagnose import relaxed_step, rescue
+from monkeybar_pin.ocp.planning.graph import TraverseSpec
+from monkeybar_pin.ocp.planning.layout import BarLayout
+from monkeybar_pin.ocp.planning.planner import plan_traverse
+from monkeybar_pin.ocp.planning.scales import resolved
+from monkeybar_pin.ocp.transcription.dircol import PhaseSpec
+from monkeybar_pin.ocp.transcription.problem import SolverOptions, Transcription
 from monkeybar_pin.robot.editing import edit_robot
 from monkeybar_pin.robot.model import load_robot
 

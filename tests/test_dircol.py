@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from conftest import hanging_from_two_bars
 
-from monkeybar_pin.ocp.dircol import PhaseSpec
 from monkeybar_pin.errors import InvalidParameter, PlanningFailed, UnreachableBar
-from monkeybar_pin.ocp.phase import build_phase, solve_phase
-from monkeybar_pin.ocp.problem import CostWeights, SolverOptions, Transcription
+from monkeybar_pin.ocp.planning.phase import build_phase, solve_phase
+from monkeybar_pin.ocp.transcription.dircol import PhaseSpec
+from monkeybar_pin.ocp.transcription.problem import CostWeights, SolverOptions, Transcription
 
 CASES = {"swing_up_1.5": (1.5, 30), "swing_1.1": (1.1, 20), "swing_1.5": (1.5, 20),
          "swing_1.8": (1.8, 20)}
@@ -81,7 +81,7 @@ def test_lobatto_shares_hermite_simpson_torques(robot) -> None:
     """Lobatto adds three interior node states per interval and nothing else: the
     knots, torque variables and steps are Hermite-Simpson's, the torque interpolant
     is the same quadratic, and the node states lie on the plan's own polynomial."""
-    from monkeybar_pin.ocp.schemes import get_scheme
+    from monkeybar_pin.ocp.transcription.schemes import get_scheme
 
     spec = _spec(robot, "swing_1.5")
     hs_nlp, _ = build_phase(spec)
@@ -167,7 +167,7 @@ def test_higher_bar(robot) -> None:
 
 def test_bar_clearance(robot) -> None:
     """With a bar in the way, the moving hand stays at least the clearance from it."""
-    from monkeybar_pin.ocp.dircol import hand_in_plane
+    from monkeybar_pin.ocp.transcription.dircol import hand_in_plane
 
     obstacle = (0.75, -1.2)
     spec = PhaseSpec(robot, (1.5, 0.0), 20, hanging_from_two_bars(robot, 1.5),

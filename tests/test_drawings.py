@@ -15,7 +15,7 @@ from synthetic_trajectory import make_trajectory  # noqa: E402
 from urdf_builders import serial_chain  # noqa: E402
 
 from monkeybar_pin.design import plots as design_plots  # noqa: E402
-from monkeybar_pin.ocp.trajectory import Trajectory  # noqa: E402
+from monkeybar_pin.ocp.result.trajectory import Trajectory  # noqa: E402
 from monkeybar_pin.robot.model import load_robot  # noqa: E402
 from monkeybar_pin.viz import plots  # noqa: E402
 

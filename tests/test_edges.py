@@ -9,7 +9,7 @@ import pytest
 from urdf_builders import serial_chain
 
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.ocp.edges import CatchEdge, ImpactCatch, RestCatch
+from monkeybar_pin.ocp.transcription.edges import CatchEdge, ImpactCatch, RestCatch
 from monkeybar_pin.robot.dynamics import free_root_model
 from monkeybar_pin.robot.editing import edit_robot
 from monkeybar_pin.robot.model import Robot, load_robot, nominal_robot

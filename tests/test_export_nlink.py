@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from urdf_builders import serial_chain
 
-from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.result.trajectory import Trajectory
 from monkeybar_pin.robot.model import Robot, load_robot
 from monkeybar_pin.robot.rerooting import RootSwap, _chain_points, reroot
 from monkeybar_pin.tracking.export import export_plan

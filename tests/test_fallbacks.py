@@ -14,11 +14,11 @@ import pytest
 
 from monkeybar_pin import BarLayout, TraverseSpec, plan_traverse
 from monkeybar_pin.errors import PlanningFailed
-from monkeybar_pin.ocp import planner, sequential
-from monkeybar_pin.ocp.branches import branch_index
-from monkeybar_pin.ocp.graph import build_graph
-from monkeybar_pin.ocp.trajectory import Trajectory
-from monkeybar_pin.ocp.verify import verify_trajectory
+from monkeybar_pin.ocp.planning import planner, sequential
+from monkeybar_pin.ocp.planning.branches import branch_index
+from monkeybar_pin.ocp.planning.graph import build_graph
+from monkeybar_pin.ocp.result.trajectory import Trajectory
+from monkeybar_pin.ocp.result.verify import verify_trajectory
 from monkeybar_pin.robot.model import nominal_robot
 
 LAYOUT = BarLayout.equal(1.5, 3)

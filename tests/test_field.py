@@ -13,7 +13,7 @@ import pytest
 from monkeybar_pin.errors import InvalidParameter, ScenarioError
 from monkeybar_pin.io.scenario import scenario_from_dict
 from monkeybar_pin.io.scenario_field import field_of
-from monkeybar_pin.ocp.field import (
+from monkeybar_pin.ocp.planning.field import (
     REACH_FRACTION,
     HandholdField,
     bar_clearance,

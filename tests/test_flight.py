@@ -7,16 +7,16 @@ import pinocchio as pin
 import pytest
 
 from monkeybar_pin.errors import InvalidParameter, UnreachableBar
-from monkeybar_pin.ocp.flight import FlightSpec, flight_knots
-from monkeybar_pin.ocp.flight_assemble import phase_kinds, release_tension
-from monkeybar_pin.ocp.flight_edges import FlightCatch, ReleaseEdge
-from monkeybar_pin.ocp.flight_plan import flight_gaps
-from monkeybar_pin.ocp.flight_verify import grip_forces, reintegrate_flight
-from monkeybar_pin.ocp.graph import TraverseSpec, build_graph
-from monkeybar_pin.ocp.layout import BarLayout
-from monkeybar_pin.ocp.planner import plan_traverse
-from monkeybar_pin.ocp.trajectory import Trajectory
-from monkeybar_pin.ocp.verify import verify_trajectory
+from monkeybar_pin.ocp.planning.flight_assemble import phase_kinds, release_tension
+from monkeybar_pin.ocp.planning.flight_plan import flight_gaps
+from monkeybar_pin.ocp.planning.graph import TraverseSpec, build_graph
+from monkeybar_pin.ocp.planning.layout import BarLayout
+from monkeybar_pin.ocp.planning.planner import plan_traverse
+from monkeybar_pin.ocp.result.flight_verify import grip_forces, reintegrate_flight
+from monkeybar_pin.ocp.result.trajectory import Trajectory
+from monkeybar_pin.ocp.result.verify import verify_trajectory
+from monkeybar_pin.ocp.transcription.flight import FlightSpec, flight_knots
+from monkeybar_pin.ocp.transcription.flight_edges import FlightCatch, ReleaseEdge
 from monkeybar_pin.robot.dynamics import free_root_model
 from monkeybar_pin.robot.model import load_robot, nominal_robot, robots_dir
 from monkeybar_pin.robot.rerooting import RootSwap, reroot, rooted_at

@@ -6,7 +6,7 @@ import pytest
 
 from monkeybar_pin import BarLayout, Transcription, TraverseSpec, build_graph, build_traverse
 from monkeybar_pin.errors import ProblemTooLarge
-from monkeybar_pin.ocp.graph import MAX_NLP_VARIABLES, nlp_size
+from monkeybar_pin.ocp.planning.graph import MAX_NLP_VARIABLES, nlp_size
 from monkeybar_pin.robot.model import Robot
 
 

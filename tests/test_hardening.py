@@ -34,9 +34,9 @@ from monkeybar_pin.errors import (
     MonkeybarError,
     UnitsError,
 )
-from monkeybar_pin.ocp.graph import TraverseSpec
-from monkeybar_pin.ocp.layout import MAX_BARS, BarLayout
-from monkeybar_pin.ocp.problem import Transcription
+from monkeybar_pin.ocp.planning.graph import TraverseSpec
+from monkeybar_pin.ocp.planning.layout import MAX_BARS, BarLayout
+from monkeybar_pin.ocp.transcription.problem import Transcription
 from monkeybar_pin.robot import bridge
 from monkeybar_pin.robot.dynamics import bridge_inputs
 from monkeybar_pin.robot.editing import edit_robot
@@ -63,7 +63,8 @@ kind = "grid"
 def own_solvers() -> Any:
     """Plans made by a test leave no solver behind for later tests (whose counts of
     solvers built would change)."""
-    from monkeybar_pin.ocp import phase, solve
+    from monkeybar_pin.ocp.planning import phase
+    from monkeybar_pin.ocp.transcription import solve
 
     solvers, templates = solve._SOLVERS.copy(), phase.TEMPLATES._items.copy()
     yield
@@ -576,7 +577,7 @@ def test_free_hand_defaults_to_the_end_of_the_chain() -> None:
 def test_odd_link_names_plan_through_the_bridge(own_solvers: None) -> None:
     """Link names with a comma, a space and non-ASCII letters are mapped safely at the
     bridge: the robot plans and verifies, and keeps its own names."""
-    from monkeybar_pin.ocp.planner import plan_traverse
+    from monkeybar_pin.ocp.planning.planner import plan_traverse
 
     text = (NOMINAL.replace('"hand2"', '"hand, 2"').replace('"arm1"', '"arm 1"')
             .replace('"shoulder"', '"Schulter-ü"'))

@@ -6,10 +6,10 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from monkeybar_pin.ocp import hessian as hessian_mod
-from monkeybar_pin.ocp.graph import TraverseSpec, build_traverse
-from monkeybar_pin.ocp.layout import BarLayout
-from monkeybar_pin.ocp.nlp import NLP
+from monkeybar_pin.ocp.planning.graph import TraverseSpec, build_traverse
+from monkeybar_pin.ocp.planning.layout import BarLayout
+from monkeybar_pin.ocp.transcription import hessian as hessian_mod
+from monkeybar_pin.ocp.transcription.nlp import NLP
 from monkeybar_pin.robot.editing import edit_robot
 from monkeybar_pin.robot.model import nominal_robot
 

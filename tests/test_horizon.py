@@ -10,14 +10,14 @@ import pinocchio as pin
 import pytest
 from acrobot_oracle import AcrobotParams, gravity, mass_matrix
 
-from monkeybar_pin.ocp.dircol import PhaseSpec
-from monkeybar_pin.ocp.horizon import (
+from monkeybar_pin.ocp.planning.horizon import (
     horizon_scales,
     max_duration,
     pendulum_period,
     swing_count,
     widened,
 )
+from monkeybar_pin.ocp.transcription.dircol import PhaseSpec
 from monkeybar_pin.robot.editing import edit_robot
 from monkeybar_pin.robot.model import load_robot
 

@@ -7,7 +7,7 @@ import math
 import pytest
 
 from monkeybar_pin import InvalidParameter, SolverOptions
-from monkeybar_pin.ocp.ipopt_options import ipopt_options, parse_documentation
+from monkeybar_pin.ocp.transcription.ipopt_options import ipopt_options, parse_documentation
 
 DOXYGEN = r"""
 \anchor OPT_tol

@@ -7,14 +7,14 @@ from pathlib import Path
 
 import pytest
 
-from monkeybar_pin.ocp.edges import CATCH_EDGES
-from monkeybar_pin.ocp.schemes import SCHEMES
+from monkeybar_pin.ocp.transcription.edges import CATCH_EDGES
+from monkeybar_pin.ocp.transcription.schemes import SCHEMES
 
 PACKAGE = Path(__file__).resolve().parents[1] / "monkeybar_pin"
 LAYERS = ("errors", "_files", "_fields", "_checks", "_xml", "robot", "ocp", "io", "design", "tracking",
           "viz", "cli")
 """Pipeline order: a module may import its own layer and the ones before it."""
-REGISTRIES = {"ocp/schemes.py", "ocp/edges.py"}
+REGISTRIES = {"ocp/transcription/schemes.py", "ocp/transcription/edges.py"}
 
 
 def _modules() -> dict[str, Path]:

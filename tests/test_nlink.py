@@ -25,7 +25,7 @@ from monkeybar_pin import (
     simulate,
 )
 from monkeybar_pin.errors import MalformedURDF, ModelStructureError
-from monkeybar_pin.ocp.problem import Transcription
+from monkeybar_pin.ocp.transcription.problem import Transcription
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.rerooting import RootSwap, reroot
 from monkeybar_pin.robot.urdf import UNBOUNDED, normalize_urdf, parse_urdf

@@ -22,8 +22,8 @@ from monkeybar_pin import BarLayout, TraverseSpec, cli, plan_traverse
 from monkeybar_pin.cli._common import EXIT_FAILED, EXIT_OK, EXIT_UNVERIFIED
 from monkeybar_pin.design.table import read_results
 from monkeybar_pin.errors import PlanningFailed
-from monkeybar_pin.ocp.trajectory import Trajectory
-from monkeybar_pin.ocp.verify import verify_trajectory
+from monkeybar_pin.ocp.result.trajectory import Trajectory
+from monkeybar_pin.ocp.result.verify import verify_trajectory
 from monkeybar_pin.robot.model import nominal_robot
 
 TIGHT = 1e-6

@@ -8,11 +8,11 @@ import pytest
 from cases import traverse_cases
 
 from monkeybar_pin.errors import InvalidParameter, UnreachableBar
-from monkeybar_pin.ocp.layout import BarLayout
-from monkeybar_pin.ocp.planner import TraverseSpec, build_graph, plan_traverse
-from monkeybar_pin.ocp.problem import Transcription
-from monkeybar_pin.ocp.trajectory import Trajectory
-from monkeybar_pin.ocp.verify import DEFAULT_TOLERANCE
+from monkeybar_pin.ocp.planning.layout import BarLayout
+from monkeybar_pin.ocp.planning.planner import TraverseSpec, build_graph, plan_traverse
+from monkeybar_pin.ocp.result.trajectory import Trajectory
+from monkeybar_pin.ocp.result.verify import DEFAULT_TOLERANCE
+from monkeybar_pin.ocp.transcription.problem import Transcription
 from monkeybar_pin.robot.model import nominal_robot
 
 NOMINAL = nominal_robot()
@@ -191,7 +191,7 @@ def test_start_hanging_from_two_bars() -> None:
 def test_lobatto_trajectory_samples_its_interior_nodes() -> None:
     """A Lobatto plan stores its interior node states and Trajectory.sample passes
     through them (the quintic, not the knots' cubic Hermite)."""
-    from monkeybar_pin.ocp.schemes import cubic_hermite, get_scheme
+    from monkeybar_pin.ocp.transcription.schemes import cubic_hermite, get_scheme
 
     traj = plan_traverse(TraverseSpec(NOMINAL, BarLayout.equal(1.5, 3),
                                       transcription=Transcription(scheme="lobatto5")))

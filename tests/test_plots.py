@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 from synthetic_trajectory import SPACING, make_trajectory
 
-from monkeybar_pin.viz import plots
 from monkeybar_pin.errors import InvalidParameter
+from monkeybar_pin.viz import plots
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -111,7 +111,7 @@ def test_save_all_writes_pngs(traj, tmp_path) -> None:
 
 def test_package_import_does_not_load_matplotlib() -> None:
     """Importing monkeybar_pin (and its trajectory module) does not import matplotlib."""
-    code = ("import sys, monkeybar_pin, monkeybar_pin.ocp.trajectory; "
+    code = ("import sys, monkeybar_pin, monkeybar_pin.ocp.result.trajectory; "
             "assert 'matplotlib' not in sys.modules and 'meshcat' not in sys.modules")
     subprocess.run([sys.executable, "-c", code], check=True)
 

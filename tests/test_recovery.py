@@ -7,8 +7,8 @@ import pytest
 
 from monkeybar_pin import BarLayout, TraverseSpec, plan_traverse
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.ocp.dircol import PhaseSpec
-from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.result.trajectory import Trajectory
+from monkeybar_pin.ocp.transcription.dircol import PhaseSpec
 from monkeybar_pin.robot.dynamics import dynamics_of
 from monkeybar_pin.robot.model import load_robot
 from monkeybar_pin.robot.rerooting import rooted_at

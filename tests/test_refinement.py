@@ -7,20 +7,20 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from monkeybar_pin.ocp.dircol import PhaseSpec
-from monkeybar_pin.ocp.graph import TraverseSpec
-from monkeybar_pin.ocp.layout import BarLayout
-from monkeybar_pin.ocp.phase import (
+from monkeybar_pin.ocp.planning.graph import TraverseSpec
+from monkeybar_pin.ocp.planning.layout import BarLayout
+from monkeybar_pin.ocp.planning.phase import (
     MAX_SPLIT,
     REFINE_SAFETY,
     PhaseResult,
     refined_spec,
     remesh,
 )
-from monkeybar_pin.ocp.problem import Transcription
-from monkeybar_pin.ocp.planner import plan_traverse
-from monkeybar_pin.ocp.solve import SolveReport
-from monkeybar_pin.ocp.verify import VerificationReport
+from monkeybar_pin.ocp.planning.planner import plan_traverse
+from monkeybar_pin.ocp.result.verify import VerificationReport
+from monkeybar_pin.ocp.transcription.dircol import PhaseSpec
+from monkeybar_pin.ocp.transcription.problem import Transcription
+from monkeybar_pin.ocp.transcription.solve import SolveReport
 from monkeybar_pin.robot.editing import edit_robot
 
 TOL = 1e-3

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.result.trajectory import Trajectory
 
 SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "paper" / "reproduce_paper.py"
 

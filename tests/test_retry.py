@@ -7,16 +7,16 @@ import pytest
 from conftest import hanging_from_two_bars
 
 from monkeybar_pin.errors import PlanningFailed
-from monkeybar_pin.ocp.dircol import PhaseSpec
-from monkeybar_pin.ocp.graph import TraverseSpec, build_graph
-from monkeybar_pin.ocp.horizon import max_duration, swing_count
-from monkeybar_pin.ocp.layout import BarLayout
-from monkeybar_pin.ocp.phase import PhaseResult, solve_phase
-from monkeybar_pin.ocp.planner import plan_traverse
-from monkeybar_pin.ocp.problem import SolverOptions, Transcription
-from monkeybar_pin.ocp.retry import solve_step
-from monkeybar_pin.ocp.trajectory import Trajectory
-from monkeybar_pin.ocp.verify import verify_trajectory
+from monkeybar_pin.ocp.planning.graph import TraverseSpec, build_graph
+from monkeybar_pin.ocp.planning.horizon import max_duration, swing_count
+from monkeybar_pin.ocp.planning.layout import BarLayout
+from monkeybar_pin.ocp.planning.phase import PhaseResult, solve_phase
+from monkeybar_pin.ocp.planning.planner import plan_traverse
+from monkeybar_pin.ocp.planning.retry import solve_step
+from monkeybar_pin.ocp.result.trajectory import Trajectory
+from monkeybar_pin.ocp.result.verify import verify_trajectory
+from monkeybar_pin.ocp.transcription.dircol import PhaseSpec
+from monkeybar_pin.ocp.transcription.problem import SolverOptions, Transcription
 from monkeybar_pin.robot.editing import edit_robot
 
 WEAK_TORQUE = 6.0

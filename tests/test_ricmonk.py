@@ -24,9 +24,9 @@ from monkeybar_pin import (
     ricmonk_robot,
 )
 from monkeybar_pin.errors import ModelStructureError, PlanningFailed
-from monkeybar_pin.ocp.edges import ImpactCatch
-from monkeybar_pin.ocp.graph import build_graph
-from monkeybar_pin.ocp.problem import CostWeights, Transcription
+from monkeybar_pin.ocp.planning.graph import build_graph
+from monkeybar_pin.ocp.transcription.edges import ImpactCatch
+from monkeybar_pin.ocp.transcription.problem import CostWeights, Transcription
 from monkeybar_pin.robot.dynamics import free_root_model, free_root_visuals
 from monkeybar_pin.robot.model import Robot, robots_dir
 from monkeybar_pin.robot.rerooting import RootSwap, reroot

@@ -9,7 +9,7 @@ import pytest
 
 from monkeybar_pin import BarLayout, TraverseSpec, cli, plan_traverse
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.result.trajectory import Trajectory
 from monkeybar_pin.tracking.robustness import SWEEPS, ScoreOptions, recover_misses, score
 
 

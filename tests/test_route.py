@@ -11,12 +11,11 @@ import numpy as np
 import pytest
 
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.ocp import builtin_terms as bt
-from monkeybar_pin.ocp.field import HandholdField, step_refusal
-from monkeybar_pin.ocp.graph import TraverseSpec
-from monkeybar_pin.ocp.layout import BarLayout
-from monkeybar_pin.ocp.planner import plan_traverse
-from monkeybar_pin.ocp.route import (
+from monkeybar_pin.ocp.planning.field import HandholdField, step_refusal
+from monkeybar_pin.ocp.planning.graph import TraverseSpec
+from monkeybar_pin.ocp.planning.layout import BarLayout
+from monkeybar_pin.ocp.planning.planner import plan_traverse
+from monkeybar_pin.ocp.planning.route import (
     STEP_KINDS,
     NoRoute,
     PrimitiveCache,
@@ -28,6 +27,7 @@ from monkeybar_pin.ocp.route import (
     route_spec,
     search_route,
 )
+from monkeybar_pin.ocp.transcription import builtin_terms as bt
 from monkeybar_pin.robot.model import load_robot, nominal_robot, robots_dir
 from monkeybar_pin.robot.rerooting import reroot
 

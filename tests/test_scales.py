@@ -8,17 +8,17 @@ from pathlib import Path
 import pytest
 from urdf_builders import serial_chain
 
-from monkeybar_pin.ocp.graph import TraverseSpec
-from monkeybar_pin.ocp.horizon import pendulum_period
-from monkeybar_pin.ocp.layout import BarLayout
-from monkeybar_pin.ocp.problem import CostWeights, Transcription
-from monkeybar_pin.ocp.scales import (
+from monkeybar_pin.ocp.planning.graph import TraverseSpec
+from monkeybar_pin.ocp.planning.horizon import pendulum_period
+from monkeybar_pin.ocp.planning.layout import BarLayout
+from monkeybar_pin.ocp.planning.scales import (
     DEFAULT_WEIGHTS,
     REFERENCE_TORQUE,
     preferred,
     resolved,
     robot_scales,
 )
+from monkeybar_pin.ocp.transcription.problem import CostWeights, Transcription
 from monkeybar_pin.robot.editing import edit_robot
 from monkeybar_pin.robot.model import load_robot
 

@@ -9,13 +9,13 @@ import pytest
 
 from monkeybar_pin import cli
 from monkeybar_pin.errors import ScenarioError
-from monkeybar_pin.ocp.graph import TraverseSpec
 from monkeybar_pin.io.scenario import (
     DEFAULT_SCENARIO,
     load_scenario,
     read_scenario,
     scenario_from_dict,
 )
+from monkeybar_pin.ocp.planning.graph import TraverseSpec
 
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 SHIPPED = sorted(SCENARIOS.glob("*.toml"))

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from monkeybar_pin.ocp.verify import DEFAULT_TOLERANCE
+from monkeybar_pin.ocp.result.verify import DEFAULT_TOLERANCE
 
 SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
 

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from monkeybar_pin.ocp.graph import TraverseSpec
-from monkeybar_pin.ocp.layout import BarLayout
-from monkeybar_pin.ocp.planner import plan_traverse
+from monkeybar_pin.ocp.planning.graph import TraverseSpec
+from monkeybar_pin.ocp.planning.layout import BarLayout
+from monkeybar_pin.ocp.planning.planner import plan_traverse
 from monkeybar_pin.robot.editing import edit_robot
 from monkeybar_pin.robot.model import nominal_robot
 

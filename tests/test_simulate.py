@@ -7,8 +7,8 @@ import pytest
 
 from monkeybar_pin import BarLayout, TraverseSpec, plan_traverse, reroot
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.ocp.problem import Transcription
-from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.result.trajectory import Trajectory
+from monkeybar_pin.ocp.transcription.problem import Transcription
 from monkeybar_pin.tracking.noise import Noise
 from monkeybar_pin.tracking.perturb import exact_model_runs
 from monkeybar_pin.tracking.simulate import (

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from conftest import hanging_from_two_bars
 
-from monkeybar_pin.ocp import solve as solve_mod
-from monkeybar_pin.ocp.dircol import PhaseSpec
-from monkeybar_pin.ocp.phase import solve_phase
-from monkeybar_pin.ocp.problem import CostWeights, SolverOptions, Transcription
+from monkeybar_pin.ocp.planning.phase import solve_phase
+from monkeybar_pin.ocp.transcription import solve as solve_mod
+from monkeybar_pin.ocp.transcription.dircol import PhaseSpec
+from monkeybar_pin.ocp.transcription.problem import CostWeights, SolverOptions, Transcription
 
 
 def test_solver_is_reused_for_new_targets_and_weights(robot) -> None:
@@ -52,9 +52,9 @@ def test_link_parameter_variants_reuse_solver_and_dynamics(monkeypatch) -> None:
     """Variants with other masses, inertias or arm lengths plan with no new solver and
     no new bridge run (both counted), and each plan re-integrates on the variant's own
     numeric Pinocchio model (so the NLP used the variant's parameters)."""
-    from monkeybar_pin.ocp.graph import TraverseSpec
-    from monkeybar_pin.ocp.layout import BarLayout
-    from monkeybar_pin.ocp.planner import plan_traverse
+    from monkeybar_pin.ocp.planning.graph import TraverseSpec
+    from monkeybar_pin.ocp.planning.layout import BarLayout
+    from monkeybar_pin.ocp.planning.planner import plan_traverse
     from monkeybar_pin.robot import bridge as bridge_mod
     from monkeybar_pin.robot.editing import edit_robot
     from monkeybar_pin.robot.model import nominal_robot
@@ -86,11 +86,11 @@ def test_nlp_template_numbers_equal_a_fresh_build(catch: str) -> None:
     """A traverse NLP copied from the template of another robot variant and layout has
     exactly the bounds, guess and parameter values of the same traverse built anew;
     and the one-phase template likewise."""
-    from monkeybar_pin.ocp import graph as graph_mod
-    from monkeybar_pin.ocp import phase as phase_mod
-    from monkeybar_pin.ocp.graph import TraverseSpec, build_traverse
-    from monkeybar_pin.ocp.layout import BarLayout
-    from monkeybar_pin.ocp.phase import build_phase
+    from monkeybar_pin.ocp.planning import graph as graph_mod
+    from monkeybar_pin.ocp.planning import phase as phase_mod
+    from monkeybar_pin.ocp.planning.graph import TraverseSpec, build_traverse
+    from monkeybar_pin.ocp.planning.layout import BarLayout
+    from monkeybar_pin.ocp.planning.phase import build_phase
     from monkeybar_pin.robot.editing import edit_robot
     from monkeybar_pin.robot.model import nominal_robot
 
@@ -104,7 +104,7 @@ def test_nlp_template_numbers_equal_a_fresh_build(catch: str) -> None:
         templates.clear()
         if build is None:  # one phase: the last swing of each traverse
             def build(spec):  # noqa: ANN001, ANN202
-                from monkeybar_pin.ocp.graph import build_graph
+                from monkeybar_pin.ocp.planning.graph import build_graph
                 return build_phase(build_graph(spec).phases[-1], spec.transcription)
         build(first)
         copied = build(second)[0]

@@ -14,9 +14,9 @@ from monkeybar_pin.design.sweep import SweepSpec
 from monkeybar_pin.design.sweep_file import load_sweep
 from monkeybar_pin.design.table import read_results
 from monkeybar_pin.errors import InvalidParameter, LinkNotFound
-from monkeybar_pin.ocp.graph import TraverseSpec
-from monkeybar_pin.ocp.layout import BarLayout
-from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.planning.graph import TraverseSpec
+from monkeybar_pin.ocp.planning.layout import BarLayout
+from monkeybar_pin.ocp.result.trajectory import Trajectory
 from monkeybar_pin.robot.model import nominal_robot
 
 SWEEP_TOML = """

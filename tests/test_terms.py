@@ -10,15 +10,15 @@ from urdf_builders import serial_chain
 
 from monkeybar_pin.errors import InvalidParameter, ScenarioError
 from monkeybar_pin.io.scenario import scenario_from_dict
-from monkeybar_pin.ocp import builtin_terms as bt
-from monkeybar_pin.ocp.dircol import PhaseSpec, phase_structure
-from monkeybar_pin.ocp.graph import TraverseSpec, build_graph, build_traverse
-from monkeybar_pin.ocp.layout import BarLayout
-from monkeybar_pin.ocp.phase import build_phase, solve_phase
-from monkeybar_pin.ocp.problem import Transcription
-from monkeybar_pin.ocp.scales import resolved
-from monkeybar_pin.ocp.terms import Term, chain_frames
-from monkeybar_pin.ocp.verify import verify_path
+from monkeybar_pin.ocp.planning.graph import TraverseSpec, build_graph, build_traverse
+from monkeybar_pin.ocp.planning.layout import BarLayout
+from monkeybar_pin.ocp.planning.phase import build_phase, solve_phase
+from monkeybar_pin.ocp.planning.scales import resolved
+from monkeybar_pin.ocp.result.verify import verify_path
+from monkeybar_pin.ocp.transcription import builtin_terms as bt
+from monkeybar_pin.ocp.transcription.dircol import PhaseSpec, phase_structure
+from monkeybar_pin.ocp.transcription.problem import Transcription
+from monkeybar_pin.ocp.transcription.terms import Term, chain_frames
 from monkeybar_pin.robot.model import load_robot
 
 
@@ -150,8 +150,8 @@ def test_node_positions_match_the_layout(robot) -> None:
     """``node.world`` of the free hand at the catch is the target bar in every phase."""
     spec = TraverseSpec(robot, BarLayout.from_spacings([1.5, 1.3], [0.0, 0.2, -0.1]))
     for ph in build_graph(spec).phases:
-        from monkeybar_pin.ocp.guess import goal_configuration
-        from monkeybar_pin.ocp.term_nlp import term_function
+        from monkeybar_pin.ocp.planning.guess import goal_configuration
+        from monkeybar_pin.ocp.transcription.term_nlp import term_function
         from monkeybar_pin.robot.parametric import link_parameters
 
         t = Term("hand", "path", lambda n: n.world(n.robot.free_hand_frame))
@@ -220,8 +220,8 @@ def test_cli_exits_2_on_a_malformed_term(tmp_path, capsys) -> None:
 @pytest.mark.parametrize("scheme", ["hermite_simpson", "lobatto5"])
 def test_between_points_follow_the_scheme_interpolant(robot, scheme: str) -> None:
     """A path term of ``[q; v; tau]`` at the interpolated points is the plan's interpolant."""
-    from monkeybar_pin.ocp.guess import warm_guess
-    from monkeybar_pin.ocp.schemes import get_scheme
+    from monkeybar_pin.ocp.planning.guess import warm_guess
+    from monkeybar_pin.ocp.transcription.schemes import get_scheme
 
     tr = resolved(Transcription(scheme=scheme), robot)
     res = solve_phase(_swing(robot, 20), tr)
@@ -249,9 +249,9 @@ def test_between_points_follow_the_scheme_interpolant(robot, scheme: str) -> Non
 
 def test_peak_torque_epigraph_is_the_peak(robot) -> None:
     """At the optimum the epigraph variable is the largest |tau| over the nodes."""
-    from monkeybar_pin.ocp.guess import seed_guess
-    from monkeybar_pin.ocp.phase import extract
-    from monkeybar_pin.ocp.solve import solve_nlp
+    from monkeybar_pin.ocp.planning.guess import seed_guess
+    from monkeybar_pin.ocp.planning.phase import extract
+    from monkeybar_pin.ocp.transcription.solve import solve_nlp
 
     tr = resolved(Transcription(), robot)
     nlp, block = build_phase(_swing(robot, 20, terms=(bt.peak_torque(weight=1.0),)), tr)

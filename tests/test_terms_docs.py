@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from monkeybar_pin.io.scenario import scenario_from_dict
-from monkeybar_pin.ocp.planner import plan_traverse
+from monkeybar_pin.ocp.planning.planner import plan_traverse
 
 if sys.version_info >= (3, 11):
     import tomllib

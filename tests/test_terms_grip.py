@@ -12,17 +12,17 @@ from conftest import hanging_from_two_bars
 
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.io.scenario_terms import terms_from_list
-from monkeybar_pin.ocp import builtin_terms as bt
-from monkeybar_pin.ocp.dircol import PhaseSpec
-from monkeybar_pin.ocp.graph import TraverseSpec
-from monkeybar_pin.ocp.layout import BarLayout
-from monkeybar_pin.ocp.phase import build_phase, solve_phase
-from monkeybar_pin.ocp.planner import plan_traverse
-from monkeybar_pin.ocp.problem import Transcription
-from monkeybar_pin.ocp.scales import resolved
-from monkeybar_pin.ocp.terms import Node, Term
-from monkeybar_pin.ocp.trajectory import Trajectory
-from monkeybar_pin.ocp.verify import hand_tolerance, judge, verify_path, verify_trajectory
+from monkeybar_pin.ocp.planning.graph import TraverseSpec
+from monkeybar_pin.ocp.planning.layout import BarLayout
+from monkeybar_pin.ocp.planning.phase import build_phase, solve_phase
+from monkeybar_pin.ocp.planning.planner import plan_traverse
+from monkeybar_pin.ocp.planning.scales import resolved
+from monkeybar_pin.ocp.result.trajectory import Trajectory
+from monkeybar_pin.ocp.result.verify import hand_tolerance, judge, verify_path, verify_trajectory
+from monkeybar_pin.ocp.transcription import builtin_terms as bt
+from monkeybar_pin.ocp.transcription.dircol import PhaseSpec
+from monkeybar_pin.ocp.transcription.problem import Transcription
+from monkeybar_pin.ocp.transcription.terms import Node, Term
 
 LOW, HIGH = (-0.06, 0.03), (-0.04, 0.05)
 """A box 4-6 cm short of the target bar and 3-5 cm above it [m]."""
@@ -122,7 +122,7 @@ class _HandPoint:
 
 def test_point_functions_give_the_frames_velocity(robot) -> None:
     """A point function's velocity (d point / dq v) equals the frame's own velocity."""
-    from monkeybar_pin.ocp.terms import node_function
+    from monkeybar_pin.ocp.transcription.terms import node_function
 
     f_frame, _ = node_function(Term("a", "catch", bt.FrameVelocity("")), robot, 0)
     f_point, _ = node_function(Term("b", "catch", bt.FrameVelocity(_HandPoint())), robot, 0)
@@ -165,9 +165,9 @@ def test_a_path_term_violated_between_the_nodes_is_refined(robot) -> None:
     """A power cap held at the nodes but exceeded between them (state error within the
     tolerance): the phase needs refinement, the violated and active intervals are split,
     and the refined phase holds the cap on the re-integrated motion."""
-    from monkeybar_pin.ocp.dircol import nominal_steps
-    from monkeybar_pin.ocp.phase import refine, remesh
-    from monkeybar_pin.ocp.sequential import needs_refinement
+    from monkeybar_pin.ocp.planning.phase import refine, remesh
+    from monkeybar_pin.ocp.planning.sequential import needs_refinement
+    from monkeybar_pin.ocp.transcription.dircol import nominal_steps
 
     tr = resolved(Transcription(), robot)
     free = solve_phase(_swing(robot), tr)

@@ -11,10 +11,10 @@ from motion_checks import (
     peak_power,
 )
 
-from monkeybar_pin.ocp import builtin_terms as bt
-from monkeybar_pin.ocp.graph import TraverseSpec
-from monkeybar_pin.ocp.layout import BarLayout
-from monkeybar_pin.ocp.planner import plan_traverse
+from monkeybar_pin.ocp.planning.graph import TraverseSpec
+from monkeybar_pin.ocp.planning.layout import BarLayout
+from monkeybar_pin.ocp.planning.planner import plan_traverse
+from monkeybar_pin.ocp.transcription import builtin_terms as bt
 from monkeybar_pin.robot.model import load_robot, robots_dir
 
 DISC = ((2.25, -1.4), 0.1)

@@ -1,4 +1,4 @@
-"""Tests of monkeybar_pin.ocp.trajectory: validation, interpolants, file round trips."""
+"""Tests of monkeybar_pin.ocp.result.trajectory: validation, interpolants, file round trips."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ from synthetic_trajectory import (
 
 from monkeybar_pin._files import package_versions
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.ocp.trajectory import FORMAT_VERSION, Trajectory
+from monkeybar_pin.ocp.result.trajectory import FORMAT_VERSION, Trajectory
 
 
 def _cubic(t, T, q0, q1):

@@ -12,7 +12,7 @@ import pinocchio as pin
 import pytest
 from scipy.integrate import solve_ivp
 
-from monkeybar_pin.ocp.verify import VerificationReport, judge, verify_phase
+from monkeybar_pin.ocp.result.verify import VerificationReport, judge, verify_phase
 
 TORQUE = 2.0
 """Constant shoulder torque of the constructed phase [N m]."""

@@ -13,7 +13,7 @@ from monkeybar_pin._fields import FieldInfo, arg_docs, field_table, jsonable
 from monkeybar_pin.errors import MonkeybarError, ScenarioError
 from monkeybar_pin.io.outputs import write_text_atomic
 from monkeybar_pin.io.scenario import ROBOT_OPTIONS
-from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.result.trajectory import Trajectory
 from monkeybar_pin.robot.model import load_robot
 
 EXIT_OK, EXIT_UNVERIFIED, EXIT_BAD_INPUT, EXIT_FAILED = 0, 1, 2, 3

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from monkeybar_pin.errors import InvalidParameter, ScenarioError
-from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.result.trajectory import Trajectory
 from monkeybar_pin.tracking.perturb import PerturbationSpec
 from monkeybar_pin.tracking.simulate import SimOptions
 

@@ -26,8 +26,8 @@ from monkeybar_pin.cli._interrupt import consume
 from monkeybar_pin.errors import ScenarioError
 from monkeybar_pin.io.outputs import write_text_atomic
 from monkeybar_pin.io.scenario import load_options
-from monkeybar_pin.ocp.flight_assemble import phase_kinds, release_tension
-from monkeybar_pin.ocp.verify import DEFAULT_TOLERANCE, judge, verify_trajectory
+from monkeybar_pin.ocp.planning.flight_assemble import phase_kinds, release_tension
+from monkeybar_pin.ocp.result.verify import DEFAULT_TOLERANCE, judge, verify_trajectory
 from monkeybar_pin.robot.editing import edit_robot
 from monkeybar_pin.robot.model import Robot, load_robot
 from monkeybar_pin.robot.urdf import parse_urdf
@@ -112,7 +112,7 @@ def verify_cmd(args: argparse.Namespace) -> int:
     """Re-integrate every phase; exit 1 if one misses the plan's own tolerances.
 
     The state tolerance is the one the plan was held to (recorded in the file; the
-    default :data:`~monkeybar_pin.ocp.verify.DEFAULT_TOLERANCE` for files that
+    default :data:`~monkeybar_pin.ocp.result.verify.DEFAULT_TOLERANCE` for files that
     predate it), so ``plan`` and ``verify`` agree on every file.
     """
     traj = load_trajectory(args.trajectory)

@@ -40,12 +40,12 @@ from monkeybar_pin.io.outputs import (
 )
 from monkeybar_pin.io.scenario import default_scenario, read_scenario, scenario_from_dict
 from monkeybar_pin.io.scenario_field import field_of
-from monkeybar_pin.ocp.edges import CATCH_EDGES
-from monkeybar_pin.ocp.graph import TraverseSpec
-from monkeybar_pin.ocp.planner import plan_traverse
-from monkeybar_pin.ocp.problem import CostWeights, SolverOptions, Transcription
-from monkeybar_pin.ocp.schemes import SCHEME_NAMES
-from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.planning.graph import TraverseSpec
+from monkeybar_pin.ocp.planning.planner import plan_traverse
+from monkeybar_pin.ocp.result.trajectory import Trajectory
+from monkeybar_pin.ocp.transcription.edges import CATCH_EDGES
+from monkeybar_pin.ocp.transcription.problem import CostWeights, SolverOptions, Transcription
+from monkeybar_pin.ocp.transcription.schemes import SCHEME_NAMES
 from monkeybar_pin.viz.worker import DrawingWorker
 
 _SECTION_OPTIONS: dict[str, tuple[type, str]] = {  # scenario section -> (spec, option prefix)
@@ -346,7 +346,7 @@ def _plan_field(field: Any, spec: TraverseSpec, progress: Any,
         The route's traverse, its trajectory and the summary's ``route`` record (the
         field's bars, start, goal and the route as field indices).
     """
-    from monkeybar_pin.ocp.route import plan_route
+    from monkeybar_pin.ocp.planning.route import plan_route
 
     planned = plan_route(field, spec, progress=progress)
     say(f"route {' -> '.join(map(str, planned.route.bars))} (field bars; search "

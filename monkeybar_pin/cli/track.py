@@ -19,7 +19,7 @@ from monkeybar_pin.cli._common import (
 )
 from monkeybar_pin.cli._track_checks import check_args, given_options
 from monkeybar_pin.errors import InvalidParameter, ScenarioError
-from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.result.trajectory import Trajectory
 from monkeybar_pin.robot.rerooting import rooted_at
 from monkeybar_pin.tracking.estimation import Filtered, FilterOptions
 from monkeybar_pin.tracking.perturb import (

@@ -42,11 +42,11 @@ from monkeybar_pin.design.params import (
 )
 from monkeybar_pin.errors import InvalidParameter, PlanningFailed
 from monkeybar_pin.io.scenario_toml import spec_toml
-from monkeybar_pin.ocp.graph import PhaseGraph, TraverseSpec, build_graph, build_traverse
-from monkeybar_pin.ocp.nlp import NLP
-from monkeybar_pin.ocp.planner import plan_traverse, warm_arrays
-from monkeybar_pin.ocp.problem import Objective
-from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.planning.graph import PhaseGraph, TraverseSpec, build_graph, build_traverse
+from monkeybar_pin.ocp.planning.planner import plan_traverse, warm_arrays
+from monkeybar_pin.ocp.result.trajectory import Trajectory
+from monkeybar_pin.ocp.transcription.nlp import NLP
+from monkeybar_pin.ocp.transcription.problem import Objective
 from monkeybar_pin.robot.model import Robot, load_robot
 from monkeybar_pin.robot.parametric import theta_mask
 from monkeybar_pin.robot.rerooting import reroot

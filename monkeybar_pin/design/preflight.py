@@ -16,7 +16,7 @@ from dataclasses import replace
 
 from monkeybar_pin.design.sweep import SweepSpec
 from monkeybar_pin.errors import InvalidParameter, UnreachableBar
-from monkeybar_pin.ocp.graph import build_graph
+from monkeybar_pin.ocp.planning.graph import build_graph
 
 NUMERIC_COLUMNS = ("effort", "duration", "peak_torque", "verified_error", "iterations",
                    "solver_builds", "wall_time", "peak_rss_mb")

@@ -44,10 +44,10 @@ from monkeybar_pin.errors import (
     RobotDescriptionError,
     UnreachableBar,
 )
-from monkeybar_pin.ocp.graph import TraverseSpec
-from monkeybar_pin.ocp.layout import BarLayout
-from monkeybar_pin.ocp.planner import plan_traverse
-from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.planning.graph import TraverseSpec
+from monkeybar_pin.ocp.planning.layout import BarLayout
+from monkeybar_pin.ocp.planning.planner import plan_traverse
+from monkeybar_pin.ocp.result.trajectory import Trajectory
 from monkeybar_pin.robot.model import Robot, load_robot
 
 RESULT_COLUMNS = ("status", "effort", "duration", "peak_torque", "verified_error",

@@ -23,9 +23,9 @@ from monkeybar_pin._fields import shown
 from monkeybar_pin._files import package_versions
 from monkeybar_pin.design.params import parse_parameters
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.ocp.edges import CATCH_EDGES
-from monkeybar_pin.ocp.graph import TraverseSpec
-from monkeybar_pin.ocp.layout import BarLayout
+from monkeybar_pin.ocp.planning.graph import TraverseSpec
+from monkeybar_pin.ocp.planning.layout import BarLayout
+from monkeybar_pin.ocp.transcription.edges import CATCH_EDGES
 
 SweepKind = Literal["grid", "list", "random"]
 SWEEP_KINDS = ("grid", "list", "random")

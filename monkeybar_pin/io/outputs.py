@@ -15,8 +15,8 @@ from typing import IO, Any
 
 from monkeybar_pin._files import atomic_write
 from monkeybar_pin.errors import ScenarioError
-from monkeybar_pin.ocp.graph import TraverseSpec
-from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.planning.graph import TraverseSpec
+from monkeybar_pin.ocp.result.trajectory import Trajectory
 
 
 def phase_line(traj: Trajectory, p: int) -> str:

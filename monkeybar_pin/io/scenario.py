@@ -27,9 +27,9 @@ from monkeybar_pin.io.scenario_checks import (
 )
 from monkeybar_pin.io.scenario_field import FIELD_KEYS, field_from_table
 from monkeybar_pin.io.scenario_terms import terms_from_list
-from monkeybar_pin.ocp.graph import TraverseSpec
-from monkeybar_pin.ocp.layout import BarLayout
-from monkeybar_pin.ocp.problem import CostWeights, SolverOptions, Transcription
+from monkeybar_pin.ocp.planning.graph import TraverseSpec
+from monkeybar_pin.ocp.planning.layout import BarLayout
+from monkeybar_pin.ocp.transcription.problem import CostWeights, SolverOptions, Transcription
 from monkeybar_pin.robot.model import Robot, load_robot, nominal_robot
 
 if sys.version_info >= (3, 11):

@@ -14,10 +14,10 @@ from typing import Any
 
 from monkeybar_pin._fields import field_table
 from monkeybar_pin.errors import InvalidParameter, ScenarioError
-from monkeybar_pin.ocp.edges import CATCH_EDGES, CatchEdge
-from monkeybar_pin.ocp.graph import TraverseSpec
-from monkeybar_pin.ocp.horizon import pendulum_period
-from monkeybar_pin.ocp.problem import Transcription
+from monkeybar_pin.ocp.planning.graph import TraverseSpec
+from monkeybar_pin.ocp.planning.horizon import pendulum_period
+from monkeybar_pin.ocp.transcription.edges import CATCH_EDGES, CatchEdge
+from monkeybar_pin.ocp.transcription.problem import Transcription
 from monkeybar_pin.robot.model import Robot
 
 

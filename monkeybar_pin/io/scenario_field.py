@@ -2,7 +2,7 @@
 
 A scenario whose ``[bars]`` table gives ``points`` (bars anywhere in the plane,
 ``[[x, z], ...]`` [m]) is a field: ``monkeybar plan`` chooses a route over it
-(:func:`monkeybar_pin.ocp.route.plan_route`) from ``start_bar`` (default 0) to
+(:func:`monkeybar_pin.ocp.planning.route.plan_route`) from ``start_bar`` (default 0) to
 ``goal_bar`` (default the last bar), instead of taking every bar in order.
 """
 
@@ -12,7 +12,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from monkeybar_pin.errors import InvalidParameter, ScenarioError
-from monkeybar_pin.ocp.field import HandholdField
+from monkeybar_pin.ocp.planning.field import HandholdField
 
 FIELD_KEYS = ("points", "start_bar", "goal_bar")
 """The ``[bars]`` keys of a field."""

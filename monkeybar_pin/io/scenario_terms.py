@@ -1,9 +1,9 @@
 """The ``[[terms]]`` tables of a scenario file: built-in user terms by type.
 
 Each table names a ``type`` (a key of :data:`TERM_TYPES`) and the keyword arguments
-of its factory in :mod:`monkeybar_pin.ocp.builtin_terms`; arrays become tuples. A
+of its factory in :mod:`monkeybar_pin.ocp.transcription.builtin_terms`; arrays become tuples. A
 ``smoothing`` left out of ``work`` and ``cost_of_transport`` comes from the robot
-(:func:`~monkeybar_pin.ocp.builtin_terms.work_smoothing`).
+(:func:`~monkeybar_pin.ocp.transcription.builtin_terms.work_smoothing`).
 """
 
 from __future__ import annotations
@@ -13,8 +13,8 @@ from collections.abc import Callable, Mapping
 from typing import Any
 
 from monkeybar_pin.errors import InvalidParameter, ScenarioError
-from monkeybar_pin.ocp import builtin_terms as bt
-from monkeybar_pin.ocp.terms import Term
+from monkeybar_pin.ocp.transcription import builtin_terms as bt
+from monkeybar_pin.ocp.transcription.terms import Term
 from monkeybar_pin.robot.model import Robot
 
 TERM_TYPES: dict[str, Callable[..., Term]] = {

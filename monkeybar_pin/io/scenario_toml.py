@@ -11,8 +11,8 @@ from collections.abc import Mapping
 from typing import Any
 
 from monkeybar_pin._fields import field_table
-from monkeybar_pin.ocp.graph import TraverseSpec
-from monkeybar_pin.ocp.problem import CostWeights, SolverOptions, Transcription
+from monkeybar_pin.ocp.planning.graph import TraverseSpec
+from monkeybar_pin.ocp.transcription.problem import CostWeights, SolverOptions, Transcription
 
 
 def toml_value(value: Any) -> str:

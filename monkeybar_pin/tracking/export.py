@@ -1,6 +1,6 @@
 """A plan at a fixed rate, for a real robot: positions, velocities, torques and TVLQR gains.
 
-:func:`export_plan` samples a :class:`~monkeybar_pin.ocp.trajectory.Trajectory` every
+:func:`export_plan` samples a :class:`~monkeybar_pin.ocp.result.trajectory.Trajectory` every
 ``1 / rate`` seconds with its own interpolant (:meth:`Trajectory.sample`) and writes
 everything in one convention, whatever the phase:
 
@@ -41,7 +41,7 @@ from numpy.typing import NDArray
 
 from monkeybar_pin._files import atomic_write
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.result.trajectory import Trajectory
 from monkeybar_pin.robot.rerooting import joint_names, rooted_at, to_source
 from monkeybar_pin.tracking.tvlqr import TrackingWeights, TVLQRController
 

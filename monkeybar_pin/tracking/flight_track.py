@@ -6,9 +6,10 @@ hand that released, with the free planar root model of
 actuation ``S_f`` (two unactuated root rows), so that the phase machinery (numeric
 ``pinocchio.aba``, catch events on the free hand, ABA derivatives for TVLQR) runs on
 it unchanged. The swing before a flight runs to its scheduled time and releases
-(:class:`~monkeybar_pin.ocp.flight_edges.ReleaseEdge`); the flight ends when the free
+(:class:`~monkeybar_pin.ocp.transcription.flight_edges.ReleaseEdge`); the flight ends when the free
 hand meets the target bar, and the inelastic impact of
-:class:`~monkeybar_pin.ocp.flight_edges.FlightCatch` on the plant starts the next swing.
+:class:`~monkeybar_pin.ocp.transcription.flight_edges.FlightCatch` on the plant starts the next
+swing.
 """
 
 from __future__ import annotations
@@ -19,11 +20,11 @@ from dataclasses import replace
 import numpy as np
 from numpy.typing import NDArray
 
-from monkeybar_pin.ocp.flight_assemble import phase_kinds
-from monkeybar_pin.ocp.flight_edges import FlightCatch, ReleaseEdge
-from monkeybar_pin.ocp.flight_verify import free_actuation
-from monkeybar_pin.ocp.schemes import cubic_hermite
-from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.planning.flight_assemble import phase_kinds
+from monkeybar_pin.ocp.result.flight_verify import free_actuation
+from monkeybar_pin.ocp.result.trajectory import Trajectory
+from monkeybar_pin.ocp.transcription.flight_edges import FlightCatch, ReleaseEdge
+from monkeybar_pin.ocp.transcription.schemes import cubic_hermite
 from monkeybar_pin.robot.dynamics import free_root_model
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.rerooting import RootSwap
@@ -80,9 +81,9 @@ def reset(robot: Robot, nxt: Robot, kind: str, x: NDArray[np.float64],
     """The next phase's start from the end ``x`` of a phase of ``kind`` (angles not wrapped).
 
     A swing's catch applies the plan's reset edge ``edge_cls``, a release the
-    :class:`~monkeybar_pin.ocp.flight_edges.ReleaseEdge` (the coordinates change,
+    :class:`~monkeybar_pin.ocp.transcription.flight_edges.ReleaseEdge` (the coordinates change,
     nothing else), the end of a flight the inelastic impact of
-    :class:`~monkeybar_pin.ocp.flight_edges.FlightCatch`, all on the plant
+    :class:`~monkeybar_pin.ocp.transcription.flight_edges.FlightCatch`, all on the plant
     (``robot`` rooted at the grip of the phase, ``nxt`` at the next one's).
     """
     if kind == "release":

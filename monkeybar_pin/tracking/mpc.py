@@ -2,7 +2,7 @@
 
 Every :attr:`MPCOptions.period` the controller re-plans the rest of the current
 swing from the (estimated) state: the phase's own DIRCOL problem
-(:func:`~monkeybar_pin.ocp.phase.build_phase`, built once per phase and reused, so
+(:func:`~monkeybar_pin.ocp.planning.phase.build_phase`, built once per phase and reused, so
 every re-plan is the same solver, optionally compiled to C) with the start state
 fixed to the measurement, the catch at the target bar as the end constraint (the
 free hand arriving no faster than :attr:`MPCOptions.catch_speed`, or at rest) and
@@ -43,13 +43,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from monkeybar_pin._checks import check_fields, check_nonneg, check_positive
 from monkeybar_pin.errors import InvalidParameter, PlanningFailed
-from monkeybar_pin.ocp.dircol import PhaseBlock, PhaseSpec
-from monkeybar_pin.ocp.edges import CATCH_EDGES
-from monkeybar_pin.ocp.guess import WarmStart, warm_guess
-from monkeybar_pin.ocp.nlp import NLP
-from monkeybar_pin.ocp.phase import PhaseResult, build_phase, sample_result
-from monkeybar_pin.ocp.problem import CostWeights, SolverOptions, Transcription
-from monkeybar_pin.ocp.solve import SolveReport, solve_nlp
+from monkeybar_pin.ocp.planning.guess import WarmStart, warm_guess
+from monkeybar_pin.ocp.planning.phase import PhaseResult, build_phase, sample_result
+from monkeybar_pin.ocp.transcription.dircol import PhaseBlock, PhaseSpec
+from monkeybar_pin.ocp.transcription.edges import CATCH_EDGES
+from monkeybar_pin.ocp.transcription.nlp import NLP
+from monkeybar_pin.ocp.transcription.problem import CostWeights, SolverOptions, Transcription
+from monkeybar_pin.ocp.transcription.solve import SolveReport, solve_nlp
 from monkeybar_pin.tracking.recovery import constrain_catch_speed
 from monkeybar_pin.tracking.tvlqr import TVLQRController, wrap_angle
 

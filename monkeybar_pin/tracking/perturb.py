@@ -30,7 +30,7 @@ from monkeybar_pin._checks import (
 )
 from monkeybar_pin._fields import check_types
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.result.trajectory import Trajectory
 from monkeybar_pin.robot.editing import edit_robot
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.urdf import parse_urdf

@@ -29,13 +29,13 @@ from numpy.typing import NDArray
 
 from monkeybar_pin._checks import check_fields, check_nonneg, check_positive
 from monkeybar_pin.errors import InvalidParameter, PlanningFailed, UnreachableBar
-from monkeybar_pin.ocp.dircol import PhaseBlock, PhaseSpec, hand_in_plane
-from monkeybar_pin.ocp.guess import seed_guess
-from monkeybar_pin.ocp.nlp import NLP
-from monkeybar_pin.ocp.phase import PhaseResult, build_phase, result_from, sample_result
-from monkeybar_pin.ocp.problem import SolverOptions, Transcription
-from monkeybar_pin.ocp.schemes import SCHEMES
-from monkeybar_pin.ocp.solve import solve_nlp
+from monkeybar_pin.ocp.planning.guess import seed_guess
+from monkeybar_pin.ocp.planning.phase import PhaseResult, build_phase, result_from, sample_result
+from monkeybar_pin.ocp.transcription.dircol import PhaseBlock, PhaseSpec, hand_in_plane
+from monkeybar_pin.ocp.transcription.nlp import NLP
+from monkeybar_pin.ocp.transcription.problem import SolverOptions, Transcription
+from monkeybar_pin.ocp.transcription.schemes import SCHEMES
+from monkeybar_pin.ocp.transcription.solve import solve_nlp
 from monkeybar_pin.robot.dynamics import dynamics_of
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.rerooting import rooted_at

@@ -26,7 +26,7 @@ import numpy as np
 
 from monkeybar_pin._checks import check_fields, check_positive
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.result.trajectory import Trajectory
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.tracking.estimation import Filtered, FilterOptions
 from monkeybar_pin.tracking.mpc import MPCController, MPCOptions

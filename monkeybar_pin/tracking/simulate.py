@@ -33,8 +33,8 @@ from numpy.typing import ArrayLike, NDArray
 from monkeybar_pin._checks import check_fields, check_finite, check_nonneg, check_positive
 from monkeybar_pin._fields import check_types
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.ocp.edges import CATCH_EDGES
-from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.result.trajectory import Trajectory
+from monkeybar_pin.ocp.transcription.edges import CATCH_EDGES
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.tracking.flight_track import flight_plant, kinds, reset
 from monkeybar_pin.tracking.noise import Noise

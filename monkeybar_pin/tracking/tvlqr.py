@@ -1,6 +1,6 @@
 r"""Time-varying LQR tracking of a planned traverse, phase by phase.
 
-Each phase of a :class:`~monkeybar_pin.ocp.trajectory.Trajectory` becomes a
+Each phase of a :class:`~monkeybar_pin.ocp.result.trajectory.Trajectory` becomes a
 :class:`PhaseReference` (the scheme's own interpolant of the knots, as exact
 polynomial pieces) on the planning model rooted at that phase's grip hand. The
 dynamics ``xdot = f(x, u) = [v; aba(q, v, S u - D v)]`` are linearised along the
@@ -26,8 +26,8 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.ocp.schemes import SCHEMES
-from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.result.trajectory import Trajectory
+from monkeybar_pin.ocp.transcription.schemes import SCHEMES
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.rerooting import rooted_at
 

@@ -23,7 +23,7 @@ from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from monkeybar_pin.errors import InvalidParameter, MonkeybarError  # noqa: E402
-from monkeybar_pin.ocp.trajectory import Trajectory  # noqa: E402
+from monkeybar_pin.ocp.result.trajectory import Trajectory  # noqa: E402
 
 _QUANTITIES = {"q": ("joint angle", "rad"), "v": ("joint velocity", "rad/s"),
                "tau": ("torque", "N m")}

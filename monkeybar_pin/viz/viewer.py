@@ -34,7 +34,7 @@ from pinocchio.visualize import MeshcatVisualizer
 
 from monkeybar_pin._files import atomic_write
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.result.trajectory import Trajectory
 from monkeybar_pin.robot.dynamics import free_root_model, free_root_visuals
 from monkeybar_pin.viz._server import LOOPBACK
 from monkeybar_pin.viz.server_process import start_server

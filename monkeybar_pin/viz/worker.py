@@ -176,7 +176,7 @@ class DrawingWorker:
 
 def draw(trajectory: Path, out_dir: Path, html: bool) -> None:
     """Write ``out_dir/plots/*.png`` and (``html``) ``out_dir/animation.html`` of a saved plan."""
-    from monkeybar_pin.ocp.trajectory import Trajectory
+    from monkeybar_pin.ocp.result.trajectory import Trajectory
     from monkeybar_pin.viz.plots import save_all
 
     traj = Trajectory.load(trajectory)

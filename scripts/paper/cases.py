@@ -14,10 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from monkeybar_pin.ocp.dircol import PhaseSpec
-from monkeybar_pin.ocp.guess import goal_configuration
-from monkeybar_pin.ocp.layout import PAPER_MIXED_SPACINGS, BarLayout
-from monkeybar_pin.ocp.problem import SchemeName, Transcription
+from monkeybar_pin.ocp.planning.guess import goal_configuration
+from monkeybar_pin.ocp.planning.layout import PAPER_MIXED_SPACINGS, BarLayout
+from monkeybar_pin.ocp.transcription.dircol import PhaseSpec
+from monkeybar_pin.ocp.transcription.problem import SchemeName, Transcription
 from monkeybar_pin.robot.editing import edit_robot
 from monkeybar_pin.robot.model import Robot, nominal_robot
 

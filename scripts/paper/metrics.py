@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.result.trajectory import Trajectory
 from monkeybar_pin.robot.model import Robot
 
 STRAIGHT_ARMS = 0.35

@@ -16,8 +16,8 @@ import numpy as np
 
 from monkeybar_pin._files import package_versions
 from monkeybar_pin.design.params import current_design
-from monkeybar_pin.ocp.graph import TraverseSpec
-from monkeybar_pin.ocp.layout import BarLayout
+from monkeybar_pin.ocp.planning.graph import TraverseSpec
+from monkeybar_pin.ocp.planning.layout import BarLayout
 from monkeybar_pin.robot.model import nominal_robot
 from scripts.study_checks import guard_line
 

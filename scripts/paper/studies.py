@@ -16,13 +16,13 @@ from typing import Any
 import numpy as np
 
 from monkeybar_pin.errors import PlanningFailed, UnreachableBar
-from monkeybar_pin.ocp.dircol import PhaseSpec
-from monkeybar_pin.ocp.layout import PAPER_MIXED_SPACINGS, BarLayout
-from monkeybar_pin.ocp.phase import PhaseResult, solve_phase
-from monkeybar_pin.ocp.planner import TraverseSpec, plan_traverse
-from monkeybar_pin.ocp.scales import resolved
-from monkeybar_pin.ocp.problem import SolverOptions, Transcription
-from monkeybar_pin.ocp.trajectory import Trajectory
+from monkeybar_pin.ocp.planning.layout import PAPER_MIXED_SPACINGS, BarLayout
+from monkeybar_pin.ocp.planning.phase import PhaseResult, solve_phase
+from monkeybar_pin.ocp.planning.planner import TraverseSpec, plan_traverse
+from monkeybar_pin.ocp.planning.scales import resolved
+from monkeybar_pin.ocp.result.trajectory import Trajectory
+from monkeybar_pin.ocp.transcription.dircol import PhaseSpec
+from monkeybar_pin.ocp.transcription.problem import SolverOptions, Transcription
 from monkeybar_pin.robot.editing import edit_robot
 from monkeybar_pin.robot.model import Robot, nominal_robot
 
