@@ -12,6 +12,8 @@ Two variants exist for every robot:
   planar joint (translation along the plane's horizontal and vertical axes, then
   rotation about its normal), ``q = [x, z, theta1, theta2, ...]``. Impact maps use it;
   :func:`free_root_model` is the same model in numeric Pinocchio (viewer, checks).
+  :func:`free_actuation`, :func:`next_link`, :func:`gravity` and :func:`weight` are the
+  numeric quantities of a robot that flights and their checks use.
 
 :func:`dynamics_of` is the memoised accessor (one generation per robot object and
 variant); :func:`symbolic_dynamics` builds anew on every call (the bridge's disk
@@ -29,6 +31,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 import pinocchio
+from numpy.typing import NDArray
 
 from monkeybar_pin.errors import FrameNotFound
 from monkeybar_pin.robot import bridge as _bridge
@@ -175,6 +178,26 @@ def free_root_model(robot: Robot) -> pinocchio.Model:
         positions relative to ``plane.origin``.
     """
     return pinocchio.buildModelFromXML(_free_root_urdf(robot), _planar_root_joint(robot))
+
+
+def free_actuation(robot: Robot) -> NDArray[np.float64]:
+    """``S_f`` [(nv + 2) x nu]: the robot's actuation with two unactuated root rows."""
+    return np.vstack([np.zeros((2, robot.nu)), np.asarray(robot.actuation, dtype=float)])
+
+
+def next_link(robot: Robot) -> str:
+    """The link after the grip's link: its frame sits on the second chain joint."""
+    return parse_urdf(robot.urdf).joints[robot.chain_joints[1]].child
+
+
+def gravity(robot: Robot) -> float:
+    """The magnitude of the gravity of ``robot``'s model [m/s^2]."""
+    return float(np.linalg.norm(robot.model.gravity.linear))
+
+
+def weight(robot: Robot) -> float:
+    """The robot's weight [N]: its total mass times its model's gravity."""
+    return float(sum(robot.masses.values())) * gravity(robot)
 
 
 def free_root_visuals(robot: Robot, model: pinocchio.Model) -> pinocchio.GeometryModel:

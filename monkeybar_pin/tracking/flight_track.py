@@ -21,11 +21,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from monkeybar_pin.ocp.planning.flight_assemble import phase_kinds
-from monkeybar_pin.ocp.result.flight_verify import free_actuation
 from monkeybar_pin.ocp.result.trajectory import Trajectory
 from monkeybar_pin.ocp.transcription.flight_edges import FlightCatch, ReleaseEdge
 from monkeybar_pin.ocp.transcription.schemes import cubic_hermite
-from monkeybar_pin.robot.dynamics import free_root_model
+from monkeybar_pin.robot.dynamics import free_actuation, free_root_model
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.rerooting import RootSwap
 

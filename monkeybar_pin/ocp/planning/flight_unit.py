@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 from monkeybar_pin.errors import PlanningFailed
 from monkeybar_pin.ocp.planning.guess import WarmStart, goal_configuration, warm_guess
 from monkeybar_pin.ocp.planning.phase import PhaseResult, combined, remesh, resample, result_from
-from monkeybar_pin.ocp.result.flight_verify import free_hand_xz, grip_forces, weight
+from monkeybar_pin.ocp.result.flight_verify import free_hand_xz, grip_forces
 from monkeybar_pin.ocp.result.verify import reintegrated_samples
 from monkeybar_pin.ocp.transcription.dircol import PhaseBlock, PhaseSpec, add_phase, nominal_steps
 from monkeybar_pin.ocp.transcription.flight import (
@@ -37,6 +37,7 @@ from monkeybar_pin.ocp.transcription.flight_edges import FlightCatch, ReleaseEdg
 from monkeybar_pin.ocp.transcription.nlp import NLP
 from monkeybar_pin.ocp.transcription.problem import SolverOptions, Transcription
 from monkeybar_pin.ocp.transcription.solve import SolveReport, solve_nlp
+from monkeybar_pin.robot.dynamics import weight
 
 RELEASE_REACHES = (0.9, 0.75, 0.97)
 """The guesses' release poses reach towards the target bar these fractions of the

@@ -11,14 +11,8 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from monkeybar_pin.ocp.transcription.schemes import get_scheme
-from monkeybar_pin.robot.dynamics import free_root_model
+from monkeybar_pin.robot.dynamics import free_actuation, free_root_model, next_link
 from monkeybar_pin.robot.model import Robot
-from monkeybar_pin.robot.urdf import parse_urdf
-
-
-def free_actuation(robot: Robot) -> NDArray[np.float64]:
-    """``S_f`` [(nv + 2) x nu]: the robot's actuation with two unactuated root rows."""
-    return np.vstack([np.zeros((2, robot.nu)), np.asarray(robot.actuation, dtype=float)])
 
 
 def _free_rhs(model: pin.Model, data: pin.Data, Sf: NDArray[np.float64], tau_of):  # noqa: ANN001, ANN202
@@ -129,18 +123,3 @@ def grip_forces(robot: Robot, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> NDArr
         d = -np.array([p @ robot.plane.horizontal, p @ robot.plane.vertical])
         out.append(float(force @ d / np.linalg.norm(d)))
     return np.array(out)
-
-
-def next_link(robot: Robot) -> str:
-    """The link after the grip's link: its frame sits on the second chain joint."""
-    return parse_urdf(robot.urdf).joints[robot.chain_joints[1]].child
-
-
-def gravity(robot: Robot) -> float:
-    """The magnitude of the gravity of ``robot``'s model [m/s^2]."""
-    return float(np.linalg.norm(robot.model.gravity.linear))
-
-
-def weight(robot: Robot) -> float:
-    """The robot's weight [N]: its total mass times its model's gravity."""
-    return float(sum(robot.masses.values())) * gravity(robot)

@@ -26,12 +26,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.ocp.result.flight_verify import free_actuation, gravity
 from monkeybar_pin.ocp.result.verify import VerificationReport, verify_flight
 from monkeybar_pin.ocp.transcription.nlp import NLP
 from monkeybar_pin.ocp.transcription.phase_bounds import torque_bounds
 from monkeybar_pin.ocp.transcription.problem import Transcription
 from monkeybar_pin.ocp.transcription.schemes import Scheme, effort_of, get_scheme
+from monkeybar_pin.robot.dynamics import free_actuation, gravity
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.parametric import (
     expand_theta,

@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.ocp.result.flight_verify import next_link
+from monkeybar_pin.robot.dynamics import next_link
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.parametric import (
     expand_theta,
