@@ -30,9 +30,10 @@ from monkeybar_pin.ocp.planning.flight_unit import (
 from monkeybar_pin.ocp.planning.graph import TraverseSpec
 from monkeybar_pin.ocp.planning.guess import WarmStart, warm_guess
 from monkeybar_pin.ocp.planning.phase import result_from
+from monkeybar_pin.ocp.result.flight_result import flight_result
 from monkeybar_pin.ocp.transcription.dircol import add_phase
 from monkeybar_pin.ocp.transcription.edges import CatchEdge
-from monkeybar_pin.ocp.transcription.flight import add_flight, flight_result
+from monkeybar_pin.ocp.transcription.flight import add_flight
 from monkeybar_pin.ocp.transcription.flight_edges import FlightCatch
 from monkeybar_pin.ocp.transcription.nlp import NLP
 from monkeybar_pin.ocp.transcription.problem import SolverOptions

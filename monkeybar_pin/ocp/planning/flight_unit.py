@@ -22,16 +22,15 @@ from numpy.typing import NDArray
 from monkeybar_pin.errors import PlanningFailed
 from monkeybar_pin.ocp.planning.guess import WarmStart, goal_configuration, warm_guess
 from monkeybar_pin.ocp.planning.phase import PhaseResult, combined, remesh, resample, result_from
+from monkeybar_pin.ocp.result.flight_result import FlightResult, flight_result
 from monkeybar_pin.ocp.result.flight_verify import free_hand_xz, grip_forces
 from monkeybar_pin.ocp.result.verify import reintegrated_samples
 from monkeybar_pin.ocp.transcription.dircol import PhaseBlock, PhaseSpec, add_phase, nominal_steps
 from monkeybar_pin.ocp.transcription.flight import (
     FlightBlock,
-    FlightResult,
     FlightSpec,
     add_flight,
     flight_nominal_steps,
-    flight_result,
 )
 from monkeybar_pin.ocp.transcription.flight_edges import FlightCatch, ReleaseEdge
 from monkeybar_pin.ocp.transcription.nlp import NLP

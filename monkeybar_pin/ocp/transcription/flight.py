@@ -11,8 +11,9 @@ only shape the posture. The phase ends when the free hand reaches the target bar
 applies the inelastic impact of the catch.
 
 :func:`add_flight` writes a flight into an :class:`~monkeybar_pin.ocp.transcription.nlp.NLP` with
-the phase's own collocation scheme; :func:`verify_flight` re-integrates a solved
-flight on numeric Pinocchio (``pinocchio.aba`` on the free-root model).
+the phase's own collocation scheme and :func:`extract_flight` reads its arrays out of a
+solution; :mod:`~monkeybar_pin.ocp.result.flight_result` makes them a verified
+:class:`~monkeybar_pin.ocp.result.flight_result.FlightResult`.
 """
 
 from __future__ import annotations
@@ -26,11 +27,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.ocp.result.verify import VerificationReport, verify_flight
 from monkeybar_pin.ocp.transcription.nlp import NLP
 from monkeybar_pin.ocp.transcription.phase_bounds import torque_bounds
 from monkeybar_pin.ocp.transcription.problem import Transcription
-from monkeybar_pin.ocp.transcription.schemes import Scheme, effort_of, get_scheme
+from monkeybar_pin.ocp.transcription.schemes import Scheme, get_scheme
 from monkeybar_pin.robot.dynamics import free_actuation, gravity
 from monkeybar_pin.robot.model import Robot
 from monkeybar_pin.robot.parametric import (
@@ -217,49 +217,6 @@ def add_flight(nlp: NLP, spec: FlightSpec, tr: Transcription, prefix: str) -> Fl
     return FlightBlock(spec, scheme, prefix, X, U, Um, H, A, col.Z, col.Az, effort)
 
 
-@dataclass(frozen=True, eq=False)
-class FlightResult:
-    """A solved flight (the arrays of a swing's ``PhaseResult``, free-root sized).
-
-    Attributes:
-        spec: The flight.
-        scheme: Collocation scheme name.
-        time: Knot times from the flight's start, N [s].
-        q: Free-root configurations ``[x, z, q]``, N x (nq + 2) [m, m, rad...].
-        v: Free-root velocities, N x (nv + 2).
-        a: Free-root accelerations, N x (nv + 2).
-        tau: Knot torques, N x nu [N m].
-        tau_mid: Midpoint torques, (N - 1) x nu, or ``None``.
-        h: Steps, N - 1 [s].
-        report: The solve's report.
-        verification: Re-integration report, or ``None``.
-        stages: Interior node ``[q, v, a]`` (Lobatto), or ``None``.
-    """
-
-    spec: FlightSpec
-    scheme: str
-    time: NDArray[np.float64]
-    q: NDArray[np.float64]
-    v: NDArray[np.float64]
-    a: NDArray[np.float64]
-    tau: NDArray[np.float64]
-    tau_mid: NDArray[np.float64] | None
-    h: NDArray[np.float64]
-    report: Any
-    verification: VerificationReport | None
-    stages: NDArray[np.float64] | None = None
-
-    @property
-    def duration(self) -> float:
-        """Flight duration [s]."""
-        return float(self.h.sum())
-
-    @property
-    def effort(self) -> float:
-        """Integral of tau^2 dt by the scheme's quadrature [N^2 m^2 s]."""
-        return effort_of(self.tau, self.tau_mid, self.h)
-
-
 def extract_flight(nlp: NLP, block: FlightBlock, w: NDArray[np.float64]) -> dict[str, Any]:
     """Numeric arrays of a flight out of a solution vector ``w``."""
     nqf = block.spec.nq
@@ -277,16 +234,3 @@ def extract_flight(nlp: NLP, block: FlightBlock, w: NDArray[np.float64]) -> dict
             "tau_mid": vals[4] if block.Um is not None else None,
             "stages": np.stack(vals[first:], axis=1) if block.Z else None,
             "time": np.concatenate([[0.0], np.cumsum(h)])}
-
-
-def flight_result(nlp: NLP, block: FlightBlock, w: NDArray[np.float64], report: Any,
-                  verify: bool = True) -> FlightResult:
-    """The solved flight of ``block`` (re-integrated if ``verify``)."""
-    arr = extract_flight(nlp, block, w)
-    ver = None
-    if verify:
-        ver = verify_flight(block.spec.robot, block.scheme.name, arr["q"], arr["v"], arr["tau"],
-                            arr["h"], block.spec.target, arr["tau_mid"])
-    return FlightResult(block.spec, block.scheme.name, arr["time"], arr["q"], arr["v"],
-                        arr["a"], arr["tau"], arr["tau_mid"], arr["h"], report, ver,
-                        arr["stages"])
