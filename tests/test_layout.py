@@ -11,9 +11,14 @@ from monkeybar_pin.ocp.transcription.edges import CATCH_EDGES
 from monkeybar_pin.ocp.transcription.schemes import SCHEMES
 
 PACKAGE = Path(__file__).resolve().parents[1] / "monkeybar_pin"
-LAYERS = ("errors", "_files", "_fields", "_checks", "_xml", "robot", "ocp", "io", "design", "tracking",
-          "viz", "cli")
-"""Pipeline order: a module may import its own layer and the ones before it."""
+LAYERS = ("errors", "_files", "_fields", "_checks", "_xml", "robot", "ocp.transcription",
+          "ocp.result", "ocp.planning", "ocp", "io", "design", "tracking", "viz", "cli")
+"""Pipeline order: a module may import its own layer and the ones before it.
+
+The rooms of ``ocp/`` are sub-layers (transcription < result < planning); ``ocp`` itself
+(its ``__init__.py``) comes after them so that it may re-export from any room.
+"""
+OCP_ROOMS = ("transcription", "result", "planning")
 REGISTRIES = {"ocp/transcription/schemes.py", "ocp/transcription/edges.py"}
 
 
@@ -50,9 +55,12 @@ def _imports(name: str, path: Path) -> set[str]:
 
 
 def _layer(module: str) -> int:
-    part = module.split(".")[1] if "." in module else ""
+    parts = module.split(".")
+    part = parts[1] if len(parts) > 1 else ""
     if part in ("", "__main__"):
         return len(LAYERS)
+    if part == "ocp" and len(parts) > 2 and f"ocp.{parts[2]}" in LAYERS:
+        return LAYERS.index(f"ocp.{parts[2]}")
     return LAYERS.index(part)
 
 
@@ -76,10 +84,42 @@ def test_no_import_cycle() -> None:
 
 
 def test_imports_point_down_the_pipeline() -> None:
-    """No module imports a stage that comes after its own (robot < ocp < io < ... < cli)."""
+    """No module imports a stage after its own (robot < ocp rooms < ocp < io < ... < cli)."""
     bad = [(m, n) for m, p in MODULES.items() for n in _imports(m, p)
            if m != "monkeybar_pin" and _layer(n) > _layer(m)]
     assert bad == []
+
+
+def test_ocp_rooms_import_only_rooms_before_them() -> None:
+    """Inside ``ocp/``, transcription imports no result or planning module, result no planning."""
+    bad = []
+    for m, p in MODULES.items():
+        parts = m.split(".")
+        if parts[1:2] != ["ocp"] or len(parts) < 3:
+            continue
+        for n in _imports(m, p):
+            other = n.split(".")
+            if other[1:2] == ["ocp"] and len(other) > 2 and (
+                    OCP_ROOMS.index(other[2]) > OCP_ROOMS.index(parts[2])):
+                bad.append(f"{m} -> {n}")
+    assert bad == []
+
+
+def test_ocp_modules_live_in_rooms() -> None:
+    """``ocp/`` holds only its ``__init__.py`` and the room packages; every room has one.
+
+    A new optimal-control module goes into the room whose imports it needs: the
+    transcription (written into an NLP), the result (read out of a solution and checked)
+    or the planning (choosing and solving phases); never directly into ``ocp/``.
+    """
+    ocp = PACKAGE / "ocp"
+    loose = sorted(p.name for p in ocp.iterdir()
+                   if p.name != "__init__.py" and p.name != "__pycache__"
+                   and (p.is_file() or p.name not in OCP_ROOMS))
+    assert loose == []
+    assert all((ocp / room / "__init__.py").is_file() for room in OCP_ROOMS)
+    assert not any(p.is_dir() and p.name != "__pycache__"
+                   for room in OCP_ROOMS for p in (ocp / room).iterdir())
 
 
 def test_modules_and_functions_are_small() -> None:
