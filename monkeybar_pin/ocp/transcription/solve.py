@@ -92,10 +92,10 @@ def compiler() -> str | None:
 
 @functools.lru_cache(maxsize=1)
 def _source_fingerprint() -> str:
-    """Hash of the package's transcription code: a compiled NLP from other code is stale."""
-    here = Path(__file__).resolve().parent
+    """Hash of the package's NLP and robot code: a compiled NLP from other code is stale."""
+    package = Path(__file__).resolve().parents[2]
     digest = hashlib.sha256()
-    for path in sorted([*here.glob("*.py"), *(here.parent / "robot").glob("*.py")]):
+    for path in sorted([*(package / "ocp").rglob("*.py"), *(package / "robot").glob("*.py")]):
         digest.update(path.read_bytes())
     return digest.hexdigest()[:16]
 
