@@ -146,6 +146,7 @@ class _OnlyPairs:
 
     pairs: frozenset[tuple[int, int]]
     name: str = "only_pairs"
+    flies: bool = False
 
     def refusal(self, robot, field, i, j):  # noqa: ANN001, ANN201
         return None if (i, j) in self.pairs else "not listed"

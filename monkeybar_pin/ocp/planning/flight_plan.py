@@ -95,8 +95,16 @@ def _swing(spec: TraverseSpec, ph: PhaseSpec, p: int, progress: Progress | None,
     return res, outcome.refinements
 
 
-def _unit(spec: TraverseSpec, ph: PhaseSpec, p: int, i: int, catch: FlightCatch,
-          progress: Progress | None) -> UnitResult:
+def solve_flight_step(spec: TraverseSpec, ph: PhaseSpec, p: int, i: int, catch: FlightCatch,
+                      progress: Progress | None = None) -> UnitResult:
+    """The ricochetal step ``p`` from bar ``i``, solved as one NLP and verified.
+
+    The swing ``ph`` into a release, the flight and the catch from flight
+    (:func:`solve_unit`).
+
+    Raises:
+        PlanningFailed: The step fails or does not verify (``step`` and ``bars`` set).
+    """
     tr = spec.transcription
     knots = spec.flight_knots or flight_knots(ph.robot, tr.step)
     flight = FlightSpec(ph.robot, ph.target, knots, index=p, origin=ph.origin)
@@ -155,7 +163,7 @@ def plan_flight_steps(spec: TraverseSpec, progress: Progress | None = None,
         if i in leaps:
             ph = _phase_spec(spec, robot, i, p, start, False, True)
             catch = FlightCatch(robot, other, swaps[k], spec.max_impulse)
-            unit = _unit(spec, ph, p, i, catch, progress)
+            unit = solve_flight_step(spec, ph, p, i, catch, progress)
             phases += [unit.swing, unit.flight]
             kinds += ["release", "flight"]
             grips += [i, i]

@@ -33,7 +33,7 @@ from __future__ import annotations
 import heapq
 import itertools
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Hashable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -46,11 +46,13 @@ from monkeybar_pin.ocp.planning.primitives import (
     PrimitiveCache,
     plan_cost,
     primitive_cost,
+    primitive_key,
     robot_key,
     settings_key,
 )
 from monkeybar_pin.ocp.planning.route_steps import (
     STEP_KINDS,
+    FlightStep,
     StepKind,
     SwingStep,
     feasible_steps,
@@ -60,9 +62,10 @@ from monkeybar_pin.ocp.planning.route_steps import (
 from monkeybar_pin.ocp.result.trajectory import Trajectory
 from monkeybar_pin.robot.rerooting import reroot
 
-__all__ = ["STEP_KINDS", "NoRoute", "PrimitiveCache", "Route", "RoutePlan", "StepKind",
-           "SwingStep", "feasible_steps", "plan_cost", "plan_route", "primitive_cost",
-           "register_step", "robot_key", "route_spec", "search_route", "settings_key"]
+__all__ = ["STEP_KINDS", "FlightStep", "NoRoute", "PrimitiveCache", "Route", "RoutePlan",
+           "StepKind", "SwingStep", "feasible_steps", "plan_cost", "plan_route",
+           "primitive_cost", "primitive_key", "register_step", "robot_key", "route_spec",
+           "search_route", "settings_key"]
 
 Progress = Callable[[str], None]
 
@@ -87,7 +90,9 @@ class Route:
         return float(sum(self.costs))
 
 
-State = tuple[int, int, int]  # (bar behind or -1 at the dead hang, bar gripped, hand 0/1)
+State = tuple[int, int, int, Hashable]
+"""(bar behind or -1 at the dead hang, bar gripped, hand 0/1, the key of the flight
+whose catch the robot is in, or ``None``: at rest in the catch pose)."""
 
 
 def search_route(field: HandholdField, spec: TraverseSpec, steps: tuple[str, ...] = ("swing",),
@@ -95,10 +100,11 @@ def search_route(field: HandholdField, spec: TraverseSpec, steps: tuple[str, ...
                  ) -> Route:
     """The route from ``field.start`` to ``field.goal`` of least summed phase cost.
 
-    Dijkstra over (bar behind, bar gripped, gripping hand) states: a phase's cost
-    depends on where its swing starts (the catch pose between the two bars) as well
-    as on its target. A state's outgoing phases are planned when it is settled, so
-    states costlier to reach than the goal are never expanded.
+    Dijkstra over (bar behind, bar gripped, gripping hand, flight arrived by) states: a
+    phase's cost depends on where its swing starts (the catch pose between the two
+    bars, or the state a catch from flight left) as well as on its target. A state's
+    outgoing phases are planned when it is settled, so states costlier to reach than
+    the goal are never expanded.
 
     Raises:
         NoRoute: No sequence of feasible, verified steps reaches the goal.
@@ -108,7 +114,7 @@ def search_route(field: HandholdField, spec: TraverseSpec, steps: tuple[str, ...
     robots = (spec.robot, reroot(spec.robot))
     graph = feasible_steps(spec.robot, field, kinds)
     bars = field.array
-    start: State = (-1, field.start, 0)
+    start: State = (-1, field.start, 0, None)
     dist: dict[State, float] = {start: 0.0}
     back: dict[State, tuple[State, StepKind, float]] = {}
     heap: list[tuple[float, int, State]] = [(0.0, 0, start)]
@@ -118,18 +124,21 @@ def search_route(field: HandholdField, spec: TraverseSpec, steps: tuple[str, ...
         if state in done:
             continue
         done.add(state)
-        prev, bar, hand = state
+        prev, bar, hand, after = state
         if bar == field.goal:
             return _unwind(state, back)
         behind = None if prev < 0 else bars[prev] - bars[bar]
         for j, kind in graph[bar]:
             if j == prev:
-                continue  # back onto the bar the free hand holds: no swing
-            c = primitive_cost(spec, kind, robots[hand], behind, bars[j] - bars[bar], cache,
-                               last=j == field.goal)
+                continue  # back onto the bar the free hand holds (or just left): no swing
+            ahead = bars[j] - bars[bar]
+            c = primitive_cost(spec, kind, robots[hand], behind, ahead, cache,
+                               last=j == field.goal, after=after)
             if c is None:
                 continue
-            nxt: State = (bar, j, 1 - hand)
+            flew = (primitive_key(spec, kind, robots[hand], behind, ahead, after)
+                    if kind.flies else None)
+            nxt: State = (bar, j, 1 - hand, flew)
             if d + c < dist.get(nxt, np.inf):
                 dist[nxt], back[nxt] = d + c, (state, kind, c)
                 heapq.heappush(heap, (d + c, next(count), nxt))

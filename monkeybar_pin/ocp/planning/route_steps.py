@@ -1,20 +1,23 @@
 """Step kinds between two bars of a handhold field: the registry the route search uses.
 
 A step kind says whether a step from one bar to another is feasible, and how the
-chain planner is to plan it (:meth:`StepKind.prepare`). ``"swing"`` (a swing within
-reach, :class:`SwingStep`) is built in; another kind, such as a flight across a gap
-beyond reach, joins :data:`STEP_KINDS` through :func:`register_step`.
+chain planner is to plan it (:meth:`StepKind.prepare`). Two are built in:
+``"swing"`` (a swing within reach, :class:`SwingStep`) and ``"flight"`` (a release,
+a flight and a catch across a gap beyond the reach, :class:`FlightStep`); another
+kind joins :data:`STEP_KINDS` through :func:`register_step`.
 """
 
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, replace
 from typing import Protocol
 
 from monkeybar_pin.errors import InvalidParameter
-from monkeybar_pin.ocp.planning.field import HandholdField, step_refusal
+from monkeybar_pin.ocp.planning.field import HandholdField, hang_depth, step_refusal
 from monkeybar_pin.ocp.planning.graph import TraverseSpec
+from monkeybar_pin.ocp.transcription.dircol import _REACH_MARGIN
 from monkeybar_pin.robot.model import Robot
 
 
@@ -24,6 +27,10 @@ class StepKind(Protocol):
     @property
     def name(self) -> str:
         """The kind's name in :data:`STEP_KINDS` (e.g. ``"swing"``)."""
+
+    @property
+    def flies(self) -> bool:
+        """Whether the step is a release, a flight and a catch (else a swing)."""
 
     def refusal(self, robot: Robot, field: HandholdField, i: int, j: int) -> str | None:
         """Why the step from bar ``i`` to bar ``j`` is infeasible, or ``None``."""
@@ -37,6 +44,7 @@ class SwingStep:
     """A swing within reach: release the back hand, swing, catch the target bar."""
 
     name: str = "swing"
+    flies: bool = False
 
     def refusal(self, robot: Robot, field: HandholdField, i: int, j: int) -> str | None:
         """The reach, "above the robot" and clearance checks.
@@ -50,8 +58,43 @@ class SwingStep:
         return spec
 
 
-STEP_KINDS: dict[str, StepKind] = {"swing": SwingStep()}
-"""Step kinds by name; another kind (e.g. a flight across a gap) registers here."""
+FLIGHT_RANGE = 1.5
+"""Longest flight step the search tries, in reaches (a pruning bound: a flight that
+cannot be planned or verified is refused as an edge anyway)."""
+
+
+@dataclass(frozen=True)
+class FlightStep:
+    """A ricochetal step: swing, release, fly and catch a bar beyond the reach.
+
+    Feasible for a bar farther than the reach (where the chain planner flies,
+    :func:`~monkeybar_pin.ocp.planning.flight_plan.flight_gaps`), at most
+    :data:`FLIGHT_RANGE` reaches away and above the robot. Flights keep no
+    clearance from other bars.
+    """
+
+    name: str = "flight"
+    flies: bool = True
+
+    def refusal(self, robot: Robot, field: HandholdField, i: int, j: int) -> str | None:
+        """Why a flight from bar ``i`` to bar ``j`` is not tried, or ``None``."""
+        offset = field.array[j] - field.array[i]
+        distance = float(math.hypot(*offset))
+        if distance <= robot.reach - _REACH_MARGIN:
+            return f"{distance:.3f} m is within the reach {robot.reach:.3f} m (a swing)"
+        if distance > FLIGHT_RANGE * robot.reach:
+            return f"{distance:.3f} m is beyond {FLIGHT_RANGE:g} x the reach {robot.reach:.3f} m"
+        if float(offset[1]) <= -hang_depth(robot):
+            return f"it is {-float(offset[1]):.3f} m below the gripping bar, not above the robot"
+        return None
+
+    def prepare(self, spec: TraverseSpec) -> TraverseSpec:
+        """A route with a flight is planned with :attr:`TraverseSpec.allow_flight`."""
+        return replace(spec, allow_flight=True)
+
+
+STEP_KINDS: dict[str, StepKind] = {"swing": SwingStep(), "flight": FlightStep()}
+"""Step kinds by name; another kind registers here (:func:`register_step`)."""
 
 
 def register_step(kind: StepKind) -> None:
