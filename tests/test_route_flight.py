@@ -13,7 +13,6 @@ from monkeybar_pin.ocp.planning.route import (
     NoRoute,
     feasible_steps,
     kinds_of,
-    plan_route,
     search_route,
 )
 from monkeybar_pin.ocp.planning.route_steps import FLIGHT_RANGE
@@ -46,18 +45,31 @@ def test_a_flight_step_is_tried_only_beyond_the_reach_and_within_its_range() -> 
 
 
 @pytest.mark.slow
-def test_a_gap_beyond_reach_is_flown_and_the_next_swing_starts_from_the_catch() -> None:
-    """A goal beyond the start's reach: no route with swings only; with flights, the
-    route flies from the dead hang, then swings on from the state the catch left, and
-    the route's plan (one NLP over release, flight and swing) is verified and costs
-    no more than the summed primitives."""
+def test_a_gap_beyond_reach_is_flown_and_the_next_swing_starts_from_the_catch(
+        tmp_path) -> None:  # noqa: ANN001
+    """`monkeybar plan` on a field whose goal lies beyond the start's reach: no route
+    with swings only (exit 3); with --allow-flight the route flies from the dead hang,
+    then swings on from the state the catch left, and the route's plan (one NLP over
+    release, flight and swing) is verified and costs no more than its summed
+    primitives."""
+    import json
+
+    from monkeybar_pin import cli
+    from monkeybar_pin.ocp.result.trajectory import Trajectory
+
     field = _field((0, 0), (1.2, 0.1), (1.8, 0.1))
     with pytest.raises(NoRoute):
         search_route(field, _spec())
-    planned = plan_route(field, _spec(), steps=("swing", "flight"))
-    assert planned.route.bars == (0, 1, 2) and planned.route.kinds == ("flight", "swing")
-    traj = planned.trajectory
+    scenario = tmp_path / "field.toml"
+    scenario.write_text(f"[bars]\npoints = {[list(b) for b in field.bars]}\n")
+    out = tmp_path / "out"
+    assert cli.main(["plan", str(scenario), "--out", str(out), "--quiet"]) == 3
+    assert cli.main(["plan", str(scenario), "--allow-flight", "--out", str(out),
+                     "--quiet"]) == 0
+    route = json.loads((out / "summary.json").read_text())["route"]
+    assert route["bars"] == [0, 1, 2] and route["steps"] == ["flight", "swing"]
+    traj = Trajectory.load(out / "trajectory.npz")
     assert traj.stats["success"] and traj.verification["max_state_error"] <= 1e-3
     assert traj.verification["phase_kinds"] == ["release", "flight", "swing"]
-    assert planned.cost <= planned.route.cost * (1 + 1e-9)
+    assert traj.stats["report"]["cost"] <= route["summed_phase_cost"] * (1 + 1e-9)
     np.testing.assert_allclose(traj.bars, field.array)

@@ -349,13 +349,16 @@ def _plan_field(field: Any, spec: TraverseSpec, progress: Any,
     from monkeybar_pin.ocp.planning.route import plan_route
 
     planned = plan_route(field, spec, progress=progress)
-    say(f"route {' -> '.join(map(str, planned.route.bars))} (field bars; search "
+    flights = sum(k == "flight" for k in planned.route.kinds)
+    say(f"route {' -> '.join(map(str, planned.route.bars))} (field bars"
+        + (f", {flights} in flight" if flights else "") + "; search "
         f"{planned.search_time:.1f} s, {planned.primitives} phases planned, "
         f"{planned.hits} cached)")
     record = {"field": [list(b) for b in field.bars], "start_bar": field.start,
               "goal_bar": field.goal, "bars": list(planned.route.bars),
-              "summed_phase_cost": planned.route.cost, "search_time": planned.search_time,
-              "phases_planned": planned.primitives, "cache_hits": planned.hits}
+              "steps": list(planned.route.kinds), "summed_phase_cost": planned.route.cost,
+              "search_time": planned.search_time, "phases_planned": planned.primitives,
+              "cache_hits": planned.hits}
     return planned.spec, planned.trajectory, record
 
 

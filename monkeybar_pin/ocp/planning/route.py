@@ -63,7 +63,7 @@ from monkeybar_pin.ocp.result.trajectory import Trajectory
 from monkeybar_pin.robot.rerooting import reroot
 
 __all__ = ["STEP_KINDS", "FlightStep", "NoRoute", "PrimitiveCache", "Route", "RoutePlan",
-           "StepKind", "SwingStep", "feasible_steps", "plan_cost", "plan_route",
+           "StepKind", "SwingStep", "default_steps", "feasible_steps", "plan_cost", "plan_route",
            "primitive_cost", "primitive_key", "register_step", "robot_key", "route_spec",
            "search_route", "settings_key"]
 
@@ -95,9 +95,14 @@ State = tuple[int, int, int, Hashable]
 whose catch the robot is in, or ``None``: at rest in the catch pose)."""
 
 
-def search_route(field: HandholdField, spec: TraverseSpec, steps: tuple[str, ...] = ("swing",),
-                 cache: PrimitiveCache | None = None, progress: Progress | None = None,
-                 ) -> Route:
+def default_steps(spec: TraverseSpec) -> tuple[str, ...]:
+    """Step kinds of a route when none are named (flights with ``allow_flight``)."""
+    return ("swing", "flight") if spec.allow_flight else ("swing",)
+
+
+def search_route(field: HandholdField, spec: TraverseSpec,
+                 steps: tuple[str, ...] | None = None, cache: PrimitiveCache | None = None,
+                 progress: Progress | None = None) -> Route:
     """The route from ``field.start`` to ``field.goal`` of least summed phase cost.
 
     Dijkstra over (bar behind, bar gripped, gripping hand, flight arrived by) states: a
@@ -109,7 +114,7 @@ def search_route(field: HandholdField, spec: TraverseSpec, steps: tuple[str, ...
     Raises:
         NoRoute: No sequence of feasible, verified steps reaches the goal.
     """
-    kinds = kinds_of(steps)
+    kinds = kinds_of(default_steps(spec) if steps is None else steps)
     cache = PrimitiveCache() if cache is None else cache
     robots = (spec.robot, reroot(spec.robot))
     graph = feasible_steps(spec.robot, field, kinds)
@@ -210,7 +215,7 @@ def route_spec(field: HandholdField, spec: TraverseSpec, route: Route) -> Traver
     return out
 
 
-def plan_route(field: HandholdField, spec: TraverseSpec, steps: tuple[str, ...] = ("swing",),
+def plan_route(field: HandholdField, spec: TraverseSpec, steps: tuple[str, ...] | None = None,
                cache: PrimitiveCache | None = None,
                progress: Progress | None = None) -> RoutePlan:
     """Choose the cheapest route over ``field`` and plan it as one traverse, verified.
@@ -218,7 +223,8 @@ def plan_route(field: HandholdField, spec: TraverseSpec, steps: tuple[str, ...] 
     Args:
         field: The bars, start and goal.
         spec: Plan settings (its robot; its layout and start are replaced).
-        steps: Step kinds allowed (names in :data:`STEP_KINDS`).
+        steps: Step kinds allowed (names in :data:`STEP_KINDS`); ``None``:
+            :func:`default_steps` (flights with ``spec.allow_flight``).
         cache: Primitive costs to reuse and fill (e.g. across fields).
         progress: Called with one line per settled bar and per solve.
 
