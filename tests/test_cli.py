@@ -13,6 +13,7 @@ import pinocchio as pin
 import pytest
 from urdf_builders import tipless_chain
 
+import monkeybar_pin
 from monkeybar_pin import cli
 from monkeybar_pin.cli.plan import scenario_dict
 from monkeybar_pin.io.scenario import ROBOT_OPTIONS
@@ -405,11 +406,28 @@ def test_plan_options_have_help() -> None:
 
 
 def test_start_up_imports_no_urdf_editing() -> None:
-    """Importing the command line loads neither yourdfpy/trimesh nor scipy.integrate
-    (their import took 0.5 s of every call; scripts/startup_benchmark.py times it)."""
+    """Importing the command line loads neither yourdfpy/trimesh nor SciPy, nor the
+    sweep's Arrow, nor the drawing libraries (their import took 0.1 to 1 s of every
+    call; scripts/startup_benchmark.py and scripts/cli_benchmark.py time it)."""
     code = ("import sys, monkeybar_pin.cli; "
-            "print(sorted(m for m in ('yourdfpy', 'trimesh', 'scipy.integrate') "
-            "if m in sys.modules))")
+            "print(sorted(m for m in ('yourdfpy', 'trimesh', 'scipy', 'scipy.integrate', "
+            "'pyarrow', 'dask', 'matplotlib', 'meshcat') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout
     assert out.strip() == "[]"
+
+
+def test_package_import_is_lazy() -> None:
+    """``import monkeybar_pin`` (the start of ``python -m monkeybar_pin``) loads no
+    subpackage; each public name loads its module on first use, and every name of
+    ``__all__`` resolves to the object its module defines."""
+    code = ("import sys, importlib, monkeybar_pin as m; "
+            "print(sorted(k for k in sys.modules if k.startswith('monkeybar_pin.'))); "
+            "bad = [n for n in m.__all__ if n != '__version__' and getattr(m, n) is not "
+            "getattr(importlib.import_module(m._WHERE[n]), n)]; print(bad); "
+            "print('tracking' in dir(m) or 'plan_traverse' in dir(m))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.splitlines()
+    assert out == ["[]", "[]", "True"]
+    with pytest.raises(AttributeError, match="no attribute 'not_a_name'"):
+        _ = monkeybar_pin.not_a_name  # noqa: B018

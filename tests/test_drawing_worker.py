@@ -106,3 +106,44 @@ def test_plan_writes_every_output_either_way(tmp_path: Path, monkeypatch, works:
     for name in ("trajectory.npz", "trajectory.csv", "summary.json", "animation.html",
                  "plots/joint_angles.png", "plots/torque.png", "plots/strobe.png"):
         assert (out / name).stat().st_size > 0, name
+
+
+def test_page_drawn_beside_the_plots(tmp_path: Path, monkeypatch) -> None:
+    """The page is drawn by a fork of the drawing process while it draws the plots; a
+    failure there is the drawing's error."""
+    npz = make_trajectory().save(tmp_path / "trajectory.npz")
+    forks = []
+    real = worker_mod._page_in_a_fork
+
+    def spy(traj, out_dir):
+        forks.append(real(traj, out_dir))
+        return forks[-1]
+
+    monkeypatch.setattr(worker_mod, "_page_in_a_fork", spy)
+    worker_mod.draw(npz, tmp_path, html=True)
+    assert forks and forks[0] is not None and not worker_mod._helper
+    assert (tmp_path / "animation.html").stat().st_size > 1e5
+    assert (tmp_path / "plots" / "strobe.png").stat().st_size > 1000
+
+    from monkeybar_pin.viz import viewer
+
+    def broken(*args, **kwargs):
+        raise OSError("no room for the page")
+
+    monkeypatch.setattr(viewer, "static_html", broken)  # the fork inherits it
+    with pytest.raises(RuntimeError, match="no room for the page"):
+        worker_mod.draw(npz, tmp_path / "again", html=True)
+    assert not worker_mod._helper
+
+
+def test_viewer_imports_no_other_visualiser() -> None:
+    """The viewer loads Pinocchio's MeshcatVisualizer without the Viser one's trimesh
+    (a second of the drawing worker's start); the other visualisers still import."""
+    code = ("import sys; from monkeybar_pin.viz import viewer; "
+            "print('trimesh' in sys.modules); "
+            "from pinocchio.visualize import MeshcatVisualizer, BaseVisualizer; "
+            "print(MeshcatVisualizer is viewer.MeshcatVisualizer); "
+            "import pinocchio.visualize as pv; print(pv.GepettoVisualizer.__name__)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.split()
+    assert out == ["False", "True", "GepettoVisualizer"]

@@ -8,8 +8,6 @@ from typing import Any
 
 from monkeybar_pin.cli._common import EXIT_OK, EXIT_UNVERIFIED
 from monkeybar_pin.cli._interrupt import default_termination
-from monkeybar_pin.design.runner import sweep
-from monkeybar_pin.design.sweep_file import load_sweep
 from monkeybar_pin.errors import ScenarioError
 
 
@@ -34,6 +32,9 @@ def add_parser(sub: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the sweep; once every case has its row, exit 0 if every case is ``"ok"``, else 1."""
+    from monkeybar_pin.design.runner import sweep  # Dask and Arrow load only for a sweep
+    from monkeybar_pin.design.sweep_file import load_sweep
+
     spec = load_sweep(args.sweep_file)
     if args.workers < 0:
         raise ScenarioError(f"--workers must be >= 0, got {args.workers}")

@@ -1,7 +1,8 @@
 """Independent check of a planned phase: re-integrate it on numeric Pinocchio.
 
 Each interval is integrated from its knot with the planned torque (the scheme's
-own torque interpolant) by a tight adaptive integrator (SciPy's DOP853) on
+own torque interpolant) by a tight adaptive integrator (DOP853, step for step
+SciPy's ``solve_ivp(method="DOP853")``: :mod:`monkeybar_pin.ocp.dop853`) on
 ``pinocchio.aba`` (not the symbolic functions the NLP used), and compared with the
 next knot.
 """
@@ -16,6 +17,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from monkeybar_pin.ocp.dop853 import integrate
 from monkeybar_pin.ocp.flight_verify import free_hand_xz, reintegrate_flight
 from monkeybar_pin.ocp.path_check import (  # noqa: F401 - re-exported
     PATH_SAMPLE,
@@ -100,8 +102,6 @@ def verify_phase(robot: Robot, scheme: str, q: ArrayLike, v: ArrayLike, tau: Arr
     Returns:
         The verification report.
     """
-    from scipy.integrate import solve_ivp  # 0.4 s to import: loaded on first use
-
     sch = get_scheme(scheme)
     q, v, tau, h, um = phase_arrays(q, v, tau, h, tau_mid)
     data = robot.model.createData()
@@ -113,9 +113,8 @@ def verify_phase(robot: Robot, scheme: str, q: ArrayLike, v: ArrayLike, tau: Arr
         def tau_of(s: float, u0=u0, u1=u1, umk=umk, hk=h[k]) -> np.ndarray:  # noqa: ANN001
             return sch.torque(s, hk, u0, u1, umk)
 
-        f = _rhs(robot, data, tau_of)
-        sol = solve_ivp(f, (0.0, h[k]), x[k], method="DOP853", rtol=rtol, atol=atol)
-        errors.append(float(np.max(np.abs(sol.y[:, -1] - x[k + 1]))))
+        end = integrate(_rhs(robot, data, tau_of), float(h[k]), x[k], rtol=rtol, atol=atol)
+        errors.append(float(np.max(np.abs(end - x[k + 1]))))
     pin.framesForwardKinematics(robot.model, data, q[-1])
     hand = data.oMf[robot.frame_id(robot.free_hand_frame)].translation
     hand_xz = robot.plane.to_plane(hand)

@@ -30,15 +30,16 @@ import numpy as np
 import pinocchio as pin
 from meshcat.animation import Animation
 from numpy.typing import NDArray
-from pinocchio.visualize import MeshcatVisualizer
 
 from monkeybar_pin._files import atomic_write
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.dynamics import free_root_model, free_root_visuals
+from monkeybar_pin.viz._pinviz import meshcat_visualizer
 from monkeybar_pin.viz._server import LOOPBACK
 from monkeybar_pin.viz.server_process import start_server
 
+MeshcatVisualizer = meshcat_visualizer()  # not pinocchio.visualize's other visualisers
 BAR_RADIUS = 0.02  # [m]
 BAR_LENGTH = 0.3  # [m]
 _FOV_HALF_TAN = np.tan(np.radians(75.0 / 2))  # meshcat's default vertical field of view

@@ -3,8 +3,9 @@
 Importing matplotlib, meshcat and Pinocchio's visualisers takes longer than the
 default plan's solve. :class:`DrawingWorker` starts a worker process before
 planning: the worker imports them at once (on the second core), then waits for a
-saved trajectory, writes the plots (:func:`~monkeybar_pin.viz.plots.save_all`) and
-the page (:func:`~monkeybar_pin.viz.viewer.static_html`) and reports ``ok`` (or
+saved trajectory, writes the plots (:func:`~monkeybar_pin.viz.plots.save_all`) and,
+at the same time in a fork of itself, the page
+(:func:`~monkeybar_pin.viz.viewer.static_html`), and reports ``ok`` (or
 ``error: <message>``). The command waits for that report before it publishes its
 output, so every output is there when it returns; should the worker fail, or not
 report within :data:`REPORT_TIMEOUT`, the command draws in its own process instead
@@ -25,6 +26,8 @@ Protocol, one line each way: in, the trajectory path, the output folder and 1 or
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
 import signal
 import subprocess
@@ -33,11 +36,12 @@ import threading
 import time
 import warnings
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 REPORT_TIMEOUT = 120.0
 """Longest wait for the worker's report [s] before the command draws by itself."""
 _QUIET_THREADS = ("monkeybar-signals",)  # threads that hold no lock a fork could inherit
+_WATCH_THREAD = "monkeybar-drawing-watch"  # the worker's: waits for the request pipe to close
 
 
 def _default_signals() -> None:
@@ -174,14 +178,82 @@ class DrawingWorker:
         self.close()
 
 
+_helper: list[int] = []
+"""The process drawing the page beside this one, while it draws (its pid)."""
+
+
+def _page_in_a_fork(traj: Any, out_dir: Path) -> tuple[int, int] | None:
+    """Start drawing ``out_dir/animation.html`` in a fork of this process.
+
+    The plots and the page take about as long as each other: drawn at once they
+    take the two cores, not one after the other. Returns the fork's pid and the
+    read end of the pipe its error message comes back on (empty: it drew the page),
+    or ``None`` where this process cannot fork (then the caller draws the page).
+    """
+    others = [t for t in threading.enumerate() if t is not threading.main_thread()]
+    if not hasattr(os, "fork") or any(t.name != _WATCH_THREAD for t in others):
+        return None
+    from monkeybar_pin.viz.viewer import static_html
+
+    err_r, err_w = os.pipe()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    pid = os.fork()
+    if pid == 0:  # the page's process: never returns
+        code = 0
+        try:
+            os.close(err_r)
+            with contextlib.redirect_stdout(io.StringIO()):  # stdout may be the report pipe
+                static_html(traj, out_dir / "animation.html")
+        except BaseException as err:  # noqa: BLE001  (nothing may escape a forked child)
+            code = 1
+            os.write(err_w, (" ".join(str(err).split()) or type(err).__name__).encode())
+        finally:
+            os._exit(code)
+    os.close(err_w)
+    _helper.append(pid)
+    return pid, err_r
+
+
+def _page_done(page: tuple[int, int], wait: bool = True) -> str:
+    """The page's process ended (waited for, or killed): its error message ("" if none)."""
+    pid, err_r = page
+    if not wait:
+        os.kill(pid, signal.SIGKILL)
+    with os.fdopen(err_r, "rb") as fh:
+        message = fh.read().decode(errors="replace")
+    _, status = os.waitpid(pid, 0)
+    _helper.remove(pid)
+    if not message and status != 0:
+        message = f"the page's drawing process ended with status {status}"
+    return message
+
+
 def draw(trajectory: Path, out_dir: Path, html: bool) -> None:
-    """Write ``out_dir/plots/*.png`` and (``html``) ``out_dir/animation.html`` of a saved plan."""
+    """Write ``out_dir/plots/*.png`` and (``html``) ``out_dir/animation.html`` of a saved plan.
+
+    Where this process can fork, the page is drawn by a fork of it while it draws
+    the plots.
+
+    Raises:
+        RuntimeError: The page's process failed (its message).
+    """
     from monkeybar_pin.ocp.trajectory import Trajectory
     from monkeybar_pin.viz.plots import save_all
 
     traj = Trajectory.load(trajectory)
-    save_all(traj, out_dir)
-    if html:
+    page = _page_in_a_fork(traj, out_dir) if html else None
+    try:
+        save_all(traj, out_dir)
+    except BaseException:
+        if page is not None:
+            _page_done(page, wait=False)
+        raise
+    if page is not None:
+        message = _page_done(page)
+        if message:
+            raise RuntimeError(message)
+    elif html:
         from monkeybar_pin.viz.viewer import static_html
 
         static_html(traj, out_dir / "animation.html")
@@ -208,9 +280,12 @@ def serve(requests: IO[str], reports: IO[str], html: bool) -> None:
 
     def end_with_the_command() -> None:
         requests.read()
+        for pid in list(_helper):  # the page's process too
+            with contextlib.suppress(OSError):
+                os.kill(pid, signal.SIGKILL)
         os._exit(0)  # nothing half-drawn is written after the command removed its output
 
-    threading.Thread(target=end_with_the_command, daemon=True).start()
+    threading.Thread(target=end_with_the_command, name=_WATCH_THREAD, daemon=True).start()
     try:
         npz, out, page = line.rstrip("\n").split("\t")
         draw(Path(npz), Path(out), page == "1")
