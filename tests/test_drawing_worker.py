@@ -109,19 +109,21 @@ def test_plan_writes_every_output_either_way(tmp_path: Path, monkeypatch, works:
 
 
 def test_page_drawn_beside_the_plots(tmp_path: Path, monkeypatch) -> None:
-    """The page is drawn by a fork of the drawing process while it draws the plots; a
-    failure there is the drawing's error."""
+    """The page and the strobe plot are each drawn by a fork of the drawing process
+    while it draws the time plots; a failure there is the drawing's error."""
     npz = make_trajectory().save(tmp_path / "trajectory.npz")
     forks = []
-    real = worker_mod._page_in_a_fork
+    real = worker_mod._in_a_fork
 
-    def spy(traj, out_dir):
-        forks.append(real(traj, out_dir))
+    def spy(job):
+        forks.append(real(job))
         return forks[-1]
 
-    monkeypatch.setattr(worker_mod, "_page_in_a_fork", spy)
+    monkeypatch.setattr(worker_mod, "_in_a_fork", spy)
     worker_mod.draw(npz, tmp_path, html=True)
-    assert forks and forks[0] is not None and not worker_mod._helper
+    assert len(forks) == 2 and None not in forks and not worker_mod._helper
+    for name in ("joint_angles", "torque"):
+        assert (tmp_path / "plots" / f"{name}.png").stat().st_size > 1000
     assert (tmp_path / "animation.html").stat().st_size > 1e5
     assert (tmp_path / "plots" / "strobe.png").stat().st_size > 1000
 

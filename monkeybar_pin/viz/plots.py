@@ -10,7 +10,7 @@ never does.
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import matplotlib
@@ -257,17 +257,27 @@ def plot_overlay(trajs: Mapping[str, Trajectory], path: str | os.PathLike[str] |
     return _finish(fig, path)
 
 
-def save_all(traj: Trajectory, out_dir: str | os.PathLike[str]) -> list[Path]:
+PLOTS = ("joint_angles", "torque", "strobe")
+"""The plots :func:`save_all` writes, ``plots/<name>.png``."""
+
+
+def save_all(traj: Trajectory, out_dir: str | os.PathLike[str],
+             names: Sequence[str] = PLOTS) -> list[Path]:
     """Write joint_angles.png, torque.png and strobe.png into ``out_dir/plots``.
+
+    Args:
+        traj: The plan.
+        out_dir: The output folder.
+        names: Only these plots (of :data:`PLOTS`).
 
     Returns:
         The written paths.
     """
     plots = Path(out_dir) / "plots"
     out = []
-    for name, fn in (("joint_angles", plot_joint_angles), ("torque", plot_torque),
-                     ("strobe", plot_strobe)):
-        fig = fn(traj, plots / f"{name}.png")
+    draw = {"joint_angles": plot_joint_angles, "torque": plot_torque, "strobe": plot_strobe}
+    for name in names:
+        fig = draw[name](traj, plots / f"{name}.png")
         plt.close(fig)
         out.append(plots / f"{name}.png")
     return out

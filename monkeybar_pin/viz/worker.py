@@ -3,9 +3,9 @@
 Importing matplotlib, meshcat and Pinocchio's visualisers takes longer than the
 default plan's solve. :class:`DrawingWorker` starts a worker process before
 planning: the worker imports them at once (on the second core), then waits for a
-saved trajectory, writes the plots (:func:`~monkeybar_pin.viz.plots.save_all`) and,
-at the same time in a fork of itself, the page
-(:func:`~monkeybar_pin.viz.viewer.static_html`), and reports ``ok`` (or
+saved trajectory, writes the plots (:func:`~monkeybar_pin.viz.plots.save_all`) and
+the page (:func:`~monkeybar_pin.viz.viewer.static_html`), the page and the strobe plot
+each in a fork of itself at the same time, and reports ``ok`` (or
 ``error: <message>``). The command waits for that report before it publishes its
 output, so every output is there when it returns; should the worker fail, or not
 report within :data:`REPORT_TIMEOUT`, the command draws in its own process instead
@@ -35,8 +35,9 @@ import sys
 import threading
 import time
 import warnings
+from collections.abc import Callable
 from pathlib import Path
-from typing import IO, Any
+from typing import IO
 
 REPORT_TIMEOUT = 120.0
 """Longest wait for the worker's report [s] before the command draws by itself."""
@@ -179,32 +180,30 @@ class DrawingWorker:
 
 
 _helper: list[int] = []
-"""The process drawing the page beside this one, while it draws (its pid)."""
+"""The processes drawing beside this one, while they draw (their pids)."""
 
 
-def _page_in_a_fork(traj: Any, out_dir: Path) -> tuple[int, int] | None:
-    """Start drawing ``out_dir/animation.html`` in a fork of this process.
+def _in_a_fork(job: Callable[[], object]) -> tuple[int, int] | None:
+    """Start ``job`` (one drawing) in a fork of this process.
 
-    The plots and the page take about as long as each other: drawn at once they
-    take the two cores, not one after the other. Returns the fork's pid and the
-    read end of the pipe its error message comes back on (empty: it drew the page),
-    or ``None`` where this process cannot fork (then the caller draws the page).
+    The page, the strobe plot and the two time plots take about as long as each
+    other: drawn at once they take both cores, not one after the other. Returns the
+    fork's pid and the read end of the pipe its error message comes back on (empty:
+    it drew), or ``None`` where this process cannot fork (then the caller draws).
     """
     others = [t for t in threading.enumerate() if t is not threading.main_thread()]
     if not hasattr(os, "fork") or any(t.name != _WATCH_THREAD for t in others):
         return None
-    from monkeybar_pin.viz.viewer import static_html
-
     err_r, err_w = os.pipe()
     sys.stdout.flush()
     sys.stderr.flush()
     pid = os.fork()
-    if pid == 0:  # the page's process: never returns
+    if pid == 0:  # the drawing's process: never returns
         code = 0
         try:
             os.close(err_r)
             with contextlib.redirect_stdout(io.StringIO()):  # stdout may be the report pipe
-                static_html(traj, out_dir / "animation.html")
+                job()
         except BaseException as err:  # noqa: BLE001  (nothing may escape a forked child)
             code = 1
             os.write(err_w, (" ".join(str(err).split()) or type(err).__name__).encode())
@@ -215,9 +214,9 @@ def _page_in_a_fork(traj: Any, out_dir: Path) -> tuple[int, int] | None:
     return pid, err_r
 
 
-def _page_done(page: tuple[int, int], wait: bool = True) -> str:
-    """The page's process ended (waited for, or killed): its error message ("" if none)."""
-    pid, err_r = page
+def _fork_done(fork: tuple[int, int], wait: bool = True) -> str:
+    """A drawing's process ended (waited for, or killed): its error message ("" if none)."""
+    pid, err_r = fork
     if not wait:
         os.kill(pid, signal.SIGKILL)
     with os.fdopen(err_r, "rb") as fh:
@@ -225,38 +224,40 @@ def _page_done(page: tuple[int, int], wait: bool = True) -> str:
     _, status = os.waitpid(pid, 0)
     _helper.remove(pid)
     if not message and status != 0:
-        message = f"the page's drawing process ended with status {status}"
+        message = f"a drawing process ended with status {status}"
     return message
 
 
 def draw(trajectory: Path, out_dir: Path, html: bool) -> None:
     """Write ``out_dir/plots/*.png`` and (``html``) ``out_dir/animation.html`` of a saved plan.
 
-    Where this process can fork, the page is drawn by a fork of it while it draws
-    the plots.
+    Where this process can fork, the page and the strobe plot are each drawn by a
+    fork of it while it draws the time plots.
 
     Raises:
-        RuntimeError: The page's process failed (its message).
+        RuntimeError: A drawing's process failed (its message).
     """
     from monkeybar_pin.ocp.trajectory import Trajectory
-    from monkeybar_pin.viz.plots import save_all
+    from monkeybar_pin.viz import plots, viewer
 
     traj = Trajectory.load(trajectory)
-    page = _page_in_a_fork(traj, out_dir) if html else None
+    jobs: list[Callable[[], object]] = [lambda: plots.save_all(traj, out_dir, ("strobe",))]
+    if html:
+        jobs.insert(0, lambda: viewer.static_html(traj, out_dir / "animation.html"))
+    forks = [(job, _in_a_fork(job)) for job in jobs]
     try:
-        save_all(traj, out_dir)
+        plots.save_all(traj, out_dir, ("joint_angles", "torque"))
+        for job, fork in forks:
+            if fork is None:
+                job()
     except BaseException:
-        if page is not None:
-            _page_done(page, wait=False)
+        for _, fork in forks:
+            if fork is not None:
+                _fork_done(fork, wait=False)
         raise
-    if page is not None:
-        message = _page_done(page)
-        if message:
-            raise RuntimeError(message)
-    elif html:
-        from monkeybar_pin.viz.viewer import static_html
-
-        static_html(traj, out_dir / "animation.html")
+    errors = [m for m in (_fork_done(f) for _, f in forks if f is not None) if m]
+    if errors:
+        raise RuntimeError("; ".join(errors))
 
 
 def serve(requests: IO[str], reports: IO[str], html: bool) -> None:
@@ -280,7 +281,7 @@ def serve(requests: IO[str], reports: IO[str], html: bool) -> None:
 
     def end_with_the_command() -> None:
         requests.read()
-        for pid in list(_helper):  # the page's process too
+        for pid in list(_helper):  # the drawings' processes too
             with contextlib.suppress(OSError):
                 os.kill(pid, signal.SIGKILL)
         os._exit(0)  # nothing half-drawn is written after the command removed its output
