@@ -18,6 +18,11 @@ of issue 25 is a median warm wall time of 1.2 s or less on two cores.
 
     python scripts/cli_benchmark.py [--repeat 5] [--cold 1] [--markdown docs/cli_benchmark.md]
     python scripts/cli_benchmark.py --check     # exit 1 if the median warm wall exceeds 1.2 s
+    python scripts/cli_benchmark.py --against /tmp/old-checkout   # before and after
+
+``--against DIR`` also times the package in the source tree ``DIR`` (``git archive
+REV | tar -x -C DIR``; it runs with ``PYTHONPATH=DIR``), each of its runs right
+after the same run of this one, so that both see the same load.
 """
 
 from __future__ import annotations
@@ -31,7 +36,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from study_checks import Claim, guard_line, verdict  # scripts/, next to this one
@@ -54,6 +59,7 @@ class Run:
         cpu: User + system CPU time of the command and its workers [s].
         ok: Exit 0, every output written, and the summary verified.
         note: Why not, when not ``ok``.
+        source: The source tree run (``--against``), "" for this checkout.
     """
 
     kind: str
@@ -61,6 +67,7 @@ class Run:
     cpu: float
     ok: bool
     note: str = ""
+    source: str = ""
 
 
 def _outputs_ok(out: Path) -> str:
@@ -76,59 +83,69 @@ def _outputs_ok(out: Path) -> str:
     return ""
 
 
-def run_once(kind: str, out: Path, cache: Path | None) -> Run:
+def run_once(kind: str, out: Path, cache: Path | None, source: str = "") -> Run:
     """The default command once, in a fresh interpreter (``cache``: its cache folder).
 
-    ``cache`` ``None`` runs it with the user's own cache folder.
+    ``cache`` ``None`` runs it with the user's own cache folder; ``source`` runs the
+    package of that source tree instead of this checkout's.
     """
     env = dict(os.environ)
     if cache is not None:
         env["MONKEYBAR_CACHE_DIR"] = str(cache)
+    if source:
+        env["PYTHONPATH"] = os.pathsep.join([source, *filter(None, [env.get("PYTHONPATH")])])
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     proc = subprocess.run([sys.executable, "-m", "monkeybar_pin", "plan", "--out", str(out)],
-                          capture_output=True, text=True, env=env, check=False)
+                          capture_output=True, text=True, env=env, check=False,
+                          cwd=out.parent)  # not a checkout: ``-m`` puts the folder first
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime
     note = (f"exit {proc.returncode}: {proc.stderr.strip()[-200:]}" if proc.returncode
             else _outputs_ok(out))
-    return Run(kind, wall, cpu, not note, note)
+    return Run(kind, wall, cpu, not note, note, source)
 
 
-def measure(repeat: int, cold: int, cache: Path | None = None) -> list[Run]:
+def measure(repeat: int, cold: int, sources: tuple[str, ...] = ("",)) -> list[Run]:
     """``cold`` runs each with a new empty cache, then ``repeat`` warm runs on one cache.
 
     Args:
         repeat: Warm runs.
         cold: Cold runs (each on its own new cache folder; the last one's cache is the
-            warm runs' cache).
-        cache: The warm runs' cache when there is no cold run (default: the user's).
+            warm runs' cache; without a cold run, the user's own cache, filled first).
+        sources: The source trees to run, one after the other in each run ("" this
+            checkout).
     """
     runs: list[Run] = []
     with tempfile.TemporaryDirectory(prefix="mbp-cli-bench-") as tmp:
         root = Path(tmp)
-        warm_cache = cache
+        for n, src in enumerate(sources):
+            if not cold:
+                run_once("warm", root / f"prime{n}", None, src)
+        caches: dict[str, Path | None] = dict.fromkeys(sources)
         for i in range(cold):
-            warm_cache = root / f"cache{i}"
-            runs.append(run_once("cold", root / f"cold{i}", warm_cache))
-        if not cold:  # the user's own cache, filled for this checkout's code first
-            run_once("warm", root / "prime", warm_cache)
+            for n, src in enumerate(sources):
+                caches[src] = root / f"cache{n}_{i}"
+                runs.append(run_once("cold", root / f"cold{n}_{i}", caches[src], src))
         for i in range(repeat):
-            runs.append(run_once("warm", root / f"warm{i}", warm_cache))
+            for n, src in enumerate(sources):
+                runs.append(run_once("warm", root / f"warm{n}_{i}", caches[src], src))
     return runs
 
 
 def table(runs: list[Run]) -> list[str]:
-    """Markdown table: per kind, runs, wall best / median / worst, CPU median [s]."""
+    """Markdown table: per kind (and source), runs, wall best / median / worst, CPU median [s]."""
     rows = ["| runs | count | wall best [s] | wall median [s] | wall worst [s] | "
             "CPU median [s] | every output, verified |", "|---|---|---|---|---|---|---|"]
-    for kind in ("cold", "warm"):
-        sel = [r for r in runs if r.kind == kind]
+    sources = list(dict.fromkeys(r.source for r in runs))
+    for kind, src in [(k, s) for k in ("cold", "warm") for s in sources]:
+        sel = [r for r in runs if r.kind == kind and r.source == src]
         if not sel:
             continue
         wall = [r.wall for r in sel]
-        rows.append(f"| {kind} | {len(sel)} | {min(wall):.2f} | {statistics.median(wall):.2f} | "
+        name = kind + (f" ({src})" if src else "")
+        rows.append(f"| {name} | {len(sel)} | {min(wall):.2f} | {statistics.median(wall):.2f} | "
                     f"{max(wall):.2f} | {statistics.median(r.cpu for r in sel):.2f} | "
                     f"{sum(r.ok for r in sel)} of {len(sel)} |")
     return rows
@@ -136,6 +153,7 @@ def table(runs: list[Run]) -> list[str]:
 
 def claims(runs: list[Run], target: float = TARGET) -> list[Claim]:
     """The report's claims: every run complete and verified; the median warm wall <= target."""
+    runs = [r for r in runs if not r.source]  # this checkout's
     warm = [r.wall for r in runs if r.kind == "warm"]
     bad = [r for r in runs if not r.ok]
     out = [Claim(f"every run exits 0 and writes every output, verified: "
@@ -154,6 +172,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--repeat", type=int, default=5, help="warm runs (default 5)")
     parser.add_argument("--cold", type=int, default=1,
                         help="cold runs, each with a new empty cache (default 1)")
+    parser.add_argument("--against", metavar="DIR", default="",
+                        help="also time the package in this source tree (before and after)")
+    parser.add_argument("--label", default="",
+                        help="the name of --against's tree in the report (e.g. its commit)")
     parser.add_argument("--markdown", type=Path, default=None, help="write the report here")
     parser.add_argument("--check", action="store_true",
                         help=f"exit 1 unless the median warm wall is <= {TARGET:g} s and every "
@@ -164,19 +186,27 @@ def main(argv: list[str] | None = None) -> int:
     load0 = os.getloadavg()
     subprocess.run([sys.executable, "-m", "monkeybar_pin", "--help"], capture_output=True,
                    check=False)  # the interpreter and the package in the file cache
-    runs = measure(args.repeat, args.cold)
+    against = str(Path(args.against).resolve()) if args.against else ""
+    runs = measure(args.repeat, args.cold, ("", against) if against else ("",))
+    if against and args.label:
+        runs = [replace(r, source=args.label) if r.source else r for r in runs]
     load1 = os.getloadavg()
     print(f"load average (1, 5, 15 min): before {load0[0]:.2f} {load0[1]:.2f} {load0[2]:.2f}, "
           f"after {load1[0]:.2f} {load1[1]:.2f} {load1[2]:.2f}; {os.cpu_count()} cores")
     for r in runs:
         print(f"  {r.kind:<5} wall {r.wall:6.3f} s  CPU {r.cpu:6.3f} s"
+              + (f"  ({r.source})" if r.source else "")
               + ("" if r.ok else f"  NOT OK: {r.note}"))
     rows = table(runs)
     print("\n".join(rows))
     if args.markdown is not None:
         text = ["# Time of the default `monkeybar plan`", "",
-                "Generated by `python scripts/cli_benchmark.py --markdown docs/cli_benchmark.md`; "
-                "do not edit by hand. Method: the script's docstring.", "",
+                "Generated by `python scripts/cli_benchmark.py --markdown docs/cli_benchmark.md"
+                + (f" --against DIR --label '{args.label}'" if against else "")
+                + f" --repeat {args.repeat} --cold {args.cold}`; do not edit by hand. Method: "
+                "the script's docstring" + (f"; DIR holds {args.label or 'another version'}, "
+                "each of its runs right after the same run of this checkout" if against
+                else "") + ".", "",
                 "The README's default command, `monkeybar plan --out DIR` (the default "
                 "traverse: nominal robot, dead hang, 6 bars 1.5 m apart; every output "
                 "written: trajectory, CSV, summary, three plots, the animation page), each "
