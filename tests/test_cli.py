@@ -431,3 +431,23 @@ def test_package_import_is_lazy() -> None:
     assert out == ["[]", "[]", "True"]
     with pytest.raises(AttributeError, match="no attribute 'not_a_name'"):
         _ = monkeybar_pin.not_a_name  # noqa: B018
+
+
+def test_command_ends_with_its_code_and_output() -> None:
+    """The command itself ends its process once done (no interpreter tear-down): with
+    its exit code, its whole output on a pipe, and the atexit handlers run; a non-daemon
+    thread still running ends the process the usual way, after the thread."""
+    code = ("import atexit, sys, threading, time; from monkeybar_pin import cli; "
+            "atexit.register(lambda: print('atexit ran')); "
+            "sys.argv = ['monkeybar'] + sys.argv[1:]; {extra}cli.main()")
+    res = subprocess.run([sys.executable, "-c", code.format(extra=""), "--help"],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0
+    assert res.stdout.startswith("usage: monkeybar") and res.stdout.endswith("atexit ran\n")
+    res = subprocess.run([sys.executable, "-c", code.format(extra=""), "verify", "no.npz"],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 2 and "no.npz" in res.stderr and res.stdout == "atexit ran\n"
+    late = "threading.Thread(target=lambda: (time.sleep(0.5), print('thread done'))).start(); "
+    res = subprocess.run([sys.executable, "-c", code.format(extra=late), "--help"],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0 and "thread done" in res.stdout and "atexit ran" in res.stdout

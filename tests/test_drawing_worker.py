@@ -108,34 +108,35 @@ def test_plan_writes_every_output_either_way(tmp_path: Path, monkeypatch, works:
         assert (out / name).stat().st_size > 0, name
 
 
-def test_page_drawn_beside_the_plots(tmp_path: Path, monkeypatch) -> None:
+def test_page_drawn_beside_the_plots(tmp_path: Path) -> None:
     """The page and the strobe plot are each drawn by a fork of the drawing process
-    while it draws the time plots; a failure there is the drawing's error."""
+    while it draws the time plots; a failure there is the drawing's error. (In a fresh
+    process: with other threads about, as in a test run, the drawings are not forked.)"""
     npz = make_trajectory().save(tmp_path / "trajectory.npz")
-    forks = []
-    real = worker_mod._in_a_fork
-
-    def spy(job):
-        forks.append(real(job))
-        return forks[-1]
-
-    monkeypatch.setattr(worker_mod, "_in_a_fork", spy)
-    worker_mod.draw(npz, tmp_path, html=True)
-    assert len(forks) == 2 and None not in forks and not worker_mod._helper
-    for name in ("joint_angles", "torque"):
-        assert (tmp_path / "plots" / f"{name}.png").stat().st_size > 1000
-    assert (tmp_path / "animation.html").stat().st_size > 1e5
-    assert (tmp_path / "plots" / "strobe.png").stat().st_size > 1000
-
-    from monkeybar_pin.viz import viewer
-
-    def broken(*args, **kwargs):
-        raise OSError("no room for the page")
-
-    monkeypatch.setattr(viewer, "static_html", broken)  # the fork inherits it
-    with pytest.raises(RuntimeError, match="no room for the page"):
-        worker_mod.draw(npz, tmp_path / "again", html=True)
-    assert not worker_mod._helper
+    code = f"""
+from pathlib import Path
+import pytest
+from monkeybar_pin.viz import viewer, worker as w
+forks = []
+real = w._in_a_fork
+w._in_a_fork = lambda job: forks.append(real(job)) or forks[-1]
+out = Path({str(tmp_path)!r})
+w.draw(Path({str(npz)!r}), out, html=True)
+assert len(forks) == 2 and None not in forks and not w._helper, forks
+assert (out / "animation.html").stat().st_size > 1e5
+for name in ("joint_angles", "torque", "strobe"):
+    assert (out / "plots" / f"{{name}}.png").stat().st_size > 1000
+def broken(*args, **kwargs):
+    raise OSError("no room for the page")
+viewer.static_html = broken  # the fork inherits it
+with pytest.raises(RuntimeError, match="no room for the page"):
+    w.draw(Path({str(npz)!r}), out / "again", html=True)
+assert not w._helper
+print("drawn beside")
+"""
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=300)
+    assert res.returncode == 0 and "drawn beside" in res.stdout, res.stderr
 
 
 def test_viewer_imports_no_other_visualiser() -> None:

@@ -9,6 +9,7 @@ failed (``plan``; the report goes to OUT.failed/, OUT is left as it was),
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import warnings
 from collections.abc import Sequence
@@ -40,12 +41,43 @@ def _one_line(message: Warning | str, category: type[Warning], filename: str, li
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the ``monkeybar`` command, its warnings shown as one line each (see :func:`_run`)."""
+    """Run the ``monkeybar`` command, its warnings shown as one line each (see :func:`_run`).
+
+    As the command itself (``argv`` ``None``), the process ends as soon as the command
+    is done (:func:`_end`); called from Python, it returns the exit code.
+    """
     with warnings.catch_warnings():
         warnings.showwarning = _one_line
         # A library's deprecation notice is nothing the command's user can act on.
         warnings.filterwarnings("ignore", category=DeprecationWarning)
-        return _run(argv)
+        code = _run(argv)
+    if argv is None:
+        _end(code)
+    return code
+
+
+def _end(code: int) -> None:
+    """End the command's process with ``code`` once its output is out.
+
+    The command's work is done and written (every output is published, or removed on
+    failure, before this); what the interpreter would still do is tear down CasADi's,
+    Pinocchio's and NumPy's objects, about 0.2 s of nothing for the user. The
+    ``atexit`` handlers (temporary folders' clean-up among them) still run, and both
+    streams are flushed; then the process exits with ``code``. While a thread that
+    the interpreter would wait for still runs, the interpreter ends as usual.
+    """
+    import atexit
+    import threading
+
+    if any(not t.daemon for t in threading.enumerate() if t is not threading.main_thread()):
+        return
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe or stream: nothing more to say
+            pass
+    os._exit(code)
 
 
 def _run(argv: Sequence[str] | None = None) -> int:
