@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -150,3 +151,32 @@ def test_viewer_imports_no_other_visualiser() -> None:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout.split()
     assert out == ["False", "True", "GepettoVisualizer"]
+
+
+def test_drawing_forks_end_with_the_worker() -> None:
+    """A drawing's fork does not outlive the process that forked it, even when that one
+    is killed (SIGKILL) mid-drawing (Linux: the fork asks for SIGKILL at its parent's end)."""
+    if not sys.platform.startswith("linux"):
+        pytest.skip("PR_SET_PDEATHSIG is Linux's")
+    code = ("import time; from monkeybar_pin.viz import worker as w; "
+            "fork = w._in_a_fork(lambda: time.sleep(60)); print(fork[0], flush=True); "
+            "time.sleep(60)")
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    try:
+        drawing = Path(f"/proc/{int(proc.stdout.readline())}")
+        assert drawing.exists()
+    finally:
+        proc.kill()  # the stand-in worker, killed mid-drawing
+        proc.wait(timeout=30)
+        proc.stdout.close()
+    deadline = time.monotonic() + 10
+    while drawing.exists() and "State:\tZ" not in _status(drawing):
+        assert time.monotonic() < deadline, "the drawing outlived its worker"
+        time.sleep(0.05)
+
+
+def _status(proc_dir: Path) -> str:
+    try:
+        return (proc_dir / "status").read_text()
+    except OSError:  # gone meanwhile
+        return "State:\tZ"

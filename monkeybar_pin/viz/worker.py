@@ -183,6 +183,22 @@ _helper: list[int] = []
 """The processes drawing beside this one, while they draw (their pids)."""
 
 
+def _end_with_parent(parent: int) -> None:
+    """Have this fork of ``parent`` killed when ``parent`` ends (Linux only).
+
+    However the parent ends, so a drawing never outlives a worker that was killed; a
+    fork whose parent ended before it asked exits at once.
+    """
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL))  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        return
+    if os.getppid() != parent:
+        os._exit(1)
+
+
 def _in_a_fork(job: Callable[[], object]) -> tuple[int, int] | None:
     """Start ``job`` (one drawing) in a fork of this process.
 
@@ -197,10 +213,12 @@ def _in_a_fork(job: Callable[[], object]) -> tuple[int, int] | None:
     err_r, err_w = os.pipe()
     sys.stdout.flush()
     sys.stderr.flush()
+    parent = os.getpid()
     pid = os.fork()
     if pid == 0:  # the drawing's process: never returns
         code = 0
         try:
+            _end_with_parent(parent)
             os.close(err_r)
             with contextlib.redirect_stdout(io.StringIO()):  # stdout may be the report pipe
                 job()
