@@ -451,3 +451,23 @@ def test_command_ends_with_its_code_and_output() -> None:
     res = subprocess.run([sys.executable, "-c", code.format(extra=late), "--help"],
                          capture_output=True, text=True, timeout=120)
     assert res.returncode == 0 and "thread done" in res.stdout and "atexit ran" in res.stdout
+
+
+def test_other_subcommands_import_no_tracking() -> None:
+    """``plan`` (and every subcommand but ``track``) runs without importing the tracking
+    package, whose controllers and sweeps only ``track``'s options need; ``track``
+    still has them all, and the help lists every subcommand."""
+    code = ("import sys; from monkeybar_pin import cli; "
+            "print(cli.main(['plan', 'missing.toml'])); "
+            "print(any(m.startswith('monkeybar_pin.tracking') for m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.split()
+    assert out == ["2", "False"]
+    lazy = cli.build_parser("plan")
+    full = cli.build_parser()
+    sub = [next(a for a in p._actions if a.dest == "command") for p in (lazy, full)]
+    assert list(sub[0].choices) == list(sub[1].choices)
+    assert lazy.format_help() == full.format_help()  # the same subcommands and help lines
+    assert "--mass-error" not in sub[0].choices["track"].format_help()
+    track = next(a for a in cli.build_parser("track")._actions if a.dest == "command")
+    assert "--mass-error" in track.choices["track"].format_help()

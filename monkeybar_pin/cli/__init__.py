@@ -15,23 +15,40 @@ import warnings
 from collections.abc import Sequence
 from typing import Any
 
-from monkeybar_pin.cli import _interrupt, export, inspect, plan, sweep, track
-from monkeybar_pin.cli._common import EXIT_BAD_INPUT, Parser, UsageError
+from monkeybar_pin.cli import _interrupt, export, inspect, plan, sweep
+from monkeybar_pin.cli._common import EXIT_BAD_INPUT, TRACK_HELP, Parser, UsageError
 from monkeybar_pin.cli._messages import for_command_line, one_line, show_warning
 from monkeybar_pin.errors import MonkeybarError
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of the ``monkeybar`` command."""
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The argument parser of the ``monkeybar`` command.
+
+    Args:
+        command: The subcommand that will run, if known. ``track``'s options come from
+            the tracking package (controllers, perturbations, sweeps), whose import
+            another subcommand need not pay: for any other ``command`` the ``track``
+            entry has its help line only. ``None``: every subcommand in full.
+    """
     parser = Parser(prog="monkeybar", description=__doc__,
                     formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     plan.add_parser(sub)
     inspect.add_parsers(sub)
-    track.add_parser(sub)
+    if command is None or command == "track":
+        from monkeybar_pin.cli import track
+
+        track.add_parser(sub)
+    else:
+        sub.add_parser("track", help=TRACK_HELP)
     export.add_parser(sub)
     sweep.add_parser(sub)
     return parser
+
+
+def _command(argv: Sequence[str]) -> str | None:
+    """The subcommand named in ``argv`` (its first word), if any."""
+    return argv[0] if argv and not argv[0].startswith("-") else None
 
 
 def _one_line(message: Warning | str, category: type[Warning], filename: str, lineno: int,
@@ -94,8 +111,9 @@ def _run(argv: Sequence[str] | None = None) -> int:
         _interrupt.install()
         warnings.showwarning = show_warning
     try:
-        parser = build_parser()
-        if not (sys.argv[1:] if argv is None else argv):
+        words = list(sys.argv[1:] if argv is None else argv)
+        parser = build_parser(_command(words))
+        if not words:
             print(parser.format_help(), file=sys.stderr, end="")
             return EXIT_BAD_INPUT
         args = parser.parse_args(argv)

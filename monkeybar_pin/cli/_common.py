@@ -17,6 +17,9 @@ from monkeybar_pin.ocp.trajectory import Trajectory
 from monkeybar_pin.robot.model import load_robot
 
 EXIT_OK, EXIT_UNVERIFIED, EXIT_BAD_INPUT, EXIT_FAILED = 0, 1, 2, 3
+TRACK_HELP = ("track a saved plan with TVLQR, MPC or open loop in a hybrid simulation with "
+              "model error (Monte Carlo)")
+"""The ``track`` subcommand's help line (also where its options are not built)."""
 
 
 class UsageError(Exception):

@@ -13,6 +13,7 @@ from typing import Any
 from monkeybar_pin.cli._common import (
     EXIT_OK,
     EXIT_UNVERIFIED,
+    TRACK_HELP,
     add_field_options,
     load_trajectory,
     write_json,
@@ -48,8 +49,7 @@ MPC_CONTROL_DT = 0.005
 
 def add_parser(sub: Any) -> None:
     """The ``track`` subcommand; perturbation options derived from :class:`PerturbationSpec`."""
-    track = sub.add_parser("track", help="track a saved plan with TVLQR, MPC or open loop in "
-                           "a hybrid simulation with model error (Monte Carlo)")
+    track = sub.add_parser("track", help=TRACK_HELP)
     track.add_argument("trajectory", help="trajectory .npz")
     track.add_argument("--controller", "--controllers", dest="controller", default=None,
                        metavar="NAME[,NAME]",
