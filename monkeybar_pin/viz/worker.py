@@ -256,11 +256,13 @@ def draw(trajectory: Path, out_dir: Path, html: bool) -> None:
         RuntimeError: A drawing's process failed (its message).
     """
     from monkeybar_pin.ocp.trajectory import Trajectory
-    from monkeybar_pin.viz import plots, viewer
+    from monkeybar_pin.viz import plots
 
     traj = Trajectory.load(trajectory)
     jobs: list[Callable[[], object]] = [lambda: plots.save_all(traj, out_dir, ("strobe",))]
-    if html:
+    if html:  # meshcat loads only for the page
+        from monkeybar_pin.viz import viewer
+
         jobs.insert(0, lambda: viewer.static_html(traj, out_dir / "animation.html"))
     forks = [(job, _in_a_fork(job)) for job in jobs]
     try:
