@@ -13,6 +13,7 @@ import pinocchio as pin
 import pytest
 from urdf_builders import tipless_chain
 
+import monkeybar_pin
 from monkeybar_pin import cli
 from monkeybar_pin.cli.plan import scenario_dict
 from monkeybar_pin.io.scenario import ROBOT_OPTIONS
@@ -405,11 +406,68 @@ def test_plan_options_have_help() -> None:
 
 
 def test_start_up_imports_no_urdf_editing() -> None:
-    """Importing the command line loads neither yourdfpy/trimesh nor scipy.integrate
-    (their import took 0.5 s of every call; scripts/startup_benchmark.py times it)."""
+    """Importing the command line loads neither yourdfpy/trimesh nor SciPy, nor the
+    sweep's Arrow, nor the drawing libraries (their import took 0.1 to 1 s of every
+    call; scripts/startup_benchmark.py and scripts/cli_benchmark.py time it)."""
     code = ("import sys, monkeybar_pin.cli; "
-            "print(sorted(m for m in ('yourdfpy', 'trimesh', 'scipy.integrate') "
-            "if m in sys.modules))")
+            "print(sorted(m for m in ('yourdfpy', 'trimesh', 'scipy', 'scipy.integrate', "
+            "'pyarrow', 'dask', 'matplotlib', 'meshcat') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout
     assert out.strip() == "[]"
+
+
+def test_package_import_is_lazy() -> None:
+    """``import monkeybar_pin`` (the start of ``python -m monkeybar_pin``) loads no
+    subpackage; each public name loads its module on first use, and every name of
+    ``__all__`` resolves to the object its module defines."""
+    code = ("import sys, importlib, monkeybar_pin as m; "
+            "print(sorted(k for k in sys.modules if k.startswith('monkeybar_pin.'))); "
+            "bad = [n for n in m.__all__ if n != '__version__' and getattr(m, n) is not "
+            "getattr(importlib.import_module(m._WHERE[n]), n)]; print(bad); "
+            "print('tracking' in dir(m) or 'plan_traverse' in dir(m))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.splitlines()
+    assert out == ["[]", "[]", "True"]
+    with pytest.raises(AttributeError, match="no attribute 'not_a_name'"):
+        _ = monkeybar_pin.not_a_name  # noqa: B018
+
+
+def test_command_ends_with_its_code_and_output() -> None:
+    """The command itself ends its process once done (no interpreter tear-down): with
+    its exit code, its whole output on a pipe, and the atexit handlers run; a non-daemon
+    thread still running ends the process the usual way, after the thread."""
+    code = ("import atexit, sys, threading, time; from monkeybar_pin import cli; "
+            "atexit.register(lambda: print('atexit ran')); "
+            "sys.argv = ['monkeybar'] + sys.argv[1:]; {extra}cli.main()")
+    res = subprocess.run([sys.executable, "-c", code.format(extra=""), "--help"],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0
+    assert res.stdout.startswith("usage: monkeybar") and res.stdout.endswith("atexit ran\n")
+    res = subprocess.run([sys.executable, "-c", code.format(extra=""), "verify", "no.npz"],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 2 and "no.npz" in res.stderr and res.stdout == "atexit ran\n"
+    late = "threading.Thread(target=lambda: (time.sleep(0.5), print('thread done'))).start(); "
+    res = subprocess.run([sys.executable, "-c", code.format(extra=late), "--help"],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0 and "thread done" in res.stdout and "atexit ran" in res.stdout
+
+
+def test_other_subcommands_import_no_tracking() -> None:
+    """``plan`` (and every subcommand but ``track``) runs without importing the tracking
+    package, whose controllers and sweeps only ``track``'s options need; ``track``
+    still has them all, and the help lists every subcommand."""
+    code = ("import sys; from monkeybar_pin import cli; "
+            "print(cli.main(['plan', 'missing.toml'])); "
+            "print(any(m.startswith('monkeybar_pin.tracking') for m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.split()
+    assert out == ["2", "False"]
+    lazy = cli.build_parser("plan")
+    full = cli.build_parser()
+    sub = [next(a for a in p._actions if a.dest == "command") for p in (lazy, full)]
+    assert list(sub[0].choices) == list(sub[1].choices)
+    assert lazy.format_help() == full.format_help()  # the same subcommands and help lines
+    assert "--mass-error" not in sub[0].choices["track"].format_help()
+    track = next(a for a in cli.build_parser("track")._actions if a.dest == "command")
+    assert "--mass-error" in track.choices["track"].format_help()

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -106,3 +107,76 @@ def test_plan_writes_every_output_either_way(tmp_path: Path, monkeypatch, works:
     for name in ("trajectory.npz", "trajectory.csv", "summary.json", "animation.html",
                  "plots/joint_angles.png", "plots/torque.png", "plots/strobe.png"):
         assert (out / name).stat().st_size > 0, name
+
+
+def test_page_drawn_beside_the_plots(tmp_path: Path) -> None:
+    """The page and the strobe plot are each drawn by a fork of the drawing process
+    while it draws the time plots; a failure there is the drawing's error. (In a fresh
+    process: with other threads about, as in a test run, the drawings are not forked.)"""
+    npz = make_trajectory().save(tmp_path / "trajectory.npz")
+    code = f"""
+from pathlib import Path
+import pytest
+from monkeybar_pin.viz import viewer, worker as w
+forks = []
+real = w._in_a_fork
+w._in_a_fork = lambda job: forks.append(real(job)) or forks[-1]
+out = Path({str(tmp_path)!r})
+w.draw(Path({str(npz)!r}), out, html=True)
+assert len(forks) == 2 and None not in forks and not w._helper, forks
+assert (out / "animation.html").stat().st_size > 1e5
+for name in ("joint_angles", "torque", "strobe"):
+    assert (out / "plots" / f"{{name}}.png").stat().st_size > 1000
+def broken(*args, **kwargs):
+    raise OSError("no room for the page")
+viewer.static_html = broken  # the fork inherits it
+with pytest.raises(RuntimeError, match="no room for the page"):
+    w.draw(Path({str(npz)!r}), out / "again", html=True)
+assert not w._helper
+print("drawn beside")
+"""
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=300)
+    assert res.returncode == 0 and "drawn beside" in res.stdout, res.stderr
+
+
+def test_viewer_imports_no_other_visualiser() -> None:
+    """The viewer loads Pinocchio's MeshcatVisualizer without the Viser one's trimesh
+    (a second of the drawing worker's start); the other visualisers still import."""
+    code = ("import sys; from monkeybar_pin.viz import viewer; "
+            "print('trimesh' in sys.modules); "
+            "from pinocchio.visualize import MeshcatVisualizer, BaseVisualizer; "
+            "print(MeshcatVisualizer is viewer.MeshcatVisualizer); "
+            "import pinocchio.visualize as pv; print(pv.GepettoVisualizer.__name__)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.split()
+    assert out == ["False", "True", "GepettoVisualizer"]
+
+
+def test_drawing_forks_end_with_the_worker() -> None:
+    """A drawing's fork does not outlive the process that forked it, even when that one
+    is killed (SIGKILL) mid-drawing (Linux: the fork asks for SIGKILL at its parent's end)."""
+    if not sys.platform.startswith("linux"):
+        pytest.skip("PR_SET_PDEATHSIG is Linux's")
+    code = ("import time; from monkeybar_pin.viz import worker as w; "
+            "fork = w._in_a_fork(lambda: time.sleep(60)); print(fork[0], flush=True); "
+            "time.sleep(60)")
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    try:
+        drawing = Path(f"/proc/{int(proc.stdout.readline())}")
+        assert drawing.exists()
+    finally:
+        proc.kill()  # the stand-in worker, killed mid-drawing
+        proc.wait(timeout=30)
+        proc.stdout.close()
+    deadline = time.monotonic() + 10
+    while drawing.exists() and "State:\tZ" not in _status(drawing):
+        assert time.monotonic() < deadline, "the drawing outlived its worker"
+        time.sleep(0.05)
+
+
+def _status(proc_dir: Path) -> str:
+    try:
+        return (proc_dir / "status").read_text()
+    except OSError:  # gone meanwhile
+        return "State:\tZ"

@@ -4,7 +4,8 @@ Importing matplotlib, meshcat and Pinocchio's visualisers takes longer than the
 default plan's solve. :class:`DrawingWorker` starts a worker process before
 planning: the worker imports them at once (on the second core), then waits for a
 saved trajectory, writes the plots (:func:`~monkeybar_pin.viz.plots.save_all`) and
-the page (:func:`~monkeybar_pin.viz.viewer.static_html`) and reports ``ok`` (or
+the page (:func:`~monkeybar_pin.viz.viewer.static_html`), the page and the strobe plot
+each in a fork of itself at the same time, and reports ``ok`` (or
 ``error: <message>``). The command waits for that report before it publishes its
 output, so every output is there when it returns; should the worker fail, or not
 report within :data:`REPORT_TIMEOUT`, the command draws in its own process instead
@@ -25,6 +26,8 @@ Protocol, one line each way: in, the trajectory path, the output folder and 1 or
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
 import signal
 import subprocess
@@ -32,12 +35,14 @@ import sys
 import threading
 import time
 import warnings
+from collections.abc import Callable
 from pathlib import Path
 from typing import IO
 
 REPORT_TIMEOUT = 120.0
 """Longest wait for the worker's report [s] before the command draws by itself."""
 _QUIET_THREADS = ("monkeybar-signals",)  # threads that hold no lock a fork could inherit
+_WATCH_THREAD = "monkeybar-drawing-watch"  # the worker's: waits for the request pipe to close
 
 
 def _default_signals() -> None:
@@ -174,17 +179,105 @@ class DrawingWorker:
         self.close()
 
 
+_helper: list[int] = []
+"""The processes drawing beside this one, while they draw (their pids)."""
+
+
+def _end_with_parent(parent: int) -> None:
+    """Have this fork of ``parent`` killed when ``parent`` ends (Linux only).
+
+    However the parent ends, so a drawing never outlives a worker that was killed; a
+    fork whose parent ended before it asked exits at once.
+    """
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL))  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        return
+    if os.getppid() != parent:
+        os._exit(1)
+
+
+def _in_a_fork(job: Callable[[], object]) -> tuple[int, int] | None:
+    """Start ``job`` (one drawing) in a fork of this process.
+
+    The page, the strobe plot and the two time plots take about as long as each
+    other: drawn at once they take both cores, not one after the other. Returns the
+    fork's pid and the read end of the pipe its error message comes back on (empty:
+    it drew), or ``None`` where this process cannot fork (then the caller draws).
+    """
+    others = [t for t in threading.enumerate() if t is not threading.main_thread()]
+    if not hasattr(os, "fork") or any(t.name != _WATCH_THREAD for t in others):
+        return None
+    err_r, err_w = os.pipe()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    parent = os.getpid()
+    pid = os.fork()
+    if pid == 0:  # the drawing's process: never returns
+        code = 0
+        try:
+            _end_with_parent(parent)
+            os.close(err_r)
+            with contextlib.redirect_stdout(io.StringIO()):  # stdout may be the report pipe
+                job()
+        except BaseException as err:  # noqa: BLE001  (nothing may escape a forked child)
+            code = 1
+            os.write(err_w, (" ".join(str(err).split()) or type(err).__name__).encode())
+        finally:
+            os._exit(code)
+    os.close(err_w)
+    _helper.append(pid)
+    return pid, err_r
+
+
+def _fork_done(fork: tuple[int, int], wait: bool = True) -> str:
+    """A drawing's process ended (waited for, or killed): its error message ("" if none)."""
+    pid, err_r = fork
+    if not wait:
+        os.kill(pid, signal.SIGKILL)
+    with os.fdopen(err_r, "rb") as fh:
+        message = fh.read().decode(errors="replace")
+    _, status = os.waitpid(pid, 0)
+    _helper.remove(pid)
+    if not message and status != 0:
+        message = f"a drawing process ended with status {status}"
+    return message
+
+
 def draw(trajectory: Path, out_dir: Path, html: bool) -> None:
-    """Write ``out_dir/plots/*.png`` and (``html``) ``out_dir/animation.html`` of a saved plan."""
+    """Write ``out_dir/plots/*.png`` and (``html``) ``out_dir/animation.html`` of a saved plan.
+
+    Where this process can fork, the page and the strobe plot are each drawn by a
+    fork of it while it draws the time plots.
+
+    Raises:
+        RuntimeError: A drawing's process failed (its message).
+    """
     from monkeybar_pin.ocp.result.trajectory import Trajectory
-    from monkeybar_pin.viz.plots import save_all
+    from monkeybar_pin.viz import plots
 
     traj = Trajectory.load(trajectory)
-    save_all(traj, out_dir)
-    if html:
-        from monkeybar_pin.viz.viewer import static_html
+    jobs: list[Callable[[], object]] = [lambda: plots.save_all(traj, out_dir, ("strobe",))]
+    if html:  # meshcat loads only for the page
+        from monkeybar_pin.viz import viewer
 
-        static_html(traj, out_dir / "animation.html")
+        jobs.insert(0, lambda: viewer.static_html(traj, out_dir / "animation.html"))
+    forks = [(job, _in_a_fork(job)) for job in jobs]
+    try:
+        plots.save_all(traj, out_dir, ("joint_angles", "torque"))
+        for job, fork in forks:
+            if fork is None:
+                job()
+    except BaseException:
+        for _, fork in forks:
+            if fork is not None:
+                _fork_done(fork, wait=False)
+        raise
+    errors = [m for m in (_fork_done(f) for _, f in forks if f is not None) if m]
+    if errors:
+        raise RuntimeError("; ".join(errors))
 
 
 def serve(requests: IO[str], reports: IO[str], html: bool) -> None:
@@ -208,9 +301,12 @@ def serve(requests: IO[str], reports: IO[str], html: bool) -> None:
 
     def end_with_the_command() -> None:
         requests.read()
+        for pid in list(_helper):  # the drawings' processes too
+            with contextlib.suppress(OSError):
+                os.kill(pid, signal.SIGKILL)
         os._exit(0)  # nothing half-drawn is written after the command removed its output
 
-    threading.Thread(target=end_with_the_command, daemon=True).start()
+    threading.Thread(target=end_with_the_command, name=_WATCH_THREAD, daemon=True).start()
     try:
         npz, out, page = line.rstrip("\n").split("\t")
         draw(Path(npz), Path(out), page == "1")
