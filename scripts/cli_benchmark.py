@@ -84,6 +84,15 @@ def _outputs_ok(out: Path) -> str:
     return ""
 
 
+def _loads_from(source: str) -> bool:
+    """Whether ``PYTHONPATH=source`` makes this interpreter import that tree's package."""
+    env = {**os.environ, "PYTHONPATH": source}
+    out = subprocess.run([sys.executable, "-c", "import monkeybar_pin; print(monkeybar_pin."
+                          "__file__)"], capture_output=True, text=True, env=env, cwd=source,
+                         check=False).stdout.strip()
+    return Path(out).resolve().is_relative_to(Path(source))
+
+
 def run_once(kind: str, out: Path, cache: Path | None, source: str = "") -> Run:
     """The default command once, in a fresh interpreter (``cache``: its cache folder).
 
@@ -189,6 +198,10 @@ def main(argv: list[str] | None = None) -> int:
     subprocess.run([sys.executable, "-m", "monkeybar_pin", "--help"], capture_output=True,
                    check=False)  # the interpreter and the package in the file cache
     against = str(Path(args.against).resolve()) if args.against else ""
+    if against and not _loads_from(against):
+        parser.error(f"--against {against}: python does not import monkeybar_pin from it "
+                     "(an editable install's finder comes before PYTHONPATH); use a virtual "
+                     "environment whose monkeybar_pin is a plain path entry")
     runs = measure(args.repeat, args.cold, ("", against) if against else ("",))
     if against and args.label:
         runs = [replace(r, source=args.label) if r.source else r for r in runs]
