@@ -17,8 +17,9 @@ from monkeybar_pin.ocp.phase import (
     refined_spec,
     remesh,
 )
-from monkeybar_pin.ocp.problem import Transcription
 from monkeybar_pin.ocp.planner import plan_traverse
+from monkeybar_pin.ocp.problem import Transcription
+from monkeybar_pin.ocp.schemes import MAX_UNIFORM_STEPS, uniform_steps
 from monkeybar_pin.ocp.solve import SolveReport
 from monkeybar_pin.ocp.verify import VerificationReport
 from monkeybar_pin.robot.editing import edit_robot
@@ -91,8 +92,25 @@ def test_spread_error_refines_uniformly_localised_error_where_it_is(robot) -> No
     assert new.steps is not None and new.dt_goal == 0.05
     assert 21 < new.knots < 31 and np.sum(new.steps) == pytest.approx(20 * 0.05)
     once = replace(local, spec=replace(local.spec, dt_goal=0.05 * 20 / 30))
-    new, _ = refined_spec(once, TOL, tr)
-    assert (new.knots, new.steps) == (31, None)
+    new, _ = refined_spec(once, TOL, tr)  # 5e-2 at order 5: two 1.5 steps at once
+    assert (new.knots, new.steps) == (1 + int(np.ceil(1.5 * np.ceil(1.5 * 20))), None)
+
+
+def test_a_far_too_coarse_uniform_mesh_takes_the_steps_its_order_predicts() -> None:
+    """The 1.5 steps of a uniform round are as many as the scheme's order predicts
+    to bring the largest error to the tolerance: one for an error just above it, more
+    the further above (fewer for a higher order), never more than the cap, and one
+    when the error is already within (a path term asked for the refinement)."""
+    assert uniform_steps(2e-3, TOL, 5) == 1
+    assert uniform_steps(2e-2, TOL, 5) == 2
+    assert uniform_steps(0.32, TOL, 5) == 3  # a 20-knot phase that verifies at 67
+    assert uniform_steps(0.32, TOL, 9) == 2
+    assert uniform_steps(1e3, TOL, 3) == MAX_UNIFORM_STEPS
+    assert uniform_steps(5e-4, TOL, 5) == uniform_steps(float("nan"), TOL, 5) == 1
+    for err, order in ((2e-3, 5), (0.32, 5), (0.32, 9), (5e-2, 3)):
+        n = uniform_steps(err, TOL, order)  # the predicted error of those steps is in
+        assert err / 1.5 ** (order * n) <= TOL or n == MAX_UNIFORM_STEPS
+        assert n == 1 or err / 1.5 ** (order * (n - 1)) > TOL  # and one step fewer is not
 
 
 @pytest.mark.slow
@@ -100,14 +118,23 @@ def test_refinement_of_a_spread_error_verifies(robot) -> None:
     """The paper's 1:2 robot needs refinement at its default knots (one swing-up
     interval re-integrates at 0.13, a third of them above the split target): the
     refined plan verifies below the tolerance, each refined phase on a uniform mesh
-    (the swing-up's error is spread over the phase)."""
+    (the swing-up's error is spread over the phase) whose knots are the 1.5 steps'
+    counts, a phase after a refined one starting on its step."""
     heavy = edit_robot(robot, masses={"shoulder": 1.0, "hand1": 2.0, "hand2": 2.0})
     spec = TraverseSpec(heavy, BarLayout.equal(1.5, 3), mode="sequential")
     traj = plan_traverse(spec)
     assert traj.stats["success"] and traj.verification["max_state_error"] <= TOL
     assert 1 <= max(traj.stats["refinements"]) <= spec.refinements
+    step = spec.transcription.step
+    dt = step  # the nominal step of the previous phase
     for p, done in enumerate(traj.stats["refinements"]):
-        knots = spec.swing_up_knots if p == 0 else spec.swing_knots
-        for _ in range(done):  # the uniform rounds' knot counts
-            knots = 1 + int(np.ceil(1.5 * (knots - 1)))
-        assert int(np.count_nonzero(traj.phase == p)) == knots
+        base = spec.swing_up_knots if p == 0 else spec.swing_knots
+        first = base
+        if dt < step / 1.5:  # a uniformly refined phase's step is carried to the next
+            first = 1 + int(np.ceil((base - 1) * step / dt - 1e-9))
+        knots = [first]
+        for _ in range(done * MAX_UNIFORM_STEPS):  # the uniform steps' knot counts
+            knots.append(1 + int(np.ceil(1.5 * (knots[-1] - 1))))
+        n = int(np.count_nonzero(traj.phase == p))
+        assert n in knots[done:]
+        dt = step * (base - 1) / (n - 1)  # the step the phase ended on

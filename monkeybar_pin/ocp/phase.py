@@ -21,7 +21,7 @@ from monkeybar_pin.ocp.guess import WarmStart, seed_guess, warm_guess
 from monkeybar_pin.ocp.nlp import NLP, Templates
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
 from monkeybar_pin.ocp.scales import resolved
-from monkeybar_pin.ocp.schemes import cubic_hermite, effort_of, get_scheme
+from monkeybar_pin.ocp.schemes import cubic_hermite, effort_of, get_scheme, uniform_steps
 from monkeybar_pin.ocp.solve import SolveReport, solve_nlp
 from monkeybar_pin.ocp.verify import (
     VerificationReport,
@@ -204,7 +204,7 @@ equidistributing such an error would refine nearly every interval anyway, and th
 mesh stays uniform (in later rounds too: a uniformly refined phase is refined
 uniformly until it verifies)."""
 UNIFORM_FACTOR = 1.5
-"""Interval factor of a uniform refinement (:data:`SPREAD_FRACTION`)."""
+"""Interval factor of one step of a uniform refinement (:data:`SPREAD_FRACTION`)."""
 
 
 def refined_spec(result: PhaseResult, tolerance: float, transcription: Transcription,
@@ -213,8 +213,9 @@ def refined_spec(result: PhaseResult, tolerance: float, transcription: Transcrip
 
     A uniform mesh whose error is spread (:data:`SPREAD_FRACTION` of its intervals
     above ``tolerance / REFINE_SAFETY``), or one refined uniformly before, gets
-    :data:`UNIFORM_FACTOR` times its intervals, the nominal step shrunk by the same
-    factor (the duration bounds stay); otherwise the mesh is refined where the
+    :data:`UNIFORM_FACTOR` times its intervals, that many times over as its largest
+    error asks (:func:`uniform_steps`), the nominal step shrunk by the same factor
+    (the duration bounds stay); otherwise the mesh is refined where the
     error is (:func:`remesh`). The guess is ``result`` resampled on the new knots.
     """
     spec = result.spec
@@ -224,7 +225,11 @@ def refined_spec(result: PhaseResult, tolerance: float, transcription: Transcrip
     spread = np.mean(errors > tolerance / REFINE_SAFETY) >= SPREAD_FRACTION
     once = dt <= transcription.step / UNIFORM_FACTOR * (1 + 1e-9)  # refined uniformly before
     if spec.steps is None and (spread or once):
-        intervals = int(np.ceil(UNIFORM_FACTOR * (spec.knots - 1)))
+        intervals = spec.knots - 1
+        order = get_scheme(result.scheme).local_order
+        for _ in range(uniform_steps(float(errors.max(initial=0.0)), tolerance, order,
+                                     UNIFORM_FACTOR)):
+            intervals = int(np.ceil(UNIFORM_FACTOR * intervals))
         new = replace(spec, knots=intervals + 1, dt_goal=dt * (spec.knots - 1) / intervals)
         return new, resample(result, intervals + 1)
     times, steps = remesh(result, tolerance, nominal_steps(spec, transcription))

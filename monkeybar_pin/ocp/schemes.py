@@ -10,6 +10,7 @@ interpolants (state and torque inside an interval), which verification and
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from typing import Any
@@ -338,3 +339,24 @@ def effort_of(tau: NDArray[np.float64], tau_mid: NDArray[np.float64] | None,
     if tau_mid is not None:
         return float(np.sum(h / 6 * (sq[:-1] + 4 * np.sum(tau_mid**2, 1) + sq[1:])))
     return float(np.sum(h / 2 * (sq[:-1] + sq[1:])))
+
+
+MAX_UNIFORM_STEPS = 3
+"""Most steps one uniform refinement round takes (:func:`uniform_steps`)."""
+
+
+def uniform_steps(max_error: float, tolerance: float, order: int, factor: float = 1.5) -> int:
+    """How many ``factor`` steps a uniform mesh refinement takes at once.
+
+    As many as the scheme's own order predicts to bring ``max_error`` down to the
+    ``tolerance`` (the error falls as ``h**order``), at least one and at most
+    :data:`MAX_UNIFORM_STEPS`: a mesh far too coarse goes to the mesh it needs in one
+    round instead of solving every mesh between. Taken in turn (each ``factor``
+    times the intervals, rounded up), the steps keep the knot counts of single
+    rounds, so solvers built for them are shared
+    (:func:`~monkeybar_pin.ocp.phase.refined_spec`).
+    """
+    if not (math.isfinite(max_error) and max_error > tolerance > 0):
+        return 1
+    n = math.ceil(math.log(max_error / tolerance) / (order * math.log(factor)))
+    return int(min(MAX_UNIFORM_STEPS, max(1, n)))
