@@ -119,7 +119,7 @@ def test_refinement_of_a_spread_error_verifies(robot) -> None:
     interval re-integrates at 0.13, a third of them above the split target): the
     refined plan verifies below the tolerance, each refined phase on a uniform mesh
     (the swing-up's error is spread over the phase) whose knots are the 1.5 steps'
-    counts, a phase after a refined one starting on its step."""
+    counts, a swing after a refined swing starting on its step."""
     heavy = edit_robot(robot, masses={"shoulder": 1.0, "hand1": 2.0, "hand2": 2.0})
     spec = TraverseSpec(heavy, BarLayout.equal(1.5, 3), mode="sequential")
     traj = plan_traverse(spec)
@@ -130,7 +130,7 @@ def test_refinement_of_a_spread_error_verifies(robot) -> None:
     for p, done in enumerate(traj.stats["refinements"]):
         base = spec.swing_up_knots if p == 0 else spec.swing_knots
         first = base
-        if dt < step / 1.5:  # a uniformly refined phase's step is carried to the next
+        if p >= 2 and dt < step / 1.5:  # a refined swing's step is carried to the next
             first = 1 + int(np.ceil((base - 1) * step / dt - 1e-9))
         knots = [first]
         for _ in range(done * MAX_UNIFORM_STEPS):  # the uniform steps' knot counts

@@ -36,8 +36,9 @@ def test_cheapest_catch_poses_find_the_cheaper_swing_up() -> None:
 def test_a_uniformly_refined_phase_passes_its_step_to_the_next(robot) -> None:
     """After a phase refined uniformly (its step 1.5 times finer or more), the next
     phase starts on that step with its duration window kept (knots up by the ratio);
-    after one on the robot's own step, on a local mesh, or for a phase with its own
-    step, nothing changes."""
+    after one on the robot's own step, on a local mesh, after a swing-up from the dead
+    hang, or for a phase with its own step, nothing changes."""
+    from dataclasses import replace
     from types import SimpleNamespace
 
     from monkeybar_pin.ocp.dircol import PhaseSpec
@@ -59,3 +60,5 @@ def test_a_uniformly_refined_phase_passes_its_step_to_the_next(robot) -> None:
     assert carried_step(ph, done(local), tr) is ph
     own = PhaseSpec(robot, (1.5, 0.0), 20, dt_goal=0.04)
     assert carried_step(own, done(fine), tr) is own
+    hang = (np.zeros(robot.nq), np.zeros(robot.nv))  # a swing-up is another motion
+    assert carried_step(ph, done(replace(fine, start=hang)), tr) is ph

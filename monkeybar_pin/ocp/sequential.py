@@ -97,19 +97,29 @@ def phase_start(graph: PhaseGraph, p: int, results: list[PhaseResult]) -> PhaseS
     return ph
 
 
+def _from_dead_hang(ph: PhaseSpec) -> bool:
+    """Whether ``ph`` starts hanging still (all angles and speeds zero)."""
+    return ph.start is not None and not np.any(np.concatenate(ph.start))
+
+
 def carried_step(ph: PhaseSpec, results: list[PhaseResult], tr: Transcription) -> PhaseSpec:
     """Phase ``ph`` on the step the previous phase was refined to, its duration window kept.
 
     A phase refined uniformly (its error spread over the whole phase, so the robot's
     own step is too coarse for its motion: :func:`~monkeybar_pin.ocp.phase.refined_spec`)
-    has measured the step this robot's swings need; the next phase starts on it
-    instead of climbing the same refinement rounds again. Its knots grow by the ratio
-    of the steps, so its duration window is unchanged. A phase with a step of its own,
-    or after a phase that kept the robot's step or was refined locally, is left as is.
+    has measured the step this robot's swings need; the next phase of the same kind
+    (both from a catch pose, or both from the dead hang) starts on it instead of
+    climbing the same refinement rounds again. Its knots grow by the ratio of the
+    steps, so its duration window is unchanged. A phase with a step of its own, after
+    a phase of the other kind (a swing-up from the dead hang is another motion than a
+    swing), or after one that kept the robot's step or was refined locally, is left
+    as is.
     """
     if not results or ph.dt_goal is not None or ph.steps is not None:
         return ph
     prev = results[-1].spec
+    if _from_dead_hang(prev) != _from_dead_hang(ph):
+        return ph
     step = resolved(tr, ph.robot).step
     if prev.steps is not None or prev.dt_goal is None:
         return ph
