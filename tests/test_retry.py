@@ -89,3 +89,49 @@ def test_a_failed_refinement_counts_as_a_failed_rung(robot) -> None:
     assert len(out.attempts) >= 2 and out.attempts[-1].success
     assert out.result is calls[-1] and len(calls) >= 2 and out.refinements == 2
     assert out.error is None
+
+
+def test_a_failed_swing_up_pumps_first_on_windows_that_hold_a_swing(robot) -> None:
+    """After a failed plain solve from the dead hang, the ladder skips the horizons
+    whose duration window is shorter than one pendulum period and tries the pumping
+    guess first on each other one; a swing from a catch pose keeps noise first."""
+    from monkeybar_pin.ocp.horizon import pendulum_period
+    from monkeybar_pin.ocp.retry import rungs
+
+    tr = Transcription(dt_goal=0.05)
+    hang = (np.zeros(robot.nq), np.zeros(robot.nv))
+    short = PhaseSpec(robot, (1.5, 0.0), 20, hang)  # a 1.9 s window, period 2.69 s
+    period = pendulum_period(robot)
+    assert max_duration(short, 0.05) < period
+    ladder = list(rungs(short, tr, "auto", 0))
+    assert ladder[0].guess == "pump" and ladder[0].scale > 1.0
+    assert all(max_duration(short, 0.05) * r.scale >= period for r in ladder)
+    scales = sorted({r.scale for r in ladder})
+    for scale in scales:
+        assert [r.guess for r in ladder if r.scale == scale][0] == "pump"
+    swing = PhaseSpec(robot, (1.5, 0.0), 20, hanging_from_two_bars(robot, 1.5))
+    plain = list(rungs(swing, tr, "auto", 0))
+    assert plain[0].guess == "noise" and plain[0].scale == 1.0
+
+
+def test_an_infeasible_solve_ends_its_horizon(robot, monkeypatch) -> None:
+    """A rung that IPOPT finds locally infeasible sends the ladder to the next wider
+    horizon; a rung that only runs out of iterations does not."""
+    import monkeybar_pin.ocp.retry as retry
+
+    def fake(status: str):
+        def attempt(spec, tr, solver, rung):  # noqa: ANN001, ANN202
+            return None, retry.Attempt(rung, status, False), PlanningFailed(status, {}, None)
+        return attempt
+
+    spec = PhaseSpec(robot, (1.5, 0.0), 20, hanging_from_two_bars(robot, 1.5))
+    for status, skips in (("Infeasible_Problem_Detected", True),
+                          ("Maximum_Iterations_Exceeded", False)):
+        monkeypatch.setattr(retry, "_attempt", fake(status))
+        out = solve_step(spec, Transcription(), SolverOptions(), guess="auto", seed=0,
+                         budget=30)
+        scales = [a.rung.scale for a in out.attempts]
+        assert out.result is None and scales[0] == 1.0
+        assert (scales[1] > 1.0) is skips
+        if skips:
+            assert scales == sorted(set(scales)) and len(scales) > 2  # one per horizon

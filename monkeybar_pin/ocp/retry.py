@@ -16,6 +16,12 @@ plan. Each later rung is one solve:
 * on a horizon longer than one pendulum period, an energy-pumping guess
   (a multi-swing step).
 
+A swing-up from the dead hang whose plain solve failed has to pump its energy in
+by swinging: its ladder passes over the horizons whose duration window cannot hold
+one pendulum period, and on each other horizon tries the pumping guess first. A
+solve that IPOPT finds locally infeasible ends its horizon: the ladder goes on with
+the next wider one.
+
 It stops at the first good result (hanging, or the required pose) or when the
 phase's time budget is spent, and keeps the cheapest success. Every solve is
 recorded as an :class:`Attempt`.
@@ -34,7 +40,13 @@ from monkeybar_pin.errors import PlanningFailed
 from monkeybar_pin.ocp.branches import HANGING, branch_index, catch_pose_count
 from monkeybar_pin.ocp.dircol import PhaseSpec
 from monkeybar_pin.ocp.guess import goal_configurations
-from monkeybar_pin.ocp.horizon import at_bound, horizon_scales, pendulum_period, widened
+from monkeybar_pin.ocp.horizon import (
+    at_bound,
+    horizon_scales,
+    max_duration,
+    pendulum_period,
+    widened,
+)
 from monkeybar_pin.ocp.phase import PhaseResult, solve_phase
 from monkeybar_pin.ocp.problem import SolverOptions, Transcription
 from monkeybar_pin.ocp.scales import resolved
@@ -48,6 +60,9 @@ NOISE_SEEDS = 2
 """Noise guesses per horizon."""
 SEED_STRIDE = 1000
 """Offset between the derived noise seeds of a phase."""
+INFEASIBLE = "Infeasible_Problem_Detected"
+"""IPOPT's status for a locally infeasible problem: the rest of that horizon's rungs
+are passed over (its duration window is taken to be too short for the robot)."""
 
 
 @dataclass(frozen=True)
@@ -149,15 +164,26 @@ def rungs(spec: PhaseSpec, tr: Transcription, guess: str, seed: int,
     goals = [pose] if pose is not None else list(range(catch_pose_count(spec)))
     period = pendulum_period(spec.robot)
     first = resolved_guess(spec, guess) if pose is None else "linear"
+    swing_up = dead_hang(spec)
     for k, scale in enumerate((1.0, *horizon_scales(spec, dt0, HORIZON_PERIODS))):
+        duration = (spec.knots - 1) * dt0 * scale
+        pump = Rung("pump", seed, goals[0], scale, max(1, round(duration / period)))
+        if swing_up:  # energy comes in by swinging: a window that holds no swing is
+            if max_duration(spec, dt0) * scale < period:  # passed over, pumping first
+                continue
+            yield pump
         for j in range(1, NOISE_SEEDS + 1):
             yield Rung("noise", seed + SEED_STRIDE * (j + NOISE_SEEDS * k), None, scale)
         for goal in goals:
             if not (scale == 1.0 and first == "linear" and goal == goals[0]):  # the first rung
                 yield Rung("linear", seed, goal, scale)
-        duration = (spec.knots - 1) * dt0 * scale
-        if duration > period:
-            yield Rung("pump", seed, goals[0], scale, max(1, round(duration / period)))
+        if not swing_up and duration > period:
+            yield pump
+
+
+def dead_hang(spec: PhaseSpec) -> bool:
+    """Whether ``spec`` starts hanging still (every angle and speed zero): a swing-up."""
+    return spec.start is not None and not np.any(np.concatenate(spec.start))
 
 
 def resolved_guess(spec: PhaseSpec, guess: str) -> str:
@@ -167,8 +193,7 @@ def resolved_guess(spec: PhaseSpec, guess: str) -> str:
     """
     if guess != "auto":
         return guess
-    dead_hang = spec.start is not None and not np.any(np.concatenate(spec.start))
-    return "noise" if dead_hang else "linear"
+    return "noise" if dead_hang(spec) else "linear"
 
 
 def merit(result: PhaseResult, tr: Transcription) -> float:
@@ -234,6 +259,7 @@ def solve_step(spec: PhaseSpec, tr: Transcription, solver: SolverOptions, *,
     res, att, error = _attempt(spec, tr, solver, first)
     retries: float | None = None  # when the retries began (the budget is theirs)
     attempts, kept = [att], []
+    short: set[float] = set()  # horizons on which a solve was found infeasible
     ladder = iter(rungs(spec, tr, guess, seed, pose))
     while True:
         if res is not None and (pose is None or att.pose == pose):
@@ -246,7 +272,9 @@ def solve_step(spec: PhaseSpec, tr: Transcription, solver: SolverOptions, *,
                     attempts[-1] = replace(att, status="refinement: Unverified")
                 elif att.pose == wanted:
                     break
-        rung = next(ladder, None)
+        if att.status == INFEASIBLE:  # this window is too short: on to a wider one
+            short.add(att.rung.scale)
+        rung = next((r for r in ladder if r.scale not in short), None)
         retries = time.perf_counter() if retries is None else retries
         if rung is None or budget <= 0 or time.perf_counter() - retries > budget:
             break

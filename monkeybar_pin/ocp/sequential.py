@@ -38,7 +38,7 @@ from monkeybar_pin.ocp.phase import (
     result_from,
 )
 from monkeybar_pin.ocp.problem import Transcription
-from monkeybar_pin.ocp.retry import Attempt, Rung, StepOutcome, merit, solve_step
+from monkeybar_pin.ocp.retry import Attempt, Rung, StepOutcome, dead_hang, merit, solve_step
 from monkeybar_pin.ocp.scales import resolved
 from monkeybar_pin.ocp.solve import solve_nlp
 from monkeybar_pin.ocp.stats import PlanStats
@@ -97,11 +97,6 @@ def phase_start(graph: PhaseGraph, p: int, results: list[PhaseResult]) -> PhaseS
     return ph
 
 
-def _from_dead_hang(ph: PhaseSpec) -> bool:
-    """Whether ``ph`` starts hanging still (all angles and speeds zero)."""
-    return ph.start is not None and not np.any(np.concatenate(ph.start))
-
-
 def carried_step(ph: PhaseSpec, results: list[PhaseResult], tr: Transcription) -> PhaseSpec:
     """Phase ``ph`` on the step the previous phase was refined to, its duration window kept.
 
@@ -118,7 +113,7 @@ def carried_step(ph: PhaseSpec, results: list[PhaseResult], tr: Transcription) -
     if not results or ph.dt_goal is not None or ph.steps is not None:
         return ph
     prev = results[-1].spec
-    if _from_dead_hang(prev) != _from_dead_hang(ph):
+    if dead_hang(prev) != dead_hang(ph):
         return ph
     step = resolved(tr, ph.robot).step
     if prev.steps is not None or prev.dt_goal is None:
