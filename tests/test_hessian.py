@@ -81,3 +81,26 @@ def test_segment_using_outside_symbols_falls_back() -> None:
     nlp.constrain("c", x * y)
     nlp.close_segment("leaky", marks)
     assert hessian_mod.lagrangian_hessian(nlp) is None
+
+
+@pytest.mark.parametrize("catch", ["rest", "impact"])
+def test_assembled_jacobian_equals_casadis(catch: str) -> None:
+    """The constraint Jacobian assembled from per-phase pieces has CasADi's sparsity
+    and values on a traverse NLP (phases and catch edges), and ``g`` alongside; on a
+    second build of the same structure the pieces come from the cache."""
+    hessian_mod.clear()
+    spec = TraverseSpec(nominal_robot(), BarLayout.equal(1.5, 4), catch=catch)
+    for _ in range(2):
+        nlp = build_traverse(spec)[0]
+        jac = hessian_mod.constraint_jacobian(nlp)
+        assert jac is not None
+        prob = nlp.problem()
+        ref = ca.Function("r", [prob["x"], prob["p"]],
+                          [prob["g"], ca.jacobian(prob["g"], prob["x"])])
+        b = nlp.bounds()
+        x = b["x0"] + 0.05 * np.random.default_rng(5).standard_normal(b["x0"].size)
+        ours, theirs = jac(x, b["p"]), ref(x, b["p"])
+        assert jac.sparsity_out(1) == ref.sparsity_out(1)
+        for a, c in zip(ours, theirs, strict=True):
+            np.testing.assert_allclose(ca.DM(a).full(), ca.DM(c).full(), rtol=1e-12, atol=1e-12)
+    assert len(hessian_mod._JACOBIANS) == len({s.key for s in nlp.segments})  # reused

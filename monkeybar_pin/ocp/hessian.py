@@ -19,7 +19,7 @@ CasADi's own Hessian.
 from __future__ import annotations
 
 from collections import OrderedDict
-from collections.abc import Hashable
+from collections.abc import Callable, Hashable
 
 import casadi as ca
 import numpy as np
@@ -32,6 +32,8 @@ PROBE_SEED = 20261215
 """Seed of the probe point that checks a cached piece against a segment."""
 
 _PIECES: OrderedDict[Hashable, tuple[ca.Function, ca.Function, list[np.ndarray]]] = OrderedDict()
+_JACOBIANS: OrderedDict[Hashable, tuple[ca.Function, ca.Function, list[np.ndarray]]] = (
+    OrderedDict())
 
 
 def _vcat(parts: list[ca.SX]) -> ca.SX:
@@ -62,25 +64,40 @@ def _same(a: ca.Function, b: ca.Function, probe: list[np.ndarray]) -> bool:
     return True
 
 
-def _piece(nlp: NLP, seg: Segment) -> ca.Function | None:
-    """The segment's Hessian function ``(x_s, p_s, lam_f, lam_g_s) -> triu(H_s)``."""
+def _cached(nlp: NLP, seg: Segment,
+            store: OrderedDict[Hashable, tuple[ca.Function, ca.Function, list[np.ndarray]]],
+            make: Callable[[ca.SX, ca.SX, ca.SX, ca.SX], ca.Function]) -> ca.Function | None:
+    """The piece ``make(x_s, p_s, f_s, g_s)`` of a segment, from ``store`` when it matches."""
     x, p, f, g = _segment_exprs(nlp, seg)
     try:
         own = ca.Function("segment", [x, p], [f, g])
     except RuntimeError:  # the segment uses symbols of the rest of the NLP
         return None
     key = (seg.key, x.numel(), p.numel(), g.numel())
-    hit = _PIECES.get(key)
+    hit = store.get(key)
     if hit is not None and _same(own, hit[0], hit[2]):
-        _PIECES.move_to_end(key)
+        store.move_to_end(key)
         return hit[1]
+    piece = make(x, p, f, g)
+    store[key] = (own, piece, _probe(own))
+    while len(store) > MAX_PIECES:
+        store.popitem(last=False)
+    return piece
+
+
+def _hessian_piece(x: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX) -> ca.Function:
     lam_f, lam_g = ca.SX.sym("lam_f"), ca.SX.sym("lam_g", g.numel())
     hess = ca.triu(ca.hessian(lam_f * f + ca.dot(lam_g, g), x)[0])
-    piece = ca.Function("segment_hess", [x, p, lam_f, lam_g], [hess])
-    _PIECES[key] = (own, piece, _probe(own))
-    while len(_PIECES) > MAX_PIECES:
-        _PIECES.popitem(last=False)
-    return piece
+    return ca.Function("segment_hess", [x, p, lam_f, lam_g], [hess])
+
+
+def _jacobian_piece(x: ca.SX, p: ca.SX, f: ca.SX, g: ca.SX) -> ca.Function:
+    return ca.Function("segment_jac", [x, p], [g, ca.jacobian(g, x)])
+
+
+def _piece(nlp: NLP, seg: Segment) -> ca.Function | None:
+    """The segment's Hessian function ``(x_s, p_s, lam_f, lam_g_s) -> triu(H_s)``."""
+    return _cached(nlp, seg, _PIECES, _hessian_piece)
 
 
 def _offsets(parts: list[ca.SX]) -> np.ndarray:
@@ -137,6 +154,61 @@ def lagrangian_hessian(nlp: NLP) -> ca.Function | None:
                        ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
 
 
+def constraint_jacobian(nlp: NLP) -> ca.Function | None:
+    """``jac_g`` for ``casadi.nlpsol``: ``(x, p) -> (g, dg/dx)``.
+
+    The rows of each segment's constraints from its reused Jacobian piece (nonzero
+    only in the segment's own columns), every other constraint block differentiated
+    anew. ``None`` when ``nlp`` has no segments or one of them is not self-contained
+    or out of order (then CasADi's own Jacobian is the one to use).
+    """
+    if not nlp.segments:
+        return None
+    w, p, g, _ = nlp.parts()
+    wo, po = _offsets(w), _offsets(p)
+    n = int(wo[-1])
+    X, P = ca.MX.sym("x", n), ca.MX.sym("p", int(po[-1]))
+    x, par = _vcat(w), _vcat(p)
+    starts = {seg.g[0]: seg for seg in nlp.segments}
+    chunks: list[tuple[ca.MX, ca.MX] | int] = []  # a segment's (g, rows), or a rest block's size
+    rest: list[ca.SX] = []
+    i, last = 0, 0
+    while i < len(g):
+        seg = starts.get(i)
+        if seg is None:
+            rest.append(g[i])
+            chunks.append(int(g[i].numel()))
+            i += 1
+            continue
+        piece = _cached(nlp, seg, _JACOBIANS, _jacobian_piece)
+        (w0, w1), (p0, p1) = wo[list(seg.w)], po[list(seg.p)]
+        if piece is None or seg.g[1] <= seg.g[0] or w0 < last:
+            return None
+        gs, jac = piece(X[int(w0):int(w1)], P[int(p0):int(p1)])
+        m = jac.size1()
+        chunks.append((gs, ca.horzcat(ca.MX(m, int(w0)), jac, ca.MX(m, n - int(w1)))))
+        last, i = int(w1), seg.g[1]
+    if len(starts) != len(nlp.segments):
+        return None
+    g_rest = _vcat(rest)
+    rest_g, rest_jac = ca.Function("rest_jac", [x, par],
+                                   [g_rest, ca.jacobian(g_rest, x)])(X, P)
+    values: list[ca.MX] = []
+    rows: list[ca.MX] = []
+    at = 0
+    for chunk in chunks:
+        if isinstance(chunk, int):
+            values.append(rest_g[at:at + chunk])
+            rows.append(rest_jac[at:at + chunk, :])
+            at += chunk
+        else:
+            values.append(chunk[0])
+            rows.append(chunk[1])
+    return ca.Function("nlp_jac_g", [X, P], [ca.vertcat(*values), ca.vertcat(*rows)],
+                       ["x", "p"], ["g", "jac_g_x"])
+
+
 def clear() -> None:
-    """Forget every cached segment Hessian."""
+    """Forget every cached segment Hessian and Jacobian."""
     _PIECES.clear()
+    _JACOBIANS.clear()

@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from monkeybar_pin.errors import PlanningFailed
-from monkeybar_pin.ocp.hessian import lagrangian_hessian
+from monkeybar_pin.ocp.hessian import constraint_jacobian, lagrangian_hessian
 from monkeybar_pin.ocp.nlp import NLP
 from monkeybar_pin.ocp.problem import SolverOptions
 
@@ -153,6 +153,9 @@ def _solver(nlp: NLP, options: SolverOptions, name: str) -> tuple[ca.Function, s
                 else None)
         if hess is not None:
             opts["hess_lag"] = hess
+        jac = constraint_jacobian(nlp)  # reused per-phase pieces, like the Hessian
+        if jac is not None:
+            opts["jac_g"] = jac
         solver = ca.nlpsol(name, "ipopt", nlp.problem(), opts)
     if key is not None:
         _SOLVERS[cache_key] = solver
