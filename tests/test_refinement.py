@@ -105,7 +105,8 @@ def test_a_far_too_coarse_uniform_mesh_takes_the_steps_its_order_predicts() -> N
     assert uniform_steps(2e-2, TOL, 5) == 2
     assert uniform_steps(0.32, TOL, 5) == 3  # a 20-knot phase that verifies at 67
     assert uniform_steps(0.32, TOL, 9) == 2
-    assert uniform_steps(1e3, TOL, 3) == MAX_UNIFORM_STEPS
+    assert uniform_steps(0.9, TOL, 3) == MAX_UNIFORM_STEPS
+    assert uniform_steps(62.0, TOL, 9) == 1  # a mesh that misses the motion altogether
     assert uniform_steps(5e-4, TOL, 5) == uniform_steps(float("nan"), TOL, 5) == 1
     for err, order in ((2e-3, 5), (0.32, 5), (0.32, 9), (5e-2, 3)):
         n = uniform_steps(err, TOL, order)  # the predicted error of those steps is in
@@ -138,3 +139,24 @@ def test_refinement_of_a_spread_error_verifies(robot) -> None:
         n = int(np.count_nonzero(traj.phase == p))
         assert n in knots[done:]
         dt = step * (base - 1) / (n - 1)  # the step the phase ended on
+
+
+def test_a_local_round_that_made_the_error_worse_is_redone_uniformly(robot) -> None:
+    """A locally refined mesh that re-integrates worse than the mesh it came from has
+    diverged (not one that improved, nor a uniform one); the better mesh is then
+    refined uniformly: 1.5 times its intervals, no per-interval steps, its mean
+    nominal step shrunk alike (the duration bounds stay)."""
+    from monkeybar_pin.ocp.sequential import diverged, uniform_refinement
+
+    old = _result(robot, [1e-5] * 9 + [2e-3] + [1e-5] * 10)
+    steps = tuple(float(x) for x in np.linspace(0.04, 0.06, 20))
+    old = replace(old, spec=replace(old.spec, dt_goal=0.05, steps=steps))
+    worse = replace(old, verification=replace(old.verification, max_state_error=5e-3))
+    better = replace(old, verification=replace(old.verification, max_state_error=1e-3))
+    assert diverged(worse, old, TOL) and not diverged(better, old, TOL)
+    uniform = replace(worse, spec=replace(worse.spec, steps=None))
+    assert not diverged(uniform, old, TOL)
+    new, warm = uniform_refinement(old, TOL, Transcription(dt_goal=0.05))
+    assert (new.knots, new.steps) == (31, None)
+    assert new.dt_goal * 30 == pytest.approx(np.mean(steps) * 20)
+    assert len(warm.h) == 30

@@ -343,6 +343,10 @@ def effort_of(tau: NDArray[np.float64], tau_mid: NDArray[np.float64] | None,
 
 MAX_UNIFORM_STEPS = 3
 """Most steps one uniform refinement round takes (:func:`uniform_steps`)."""
+ASYMPTOTIC_ERROR = 1.0
+"""Largest error [rad, rad/s] taken to fall at the scheme's order: a mesh that misses
+the motion by a radian does not resolve it at all, and its next error is anyone's
+guess (one step then)."""
 
 
 def uniform_steps(max_error: float, tolerance: float, order: int, factor: float = 1.5) -> int:
@@ -351,12 +355,13 @@ def uniform_steps(max_error: float, tolerance: float, order: int, factor: float 
     As many as the scheme's own order predicts to bring ``max_error`` down to the
     ``tolerance`` (the error falls as ``h**order``), at least one and at most
     :data:`MAX_UNIFORM_STEPS`: a mesh far too coarse goes to the mesh it needs in one
-    round instead of solving every mesh between. Taken in turn (each ``factor``
+    round instead of solving every mesh between. An error of
+    :data:`ASYMPTOTIC_ERROR` or more gets one step. Taken in turn (each ``factor``
     times the intervals, rounded up), the steps keep the knot counts of single
     rounds, so solvers built for them are shared
     (:func:`~monkeybar_pin.ocp.phase.refined_spec`).
     """
-    if not (math.isfinite(max_error) and max_error > tolerance > 0):
+    if not (math.isfinite(max_error) and ASYMPTOTIC_ERROR > max_error > tolerance > 0):
         return 1
     n = math.ceil(math.log(max_error / tolerance) / (order * math.log(factor)))
     return int(min(MAX_UNIFORM_STEPS, max(1, n)))

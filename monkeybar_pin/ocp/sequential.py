@@ -13,6 +13,7 @@ plan that ends there, and returns the cheapest pose sequence over the whole trav
 from __future__ import annotations
 
 import contextlib
+import math
 from collections.abc import Callable
 from dataclasses import replace
 
@@ -27,19 +28,22 @@ from monkeybar_pin.ocp.diagnose import (
     relaxed_step,
     rescue,
 )
-from monkeybar_pin.ocp.dircol import PhaseSpec
+from monkeybar_pin.ocp.dircol import PhaseSpec, nominal_steps
 from monkeybar_pin.ocp.graph import PhaseGraph, TraverseSpec
 from monkeybar_pin.ocp.guess import WarmStart, warm_guess
 from monkeybar_pin.ocp.phase import (
     UNIFORM_FACTOR,
     PhaseResult,
     build_phase,
+    combined,
     refine,
+    resample,
     result_from,
 )
 from monkeybar_pin.ocp.problem import Transcription
 from monkeybar_pin.ocp.retry import Attempt, Rung, StepOutcome, dead_hang, merit, solve_step
 from monkeybar_pin.ocp.scales import resolved
+from monkeybar_pin.ocp.schemes import get_scheme, uniform_steps
 from monkeybar_pin.ocp.solve import solve_nlp
 from monkeybar_pin.ocp.stats import PlanStats
 from monkeybar_pin.ocp.terms import moved_grip
@@ -78,10 +82,55 @@ def refined(spec: TraverseSpec, res: PhaseResult) -> tuple[PhaseResult, int]:
     Up to ``spec.refinements`` rounds (:func:`~monkeybar_pin.ocp.phase.refine`).
     """
     done = 0
+    tol, tr = spec.max_state_error, spec.transcription
     while done < spec.refinements and needs_refinement(spec, res):
         done += 1
-        res = refine(res, spec.transcription, spec.solver, tolerance=spec.max_state_error)
+        new = refine(res, tr, spec.solver, tolerance=tol)
+        if diverged(new, res, tol):  # the better mesh refined uniformly instead
+            ph, warm = uniform_refinement(res, tol, tr)
+            nlp, block = build_phase(ph, tr)
+            warm_guess(nlp, block, warm)
+            with contextlib.suppress(PlanningFailed):
+                w, report = solve_nlp(nlp, spec.solver)
+                new = result_from(nlp, block, w, combined(report, new.report),
+                                  spec.solver.verify)
+        res = new
     return res, done
+
+
+def _error(res: PhaseResult) -> float:
+    ver = res.verification
+    return math.inf if ver is None else float(ver.max_state_error)
+
+
+def diverged(new: PhaseResult, old: PhaseResult, tolerance: float) -> bool:
+    """Whether a locally refined mesh re-integrates worse than the mesh it came from.
+
+    The solver may move the motion between rounds (each step is free within its
+    bounds), so splitting where the error was and merging where it was not can
+    chase a corner around the phase; such a round is taken back.
+    """
+    return (new.spec.steps is not None and _error(new) > tolerance
+            and not _error(new) < _error(old))
+
+
+def uniform_refinement(res: PhaseResult, tolerance: float, tr: Transcription,
+                       ) -> tuple[PhaseSpec, WarmStart]:
+    """``res`` on a uniform mesh with as many 1.5x steps as its error asks, and its guess.
+
+    The nominal step is the mean of the phase's nominal steps, shrunk by the interval
+    factor (:func:`~monkeybar_pin.ocp.schemes.uniform_steps`); the duration bounds stay.
+    """
+    spec = res.spec
+    tr = resolved(tr, spec.robot)
+    dt = float(np.mean(nominal_steps(spec, tr)))
+    intervals = spec.knots - 1
+    order = get_scheme(res.scheme).local_order
+    for _ in range(uniform_steps(_error(res), tolerance, order, UNIFORM_FACTOR)):
+        intervals = int(np.ceil(UNIFORM_FACTOR * intervals))
+    new = replace(spec, knots=intervals + 1, steps=None,
+                  dt_goal=dt * (spec.knots - 1) / intervals)
+    return new, resample(res, intervals + 1)
 
 
 def phase_start(graph: PhaseGraph, p: int, results: list[PhaseResult]) -> PhaseSpec:
