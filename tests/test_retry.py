@@ -113,25 +113,3 @@ def test_a_failed_swing_up_pumps_first_on_windows_that_hold_a_swing(robot) -> No
     plain = list(rungs(swing, tr, "auto", 0))
     assert plain[0].guess == "noise" and plain[0].scale == 1.0
 
-
-def test_an_infeasible_solve_ends_its_horizon(robot, monkeypatch) -> None:
-    """A rung that IPOPT finds locally infeasible sends the ladder to the next wider
-    horizon; a rung that only runs out of iterations does not."""
-    import monkeybar_pin.ocp.retry as retry
-
-    def fake(status: str):
-        def attempt(spec, tr, solver, rung):  # noqa: ANN001, ANN202
-            return None, retry.Attempt(rung, status, False), PlanningFailed(status, {}, None)
-        return attempt
-
-    spec = PhaseSpec(robot, (1.5, 0.0), 20, hanging_from_two_bars(robot, 1.5))
-    for status, skips in (("Infeasible_Problem_Detected", True),
-                          ("Maximum_Iterations_Exceeded", False)):
-        monkeypatch.setattr(retry, "_attempt", fake(status))
-        out = solve_step(spec, Transcription(), SolverOptions(), guess="auto", seed=0,
-                         budget=30)
-        scales = [a.rung.scale for a in out.attempts]
-        assert out.result is None and scales[0] == 1.0
-        assert (scales[1] > 1.0) is skips
-        if skips:
-            assert scales == sorted(set(scales)) and len(scales) > 2  # one per horizon

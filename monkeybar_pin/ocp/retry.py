@@ -18,9 +18,7 @@ plan. Each later rung is one solve:
 
 A swing-up from the dead hang whose plain solve failed has to pump its energy in
 by swinging: its ladder passes over the horizons whose duration window cannot hold
-one pendulum period, and on each other horizon tries the pumping guess first. A
-solve that IPOPT finds locally infeasible ends its horizon: the ladder goes on with
-the next wider one.
+one pendulum period, and on each other horizon tries the pumping guess first.
 
 It stops at the first good result (hanging, or the required pose) or when the
 phase's time budget is spent, and keeps the cheapest success. Every solve is
@@ -60,9 +58,6 @@ NOISE_SEEDS = 2
 """Noise guesses per horizon."""
 SEED_STRIDE = 1000
 """Offset between the derived noise seeds of a phase."""
-INFEASIBLE = "Infeasible_Problem_Detected"
-"""IPOPT's status for a locally infeasible problem: the rest of that horizon's rungs
-are passed over (its duration window is taken to be too short for the robot)."""
 
 
 @dataclass(frozen=True)
@@ -259,7 +254,6 @@ def solve_step(spec: PhaseSpec, tr: Transcription, solver: SolverOptions, *,
     res, att, error = _attempt(spec, tr, solver, first)
     retries: float | None = None  # when the retries began (the budget is theirs)
     attempts, kept = [att], []
-    short: set[float] = set()  # horizons on which a solve was found infeasible
     ladder = iter(rungs(spec, tr, guess, seed, pose))
     while True:
         if res is not None and (pose is None or att.pose == pose):
@@ -272,9 +266,7 @@ def solve_step(spec: PhaseSpec, tr: Transcription, solver: SolverOptions, *,
                     attempts[-1] = replace(att, status="refinement: Unverified")
                 elif att.pose == wanted:
                     break
-        if att.status == INFEASIBLE:  # this window is too short: on to a wider one
-            short.add(att.rung.scale)
-        rung = next((r for r in ladder if r.scale not in short), None)
+        rung = next(ladder, None)
         retries = time.perf_counter() if retries is None else retries
         if rung is None or budget <= 0 or time.perf_counter() - retries > budget:
             break
