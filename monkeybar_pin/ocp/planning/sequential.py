@@ -13,6 +13,7 @@ plan that ends there, and returns the cheapest pose sequence over the whole trav
 from __future__ import annotations
 
 import contextlib
+import math
 from collections.abc import Callable
 from dataclasses import replace
 
@@ -29,11 +30,29 @@ from monkeybar_pin.ocp.planning.diagnose import (
 )
 from monkeybar_pin.ocp.planning.graph import PhaseGraph, TraverseSpec
 from monkeybar_pin.ocp.planning.guess import WarmStart, warm_guess
-from monkeybar_pin.ocp.planning.phase import PhaseResult, build_phase, refine, result_from
-from monkeybar_pin.ocp.planning.retry import Attempt, Rung, StepOutcome, merit, solve_step
+from monkeybar_pin.ocp.planning.phase import (
+    UNIFORM_FACTOR,
+    PhaseResult,
+    build_phase,
+    combined,
+    refine,
+    resample,
+    result_from,
+)
+from monkeybar_pin.ocp.planning.retry import (
+    Attempt,
+    Rung,
+    StepOutcome,
+    dead_hang,
+    merit,
+    solve_step,
+)
+from monkeybar_pin.ocp.planning.scales import resolved
 from monkeybar_pin.ocp.result.stats import PlanStats
 from monkeybar_pin.ocp.result.verify import catch_offset
-from monkeybar_pin.ocp.transcription.dircol import PhaseSpec
+from monkeybar_pin.ocp.transcription.dircol import PhaseSpec, nominal_steps
+from monkeybar_pin.ocp.transcription.problem import Transcription
+from monkeybar_pin.ocp.transcription.schemes import get_scheme, uniform_steps
 from monkeybar_pin.ocp.transcription.solve import solve_nlp
 from monkeybar_pin.ocp.transcription.terms import moved_grip
 
@@ -70,10 +89,56 @@ def refined(spec: TraverseSpec, res: PhaseResult) -> tuple[PhaseResult, int]:
     Up to ``spec.refinements`` rounds (:func:`~monkeybar_pin.ocp.planning.phase.refine`).
     """
     done = 0
+    tol, tr = spec.max_state_error, spec.transcription
     while done < spec.refinements and needs_refinement(spec, res):
         done += 1
-        res = refine(res, spec.transcription, spec.solver, tolerance=spec.max_state_error)
+        new = refine(res, tr, spec.solver, tolerance=tol)
+        if diverged(new, res, tol):  # the better mesh refined uniformly instead
+            ph, warm = uniform_refinement(res, tol, tr)
+            nlp, block = build_phase(ph, tr)
+            warm_guess(nlp, block, warm)
+            with contextlib.suppress(PlanningFailed):
+                w, report = solve_nlp(nlp, spec.solver)
+                new = result_from(nlp, block, w, combined(report, new.report),
+                                  spec.solver.verify)
+        res = new
     return res, done
+
+
+def _error(res: PhaseResult) -> float:
+    ver = res.verification
+    return math.inf if ver is None else float(ver.max_state_error)
+
+
+def diverged(new: PhaseResult, old: PhaseResult, tolerance: float) -> bool:
+    """Whether a locally refined mesh re-integrates worse than the mesh it came from.
+
+    The solver may move the motion between rounds (each step is free within its
+    bounds), so splitting where the error was and merging where it was not can
+    chase a corner around the phase; such a round is taken back.
+    """
+    return (new.spec.steps is not None and _error(new) > tolerance
+            and not _error(new) < _error(old))
+
+
+def uniform_refinement(res: PhaseResult, tolerance: float, tr: Transcription,
+                       ) -> tuple[PhaseSpec, WarmStart]:
+    """``res`` on a uniform mesh with as many 1.5x steps as its error asks, and its guess.
+
+    The nominal step is the mean of the phase's nominal steps, shrunk by the interval
+    factor (:func:`~monkeybar_pin.ocp.transcription.schemes.uniform_steps`); the
+    duration bounds stay.
+    """
+    spec = res.spec
+    tr = resolved(tr, spec.robot)
+    dt = float(np.mean(nominal_steps(spec, tr)))
+    intervals = spec.knots - 1
+    order = get_scheme(res.scheme).local_order
+    for _ in range(uniform_steps(_error(res), tolerance, order, UNIFORM_FACTOR)):
+        intervals = int(np.ceil(UNIFORM_FACTOR * intervals))
+    new = replace(spec, knots=intervals + 1, steps=None,
+                  dt_goal=dt * (spec.knots - 1) / intervals)
+    return new, resample(res, intervals + 1)
 
 
 def phase_start(graph: PhaseGraph, p: int, results: list[PhaseResult]) -> PhaseSpec:
@@ -87,6 +152,33 @@ def phase_start(graph: PhaseGraph, p: int, results: list[PhaseResult]) -> PhaseS
         # A catch box on position: the next grip is where the hand caught.
         ph = moved_grip(ph, catch_offset(prev.spec, prev.q[-1]))
     return ph
+
+
+def carried_step(ph: PhaseSpec, results: list[PhaseResult], tr: Transcription) -> PhaseSpec:
+    """Phase ``ph`` on the step the previous phase was refined to, its duration window kept.
+
+    A phase refined uniformly (its error spread over the whole phase, so the robot's
+    own step is too coarse for its motion: :func:`~monkeybar_pin.ocp.planning.phase.refined_spec`)
+    has measured the step this robot's swings need; the next phase of the same kind
+    (both from a catch pose, or both from the dead hang) starts on it instead of
+    climbing the same refinement rounds again. Its knots grow by the ratio of the
+    steps, so its duration window is unchanged. A phase with a step of its own, after
+    a phase of the other kind (a swing-up from the dead hang is another motion than a
+    swing), or after one that kept the robot's step or was refined locally, is left
+    as is.
+    """
+    if not results or ph.dt_goal is not None or ph.steps is not None:
+        return ph
+    prev = results[-1].spec
+    if dead_hang(prev) != dead_hang(ph):
+        return ph
+    step = resolved(tr, ph.robot).step
+    if prev.steps is not None or prev.dt_goal is None:
+        return ph
+    if prev.dt_goal > step / UNIFORM_FACTOR * (1 + 1e-9):  # not refined uniformly
+        return ph
+    intervals = int(np.ceil((ph.knots - 1) * step / prev.dt_goal))
+    return replace(ph, knots=intervals + 1, dt_goal=step * (ph.knots - 1) / intervals)
 
 
 def solve_one(spec: TraverseSpec, graph: PhaseGraph, p: int, results: list[PhaseResult],
@@ -104,7 +196,9 @@ def solve_one(spec: TraverseSpec, graph: PhaseGraph, p: int, results: list[Phase
     ph = phase_start(graph, p, results)
     outcome = None
     res: PhaseResult | None = None
-    if warm is not None:
+    if warm is None:
+        ph = carried_step(ph, results, spec.transcription)
+    else:
         nlp, block = build_phase(ph, spec.transcription)
         warm_guess(nlp, block, warm[p])
         with contextlib.suppress(PlanningFailed):
