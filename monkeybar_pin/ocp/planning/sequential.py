@@ -43,7 +43,6 @@ from monkeybar_pin.ocp.planning.retry import (
     Attempt,
     Rung,
     StepOutcome,
-    dead_hang,
     merit,
     solve_step,
 )
@@ -154,33 +153,6 @@ def phase_start(graph: PhaseGraph, p: int, results: list[PhaseResult]) -> PhaseS
     return ph
 
 
-def carried_step(ph: PhaseSpec, results: list[PhaseResult], tr: Transcription) -> PhaseSpec:
-    """Phase ``ph`` on the step the previous phase was refined to, its duration window kept.
-
-    A phase refined uniformly (its error spread over the whole phase, so the robot's
-    own step is too coarse for its motion: :func:`~monkeybar_pin.ocp.planning.phase.refined_spec`)
-    has measured the step this robot's swings need; the next phase of the same kind
-    (both from a catch pose, or both from the dead hang) starts on it instead of
-    climbing the same refinement rounds again. Its knots grow by the ratio of the
-    steps, so its duration window is unchanged. A phase with a step of its own, after
-    a phase of the other kind (a swing-up from the dead hang is another motion than a
-    swing), or after one that kept the robot's step or was refined locally, is left
-    as is.
-    """
-    if not results or ph.dt_goal is not None or ph.steps is not None:
-        return ph
-    prev = results[-1].spec
-    if dead_hang(prev) != dead_hang(ph):
-        return ph
-    step = resolved(tr, ph.robot).step
-    if prev.steps is not None or prev.dt_goal is None:
-        return ph
-    if prev.dt_goal > step / UNIFORM_FACTOR * (1 + 1e-9):  # not refined uniformly
-        return ph
-    intervals = int(np.ceil((ph.knots - 1) * step / prev.dt_goal))
-    return replace(ph, knots=intervals + 1, dt_goal=step * (ph.knots - 1) / intervals)
-
-
 def solve_one(spec: TraverseSpec, graph: PhaseGraph, p: int, results: list[PhaseResult],
                warm: list[WarmStart] | None, pose: int | None = None,
                progress: Progress | None = None,
@@ -196,9 +168,7 @@ def solve_one(spec: TraverseSpec, graph: PhaseGraph, p: int, results: list[Phase
     ph = phase_start(graph, p, results)
     outcome = None
     res: PhaseResult | None = None
-    if warm is None:
-        ph = carried_step(ph, results, spec.transcription)
-    else:
+    if warm is not None:
         nlp, block = build_phase(ph, spec.transcription)
         warm_guess(nlp, block, warm[p])
         with contextlib.suppress(PlanningFailed):
