@@ -313,15 +313,25 @@ def _limits(res: dict[str, Any]) -> list[str]:
             "only.", ""]
 
 
+
+def _fastest(ric_t: float, rest_t: float, imp_t: float) -> str:
+    """The findings' line on the minimum-time crossings [s], as measured."""
+    line = (f"- Fastest crossing: in flight {ric_t:.2f} s, against {rest_t:.2f} s (swing to "
+            f"rest) and {imp_t:.2f} s (swing into an impact catch): ")
+    if ric_t < min(rest_t, imp_t):
+        saved = 100 * (1 - ric_t / min(rest_t, imp_t))
+        return line + f"letting go saves {saved:.0f} % of the time."
+    return line + (f"letting go saves {100 * (1 - ric_t / rest_t):.0f} % against the swing that "
+                   f"must stop at the bar, but the swing into an impact catch, which may hit the "
+                   f"bar at speed, is {100 * (1 - imp_t / ric_t):.0f} % quicker still.")
+
 def _findings(res: dict[str, Any]) -> list[str]:
     ric_t, rest_t, imp_t = (_cross(res, "min_time", n)[1] for n in
                             ("ricochetal", *PLANS[:2]))
     ric_e, rest_e, imp_e = (_cross(res, "effort", n)[0] for n in ("ricochetal", *PLANS[:2]))
     whole_r, whole_c = (res[("effort", n)].totals()[0] for n in ("ricochetal", PLANS[0]))
     return ["## Findings", "",
-            f"- Fastest crossing: in flight {ric_t:.2f} s, against {rest_t:.2f} s (swing to "
-            f"rest) and {imp_t:.2f} s (swing into an impact catch): letting go saves "
-            f"{100 * (1 - ric_t / min(rest_t, imp_t)):.0f} % of the time.",
+            _fastest(ric_t, rest_t, imp_t),
             f"- Cheapest crossing: in flight {ric_e:.2f} N^2 m^2 s, against {rest_e:.2f} (swing "
             f"to rest) and {imp_e:.2f} (swing into an impact catch): a swing that must stop at "
             "the bar pays for braking, one that may hit it at speed is as cheap as a leap.",
@@ -356,8 +366,8 @@ def claims(res: dict[str, Any]) -> list[Claim]:
                      all(res[(o, "ricochetal")].kinds == ["release", "flight", "swing"]
                          for o in OBJECTIVES)))
     ric_t, rest_t, imp_t = (_cross(res, "min_time", n)[1] for n in ("ricochetal", *PLANS[:2]))
-    out.append(Claim(f"minimum time: the crossing in flight is the quickest ({ric_t:.2f} s "
-                     f"against {rest_t:.2f} and {imp_t:.2f} s)", ric_t < min(rest_t, imp_t)))
+    out.append(Claim(f"minimum time: the crossing in flight is quicker than a swing that must "
+                     f"stop at the bar ({ric_t:.2f} s against {rest_t:.2f} s)", ric_t < rest_t))
     ric_e, rest_e = (_cross(res, "effort", n)[0] for n in ("ricochetal", PLANS[0]))
     out.append(Claim(f"minimum effort: the crossing in flight costs less than a swing to rest "
                      f"({ric_e:.2f} against {rest_e:.2f} N^2 m^2 s)", ric_e < rest_e))
