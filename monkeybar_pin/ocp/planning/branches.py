@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from monkeybar_pin.ocp.planning.guess import goal_configurations
+from monkeybar_pin.ocp.planning.guess import goal_configurations, shoulder_side
 from monkeybar_pin.ocp.transcription.dircol import PhaseSpec
 
 HANGING = 0
@@ -31,11 +31,21 @@ def catch_pose_count(spec: PhaseSpec) -> int:
 
 
 def branch_index(spec: PhaseSpec, q_end: ArrayLike) -> int:
-    """Index of the catch pose nearest to the end angles ``q_end`` [rad] (0: hanging).
+    """Index of the catch pose ``q_end`` [rad] ended in (0: hanging).
 
-    Angles are compared modulo 2 pi (a swing over the bar ends in the same pose).
+    The pose on the same side of the bar line (the shoulder below or above it:
+    :func:`~monkeybar_pin.ocp.planning.guess.shoulder_side`, which tells a two-link
+    robot's elbow branches apart and takes a redundant robot's continuum of catch
+    poses on one side as one); where no pose or more than one shares that side, the
+    nearest one, angles compared modulo 2 pi (a swing over the bar ends in the same
+    pose).
     """
     poses = goal_configurations(spec.robot, spec.target)
+    side = shoulder_side(spec.robot, spec.target, q_end)
+    same = [i for i, pose in enumerate(poses)
+            if side != 0 and shoulder_side(spec.robot, spec.target, pose) == side]
+    if len(same) == 1:
+        return same[0]
     q = _wrapped(q_end)
     dist = [float(np.max(np.abs(_wrapped(q - pose)))) for pose in poses]
     return int(np.argmin(dist))

@@ -103,7 +103,7 @@ def _goal_configurations(robot: Robot, tx: float, tz: float, iterations: int,
         pin.framesForwardKinematics(model, data, q)
         return rows @ (data.oMf[hand].translation - robot.plane.origin) - target
 
-    found: list[tuple[bool, float, NDArray[np.float64]]] = []
+    found: list[tuple[bool, float, int, NDArray[np.float64]]] = []
     lower, upper = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
     for q in _ik_seeds(robot):
         for _ in range(iterations):
@@ -118,21 +118,52 @@ def _goal_configurations(robot: Robot, tx: float, tz: float, iterations: int,
         q = wrapped(robot, q)
         bounded = lower < upper  # lower = upper = 0 is how many files leave limits unset
         outside = bool(np.any(bounded & ((q < lower) | (q > upper))))
-        pin.framesForwardKinematics(model, data, q)
-        height = (float(data.oMf[shoulder].translation @ robot.plane.vertical)
-                  if shoulder is not None else 0.0)
-        if all(np.max(np.abs(q - other)) > 1e-6 for _, _, other in found):
-            found.append((outside, height, q))
+        height = (float(_shoulder_xz(robot, q)[1]) if shoulder is not None else 0.0)
+        side = shoulder_side(robot, target, q)
+        if all(np.max(np.abs(q - other)) > 1e-6 for _, _, _, other in found):
+            found.append((outside, height, side, q))
     if not found:
         raise InvalidParameter(f"no configuration reaches target {(tx, tz)}")
     # Poses within the position limits first; if none is, the others are still the
     # goals (the planner's diagnosis names the joint limits when no plan holds them).
-    if any(not out for out, _, _ in found):
+    if any(not item[0] for item in found):
         found = [item for item in found if not item[0]]
     found.sort(key=lambda item: item[1])
-    for _, _, q in found:
-        q.flags.writeable = False
-    return tuple(q for _, _, q in found)
+    if shoulder is not None:  # one pose per branch: the lowest shoulder on each side
+        sides: set[int] = set()
+        found = [item for item in found if not (item[2] in sides or sides.add(item[2]))]
+    for item in found:
+        item[3].flags.writeable = False
+    return tuple(item[3] for item in found)
+
+
+def _shoulder_xz(robot: Robot, q: ArrayLike) -> NDArray[np.float64]:
+    """The shoulder frame's plane position relative to the grip [m]."""
+    model, data = robot.model, robot.model.createData()
+    pin.framesForwardKinematics(model, data, np.asarray(q, dtype=float))
+    rows = np.vstack([robot.plane.horizontal, robot.plane.vertical])
+    return rows @ (data.oMf[robot.frame_id(robot.shoulder_frame)].translation
+                   - robot.plane.origin)
+
+
+def shoulder_side(robot: Robot, target: ArrayLike, q: ArrayLike) -> int:
+    """Which side of the bar line (grip to ``target``) the shoulder is on at ``q``.
+
+    -1 below the line (for a target ahead: the hanging side), +1 above it, 0 on it
+    within 1e-9 of the reach, or for a robot without a shoulder frame. This is the
+    catch pose's branch: a two-link robot's two elbow branches lie on either side;
+    the catch poses of a redundant (three or more links) robot form a continuum,
+    and its members on one side are one branch.
+    """
+    if not robot.shoulder_frame:
+        return 0
+    t = np.asarray(target, dtype=float).ravel()
+    s = _shoulder_xz(robot, q)
+    cross = float(t[0] * s[1] - t[1] * s[0])
+    scale = max(float(np.hypot(t[0], t[1])) * float(np.hypot(s[0], s[1])), 1e-12)
+    if abs(cross) <= 1e-9 * scale:
+        return 0
+    return 1 if cross > 0 else -1
 
 
 def _ik_seeds(robot: Robot) -> list[NDArray[np.float64]]:
