@@ -130,15 +130,18 @@ def _goal_configurations(robot: Robot, tx: float, tz: float, iterations: int,
         found = [item for item in found if not item[0]]
     found.sort(key=lambda item: item[1])
     if shoulder is not None:  # one pose per branch: the lowest shoulder on each side
-        sides: set[int] = set()
-        found = [item for item in found if not (item[2] in sides or sides.add(item[2]))]
+        lowest = {}
+        for item in found:
+            lowest.setdefault(item[2], item)
+        found = [item for item in found if lowest[item[2]] is item]
     for item in found:
         item[3].flags.writeable = False
     return tuple(item[3] for item in found)
 
 
 def _shoulder_xz(robot: Robot, q: ArrayLike) -> NDArray[np.float64]:
-    """The shoulder frame's plane position relative to the grip [m]."""
+    """The shoulder frame's plane position relative to the grip [m] (the robot has one)."""
+    assert robot.shoulder_frame is not None
     model, data = robot.model, robot.model.createData()
     pin.framesForwardKinematics(model, data, np.asarray(q, dtype=float))
     rows = np.vstack([robot.plane.horizontal, robot.plane.vertical])
