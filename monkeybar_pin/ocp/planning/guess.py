@@ -130,7 +130,7 @@ def _goal_configurations(robot: Robot, tx: float, tz: float, iterations: int,
         found = [item for item in found if not item[0]]
     found.sort(key=lambda item: item[1])
     if shoulder is not None:  # one pose per branch: the lowest shoulder on each side
-        lowest = {}
+        lowest: dict[int, tuple[bool, float, int, NDArray[np.float64]]] = {}
         for item in found:
             lowest.setdefault(item[2], item)
         found = [item for item in found if lowest[item[2]] is item]
