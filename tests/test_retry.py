@@ -113,3 +113,41 @@ def test_a_failed_swing_up_pumps_first_on_windows_that_hold_a_swing(robot) -> No
     plain = list(rungs(swing, tr, "auto", 0))
     assert plain[0].guess == "noise" and plain[0].scale == 1.0
 
+
+
+def test_the_first_retry_after_a_failed_solve_is_the_same_solve_lifted(robot) -> None:
+    """A plain solve that fails (IPOPT stopped after 3 iterations) is retried first with
+    the same guess and seed and the dynamics lifted (implicit); a swing-up whose window
+    cannot hold a pendulum period is not (its horizon is passed over), and neither is a
+    transcription that is implicit already."""
+    few = SolverOptions(max_iter=3)
+    swing = PhaseSpec(robot, (1.5, 0.0), 20, hanging_from_two_bars(robot, 1.5))
+    out = solve_step(swing, Transcription(), few, guess="auto", seed=3, budget=0.3)
+    assert not out.attempts[0].success and len(out.attempts) >= 2
+    lifted = out.attempts[1].rung
+    assert (lifted.guess, lifted.seed, lifted.scale, lifted.dynamics) == ("auto", 3, 1.0,
+                                                                         "implicit")
+    assert "implicit dynamics" in lifted.label()
+    assert all(a.rung.dynamics is None for a in out.attempts[2:])
+    implicit = solve_step(swing, Transcription(dynamics="implicit"), few, guess="auto",
+                          seed=3, budget=0.3)
+    assert all(a.rung.dynamics is None for a in implicit.attempts)
+    hang = PhaseSpec(robot, (1.5, 0.0), 20, (np.zeros(robot.nq), np.zeros(robot.nv)))
+    up = solve_step(hang, Transcription(), few, guess="auto", seed=0, budget=0.3)
+    assert not up.attempts[0].success
+    assert all(a.rung.dynamics is None for a in up.attempts)
+
+
+def test_lifted_dynamics_solve_the_same_discrete_problem(robot) -> None:
+    """Explicit and implicit dynamics are two forms of one discrete problem: the same
+    swing solved both ways reaches the same torques and steps (to the solver's
+    tolerance), and both re-integrate within the verification tolerance."""
+    spec = PhaseSpec(robot, (1.5, 0.0), 20, hanging_from_two_bars(robot, 1.5))
+    explicit = solve_phase(spec, Transcription(), SolverOptions(), guess="auto", seed=3)
+    implicit = solve_phase(spec, Transcription(dynamics="implicit"), SolverOptions(),
+                           guess="auto", seed=3)
+    np.testing.assert_allclose(implicit.h, explicit.h, atol=1e-6)
+    np.testing.assert_allclose(implicit.tau, explicit.tau, atol=1e-4 * np.abs(explicit.tau).max())
+    assert implicit.effort == pytest.approx(explicit.effort, rel=1e-6)
+    assert max(explicit.verification.max_state_error,
+               implicit.verification.max_state_error) < 1e-3

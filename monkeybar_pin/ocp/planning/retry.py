@@ -16,6 +16,10 @@ plan. Each later rung is one solve:
 * on a horizon longer than one pendulum period, an energy-pumping guess
   (a multi-swing step).
 
+When the plain solve failed (not when it ended in another pose), the first retry is
+that same solve with the dynamics lifted (:data:`LIFTED`), unless it is a swing-up
+whose horizon is passed over (above).
+
 A swing-up from the dead hang whose plain solve failed has to pump its energy in
 by swinging: its ladder passes over the horizons whose duration window cannot hold
 one pendulum period, and on each other horizon tries the pumping guess first.
@@ -27,6 +31,7 @@ recorded as an :class:`Attempt`.
 
 from __future__ import annotations
 
+import itertools
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, replace
@@ -58,6 +63,13 @@ NOISE_SEEDS = 2
 """Noise guesses per horizon."""
 SEED_STRIDE = 1000
 """Offset between the derived noise seeds of a phase."""
+LIFTED = "implicit"
+"""Dynamics form of the ladder's first retry after a failed plain solve of explicit
+dynamics: the same guess, with the accelerations as variables held to
+``M(q) a + b(q, v) = S tau``. Both forms have the same solutions at the collocation
+nodes, so the retry solves the same discrete problem; lifting the accelerations
+leaves IPOPT a less nonlinear problem that converges from guesses the explicit form
+fails from (RicMonk's swings at their default horizon)."""
 
 
 @dataclass(frozen=True)
@@ -70,6 +82,8 @@ class Rung:
         goal: Index of the catch pose the guess aims at (``None``: the guess's own).
         scale: Horizon factor (:func:`~monkeybar_pin.ocp.planning.horizon.widened`).
         swings: Oscillation periods of a pump guess.
+        dynamics: Form of the dynamics constraints for this solve, or ``None``: the
+            transcription's (see :data:`LIFTED`).
     """
 
     guess: str
@@ -77,6 +91,7 @@ class Rung:
     goal: int | None = None
     scale: float = 1.0
     swings: int = 1
+    dynamics: str | None = None
 
     def label(self) -> str:
         """Short description, e.g. ``"linear to pose 1, horizon x2"``."""
@@ -84,6 +99,7 @@ class Rung:
                 "pump": f"pump {self.swings} swings"}.get(self.guess, self.guess)
         if self.goal is not None:
             what += f" to pose {self.goal}"
+        what += "" if self.dynamics is None else f", {self.dynamics} dynamics"
         return what + ("" if self.scale == 1.0 else f", horizon x{self.scale:.3g}")
 
 
@@ -176,6 +192,17 @@ def rungs(spec: PhaseSpec, tr: Transcription, guess: str, seed: int,
             yield pump
 
 
+def _holds_a_swing(spec: PhaseSpec, tr: Transcription) -> bool:
+    """Whether the plain solve's horizon can hold what the phase must do.
+
+    False only for a swing-up from the dead hang whose duration window is shorter than
+    one pendulum period: it must pump its energy in by swinging, so the ladder passes
+    over that horizon (:func:`rungs`), and re-solving it lifted would not help either.
+    """
+    dt0 = tr.step if spec.dt_goal is None else spec.dt_goal
+    return not dead_hang(spec) or max_duration(spec, dt0) >= pendulum_period(spec.robot)
+
+
 def dead_hang(spec: PhaseSpec) -> bool:
     """Whether ``spec`` starts hanging still (every angle and speed zero): a swing-up."""
     return spec.start is not None and not np.any(np.concatenate(spec.start))
@@ -201,6 +228,8 @@ def merit(result: PhaseResult, tr: Transcription) -> float:
 
 def _solve(spec: PhaseSpec, tr: Transcription, solver: SolverOptions,
            rung: Rung) -> PhaseResult:
+    if rung.dynamics is not None:
+        tr = replace(tr, dynamics=rung.dynamics)  # type: ignore[arg-type]
     ph = widened(spec, tr.step if spec.dt_goal is None else spec.dt_goal, rung.scale)
     goal = None if rung.goal is None else goal_configurations(spec.robot, spec.target)[rung.goal]
     return solve_phase(ph, tr, solver, guess=rung.guess, seed=rung.seed, goal=goal,
@@ -254,7 +283,9 @@ def solve_step(spec: PhaseSpec, tr: Transcription, solver: SolverOptions, *,
     res, att, error = _attempt(spec, tr, solver, first)
     retries: float | None = None  # when the retries began (the budget is theirs)
     attempts, kept = [att], []
-    ladder = iter(rungs(spec, tr, guess, seed, pose))
+    ladder: Iterator[Rung] = iter(rungs(spec, tr, guess, seed, pose))
+    if res is None and tr.dynamics == "explicit" and _holds_a_swing(spec, tr):
+        ladder = itertools.chain([replace(first, dynamics=LIFTED)], ladder)  # lifted first
     while True:
         if res is not None and (pose is None or att.pose == pose):
             try:
