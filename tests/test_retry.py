@@ -151,3 +151,18 @@ def test_lifted_dynamics_solve_the_same_discrete_problem(robot) -> None:
     assert implicit.effort == pytest.approx(explicit.effort, rel=1e-6)
     assert max(explicit.verification.max_state_error,
                implicit.verification.max_state_error) < 1e-3
+
+
+def test_a_swing_up_that_reached_the_bar_flipped_climbs_as_a_swing(robot) -> None:
+    """A swing-up whose plain solve reached the bar, in the flipped pose, got its energy
+    in without pumping: its ladder starts with noise guesses on its own horizon (the
+    paper's robot, seed 4 of the 1.5 m traverse: the pumping guess first gave a plan of
+    356.0 instead of 225.75)."""
+    from monkeybar_pin.ocp.planning.retry import rungs
+
+    tr = Transcription(dt_goal=0.05)
+    hang = PhaseSpec(robot, (1.5, 0.0), 20, (np.zeros(robot.nq), np.zeros(robot.nv)))
+    ladder = list(rungs(hang, tr, "auto", 0, failed=False))
+    assert ladder[0].guess == "noise" and ladder[0].scale == 1.0
+    assert [r.guess for r in ladder if r.scale == 1.0][:2] == ["noise", "noise"]
+    assert list(rungs(hang, tr, "auto", 0))[0].guess == "pump"

@@ -22,7 +22,9 @@ whose horizon is passed over (above).
 
 A swing-up from the dead hang whose plain solve failed has to pump its energy in
 by swinging: its ladder passes over the horizons whose duration window cannot hold
-one pendulum period, and on each other horizon tries the pumping guess first.
+one pendulum period, and on each other horizon tries the pumping guess first. One
+whose plain solve reached the bar in another pose needed no pumping; its ladder is
+a swing's.
 
 It stops at the first good result (hanging, or the required pose) or when the
 phase's time budget is spent, and keeps the cheapest success. Every solve is
@@ -160,7 +162,7 @@ class StepOutcome:
 
 
 def rungs(spec: PhaseSpec, tr: Transcription, guess: str, seed: int,
-          pose: int | None = None) -> Iterator[Rung]:
+          pose: int | None = None, failed: bool = True) -> Iterator[Rung]:
     """The ladder of ``spec`` after its first (plain) rung.
 
     Args:
@@ -169,13 +171,16 @@ def rungs(spec: PhaseSpec, tr: Transcription, guess: str, seed: int,
         guess: The traverse's guess kind.
         seed: The phase's seed.
         pose: Required catch pose, or ``None`` (hanging preferred).
+        failed: Whether the plain solve failed. A swing-up that reached the bar, if in
+            another pose, got its energy in without pumping, so its ladder is a
+            swing's: noise and straight lines first on every horizon.
     """
     tr = resolved(tr, spec.robot)
     dt0 = tr.step if spec.dt_goal is None else spec.dt_goal
     goals = [pose] if pose is not None else list(range(catch_pose_count(spec)))
     period = pendulum_period(spec.robot)
     first = resolved_guess(spec, guess) if pose is None else "linear"
-    swing_up = dead_hang(spec)
+    swing_up = dead_hang(spec) and failed
     for k, scale in enumerate((1.0, *horizon_scales(spec, dt0, HORIZON_PERIODS))):
         duration = (spec.knots - 1) * dt0 * scale
         pump = Rung("pump", seed, goals[0], scale, max(1, round(duration / period)))
@@ -283,7 +288,7 @@ def solve_step(spec: PhaseSpec, tr: Transcription, solver: SolverOptions, *,
     res, att, error = _attempt(spec, tr, solver, first)
     retries: float | None = None  # when the retries began (the budget is theirs)
     attempts, kept = [att], []
-    ladder: Iterator[Rung] = iter(rungs(spec, tr, guess, seed, pose))
+    ladder: Iterator[Rung] = iter(rungs(spec, tr, guess, seed, pose, failed=res is None))
     if res is None and tr.dynamics == "explicit" and _holds_a_swing(spec, tr):
         ladder = itertools.chain([replace(first, dynamics=LIFTED)], ladder)  # lifted first
     while True:
