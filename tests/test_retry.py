@@ -36,9 +36,11 @@ def test_first_rung_is_the_plain_solve(robot) -> None:
     """A swing that succeeds in the hanging pose at once is solved once, exactly as
     solve_phase solves it (same torques)."""
     spec = PhaseSpec(robot, (1.5, 0.0), 20, hanging_from_two_bars(robot, 1.5))
-    out = solve_step(spec, Transcription(), SolverOptions(), guess="auto", seed=3, budget=30)
+    said: list = []
+    out = solve_step(spec, Transcription(), SolverOptions(), guess="auto", seed=3, budget=30,
+                     report=said.append)
     plain = solve_phase(spec, Transcription(), SolverOptions(), guess="auto", seed=3)
-    assert len(out.attempts) == 1 and out.attempts[0].pose == 0
+    assert len(out.attempts) == 1 and out.attempts[0].pose == 0 and said == []
     assert out.result is not None
     np.testing.assert_allclose(out.result.tau, plain.tau, atol=1e-9)
 
@@ -122,8 +124,11 @@ def test_the_first_retry_after_a_failed_solve_is_the_same_solve_lifted(robot) ->
     transcription that is implicit already."""
     few = SolverOptions(max_iter=3)
     swing = PhaseSpec(robot, (1.5, 0.0), 20, hanging_from_two_bars(robot, 1.5))
-    out = solve_step(swing, Transcription(), few, guess="auto", seed=3, budget=0.3)
+    said: list = []
+    out = solve_step(swing, Transcription(), few, guess="auto", seed=3, budget=0.3,
+                     report=said.append)
     assert not out.attempts[0].success and len(out.attempts) >= 2
+    assert said == list(out.attempts)  # the failed first solve is reported before the climb
     lifted = out.attempts[1].rung
     assert (lifted.guess, lifted.seed, lifted.scale, lifted.dynamics) == ("auto", 3, 1.0,
                                                                          "implicit")

@@ -275,8 +275,8 @@ def solve_step(spec: PhaseSpec, tr: Transcription, solver: SolverOptions, *,
         finish: Applied to each result before it is kept (verified refinement);
             returns the finished result and its refinement rounds. A result whose
             finishing fails counts as a failed rung.
-        report: Called with each rung's :class:`Attempt` after the first (the
-            ladder's progress).
+        report: Called with each rung's :class:`Attempt` after the first, and with
+            the first one's when the ladder climbs past it (the ladder's progress).
         tolerance: Verification tolerance [rad, rad/s]: a finished result still
             above it does not stop the ladder, and any verified result is kept
             before an unverified one (``None``: every result counts as verified).
@@ -303,6 +303,8 @@ def solve_step(spec: PhaseSpec, tr: Transcription, solver: SolverOptions, *,
                 elif att.pose == wanted:
                     break
         rung = next(ladder, None)
+        if retries is None and report is not None and rung is not None and budget > 0:
+            report(attempts[0])  # the plain solve was not good: say so before climbing
         retries = time.perf_counter() if retries is None else retries
         if rung is None or budget <= 0 or time.perf_counter() - retries > budget:
             break

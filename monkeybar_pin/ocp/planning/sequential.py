@@ -177,9 +177,13 @@ def solve_one(spec: TraverseSpec, graph: PhaseGraph, p: int, results: list[Phase
     if res is None:
         i = graph.grip_bars[p]
 
+        said: list[Attempt] = []
+
         def rung(att: Attempt) -> None:
+            what = "retry" if said else "first solve"
+            said.append(att)
             if progress is not None:
-                progress(f"  phase {p} (bar {i} -> {i + 1}) retry: {att.label()} "
+                progress(f"  phase {p} (bar {i} -> {i + 1}) {what}: {att.label()} "
                          f"({1e3 * att.solve_time:.0f} ms)")
 
         outcome = solve_step(ph, spec.transcription, spec.solver, guess=spec.guess,
