@@ -99,9 +99,12 @@ print("given up")
 
 @pytest.mark.parametrize("works", [True, False])
 def test_plan_writes_every_output_either_way(tmp_path: Path, monkeypatch, works: bool) -> None:
-    """With the worker, or drawing in the command when the worker fails."""
+    """With the worker, or drawing in the command when the worker fails. A failed wait
+    ends the worker, as the real one does, before the command draws by itself (a
+    worker still drawing into the folder would race the command's own drawing)."""
     if not works:
-        monkeypatch.setattr(worker_mod.DrawingWorker, "wait", lambda self, timeout=0: False)
+        monkeypatch.setattr(worker_mod.DrawingWorker, "wait",
+                            lambda self, timeout=0: self.close() or False)
     out = tmp_path / "plan"
     assert cli.main(["plan", "--bars", "1.5,1.4", "--quiet", "--out", str(out)]) == 0
     for name in ("trajectory.npz", "trajectory.csv", "summary.json", "animation.html",
