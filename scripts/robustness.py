@@ -330,8 +330,10 @@ def claims(data: dict[str, Any]) -> list[Claim]:
                                len(data["checked"])))
     diagnosed = [c for c in data.get("constructed", []) if c["reason"] is not None]
     if data.get("constructed"):
-        out.append(count_claim("constructed torque-starved steps diagnosed",
-                               len(diagnosed), len(data["constructed"])))
+        settled = [c for c in data["constructed"]
+                   if c["reason"] is not None or c["diagnosis"] == "planned"]
+        out.append(count_claim("constructed torque-starved steps planned or diagnosed",
+                               len(settled), len(data["constructed"])))
         out.append(count_claim("constructed diagnoses confirmed (no solution)",
                                sum(not c["feasible_after_all"] for c in diagnosed),
                                len(diagnosed)))
