@@ -331,12 +331,13 @@ def claims(data: dict[str, Any]) -> list[Claim]:
     diagnosed = [c for c in data.get("constructed", []) if c["reason"] is not None]
     if data.get("constructed"):
         settled = [c for c in data["constructed"]
-                   if c["reason"] is not None or c["diagnosis"] == "planned"]
+                   if c["reason"] is not None or c.get("diagnosis") == "planned"]
         out.append(count_claim("constructed torque-starved steps planned or diagnosed",
                                len(settled), len(data["constructed"])))
-        out.append(count_claim("constructed diagnoses confirmed (no solution)",
-                               sum(not c["feasible_after_all"] for c in diagnosed),
-                               len(diagnosed)))
+        if diagnosed:  # a constructed step that plans leaves nothing to confirm
+            out.append(count_claim("constructed diagnoses confirmed (no solution)",
+                                   sum(not c["feasible_after_all"] for c in diagnosed),
+                                   len(diagnosed)))
     return out
 
 

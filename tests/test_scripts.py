@@ -148,6 +148,8 @@ def test_study_claims_fail_on_contrary_results(monkeypatch) -> None:
     assert not all(_holds(rb.claims({**data, "checked": [{"feasible_after_all": True}]})))
     assert not all(_holds(rb.claims({**data, "constructed": [
         {"case": "starved", "reason": None}]})))
+    assert all(_holds(rb.claims({**data, "constructed": [  # a step that plans is settled
+        {"case": "plans", "reason": None, "diagnosis": "planned"}]})))
 
     bm = _module("benchmark", monkeypatch)
     case = {"mode": "graph", "verified": True}
