@@ -118,8 +118,9 @@ def _goal_configurations(robot: Robot, tx: float, tz: float, iterations: int,
         q = wrapped(robot, q)
         bounded = lower < upper  # lower = upper = 0 is how many files leave limits unset
         outside = bool(np.any(bounded & ((q < lower) | (q > upper))))
-        height = (float(_shoulder_xz(robot, q)[1]) if shoulder is not None else 0.0)
-        side = shoulder_side(robot, target, q)
+        at = _shoulder_xz(robot, q) if shoulder is not None else None
+        height = 0.0 if at is None else float(at[1])
+        side = 0 if at is None else _side(target, at)
         if all(np.max(np.abs(q - other)) > 1e-6 for _, _, _, other in found):
             found.append((outside, height, side, q))
     if not found:
@@ -160,8 +161,12 @@ def shoulder_side(robot: Robot, target: ArrayLike, q: ArrayLike) -> int:
     """
     if not robot.shoulder_frame:
         return 0
+    return _side(target, _shoulder_xz(robot, q))
+
+
+def _side(target: ArrayLike, s: NDArray[np.float64]) -> int:
+    """:func:`shoulder_side` of a shoulder at plane position ``s`` [m]."""
     t = np.asarray(target, dtype=float).ravel()
-    s = _shoulder_xz(robot, q)
     cross = float(t[0] * s[1] - t[1] * s[0])
     scale = max(float(np.hypot(t[0], t[1])) * float(np.hypot(s[0], s[1])), 1e-12)
     if abs(cross) <= 1e-9 * scale:
