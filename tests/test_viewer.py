@@ -29,7 +29,7 @@ def traj():
 
 def _commands(html: str) -> list[dict]:
     """Decode the msgpack drawing commands embedded in a static MeshCat page."""
-    blobs = re.findall(r"base64,([A-Za-z0-9+/=]+)\"", html)
+    blobs = re.findall(r"^\"([A-Za-z0-9+/=]+)\",$", html, re.M)
     return [umsgpack.unpackb(base64.b64decode(b)) for b in blobs]
 
 

@@ -153,7 +153,7 @@ def _decoded(html: str) -> list[dict]:
 
     import umsgpack
 
-    blobs = re.findall(r"base64,([A-Za-z0-9+/=]+)\"", html)
+    blobs = re.findall(r"^\"([A-Za-z0-9+/=]+)\",$", html, re.M)
     return [umsgpack.unpackb(base64.b64decode(b)) for b in blobs]
 
 
@@ -177,3 +177,6 @@ def test_offline_page_is_the_server_page() -> None:
         if a["type"] == "set_animation":
             assert a["animations"] == b["animations"] and a["options"] == b["options"]
     assert "new MeshCat.Viewer" in pages[1] and "viewer.animator.seek(t)" in pages[1]
+    # each command is handled in the page's order, not in asynchronous fetches that may
+    # complete out of order and leave the animation bound to objects not yet made
+    assert not any('fetch("data:' in p for p in pages)

@@ -8,7 +8,8 @@ streams the scene to a MeshCat server (:mod:`monkeybar_pin.viz._server`, loopbac
 unless told otherwise); :func:`static_html` writes a self-contained page (three.js
 inlined) that plays the animation, or freezes at ``#t=<seconds>``, built in this
 process without a server.
-This module and its server process (`_server`) are the only ones that import meshcat.
+This module, its page builder (`_page`) and its server process (`_server`) are the only
+ones that import meshcat.
 
 Scene layout: ``/meshcat`` is shifted by minus the centre of the layout, so the
 orbit target (the world origin of three.js) is the middle of the bars and the
@@ -20,6 +21,7 @@ from __future__ import annotations
 import contextlib
 import io
 import os
+import re
 import subprocess
 from pathlib import Path
 from typing import IO, Any
@@ -35,6 +37,7 @@ from monkeybar_pin._files import atomic_write
 from monkeybar_pin.errors import InvalidParameter
 from monkeybar_pin.ocp.result.trajectory import Trajectory
 from monkeybar_pin.robot.dynamics import free_root_model, free_root_visuals
+from monkeybar_pin.viz._page import SEEK_JS, SceneRecorder, in_order
 from monkeybar_pin.viz._pinviz import meshcat_visualizer
 from monkeybar_pin.viz._server import LOOPBACK
 from monkeybar_pin.viz.server_process import start_server
@@ -43,117 +46,6 @@ MeshcatVisualizer = meshcat_visualizer()  # not pinocchio.visualize's other visu
 BAR_RADIUS = 0.02  # [m]
 BAR_LENGTH = 0.3  # [m]
 _FOV_HALF_TAN = np.tan(np.radians(75.0 / 2))  # meshcat's default vertical field of view
-_SEEK_JS = """
-<script>
-(function () {
-  var m = /[#?&]t=([0-9.eE+-]+)/.exec(window.location.hash + window.location.search);
-  if (!m) { return; }
-  var t = parseFloat(m[1]);
-  var timer = setInterval(function () {
-    if (typeof viewer === "undefined" || viewer.animator.actions.length === 0) { return; }
-    clearInterval(timer);
-    viewer.animator.pause();
-    viewer.animator.seek(t);
-    viewer.animator.display_progress(t);
-    document.title = "MeshCat t=" + t;
-  }, 20);
-})();
-</script>
-"""
-
-
-_PAGE = """
-<!DOCTYPE html>
-<html>
-    <head> <meta charset=utf-8> <title>MeshCat</title> </head>
-    <body>
-        <div id="meshcat-pane">
-        </div>
-        <script>
-            {mainminjs}
-        </script>
-        <script>
-            var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
-            {commands}
-        </script>
-         <style>
-            body {{margin: 0; }}
-            #meshcat-pane {{
-                width: 100vw;
-                height: 100vh;
-                overflow: hidden;
-            }}
-        </style>
-        <script id="embedded-json"></script>
-    </body>
-</html>
-"""
-
-
-class SceneRecorder:
-    """A meshcat window that keeps the scene in this process: no server, no socket.
-
-    It stores each command as meshcat's server does (the same scene tree, the same
-    msgpack bytes) and :meth:`get_scene` writes the same self-contained page, so a
-    static page needs no server process.
-    """
-
-    server_proc = None
-
-    def __init__(self) -> None:
-        from meshcat.servers.tree import SceneTree
-
-        self.tree = SceneTree()
-
-    def send(self, command: Any) -> None:
-        """Record one drawing command (``SetObject``, ``SetTransform``, ...)."""
-        import umsgpack
-        from meshcat.servers.tree import SceneTree, find_node
-
-        data = command.lower()
-        path = [p for p in str(data["path"]).split("/") if p]
-        packed = umsgpack.packb(data)
-        kind = data["type"]
-        if kind == "delete":
-            if not path:
-                self.tree = SceneTree()
-            else:
-                parent = find_node(self.tree, path[:-1])
-                parent.pop(path[-1], None)
-            return
-        node = find_node(self.tree, path)
-        if kind == "set_transform":
-            node.transform = packed
-        elif kind == "set_object":
-            node.object, node.properties = packed, []
-        elif kind == "set_property":
-            node.properties.append(packed)
-        elif kind == "set_animation":
-            node.animation = packed
-        else:
-            raise InvalidParameter(f"unknown meshcat command {kind!r}")
-
-    def get_scene(self) -> str:
-        """The recorded scene as one self-contained HTML page (meshcat's viewer inlined)."""
-        import base64
-
-        from meshcat.servers.tree import walk
-
-        def command(blob: bytes) -> str:
-            return ('\nfetch("data:application/octet-binary;base64,'
-                    f'{base64.b64encode(blob).decode("utf-8")}")\n'
-                    "    .then(res => res.arrayBuffer())\n"
-                    "    .then(buffer => viewer.handle_command_bytearray("
-                    "new Uint8Array(buffer)));\n    ")
-
-        parts = []
-        for node in walk(self.tree):
-            blobs = [node.object, *node.properties, node.transform, node.animation]
-            parts += [command(b) for b in blobs if b is not None]
-        js = (Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js").read_text()
-        return _PAGE.format(mainminjs=js, commands="".join(parts))
-
-
 def _connect(zmq_url: str) -> meshcat.Visualizer:
     """A meshcat client of the server at ``zmq_url``, without meshcat's "open" message."""
     with contextlib.redirect_stdout(io.StringIO()):
@@ -340,8 +232,8 @@ class TrajectoryViewer:
 
     def static_html(self) -> str:
         """The current scene as one self-contained HTML page (see :func:`static_html`)."""
-        html = str(self.vis.static_html())
-        return html.replace("</body>", _SEEK_JS + "</body>", 1)
+        html = in_order(str(self.vis.static_html()))
+        return html.replace("</body>", SEEK_JS + "</body>", 1)
 
     def close(self) -> None:
         """Disconnect and terminate the MeshCat server this viewer started (if any)."""
