@@ -21,7 +21,6 @@ from __future__ import annotations
 import contextlib
 import io
 import os
-import re
 import subprocess
 from pathlib import Path
 from typing import IO, Any

@@ -10,18 +10,10 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from monkeybar_pin.ocp.result.reintegrate import reintegrate
 from monkeybar_pin.ocp.transcription.schemes import get_scheme
 from monkeybar_pin.robot.dynamics import free_actuation, free_root_model, next_link
 from monkeybar_pin.robot.model import Robot
-
-
-def _free_rhs(model: pin.Model, data: pin.Data, Sf: NDArray[np.float64], tau_of):  # noqa: ANN001, ANN202
-    nq = model.nq
-
-    def f(s: float, x: NDArray[np.float64]) -> NDArray[np.float64]:
-        return np.concatenate([x[nq:], pin.aba(model, data, x[:nq], x[nq:], Sf @ tau_of(s))])
-
-    return f
 
 
 def reintegrate_flight(robot: Robot, scheme: str, q: ArrayLike, v: ArrayLike, tau: ArrayLike,
@@ -49,30 +41,20 @@ def reintegrate_flight(robot: Robot, scheme: str, q: ArrayLike, v: ArrayLike, ta
         The per-interval max-norm state errors at the interval ends, and (with
         ``samples``) the sampled states ``(t, x)`` of every interval, stacked.
     """
-    from scipy.integrate import solve_ivp
-
-    sch = get_scheme(scheme)
     q, v, tau = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (q, v, tau))
     h = np.asarray(h, dtype=float).ravel()
     um = None if tau_mid is None else np.atleast_2d(np.asarray(tau_mid, dtype=float))
-    model = free_root_model(robot)
-    data = model.createData()
-    Sf = free_actuation(robot)
     x = np.hstack([q, v])
-    errors, kept = [], []
+    run = reintegrate(free_root_model(robot), free_actuation(robot), get_scheme(scheme), x, tau,
+                      h, um, rtol, atol, dense=samples > 0)
+    kept = []
     t0 = 0.0
-    for k in range(len(h)):
-        def tau_of(s: float, k: int = k) -> NDArray[np.float64]:
-            return np.asarray(sch.torque(s, h[k], tau[k], tau[k + 1],
-                                         None if um is None else um[k]), dtype=float)
-
-        sol = solve_ivp(_free_rhs(model, data, Sf, tau_of), (0.0, h[k]), x[k], method="DOP853",
-                        rtol=rtol, atol=atol, dense_output=samples > 0)
-        errors.append(float(np.max(np.abs(sol.y[:, -1] - x[k + 1]))))
-        if samples:
-            s = np.linspace(0.0, h[k], samples + 1)
-            kept.append(np.hstack([(t0 + s)[:, None], sol.sol(s).T]))
+    for k in range(len(h) if samples else 0):
+        assert run.state is not None
+        s = np.linspace(0.0, h[k], samples + 1)
+        kept.append(np.hstack([(t0 + s)[:, None], run.state(k, s)]))
         t0 += h[k]
+    errors = run.errors(x)
     return errors, kept
 
 

@@ -19,6 +19,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from monkeybar_pin.ocp.result.reintegrate import reintegrate
 from monkeybar_pin.ocp.transcription.schemes import get_scheme
 from monkeybar_pin.ocp.transcription.term_nlp import term_function
 from monkeybar_pin.ocp.transcription.terms import CATCH_KINDS, CONSTRAINT_KINDS, Term, grip_terms
@@ -37,16 +38,6 @@ def phase_arrays(q: ArrayLike, v: ArrayLike, tau: ArrayLike, h: ArrayLike,
     q, v, tau = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (q, v, tau))
     um = None if tau_mid is None else np.atleast_2d(np.asarray(tau_mid, dtype=float))
     return q, v, tau, np.asarray(h, dtype=float).ravel(), um
-
-def _rhs(robot: Robot, data: pin.Data, tau_of_s):  # noqa: ANN001, ANN202
-    nq = robot.nq
-
-    def f(s: float, x: NDArray[np.float64]) -> NDArray[np.float64]:
-        tau = robot.actuation @ tau_of_s(s)
-        return np.concatenate([x[nq:], pin.aba(robot.model, data, x[:nq], x[nq:], tau)])
-
-    return f
-
 
 def hand_target(spec: Any, q_end: ArrayLike) -> NDArray[np.float64]:
     """Where a phase's free hand must end, relative to its gripping bar (x, z) [m].
@@ -132,28 +123,22 @@ def _samples(robot: Robot, scheme: str, q: ArrayLike, v: ArrayLike, tau: ArrayLi
         ``(t, q, v, tau, h, k)``: as :func:`reintegrated_samples`, and each sample's
         interval index.
     """
-    from scipy.integrate import solve_ivp
-
     sch = get_scheme(scheme)
     q, v, tau, h, um = phase_arrays(q, v, tau, h, tau_mid)
-    data = robot.model.createData()
     x = np.hstack([q, v])
     nq = robot.nq
+    run = reintegrate(robot.model, np.asarray(robot.actuation, dtype=float), sch, x, tau, h, um,
+                      rtol, atol, dense=True)
+    assert run.state is not None
     out: list[list[Any]] = [[], [], [], [], [], []]
     t0 = 0.0
     for k in range(len(h)):
         umk = um[k] if um is not None else None
-
-        def tau_of(s: float, k: int = k, umk: Any = umk) -> NDArray[np.float64]:
-            return np.asarray(sch.torque(s, h[k], tau[k], tau[k + 1], umk), dtype=float)
-
-        sol = solve_ivp(_rhs(robot, data, tau_of), (0.0, h[k]), x[k], method="DOP853",
-                        rtol=rtol, atol=atol, dense_output=True)
         s = np.linspace(0.0, h[k], max(2, math.ceil(h[k] / step) + 1))
-        xs = sol.sol(s).T
-        for col, vals in zip(out, (t0 + s, xs[:, :nq], xs[:, nq:],
-                                   np.array([tau_of(si) for si in s]), np.full(len(s), h[k]),
-                                   np.full(len(s), k)), strict=True):
+        xs = run.state(k, s)
+        torque = np.asarray(sch.torque(s[:, None], h[k], tau[k], tau[k + 1], umk))
+        for col, vals in zip(out, (t0 + s, xs[:, :nq], xs[:, nq:], torque,
+                                   np.full(len(s), h[k]), np.full(len(s), k)), strict=True):
             col.append(vals)
         t0 += h[k]
     return tuple(np.concatenate(c) for c in out)

@@ -3,7 +3,8 @@
 Each interval is integrated from its knot with the planned torque (the scheme's
 own torque interpolant) by a tight adaptive integrator (SciPy's DOP853) on
 ``pinocchio.aba`` (not the symbolic functions the NLP used), and compared with the
-next knot.
+next knot (:func:`~monkeybar_pin.ocp.result.reintegrate.reintegrate`, every interval
+of a phase in one run).
 """
 
 from __future__ import annotations
@@ -20,7 +21,6 @@ from monkeybar_pin.ocp.result.flight_verify import free_hand_xz, reintegrate_fli
 from monkeybar_pin.ocp.result.path_check import (  # noqa: F401 - re-exported
     PATH_SAMPLE,
     PathReport,
-    _rhs,
     catch_offset,
     hand_target,
     path_ratios,
@@ -28,6 +28,7 @@ from monkeybar_pin.ocp.result.path_check import (  # noqa: F401 - re-exported
     reintegrated_samples,
     verify_path,
 )
+from monkeybar_pin.ocp.result.reintegrate import reintegrate
 from monkeybar_pin.ocp.result.trajectory import Trajectory
 from monkeybar_pin.ocp.transcription.schemes import get_scheme
 from monkeybar_pin.robot.model import Robot
@@ -100,22 +101,11 @@ def verify_phase(robot: Robot, scheme: str, q: ArrayLike, v: ArrayLike, tau: Arr
     Returns:
         The verification report.
     """
-    from scipy.integrate import solve_ivp  # 0.4 s to import: loaded on first use
-
-    sch = get_scheme(scheme)
     q, v, tau, h, um = phase_arrays(q, v, tau, h, tau_mid)
-    data = robot.model.createData()
     x = np.hstack([q, v])
-    errors = []
-    for k in range(len(h)):
-        u0, u1 = tau[k], tau[k + 1]
-        umk = um[k] if um is not None else None
-        def tau_of(s: float, u0=u0, u1=u1, umk=umk, hk=h[k]) -> np.ndarray:  # noqa: ANN001
-            return sch.torque(s, hk, u0, u1, umk)
-
-        f = _rhs(robot, data, tau_of)
-        sol = solve_ivp(f, (0.0, h[k]), x[k], method="DOP853", rtol=rtol, atol=atol)
-        errors.append(float(np.max(np.abs(sol.y[:, -1] - x[k + 1]))))
+    errors = reintegrate(robot.model, np.asarray(robot.actuation, dtype=float), get_scheme(scheme),
+                         x, tau, h, um, rtol, atol).errors(x)
+    data = robot.model.createData()
     pin.framesForwardKinematics(robot.model, data, q[-1])
     hand = data.oMf[robot.frame_id(robot.free_hand_frame)].translation
     hand_xz = robot.plane.to_plane(hand)

@@ -100,9 +100,14 @@ class Scheme(ABC):
         """Integral over the interval of a running term with samples l0, lm, l1."""
 
     @abstractmethod
-    def torque(self, s: float, h: float, u0: np.ndarray, u1: np.ndarray,
+    def torque(self, s: Any, h: Any, u0: np.ndarray, u1: np.ndarray,
                um: np.ndarray | None) -> np.ndarray:
-        """Torque at time ``s`` in [0, h] inside the interval [N m]."""
+        """Torque at time ``s`` in [0, h] inside the interval [N m].
+
+        ``s`` and ``h`` may be arrays that broadcast against the torques: one column of
+        times and steps per row of ``u0``, ``u1`` and ``um`` (several intervals at once),
+        or a column of times for one interval.
+        """
 
 
 class KnotScheme(Scheme):
@@ -179,7 +184,7 @@ class Trapezoidal(KnotScheme):
         """Trapezoid rule."""
         return h / 2 * (l0 + l1)
 
-    def torque(self, s: float, h: float, u0: np.ndarray, u1: np.ndarray,
+    def torque(self, s: Any, h: Any, u0: np.ndarray, u1: np.ndarray,
                um: np.ndarray | None) -> np.ndarray:
         """Linear interpolation."""
         return u0 + (u1 - u0) * (s / h)
@@ -217,7 +222,7 @@ class HermiteSimpson(KnotScheme):
         """Simpson's rule."""
         return _simpson(l0, l1, lm, h)
 
-    def torque(self, s: float, h: float, u0: np.ndarray, u1: np.ndarray,
+    def torque(self, s: Any, h: Any, u0: np.ndarray, u1: np.ndarray,
                um: np.ndarray | None) -> np.ndarray:
         """Quadratic through ``u0`` (s=0), ``um`` (s=h/2), ``u1`` (s=h)."""
         return _quadratic_torque(s, h, u0, u1, um)
@@ -258,7 +263,7 @@ class Lobatto5(Scheme):
         """Simpson's rule (as Hermite-Simpson, so costs are comparable)."""
         return _simpson(l0, l1, lm, h)
 
-    def torque(self, s: float, h: float, u0: np.ndarray, u1: np.ndarray,
+    def torque(self, s: Any, h: Any, u0: np.ndarray, u1: np.ndarray,
                um: np.ndarray | None) -> np.ndarray:
         """Quadratic through ``u0`` (s=0), ``um`` (s=h/2), ``u1`` (s=h)."""
         return _quadratic_torque(s, h, u0, u1, um)
