@@ -7,10 +7,15 @@ and after the runs (wall times grow with the load of a shared machine; CPU times
 much less). Two kinds of run:
 
 * cold: the first run on a machine, with empty cache folders
-  (``MONKEYBAR_CACHE_DIR`` and ``MPLCONFIGDIR`` pointing at a new temporary folder:
-  the generated dynamics and matplotlib's font list are built again, as on a fresh
-  install);
+  (``MONKEYBAR_CACHE_DIR``, ``MPLCONFIGDIR`` and ``PYTHONPYCACHEPREFIX`` pointing at
+  a new temporary folder: the generated dynamics, matplotlib's font list and the
+  bytecode of every Python module, the dependencies' included, are built again, more
+  than on a fresh install);
 * warm: the repeated run, with the caches the cold run left.
+
+Python's bytecode cache is on in every run, as in a default Python
+(``PYTHONDONTWRITEBYTECODE`` is removed from the runs' environment): without it each
+run compiles the package's modules again, about 0.13 s of the command's start.
 
 Every run must exit 0 and write every output (``trajectory.npz``,
 ``trajectory.csv``, ``summary.json``, the three plots and ``animation.html``) with a
@@ -100,9 +105,11 @@ def run_once(kind: str, out: Path, cache: Path | None, source: str = "") -> Run:
     package of that source tree instead of this checkout's.
     """
     env = dict(os.environ)
+    env.pop("PYTHONDONTWRITEBYTECODE", None)  # Python's own bytecode cache, as installed
     if cache is not None:
         env["MONKEYBAR_CACHE_DIR"] = str(cache)
         env["MPLCONFIGDIR"] = str(cache / "matplotlib")  # its font list, built on first use
+        env["PYTHONPYCACHEPREFIX"] = str(cache / "pycache")  # every module compiled anew
     if source:
         env["PYTHONPATH"] = os.pathsep.join([source, *filter(None, [env.get("PYTHONPATH")])])
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
