@@ -1,6 +1,6 @@
 """All intervals of a phase re-integrated in one run equal each interval integrated alone.
 
-The reference is each interval integrated by itself from its knot, far tighter
+The reference is each interval integrated by itself from its knot by SciPy's DOP853, far tighter
 (1e-12) than the check's own tolerance, on numeric Pinocchio, with the scheme's
 torque interpolant written out here; a 3-link robot and each scheme's interpolant
 are covered, and an interval from a knot that is not finite does not spoil the others.
@@ -15,6 +15,7 @@ import pinocchio as pin
 import pytest
 from scipy.integrate import solve_ivp
 
+from monkeybar_pin.ocp.result.ode import IntegrationFailed, dopri5
 from monkeybar_pin.ocp.result.reintegrate import reintegrate
 from monkeybar_pin.ocp.transcription.schemes import get_scheme
 from monkeybar_pin.robot.model import load_robot, nominal_robot
@@ -85,3 +86,28 @@ def test_a_knot_that_is_not_finite_leaves_the_others_exact() -> None:
     errors = run.errors(x)
     assert all(np.isfinite(errors[k]) for k in good) and errors[3] == np.inf
     assert max(errors) == np.inf  # a phase with such a knot is never verified
+
+
+def test_dopri5_meets_its_tolerance_on_a_closed_form() -> None:
+    """A 20 rad/s oscillator over [0, 1]: cos and sin to 1e-8 at the end and in between."""
+    w = 20.0
+    sol = dopri5(lambda r, y: np.array([y[1], -w**2 * y[0]]), np.array([1.0, 0.0]),
+                 rtol=1e-10, atol=1e-10)
+    def exact(r: np.ndarray) -> np.ndarray:
+        return np.stack([np.cos(w * r), -w * np.sin(w * r)], axis=-1)
+
+    np.testing.assert_allclose(sol.y[-1], exact(np.array(1.0)), atol=1e-8 * w, rtol=0)
+    r = np.linspace(0.0, 1.0, 97)
+    np.testing.assert_allclose(sol(r), exact(r), atol=1e-7 * w, rtol=0)
+    assert sol.r[0] == 0.0 and sol.r[-1] == 1.0 and np.all(np.diff(sol.r) > 0)
+    # ten times looser: fewer steps and a larger, still bounded error
+    loose = dopri5(lambda r, y: np.array([y[1], -w**2 * y[0]]), np.array([1.0, 0.0]),
+                   rtol=1e-6, atol=1e-6)
+    assert len(loose.r) < len(sol.r)
+    assert 1e-9 < np.max(np.abs(loose.y[-1] - exact(np.array(1.0)))) < 1e-3
+
+
+def test_dopri5_gives_up_on_a_solution_that_blows_up() -> None:
+    """``y' = y^2`` from 2 leaves the finite numbers at r = 0.5."""
+    with pytest.raises(IntegrationFailed):
+        dopri5(lambda r, y: y**2, np.array([2.0]), rtol=1e-10, atol=1e-10)

@@ -28,7 +28,6 @@ from monkeybar_pin.cli._common import (
 )
 from monkeybar_pin.cli._interrupt import check_interrupt, partial, uninterruptible
 from monkeybar_pin.cli._messages import for_command_line
-from monkeybar_pin.cli._preload import preload
 from monkeybar_pin.cli.inspect import parse_sets
 from monkeybar_pin.errors import FAILED_ITERATE_FILE, PlanningFailed, ScenarioError
 from monkeybar_pin.io.outputs import (
@@ -314,7 +313,6 @@ def run(args: argparse.Namespace) -> int:
         f"steps, tolerance {spec.max_state_error:g})")
     t0 = time.perf_counter()
     worker = DrawingWorker(not args.no_html)  # imports the drawing libraries during the plan
-    preload()  # after the worker's fork: a fork copies no thread
     with partial(staging_dir(out)) as stage, worker:
         try:
             route: dict[str, Any] | None = None

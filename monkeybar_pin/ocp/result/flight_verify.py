@@ -23,7 +23,8 @@ def reintegrate_flight(robot: Robot, scheme: str, q: ArrayLike, v: ArrayLike, ta
     """Integrate each interval of a flight from its knot on numeric Pinocchio.
 
     ``pinocchio.aba`` on :func:`~monkeybar_pin.robot.dynamics.free_root_model` with the
-    planned torques (the scheme's own interpolant), by SciPy's DOP853.
+    planned torques (the scheme's own interpolant), by the adaptive Dormand-Prince
+    5(4) pair (:func:`~monkeybar_pin.ocp.result.reintegrate.reintegrate`).
 
     Args:
         robot: The robot rooted at the released hand.

@@ -8,18 +8,17 @@ symbolic functions the NLP used), and its end is compared with knot ``k + 1``.
 
 The intervals are independent, so they are integrated as one system in the normalised
 time ``r = s / h_k`` in [0, 1] (interval ``k``'s state changes by ``h_k f`` per unit of
-``r``) by SciPy's DOP853: one integrator run per phase, not one per interval. SciPy
-controls the root mean square of the scaled local error over all components; with
-both tolerances divided by ``sqrt(K)`` for ``K`` intervals, each interval's own root
-mean square is held to the requested tolerances, as when it was integrated alone.
-Should that run fail (an interval whose motion diverges), or a knot not be finite, each
-interval is integrated alone, so one bad interval does not take the others' results with
-it; an interval that starts from a knot that is not finite ends at infinity.
+``r``) by the adaptive Dormand-Prince 5(4) pair of :mod:`~monkeybar_pin.ocp.result.ode`:
+one integrator run per phase, not one per interval. Its error control holds every
+component to the tolerances (the largest, not a mean), so each interval keeps the bound
+it would have alone. Should that run fail (an interval whose motion leaves the finite
+numbers), or a knot not be finite, each interval is integrated alone, so one bad
+interval does not take the others' results with it; an interval that cannot be
+integrated ends at infinity, and its phase is never verified.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -27,6 +26,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import NDArray
 
+from monkeybar_pin.ocp.result.ode import IntegrationFailed, Solution, dopri5
 from monkeybar_pin.ocp.transcription.schemes import Scheme
 
 Array = NDArray[np.float64]
@@ -70,8 +70,6 @@ def reintegrate(model: pin.Model, actuation: Array, sch: Scheme, x: Array, tau: 
     Returns:
         The intervals' end states (and states between knots with ``dense``).
     """
-    from scipy.integrate import solve_ivp  # 0.4 s to import: loaded on first use
-
     n_int, nx = len(h), x.shape[1]
     if n_int == 0:
         return Reintegration(np.zeros((0, nx)), (lambda k, s: np.zeros((len(s), nx)))
@@ -92,49 +90,49 @@ def reintegrate(model: pin.Model, actuation: Array, sch: Scheme, x: Array, tau: 
 
     if not np.isfinite(x[:-1]).all():  # an interval without a start has no end either
         return _one_by_one(model, actuation, sch, x, tau, h, tau_mid, rtol, atol, dense)
-    scale = math.sqrt(n_int)
-    sol = solve_ivp(fun, (0.0, 1.0), x[:-1].ravel(), method="DOP853", rtol=rtol / scale,
-                    atol=atol / scale, dense_output=dense)
-    if sol.status != 0:
+    try:
+        sol = dopri5(fun, x[:-1].ravel(), rtol, atol)
+    except IntegrationFailed:
         return _one_by_one(model, actuation, sch, x, tau, h, tau_mid, rtol, atol, dense)
-    ends = sol.y[:, -1].reshape(n_int, nx)
+    ends = sol.y[-1].reshape(n_int, nx)
     if not dense:
         return Reintegration(ends)
 
     def state(k: int, s: Array) -> Array:
-        rows = slice(k * nx, (k + 1) * nx)
-        return np.asarray(sol.sol(np.asarray(s, dtype=float) / h[k])[rows].T)
+        return sol(np.asarray(s, dtype=float) / h[k])[:, k * nx:(k + 1) * nx]
 
     return Reintegration(ends, state)
 
 
 def _one_by_one(model: pin.Model, actuation: Array, sch: Scheme, x: Array, tau: Array, h: Array,
                 tau_mid: Array | None, rtol: float, atol: float, dense: bool) -> Reintegration:
-    """:func:`reintegrate` one interval at a time (when the joint run failed)."""
-    from scipy.integrate import solve_ivp
+    """:func:`reintegrate` one interval at a time (when the joint run failed).
 
+    An interval that cannot be integrated (its knot is not finite, or its motion
+    leaves the finite numbers) ends at infinity.
+    """
     nq, nx = model.nq, x.shape[1]
     data = model.createData()
     ends, sols = [], []
     for k in range(len(h)):
         umk = None if tau_mid is None else tau_mid[k]
 
-        def fun(s: float, y: Array, k: int = k, umk: Array | None = umk) -> Array:
-            joint = actuation @ np.asarray(sch.torque(s, h[k], tau[k], tau[k + 1], umk))
-            return np.concatenate([y[nq:], pin.aba(model, data, y[:nq], y[nq:], joint)])
+        def fun(r: float, y: Array, k: int = k, umk: Array | None = umk) -> Array:
+            joint = actuation @ np.asarray(sch.torque(r * h[k], h[k], tau[k], tau[k + 1], umk))
+            return h[k] * np.concatenate([y[nq:], pin.aba(model, data, y[:nq], y[nq:], joint)])
 
-        if not np.isfinite(x[k]).all():
-            ends.append(np.full(nx, np.inf))
-            sols.append(lambda s: np.full((nx, np.size(s)), np.inf))
-            continue
-        sol = solve_ivp(fun, (0.0, h[k]), x[k], method="DOP853", rtol=rtol, atol=atol,
-                        dense_output=dense)
-        ends.append(sol.y[:, -1])
-        sols.append(sol.sol)
+        try:
+            sol: Solution | None = dopri5(fun, x[k], rtol, atol)
+        except IntegrationFailed:
+            sol = None
+        ends.append(np.full(nx, np.inf) if sol is None else sol.y[-1])
+        sols.append(sol)
     if not dense:
         return Reintegration(np.array(ends))
 
     def state(k: int, s: Array) -> Array:
-        return np.asarray(sols[k](np.asarray(s, dtype=float)).T)
+        sol = sols[k]
+        r = np.asarray(s, dtype=float) / h[k]
+        return np.full((np.size(r), nx), np.inf) if sol is None else sol(r)
 
     return Reintegration(np.array(ends), state)

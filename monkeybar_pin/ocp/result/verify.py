@@ -1,7 +1,8 @@
 """Independent check of a planned phase: re-integrate it on numeric Pinocchio.
 
 Each interval is integrated from its knot with the planned torque (the scheme's
-own torque interpolant) by a tight adaptive integrator (SciPy's DOP853) on
+own torque interpolant) by a tight adaptive integrator (Dormand-Prince 5(4),
+:mod:`~monkeybar_pin.ocp.result.ode`) on
 ``pinocchio.aba`` (not the symbolic functions the NLP used), and compared with the
 next knot (:func:`~monkeybar_pin.ocp.result.reintegrate.reintegrate`, every interval
 of a phase in one run).
