@@ -88,6 +88,7 @@ class TrajectoryViewer:
         self.model = free_root_model(self.robot)
         self.visual_model = free_root_visuals(self.robot, self.model)
         self._data = self.model.createData()
+        self._configurations: dict[float, NDArray[np.float64]] = {}  # by time: trace and frames
         self.server_proc: subprocess.Popen[bytes] | None = None
         if offline:
             self.vis = meshcat.Visualizer(window=SceneRecorder())
@@ -195,6 +196,10 @@ class TrajectoryViewer:
         :attr:`Trajectory.frames` puts it (on its bar): between knots the
         angles interpolate linearly and the hand does not drift off the bar.
         """
+        t = float(t)
+        known = self._configurations.get(t)
+        if known is not None:
+            return known.copy()
         qw = self.traj.sample_world(t).copy()
         p = self.traj.sample(t)[3]
         s = self.traj.phase_slice(p)
@@ -206,6 +211,8 @@ class TrajectoryViewer:
                 + self.robot.plane.origin)
         err = target - hand
         qw[:2] += [err @ self.robot.plane.horizontal, err @ self.robot.plane.vertical]
+        if len(self._configurations) < 100_000:
+            self._configurations[t] = qw.copy()
         return qw
 
     def animation(self) -> Animation:

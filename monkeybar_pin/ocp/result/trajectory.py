@@ -241,9 +241,9 @@ class Trajectory:
         t0, t1 = self.time[0], self.time[-1]
         if not t0 <= t <= t1:
             raise InvalidParameter(f"t = {t} s is outside the trajectory [{t0}, {t1}] s")
-        starts = self.time[[self.phase_slice(p).start for p in range(self.n_phases)]]
-        p = int(np.searchsorted(starts, t, "right")) - 1  # a catch time -> later phase
-        s = self.phase_slice(p)
+        bounds = np.searchsorted(self.phase, np.arange(self.n_phases + 1), "left")
+        p = int(np.searchsorted(self.time[bounds[:-1]], t, "right")) - 1  # a catch: later phase
+        s = slice(int(bounds[p]), int(bounds[p + 1]))
         k = s.start + min(int(np.searchsorted(self.time[s], t, "right")) - 1, s.stop - s.start - 2)
         h = float(self.time[k + 1] - self.time[k])
         return p, k, h, float(t - self.time[k])
