@@ -233,9 +233,10 @@ def main(argv: list[str] | None = None) -> int:
                 "The README's default command, `monkeybar plan --out DIR` (the default "
                 "traverse: nominal robot, dead hang, 6 bars 1.5 m apart; every output "
                 "written: trajectory, CSV, summary, three plots, the animation page), each "
-                "run in a fresh interpreter. Cold: the first run on a machine (empty "
-                "cache folders: the generated dynamics and matplotlib's font list are built "
-                "again); warm: the repeated run. CPU is the command's and its "
+                "run in a fresh interpreter, with Python's bytecode cache on as in a "
+                "default Python. Cold: the first run on a machine (empty cache folders: the "
+                "generated dynamics, matplotlib's font list and every module's bytecode are "
+                "built again); warm: the repeated run. CPU is the command's and its "
                 f"drawing workers' user + system time. {os.cpu_count()} cores; load "
                 f"average {load0[0]:.2f} before the runs and {load1[0]:.2f} after "
                 "(other work on the machine lengthens the wall times).", "", *rows, "",
