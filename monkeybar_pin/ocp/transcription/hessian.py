@@ -68,10 +68,16 @@ def _cached(nlp: NLP, seg: Segment,
             store: OrderedDict[Hashable, tuple[ca.Function, ca.Function, list[np.ndarray]]],
             make: Callable[[ca.SX, ca.SX, ca.SX, ca.SX], ca.Function]) -> ca.Function | None:
     """The piece ``make(x_s, p_s, f_s, g_s)`` of a segment, from ``store`` when it matches."""
-    x, p, f, g = _segment_exprs(nlp, seg)
-    try:
-        own = ca.Function("segment", [x, p], [f, g])
-    except RuntimeError:  # the segment uses symbols of the rest of the NLP
+    made = nlp.memo.get(("segment", seg))  # the Hessian's and the Jacobian's pieces share it
+    if made is None:
+        x, p, f, g = _segment_exprs(nlp, seg)
+        try:
+            own = ca.Function("segment", [x, p], [f, g])
+        except RuntimeError:  # the segment uses symbols of the rest of the NLP
+            own = None
+        made = nlp.memo[("segment", seg)] = (x, p, f, g, own)
+    x, p, f, g, own = made
+    if own is None:
         return None
     key = (seg.key, x.numel(), p.numel(), g.numel())
     hit = store.get(key)
