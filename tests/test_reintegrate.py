@@ -33,8 +33,10 @@ def _knots(robot, n: int, seed: int) -> tuple[np.ndarray, ...]:  # noqa: ANN001
     return x, tau, tau_mid, h
 
 
-def _alone(robot, x, tau, tau_mid, h, scheme: str) -> np.ndarray:  # noqa: ANN001
-    """Each interval's end, integrated alone at 1e-12 with the interpolant written out."""
+def _alone(robot, x, tau, tau_mid, h, scheme: str,  # noqa: ANN001
+           share: float = 1.0) -> np.ndarray:
+    """Each interval's state at ``share`` of its step (default: its end), integrated alone
+    at 1e-12 with the interpolant written out."""
     model, data, nq = robot.model, robot.model.createData(), robot.nq
     ends = []
     for k in range(len(h)):
@@ -49,7 +51,7 @@ def _alone(robot, x, tau, tau_mid, h, scheme: str) -> np.ndarray:  # noqa: ANN00
             return np.concatenate([y[nq:], pin.aba(model, data, y[:nq], y[nq:],
                                                    robot.actuation @ u(s))])
 
-        ends.append(solve_ivp(f, (0.0, h[k]), x[k], method="DOP853", rtol=1e-12,
+        ends.append(solve_ivp(f, (0.0, share * h[k]), x[k], method="DOP853", rtol=1e-12,
                               atol=1e-12).y[:, -1])
     return np.array(ends)
 
@@ -67,9 +69,13 @@ def test_joint_run_equals_each_interval_alone(urdf: str | None, scheme: str) -> 
     np.testing.assert_allclose(run.errors(x), np.max(np.abs(expected - x[1:]), axis=1),
                                atol=1e-8, rtol=0)
     assert run.state is not None  # the dense solution starts at the knot and ends at the end
+    # between the integrator's steps the cubic Hermite interpolant (fourth order) holds
+    # the state to about 1e-8 here, far below anything a path term is checked to
+    inside = _alone(robot, x, tau, tau_mid, h, scheme, share=0.37)
     for k in (0, 5, 10):
-        ends = run.state(k, np.array([0.0, h[k]]))
-        np.testing.assert_allclose(ends, [x[k], expected[k]], atol=1e-8, rtol=0)
+        states = run.state(k, np.array([0.0, 0.37 * h[k], h[k]]))
+        np.testing.assert_allclose(states[[0, 2]], [x[k], expected[k]], atol=1e-8, rtol=0)
+        np.testing.assert_allclose(states[1], inside[k], atol=1e-7, rtol=0)
 
 
 def test_a_knot_that_is_not_finite_leaves_the_others_exact() -> None:
