@@ -52,15 +52,18 @@ _IN_ORDER_JS = """
 """
 
 
+def _ordered(blobs: list[str]) -> str:
+    """Script that handles the base64 command ``blobs`` one after another."""
+    return _IN_ORDER_JS.format(blobs="".join(f'\n"{b}",' for b in blobs))
+
+
 def in_order(html: str) -> str:
     """``html`` with its MeshCat commands handled one after another, in the page's order."""
     first = _FETCH.search(html)
-    if first is None:  # an empty scene
+    if first is None:  # an empty scene, or a page already in order
         return html
-    blobs = _FETCH.findall(html)
     body = _FETCH.sub("", html)
-    ordered = _IN_ORDER_JS.format(blobs="".join(f'\n"{b}",' for b in blobs))
-    return body[:first.start()] + ordered + body[first.start():]
+    return body[:first.start()] + _ordered(_FETCH.findall(html)) + body[first.start():]
 
 
 _PAGE = """
@@ -95,8 +98,9 @@ class SceneRecorder:
     """A meshcat window that keeps the scene in this process: no server, no socket.
 
     It stores each command as meshcat's server does (the same scene tree, the same
-    msgpack bytes) and :meth:`get_scene` writes the same self-contained page, so a
-    static page needs no server process.
+    msgpack bytes) and :meth:`get_scene` writes the same self-contained page, its
+    commands already in order (:func:`in_order`), so a static page needs no server
+    process.
     """
 
     server_proc = None
@@ -140,16 +144,9 @@ class SceneRecorder:
 
         from meshcat.servers.tree import walk
 
-        def command(blob: bytes) -> str:
-            return ('\nfetch("data:application/octet-binary;base64,'
-                    f'{base64.b64encode(blob).decode("utf-8")}")\n'
-                    "    .then(res => res.arrayBuffer())\n"
-                    "    .then(buffer => viewer.handle_command_bytearray("
-                    "new Uint8Array(buffer)));\n    ")
-
-        parts = []
-        for node in walk(self.tree):
-            blobs = [node.object, *node.properties, node.transform, node.animation]
-            parts += [command(b) for b in blobs if b is not None]
+        blobs = []
+        for node in walk(self.tree):  # the server's order
+            parts = [node.object, *node.properties, node.transform, node.animation]
+            blobs += [base64.b64encode(b).decode("utf-8") for b in parts if b is not None]
         js = (Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js").read_text()
-        return _PAGE.format(mainminjs=js, commands="".join(parts))
+        return _PAGE.format(mainminjs=js, commands=_ordered(blobs) if blobs else "")

@@ -88,7 +88,7 @@ class TrajectoryViewer:
         self.model = free_root_model(self.robot)
         self.visual_model = free_root_visuals(self.robot, self.model)
         self._data = self.model.createData()
-        self._configurations: dict[float, NDArray[np.float64]] = {}  # by time: trace and frames
+        self._frames: tuple[float, NDArray[np.float64], NDArray[np.float64]] | None = None
         self.server_proc: subprocess.Popen[bytes] | None = None
         if offline:
             self.vis = meshcat.Visualizer(window=SceneRecorder())
@@ -148,15 +148,15 @@ class TrajectoryViewer:
     def show_trace(self) -> None:
         """Draw the world path of each phase's free hand, at the animation frames, as a line."""
         data = self.model.createData()
-        times = self.frame_times()
+        times, configurations = self.frame_configurations()
         for p in range(self.traj.n_phases):
             free = self.traj.free_hands[p]
             fid = self.model.getFrameId(free, pin.FrameType.BODY)
             s = self.traj.phase_slice(p)
             t0, t1 = self.traj.time[s.start], self.traj.time[s.stop - 1]
             rows = []
-            for t in times[(times >= t0) & (times <= t1)]:
-                pin.framesForwardKinematics(self.model, data, self.configuration(t))
+            for q in configurations[(times >= t0) & (times <= t1)]:
+                pin.framesForwardKinematics(self.model, data, q)
                 rows.append(data.oMf[fid].translation + self.robot.plane.origin)
             pts = np.array(rows)
             self.vis["trace"][f"phase_{p}"].set_object(mg.Line(
@@ -196,10 +196,6 @@ class TrajectoryViewer:
         :attr:`Trajectory.frames` puts it (on its bar): between knots the
         angles interpolate linearly and the hand does not drift off the bar.
         """
-        t = float(t)
-        known = self._configurations.get(t)
-        if known is not None:
-            return known.copy()
         qw = self.traj.sample_world(t).copy()
         p = self.traj.sample(t)[3]
         s = self.traj.phase_slice(p)
@@ -211,18 +207,26 @@ class TrajectoryViewer:
                 + self.robot.plane.origin)
         err = target - hand
         qw[:2] += [err @ self.robot.plane.horizontal, err @ self.robot.plane.vertical]
-        if len(self._configurations) < 100_000:
-            self._configurations[t] = qw.copy()
         return qw
+
+    def frame_configurations(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """:meth:`frame_times` and the :meth:`configuration` drawn at each, one row per frame.
+
+        Computed once per frame rate, for both the trace and the animation.
+        """
+        if self._frames is None or self._frames[0] != self.fps:
+            times = self.frame_times()
+            self._frames = (self.fps, times, np.array([self.configuration(t) for t in times]))
+        return self._frames[1], self._frames[2]
 
     def animation(self) -> Animation:
         """The traverse as a meshcat animation (one frame per :meth:`frame_times`)."""
         anim = Animation(default_framerate=self.fps)
         try:
-            for i, t in enumerate(self.frame_times()):
+            for i, q in enumerate(self.frame_configurations()[1]):
                 with anim.at_frame(self.vis, i) as frame:
                     self.viz.viewer = frame  # record placements instead of sending them
-                    self.viz.display(self.configuration(t))
+                    self.viz.display(q)
         finally:
             self.viz.viewer = self.vis
         return anim
