@@ -10,6 +10,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from monkeybar_pin.ocp.result.path_check import phase_arrays
 from monkeybar_pin.ocp.result.reintegrate import reintegrate
 from monkeybar_pin.ocp.transcription.schemes import get_scheme
 from monkeybar_pin.robot.dynamics import free_actuation, free_root_model, next_link
@@ -42,21 +43,17 @@ def reintegrate_flight(robot: Robot, scheme: str, q: ArrayLike, v: ArrayLike, ta
         The per-interval max-norm state errors at the interval ends, and (with
         ``samples``) the sampled states ``(t, x)`` of every interval, stacked.
     """
-    q, v, tau = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (q, v, tau))
-    h = np.asarray(h, dtype=float).ravel()
-    um = None if tau_mid is None else np.atleast_2d(np.asarray(tau_mid, dtype=float))
+    q, v, tau, h, um = phase_arrays(q, v, tau, h, tau_mid)
     x = np.hstack([q, v])
     run = reintegrate(free_root_model(robot), free_actuation(robot), get_scheme(scheme), x, tau,
                       h, um, rtol, atol, dense=samples > 0)
     kept = []
-    t0 = 0.0
-    for k in range(len(h) if samples else 0):
-        assert run.state is not None
-        s = np.linspace(0.0, h[k], samples + 1)
-        kept.append(np.hstack([(t0 + s)[:, None], run.state(k, s)]))
-        t0 += h[k]
-    errors = run.errors(x)
-    return errors, kept
+    if run.state is not None:
+        starts = np.concatenate([[0.0], np.cumsum(h)])
+        for k in range(len(h)):
+            s = np.linspace(0.0, h[k], samples + 1)
+            kept.append(np.hstack([(starts[k] + s)[:, None], run.state(k, s)]))
+    return run.errors(x), kept
 
 
 def centre_of_mass(robot: Robot, qf: ArrayLike) -> NDArray[np.float64]:

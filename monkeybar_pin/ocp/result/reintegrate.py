@@ -74,7 +74,39 @@ def reintegrate(model: pin.Model, actuation: Array, sch: Scheme, x: Array, tau: 
     if n_int == 0:
         return Reintegration(np.zeros((0, nx)), (lambda k, s: np.zeros((len(s), nx)))
                              if dense else None)
-    nq = model.nq
+    sols: list[Solution | None]
+    try:
+        sols = [_run(model, actuation, sch, x, tau, h, tau_mid, rtol, atol)] * n_int
+        rows = [slice(k * nx, (k + 1) * nx) for k in range(n_int)]
+    except IntegrationFailed:  # one interval at a time: a bad one spoils only itself
+        sols, rows = [], [slice(0, nx)] * n_int
+        for k in range(n_int):
+            um = None if tau_mid is None else tau_mid[k:k + 1]
+            try:
+                sols.append(_run(model, actuation, sch, x[k:k + 2], tau[k:k + 2], h[k:k + 1],
+                                 um, rtol, atol))
+            except IntegrationFailed:
+                sols.append(None)
+    ends = np.array([np.full(nx, np.inf) if sol is None else sol.y[-1, row]
+                     for sol, row in zip(sols, rows, strict=True)])
+    if not dense:
+        return Reintegration(ends)
+
+    def state(k: int, s: Array) -> Array:
+        sol, r = sols[k], np.asarray(s, dtype=float) / h[k]
+        return np.full((np.size(r), nx), np.inf) if sol is None else sol(r)[:, rows[k]]
+
+    return Reintegration(ends, state)
+
+
+def _run(model: pin.Model, actuation: Array, sch: Scheme, x: Array, tau: Array, h: Array,
+         tau_mid: Array | None, rtol: float, atol: float) -> Solution:
+    """The intervals of ``h`` as one system in normalised time (see the module docstring).
+
+    Raises:
+        IntegrationFailed: A knot is not finite, or the motion leaves the finite numbers.
+    """
+    n_int, nx, nq = len(h), x.shape[1], model.nq
     data = model.createData()
     hk = h[:, None]
     u0, u1 = tau[:-1], tau[1:]
@@ -88,51 +120,4 @@ def reintegrate(model: pin.Model, actuation: Array, sch: Scheme, x: Array, tau: 
             out[k, nq:] = pin.aba(model, data, states[k, :nq], states[k, nq:], joint[k])
         return (out * hk).ravel()
 
-    if not np.isfinite(x[:-1]).all():  # an interval without a start has no end either
-        return _one_by_one(model, actuation, sch, x, tau, h, tau_mid, rtol, atol, dense)
-    try:
-        sol = dopri5(fun, x[:-1].ravel(), rtol, atol)
-    except IntegrationFailed:
-        return _one_by_one(model, actuation, sch, x, tau, h, tau_mid, rtol, atol, dense)
-    ends = sol.y[-1].reshape(n_int, nx)
-    if not dense:
-        return Reintegration(ends)
-
-    def state(k: int, s: Array) -> Array:
-        return sol(np.asarray(s, dtype=float) / h[k])[:, k * nx:(k + 1) * nx]
-
-    return Reintegration(ends, state)
-
-
-def _one_by_one(model: pin.Model, actuation: Array, sch: Scheme, x: Array, tau: Array, h: Array,
-                tau_mid: Array | None, rtol: float, atol: float, dense: bool) -> Reintegration:
-    """:func:`reintegrate` one interval at a time (when the joint run failed).
-
-    An interval that cannot be integrated (its knot is not finite, or its motion
-    leaves the finite numbers) ends at infinity.
-    """
-    nq, nx = model.nq, x.shape[1]
-    data = model.createData()
-    ends, sols = [], []
-    for k in range(len(h)):
-        umk = None if tau_mid is None else tau_mid[k]
-
-        def fun(r: float, y: Array, k: int = k, umk: Array | None = umk) -> Array:
-            joint = actuation @ np.asarray(sch.torque(r * h[k], h[k], tau[k], tau[k + 1], umk))
-            return h[k] * np.concatenate([y[nq:], pin.aba(model, data, y[:nq], y[nq:], joint)])
-
-        try:
-            sol: Solution | None = dopri5(fun, x[k], rtol, atol)
-        except IntegrationFailed:
-            sol = None
-        ends.append(np.full(nx, np.inf) if sol is None else sol.y[-1])
-        sols.append(sol)
-    if not dense:
-        return Reintegration(np.array(ends))
-
-    def state(k: int, s: Array) -> Array:
-        sol = sols[k]
-        r = np.asarray(s, dtype=float) / h[k]
-        return np.full((np.size(r), nx), np.inf) if sol is None else sol(r)
-
-    return Reintegration(np.array(ends), state)
+    return dopri5(fun, x[:-1].ravel(), rtol, atol)
